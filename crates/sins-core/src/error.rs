@@ -1,0 +1,85 @@
+//! The one error type of `sins-core`. Every variant carries what a user needs to find the fault:
+//! the field, the row and column, or the simulated time.
+use thiserror::Error;
+
+/// Everything that can go wrong, from a bad scenario key to a run that left the finite numbers.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SinsError {
+    /// A value that must be a finite number is NaN or infinite.
+    #[error("{field} is not finite ({value})")]
+    NonFinite { field: String, value: f64 },
+
+    /// A value outside the range the method accepts (a non-positive step, say).
+    #[error("{field} = {value} is invalid: {reason}")]
+    OutOfRange { field: String, value: f64, reason: String },
+
+    /// Sample times must increase strictly.
+    #[error("flight time is not strictly increasing at row {row}: t = {t_s} s after {previous_s} s")]
+    TimeNotIncreasing { row: usize, t_s: f64, previous_s: f64 },
+
+    /// A tabulated flight needs at least two samples to interpolate.
+    #[error("flight has {count} sample(s); at least 2 are needed")]
+    TooFewSamples { count: usize },
+
+    /// Arrays that must have one entry per sample (or a fixed width) do not.
+    #[error("{field} has length {found}, expected {expected}")]
+    LengthMismatch { field: String, expected: usize, found: usize },
+
+    /// The step is longer than the simulated span.
+    #[error("step_s = {step_s} s is longer than the flight ({duration_s} s)")]
+    StepLongerThanFlight { step_s: f64, duration_s: f64 },
+
+    /// The requested span runs past the end of the flight data.
+    #[error("duration_s = {duration_s} s runs past the end of the flight data ({available_s} s available)")]
+    DurationBeyondFlight { duration_s: f64, available_s: f64 },
+
+    /// Gravity is singular where the vehicle sits at the Earth's centre.
+    #[error("{field} puts the vehicle at the Earth's centre (|R - c| = {distance_m} m)")]
+    AtEarthCenter { field: String, distance_m: f64 },
+
+    /// A given direction-cosine matrix is not a proper rotation.
+    #[error("{field} is not a rotation matrix: |A^T A - I| = {orthogonality_error:.3e}, det = {det}")]
+    NotRotation { field: String, orthogonality_error: f64, det: f64 },
+
+    /// The run produced a non-finite or overflowing state (a flight through the Earth's centre, a
+    /// step far too large for the dynamics).
+    #[error("the integration became non-finite at t = {t_s} s (step too large for the dynamics, or a pass through the Earth's centre)")]
+    Diverged { t_s: f64 },
+
+    /// The scenario text could not be parsed; `message` names the key and the line.
+    #[error("scenario parse error: {message}")]
+    Parse { message: String },
+
+    /// A flight CSV cell or header is wrong.
+    #[error("flight CSV {path}: row {row}, column {column}: {reason}")]
+    Csv { path: String, row: usize, column: String, reason: String },
+
+    /// Reading or writing a file failed.
+    #[error("{path}: {reason}")]
+    Io { path: String, reason: String },
+
+    /// A scenario field is missing or contradicts another one.
+    #[error("{field}: {reason}")]
+    Invalid { field: String, reason: String },
+}
+
+/// The crate's result type.
+pub type Result<T, E = SinsError> = std::result::Result<T, E>;
+
+/// `Ok(value)` when finite, else [`SinsError::NonFinite`] naming `field`.
+pub(crate) fn finite(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SinsError::NonFinite { field: field(), value })
+    }
+}
+
+/// Checks every component of a slice, naming the first bad one as `field[i]`.
+pub(crate) fn all_finite(field: &str, values: &[f64]) -> Result<()> {
+    for (i, v) in values.iter().enumerate() {
+        finite(|| format!("{field}[{i}]"), *v)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,119 @@
+//! Point-mass gravity `g(R) = -mu rho / |rho|^3` (METHOD.md section 2) and its gradient, which
+//! drives the gravity error `dg = G dR` of eq. (8).
+//!
+//! Sign: `G = -(mu/|rho|^3) (I - 3 rho rho^T / |rho|^2)`, the true derivative of `g`. The article
+//! prints the opposite overall sign; with it the circular-orbit test against Clohessy-Wiltshire
+//! fails (METHOD.md section 4).
+use crate::error::{all_finite, finite, Result, SinsError};
+use nalgebra::{Matrix3, Vector3};
+
+/// The article's `b00`, the Earth's gravitational parameter, m^3/s^2.
+pub const MU_EARTH_M3_S2: f64 = 3.986e14;
+/// The Earth's mean radius used for the launch-centred frame, m.
+pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
+
+/// Point-mass gravity in the inertial frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gravity {
+    /// Gravitational parameter, m^3/s^2; 0 switches gravity off.
+    pub mu_m3_s2: f64,
+    /// Position of the Earth's centre `c` in the inertial frame, m.
+    pub earth_center_m: Vector3<f64>,
+}
+
+impl Default for Gravity {
+    /// The launch-centred frame of the article's example: Y up, centre at (0, -R_E, 0).
+    fn default() -> Self {
+        Self { mu_m3_s2: MU_EARTH_M3_S2, earth_center_m: Vector3::new(0.0, -EARTH_RADIUS_M, 0.0) }
+    }
+}
+
+impl Gravity {
+    /// No gravity.
+    pub const OFF: Self = Self { mu_m3_s2: 0.0, earth_center_m: Vector3::new(0.0, 0.0, 0.0) };
+
+    /// Geocentric frame (`c = 0`) with the Earth's `mu`.
+    #[must_use]
+    pub fn geocentric() -> Self {
+        Self { mu_m3_s2: MU_EARTH_M3_S2, earth_center_m: Vector3::zeros() }
+    }
+
+    /// Checks the settings: finite, `mu >= 0`.
+    pub fn validate(&self) -> Result<()> {
+        let mu = finite(|| "gravity.mu_m3_s2".into(), self.mu_m3_s2)?;
+        if mu < 0.0 {
+            return Err(SinsError::OutOfRange {
+                field: "gravity.mu_m3_s2".into(),
+                value: mu,
+                reason: "must be >= 0 (0 switches gravity off)".into(),
+            });
+        }
+        all_finite("gravity.earth_center_m", self.earth_center_m.as_slice())
+    }
+
+    /// Checks that a position is not at the Earth's centre (where g is singular).
+    pub fn check_position(&self, field: &str, r_m: &Vector3<f64>) -> Result<()> {
+        let distance_m = (r_m - self.earth_center_m).norm();
+        if self.mu_m3_s2 > 0.0 && distance_m < 1.0 {
+            return Err(SinsError::AtEarthCenter { field: field.into(), distance_m });
+        }
+        Ok(())
+    }
+
+    /// `g(R)`, m/s^2.
+    #[inline]
+    #[must_use]
+    pub fn acceleration(&self, r_m: &Vector3<f64>) -> Vector3<f64> {
+        if self.mu_m3_s2 == 0.0 {
+            return Vector3::zeros();
+        }
+        let rho = r_m - self.earth_center_m;
+        let r2 = rho.norm_squared();
+        -self.mu_m3_s2 / (r2 * r2.sqrt()) * rho
+    }
+
+    /// `g(R)` and its gradient `G = dg/dR` (s^-2) together, sharing `|rho|`.
+    #[inline]
+    #[must_use]
+    pub fn acceleration_and_gradient(&self, r_m: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+        if self.mu_m3_s2 == 0.0 {
+            return (Vector3::zeros(), Matrix3::zeros());
+        }
+        let rho = r_m - self.earth_center_m;
+        let r2 = rho.norm_squared();
+        let mu_r3 = self.mu_m3_s2 / (r2 * r2.sqrt());
+        let g = -mu_r3 * rho;
+        let gradient = (3.0 * mu_r3 / r2) * rho * rho.transpose() - Matrix3::from_diagonal_element(mu_r3);
+        (g, gradient)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gradient_is_the_derivative_of_g() {
+        // Central differences of g, independent of the closed form of G.
+        let gravity = Gravity::default();
+        let r = Vector3::new(250_000.0, 40_000.0, -90_000.0);
+        let (_, gradient) = gravity.acceleration_and_gradient(&r);
+        let h = 100.0; // truncation ~ (h/r)^2 ~ 1e-10, cancellation ~ 1e-16 g / (h G) ~ 1e-11
+        for j in 0..3 {
+            let mut e = Vector3::zeros();
+            e[j] = h;
+            let column = (gravity.acceleration(&(r + e)) - gravity.acceleration(&(r - e))) / (2.0 * h);
+            for i in 0..3 {
+                assert!((gradient[(i, j)] - column[i]).abs() < 1e-8 * gradient.norm(), "G[{i}][{j}]");
+            }
+        }
+    }
+
+    #[test]
+    fn surface_gravity_points_to_the_centre() {
+        let g = Gravity::default().acceleration(&Vector3::zeros());
+        assert!((g.y + MU_EARTH_M3_S2 / EARTH_RADIUS_M.powi(2)).abs() < 1e-12);
+        assert_eq!((g.x, g.z), (0.0, 0.0));
+        assert_eq!(Gravity::OFF.acceleration(&Vector3::new(1.0, 2.0, 3.0)), Vector3::zeros());
+    }
+}

@@ -1,0 +1,47 @@
+//! # sins-core
+//!
+//! Errors of a strapdown inertial navigation system (SINS) in an inertial frame, after
+//! A. A. Ardashov, V. N. Arseniev, D. S. Silantyev, S. B. Silantyev, "Estimation of accuracy of
+//! definition of parameters of movement of the aircraft with a strapdown inertial navigation system
+//! in the inertial basis", Mekhatronika, Avtomatizatsiya, Upravlenie 19(3), 2018, pp. 209-216,
+//! DOI 10.17587/mau.19.209-216.
+//!
+//! One module per idea of the method:
+//! - [`attitude`]: the DCM of eq. (2) and its inverse (atan2, clamped asin);
+//! - [`sensor`]: the triad error model (bias, scale, non-orthogonality);
+//! - [`gravity`]: point-mass gravity and its gradient (sign of METHOD.md section 4);
+//! - [`flight`]: the nominal body-frame inputs (table, segments, function);
+//! - [`navigation`]: the navigation equations (7);
+//! - [`error_model`]: the error model (8);
+//! - [`rk4`]: the fixed-step classic Runge-Kutta step they share;
+//! - [`angle_errors`]: the attitude errors (9) and the small rotation phi;
+//! - [`nonlinear`]: the exact error, two nonlinear runs, for validation;
+//! - [`problem`]: a validated run and the integration loop; [`scenario`]: the file format;
+//!   [`result`]: the time series and their CSV.
+//!
+//! Conventions: SI units and radians inside; `A` maps body to inertial axes; angle triples are
+//! `[psi, theta, gamma]` = yaw (about Y), pitch (about Z), roll (about X); errors are computed minus
+//! true.
+pub mod angle_errors;
+pub mod attitude;
+pub mod error;
+pub mod error_model;
+pub mod flight;
+pub mod gravity;
+pub mod navigation;
+pub mod nonlinear;
+pub mod problem;
+pub mod result;
+pub mod rk4;
+pub mod scenario;
+pub mod sensor;
+pub mod units;
+
+pub use angle_errors::AttitudeExtraction;
+pub use error::{Result, SinsError};
+pub use flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
+pub use gravity::Gravity;
+pub use problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
+pub use result::{ErrorHistory, CSV_HEADER};
+pub use scenario::Scenario;
+pub use sensor::TriadErrors;

@@ -1,0 +1,60 @@
+//! The exact (nonlinear) error (METHOD.md section 6): the navigation equations integrated twice by
+//! the same RK4, once with the true inputs and initial state, once with the measured inputs
+//! `W + dW`, `omega + d omega` and the erroneous initial state; their difference is the error that
+//! the linear model (8) approximates to first order.
+use crate::angle_errors::angle_differences;
+use crate::attitude::{angles_from_dcm, rotation_log};
+use crate::error::Result;
+use crate::flight::BodyInputs;
+use crate::navigation::{derivative, NavState};
+use crate::problem::{integrate, Problem};
+use crate::result::{ErrorHistory, Sample};
+
+impl Problem {
+    /// The SINS's own initial state: `(R0 + dR0, V0 + dV0, A0')`.
+    #[must_use]
+    pub fn erroneous_initial_state(&self) -> NavState {
+        let e = &self.initial_errors;
+        NavState {
+            r_m: self.position_m + e.position_m,
+            v_m_s: self.velocity_m_s + e.velocity_m_s,
+            a: self.erroneous_initial_dcm(),
+        }
+    }
+
+    /// The exact error: computed minus true solutions of the navigation equations. `dangles` are
+    /// differences of the two solutions' angles, `phi` the rotation vector of `A' A^T`.
+    pub fn run_nonlinear(&self) -> Result<ErrorHistory> {
+        let grid = self.validate()?;
+        let sensors = self.sensor_errors();
+        let gravity = self.gravity;
+        let measured = |inputs: &BodyInputs| BodyInputs {
+            accel_m_s2: inputs.accel_m_s2 + sensors.accelerometer.error(&inputs.accel_m_s2),
+            rate_rad_s: inputs.rate_rad_s + sensors.gyro.error(&inputs.rate_rad_s),
+        };
+        let mut history = ErrorHistory::with_capacity(grid.output_rows());
+        integrate(
+            &grid,
+            &self.flight,
+            (self.initial_state(), self.erroneous_initial_state()),
+            |(truth, sins), inputs| (derivative(truth, inputs, &gravity), derivative(sins, &measured(inputs), &gravity)),
+            |(truth, sins)| truth.is_finite() && sins.is_finite(),
+            |t_s, (truth, sins), inputs| {
+                let angles = angles_from_dcm(&truth.a);
+                history.push(&Sample {
+                    t_s,
+                    dr_m: sins.r_m - truth.r_m,
+                    dv_m_s: sins.v_m_s - truth.v_m_s,
+                    dangles_rad: angle_differences(&angles_from_dcm(&sins.a), &angles),
+                    phi_rad: rotation_log(&(sins.a * truth.a.transpose())),
+                    r_m: truth.r_m,
+                    v_m_s: truth.v_m_s,
+                    angles_rad: angles,
+                    accel_m_s2: inputs.accel_m_s2,
+                    rate_rad_s: inputs.rate_rad_s,
+                });
+            },
+        )?;
+        Ok(history)
+    }
+}

@@ -1,0 +1,336 @@
+//! A validated run: the nominal flight and initial state, the step, the initial and sensor errors,
+//! and the fixed-step loop that integrates the error model (8) along the nominal (METHOD.md
+//! sections 2-5).
+use crate::angle_errors::{angle_errors, small_rotation, AttitudeExtraction};
+use crate::attitude::{angles_from_dcm, check_rotation, dcm_from_angles, rotation_exp, singularity_distance};
+use crate::error::{all_finite, finite, Result, SinsError};
+use crate::error_model::{joint_derivative, ErrorState, SensorErrors};
+use crate::flight::{BodyInputs, Flight};
+use crate::gravity::Gravity;
+use crate::navigation::NavState;
+use crate::result::{ErrorHistory, Sample};
+use crate::rk4::{rk4_step, OdeState};
+use crate::sensor::TriadErrors;
+use crate::units::DEG;
+use nalgebra::{Matrix3, Vector3};
+
+/// Most output rows a run may produce (about 1.8 GB of results); a longer run must decimate.
+pub const MAX_OUTPUT_ROWS: usize = 10_000_000;
+/// Most RK4 steps a run may take.
+pub const MAX_STEPS: f64 = 1e11;
+
+/// The nominal initial attitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InitialAttitude {
+    /// `[psi, theta, gamma]`, rad, through eq. (2).
+    Angles(Vector3<f64>),
+    /// The body-to-inertial DCM itself.
+    Dcm(Matrix3<f64>),
+}
+
+/// The initial attitude error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AttitudeError {
+    /// Angle errors `[dpsi, dtheta, dgamma]`, rad: `dA0 = A(angles + d) - A(angles)` (the article).
+    Angles(Vector3<f64>),
+    /// A rotation vector `phi0`, rad, inertial axes: `A0' = exp(skew(phi0)) A0`.
+    Rotation(Vector3<f64>),
+}
+
+/// Initial errors of the SINS solution, inertial frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialErrors {
+    /// `dR(t0)`, m.
+    pub position_m: Vector3<f64>,
+    /// `dV(t0)`, m/s.
+    pub velocity_m_s: Vector3<f64>,
+    /// The attitude error at t0.
+    pub attitude: AttitudeError,
+}
+
+impl Default for InitialErrors {
+    fn default() -> Self {
+        Self { position_m: Vector3::zeros(), velocity_m_s: Vector3::zeros(), attitude: AttitudeError::Angles(Vector3::zeros()) }
+    }
+}
+
+/// Everything one run needs, in SI. Build it with [`Problem::new`] and set the public fields, or
+/// from a [`crate::Scenario`]; every run validates it first.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// The nominal body-frame inputs.
+    pub flight: Flight,
+    /// Simulated time from the flight's first sample, s.
+    pub duration_s: f64,
+    /// RK4 step, s.
+    pub step_s: f64,
+    /// Keep every n-th step (the first and the last time are always kept).
+    pub output_every: usize,
+    /// Gravity model.
+    pub gravity: Gravity,
+    /// Nominal initial position, m (inertial).
+    pub position_m: Vector3<f64>,
+    /// Nominal initial velocity, m/s (inertial).
+    pub velocity_m_s: Vector3<f64>,
+    /// Nominal initial attitude.
+    pub attitude: InitialAttitude,
+    /// Initial errors.
+    pub initial_errors: InitialErrors,
+    /// Accelerometer triad errors (bias in m/s^2).
+    pub accelerometer: TriadErrors,
+    /// Gyro triad errors (bias in rad/s).
+    pub gyro: TriadErrors,
+    /// How angle errors are taken from `A + dA`.
+    pub attitude_extraction: AttitudeExtraction,
+}
+
+/// The time grid of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// First time, s.
+    pub start_s: f64,
+    /// Step, s.
+    pub step_s: f64,
+    /// Number of steps; the last one may be shorter, to end exactly at the duration.
+    pub steps: usize,
+    /// Length of the last step, s.
+    pub last_step_s: f64,
+    /// Output decimation.
+    pub output_every: usize,
+}
+
+impl Grid {
+    /// Number of output rows: the start, every n-th step, and the last.
+    #[must_use]
+    pub fn output_rows(&self) -> usize {
+        1 + self.steps / self.output_every + usize::from(self.steps % self.output_every != 0)
+    }
+}
+
+impl Problem {
+    /// A run of `flight` over `duration_s` with step `step_s`: gravity of the article's
+    /// launch-centred frame, the nominal state at rest at the origin with zero angles, no errors.
+    #[must_use]
+    pub fn new(flight: Flight, duration_s: f64, step_s: f64) -> Self {
+        Self {
+            flight,
+            duration_s,
+            step_s,
+            output_every: 1,
+            gravity: Gravity::default(),
+            position_m: Vector3::zeros(),
+            velocity_m_s: Vector3::zeros(),
+            attitude: InitialAttitude::Angles(Vector3::zeros()),
+            initial_errors: InitialErrors::default(),
+            accelerometer: TriadErrors::ZERO,
+            gyro: TriadErrors::ZERO,
+            attitude_extraction: AttitudeExtraction::Article,
+        }
+    }
+
+    /// Checks every input and returns the time grid.
+    pub fn validate(&self) -> Result<Grid> {
+        let step_s = finite(|| "step_s".into(), self.step_s)?;
+        let duration_s = finite(|| "duration_s".into(), self.duration_s)?;
+        if step_s <= 0.0 {
+            return Err(SinsError::OutOfRange { field: "step_s".into(), value: step_s, reason: "must be > 0".into() });
+        }
+        if duration_s <= 0.0 {
+            return Err(SinsError::OutOfRange { field: "duration_s".into(), value: duration_s, reason: "must be > 0".into() });
+        }
+        if step_s > duration_s * (1.0 + 1e-12) {
+            return Err(SinsError::StepLongerThanFlight { step_s, duration_s });
+        }
+        if self.output_every == 0 {
+            return Err(SinsError::OutOfRange { field: "output_every".into(), value: 0.0, reason: "must be >= 1".into() });
+        }
+        let (start_s, end_s) = (self.flight.start_s(), self.flight.end_s());
+        let available_s = end_s - start_s;
+        if duration_s > available_s + 1e-9 * available_s.max(1.0) {
+            return Err(SinsError::DurationBeyondFlight { duration_s, available_s });
+        }
+        let ratio = duration_s / step_s;
+        if ratio > MAX_STEPS {
+            return Err(SinsError::OutOfRange {
+                field: "step_s".into(),
+                value: step_s,
+                reason: format!("gives {ratio:.3e} steps over duration_s = {duration_s} s (at most {MAX_STEPS:.0e})"),
+            });
+        }
+        // A duration that is a whole number of steps to rounding takes exactly that many; otherwise
+        // a shorter last step ends the run at the duration.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let steps = if (ratio - ratio.round()).abs() <= 1e-9 * ratio { ratio.round() } else { ratio.ceil() } as usize;
+        #[allow(clippy::cast_precision_loss)]
+        let last_step_s = duration_s - (steps - 1) as f64 * step_s;
+        let grid = Grid { start_s, step_s, steps: steps.max(1), last_step_s, output_every: self.output_every };
+        if grid.output_rows() > MAX_OUTPUT_ROWS {
+            return Err(SinsError::OutOfRange {
+                field: "output_every".into(),
+                #[allow(clippy::cast_precision_loss)]
+                value: self.output_every as f64,
+                reason: format!(
+                    "{} output rows would exceed the limit of {MAX_OUTPUT_ROWS}; raise output_every",
+                    grid.output_rows()
+                ),
+            });
+        }
+
+        self.gravity.validate()?;
+        all_finite("initial.position_m", self.position_m.as_slice())?;
+        all_finite("initial.velocity_m_s", self.velocity_m_s.as_slice())?;
+        match &self.attitude {
+            InitialAttitude::Angles(a) => all_finite("initial.attitude_deg", a.as_slice())?,
+            InitialAttitude::Dcm(a) => check_rotation("initial.dcm", a)?,
+        }
+        self.gravity.check_position("initial.position_m", &self.position_m)?;
+        let e = &self.initial_errors;
+        all_finite("initial_errors.position_m", e.position_m.as_slice())?;
+        all_finite("initial_errors.velocity_m_s", e.velocity_m_s.as_slice())?;
+        match &e.attitude {
+            AttitudeError::Angles(d) => all_finite("initial_errors.attitude_deg", d.as_slice())?,
+            AttitudeError::Rotation(p) => all_finite("initial_errors.rotation_rad", p.as_slice())?,
+        }
+        self.gravity.check_position("initial position plus initial_errors.position_m", &(self.position_m + e.position_m))?;
+        self.accelerometer.validate("accelerometer")?;
+        self.gyro.validate("gyro")?;
+        Ok(grid)
+    }
+
+    /// Warnings that do not stop a run: a start within 1 deg of theta = +-90 deg, where dpsi and
+    /// dgamma of (9) are ill-defined (phi is not).
+    #[must_use]
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if singularity_distance(&self.initial_dcm()) < (1.0 * DEG).sin() {
+            out.push(
+                "the flight starts within 1 deg of pitch = +-90 deg: dpsi and dgamma of eq. (9) are ill-defined \
+                 there (amplified by 1/cos(pitch)); use phi, the small rotation, instead"
+                    .to_owned(),
+            );
+        }
+        out
+    }
+
+    /// The nominal `A(t0)`.
+    #[must_use]
+    pub fn initial_dcm(&self) -> Matrix3<f64> {
+        match &self.attitude {
+            InitialAttitude::Angles(a) => dcm_from_angles(a),
+            InitialAttitude::Dcm(a) => *a,
+        }
+    }
+
+    /// The nominal initial state `(R0, V0, A0)`.
+    #[must_use]
+    pub fn initial_state(&self) -> NavState {
+        NavState { r_m: self.position_m, v_m_s: self.velocity_m_s, a: self.initial_dcm() }
+    }
+
+    /// `A0' = A0 + dA0`, the SINS's erroneous initial attitude.
+    #[must_use]
+    pub fn erroneous_initial_dcm(&self) -> Matrix3<f64> {
+        let a0 = self.initial_dcm();
+        match &self.initial_errors.attitude {
+            AttitudeError::Angles(d) => {
+                // dA0 = A(angles + d) - A(angles) with both through eq. (2), as the article does;
+                // adding it to the given A0 keeps A0' within rounding of A(angles + d).
+                let angles = angles_from_dcm(&a0);
+                a0 + (dcm_from_angles(&(angles + d)) - dcm_from_angles(&angles))
+            }
+            AttitudeError::Rotation(phi) => rotation_exp(phi) * a0,
+        }
+    }
+
+    /// The initial error state `(dV0, dR0, dA0)`.
+    #[must_use]
+    pub fn initial_error_state(&self) -> ErrorState {
+        ErrorState {
+            dv_m_s: self.initial_errors.velocity_m_s,
+            dr_m: self.initial_errors.position_m,
+            da: self.erroneous_initial_dcm() - self.initial_dcm(),
+        }
+    }
+
+    /// The sensor errors as the affine maps the inner loop uses.
+    #[must_use]
+    pub fn sensor_errors(&self) -> SensorErrors {
+        SensorErrors { accelerometer: self.accelerometer.affine(), gyro: self.gyro.affine() }
+    }
+
+    /// Integrates the error model (8) along the nominal flight: the linear error.
+    pub fn run_linear(&self) -> Result<ErrorHistory> {
+        let grid = self.validate()?;
+        let sensors = self.sensor_errors();
+        let gravity = self.gravity;
+        let mut history = ErrorHistory::with_capacity(grid.output_rows());
+        let extraction = self.attitude_extraction;
+        integrate(
+            &grid,
+            &self.flight,
+            (self.initial_state(), self.initial_error_state()),
+            |x, inputs| joint_derivative(x, inputs, &sensors, &gravity),
+            |(n, e)| n.is_finite() && e.is_finite(),
+            |t_s, (n, e), inputs| {
+                history.push(&Sample {
+                    t_s,
+                    dr_m: e.dr_m,
+                    dv_m_s: e.dv_m_s,
+                    dangles_rad: angle_errors(&n.a, &e.da, extraction),
+                    phi_rad: small_rotation(&n.a, &e.da),
+                    r_m: n.r_m,
+                    v_m_s: n.v_m_s,
+                    angles_rad: angles_from_dcm(&n.a),
+                    accel_m_s2: inputs.accel_m_s2,
+                    rate_rad_s: inputs.rate_rad_s,
+                });
+            },
+        )?;
+        Ok(history)
+    }
+
+    /// The final error state of (8) only, without building a history (for batches).
+    pub fn final_linear_state(&self) -> Result<(NavState, ErrorState)> {
+        let grid = self.validate()?;
+        let sensors = self.sensor_errors();
+        let gravity = self.gravity;
+        integrate(
+            &grid,
+            &self.flight,
+            (self.initial_state(), self.initial_error_state()),
+            |x, inputs| joint_derivative(x, inputs, &sensors, &gravity),
+            |(n, e)| n.is_finite() && e.is_finite(),
+            |_, _, _| {},
+        )
+    }
+}
+
+/// The fixed-step loop shared by every run: RK4 steps on the grid, a finiteness check after each
+/// (an error naming the time, never NaN in the output), and `record` at the output times with the
+/// inputs there.
+pub(crate) fn integrate<S: OdeState>(
+    grid: &Grid,
+    flight: &Flight,
+    x0: S,
+    f: impl Fn(&S, &BodyInputs) -> S,
+    is_finite: impl Fn(&S) -> bool,
+    mut record: impl FnMut(f64, &S, &BodyInputs),
+) -> Result<S> {
+    let mut x = x0;
+    let mut cursor = 0;
+    record(grid.start_s, &x, &flight.sample(grid.start_s));
+    for k in 0..grid.steps {
+        #[allow(clippy::cast_precision_loss)]
+        let t_s = grid.start_s + k as f64 * grid.step_s;
+        let h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
+        let inputs = flight.step_inputs(&mut cursor, t_s, h);
+        x = rk4_step(&x, h, &inputs, &f);
+        if !is_finite(&x) {
+            return Err(SinsError::Diverged { t_s: t_s + h });
+        }
+        if (k + 1) % grid.output_every == 0 || k + 1 == grid.steps {
+            record(t_s + h, &x, &inputs[2]);
+        }
+    }
+    Ok(x)
+}

@@ -1,0 +1,137 @@
+//! Time series of a run: the errors and the nominal flight at the output times.
+use crate::error::{Result, SinsError};
+use nalgebra::Vector3;
+use std::io::Write;
+use std::path::Path;
+
+/// The CSV header, SI units and radians. A public contract: users' scripts read these columns.
+pub const CSV_HEADER: [&str; 22] = [
+    "t", "dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "dgamma", "phi_x", "phi_y", "phi_z", "x", "y", "z",
+    "vx", "vy", "vz", "psi", "theta", "gamma",
+];
+
+/// Errors "computed minus true" and the nominal state at each output time. Vectors are in the
+/// inertial frame; angle triples are `[psi, theta, gamma]` (yaw, pitch, roll).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ErrorHistory {
+    /// Time, s, from the flight's first sample time.
+    pub t_s: Vec<f64>,
+    /// Position error `dR`, m.
+    pub dr_m: Vec<Vector3<f64>>,
+    /// Velocity error `dV`, m/s.
+    pub dv_m_s: Vec<Vector3<f64>>,
+    /// Angle errors `[dpsi, dtheta, dgamma]` of eq. (9), rad.
+    pub dangles_rad: Vec<Vector3<f64>>,
+    /// Small rotation `phi` (inertial axes), rad; singularity-free.
+    pub phi_rad: Vec<Vector3<f64>>,
+    /// Nominal position `R`, m.
+    pub r_m: Vec<Vector3<f64>>,
+    /// Nominal velocity `V`, m/s.
+    pub v_m_s: Vec<Vector3<f64>>,
+    /// Nominal angles `[psi, theta, gamma]`, rad.
+    pub angles_rad: Vec<Vector3<f64>>,
+    /// Nominal body-frame apparent acceleration `W`, m/s^2 (the article's Fig. 3).
+    pub accel_m_s2: Vec<Vector3<f64>>,
+    /// Nominal body-frame angular rate `omega`, rad/s (the article's Fig. 4).
+    pub rate_rad_s: Vec<Vector3<f64>>,
+}
+
+/// One output sample, as pushed by the integrator.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sample {
+    pub t_s: f64,
+    pub dr_m: Vector3<f64>,
+    pub dv_m_s: Vector3<f64>,
+    pub dangles_rad: Vector3<f64>,
+    pub phi_rad: Vector3<f64>,
+    pub r_m: Vector3<f64>,
+    pub v_m_s: Vector3<f64>,
+    pub angles_rad: Vector3<f64>,
+    pub accel_m_s2: Vector3<f64>,
+    pub rate_rad_s: Vector3<f64>,
+}
+
+impl ErrorHistory {
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            t_s: Vec::with_capacity(n),
+            dr_m: v(),
+            dv_m_s: v(),
+            dangles_rad: v(),
+            phi_rad: v(),
+            r_m: v(),
+            v_m_s: v(),
+            angles_rad: v(),
+            accel_m_s2: v(),
+            rate_rad_s: v(),
+        }
+    }
+
+    pub(crate) fn push(&mut self, s: &Sample) {
+        self.t_s.push(s.t_s);
+        self.dr_m.push(s.dr_m);
+        self.dv_m_s.push(s.dv_m_s);
+        self.dangles_rad.push(s.dangles_rad);
+        self.phi_rad.push(s.phi_rad);
+        self.r_m.push(s.r_m);
+        self.v_m_s.push(s.v_m_s);
+        self.angles_rad.push(s.angles_rad);
+        self.accel_m_s2.push(s.accel_m_s2);
+        self.rate_rad_s.push(s.rate_rad_s);
+    }
+
+    /// Number of output times.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// True when there are no output times.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// Row `i` in the order of [`CSV_HEADER`].
+    #[must_use]
+    pub fn row(&self, i: usize) -> [f64; 22] {
+        let mut row = [0.0; 22];
+        row[0] = self.t_s[i];
+        for (k, series) in [
+            &self.dr_m,
+            &self.dv_m_s,
+            &self.dangles_rad,
+            &self.phi_rad,
+            &self.r_m,
+            &self.v_m_s,
+            &self.angles_rad,
+        ]
+        .iter()
+        .enumerate()
+        {
+            row[1 + 3 * k..4 + 3 * k].copy_from_slice(series[i].as_slice());
+        }
+        row
+    }
+
+    /// Writes the CSV (header [`CSV_HEADER`], one row per output time) to any writer.
+    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(CSV_HEADER)?;
+        for i in 0..self.len() {
+            // `{:?}` is the shortest text that reads back to the same f64.
+            w.write_record(self.row(i).iter().map(|v| format!("{v:?}")))?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+
+    /// Writes the CSV to a file.
+    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
+        let file = std::fs::File::create(path).map_err(|e| io(&e))?;
+        self.write_csv(std::io::BufWriter::new(file)).map_err(|e| io(&e))
+    }
+}

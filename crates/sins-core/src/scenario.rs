@@ -1,0 +1,367 @@
+//! The scenario file: everything a run needs, with units in every key (TOML or JSON).
+//!
+//! Defaults: `output_every = 1`; `[gravity]` is the article's launch-centred frame
+//! (`mu_m3_s2 = 3.986e14`, `earth_center_m = [0, -6371000, 0]`); `[initial]` position and velocity
+//! zero; omitted error sections mean zero errors; `attitude_extraction = "article"`.
+//! Unknown keys are errors, so a misspelt key never silently becomes a default.
+use crate::angle_errors::AttitudeExtraction;
+use crate::error::{Result, SinsError};
+use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
+use crate::gravity::{Gravity, EARTH_RADIUS_M, MU_EARTH_M3_S2};
+use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
+use crate::sensor::TriadErrors;
+use crate::units::{DEG, DEG_PER_S};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A whole scenario, as written in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Simulated time from the flight's first sample, s.
+    pub duration_s: f64,
+    /// RK4 step, s.
+    pub step_s: f64,
+    /// Keep every n-th step (default 1).
+    #[serde(default = "one")]
+    pub output_every: usize,
+    /// `"article"` (eq. (9) on A + dA) or `"projected"` (on the nearest rotation).
+    #[serde(default)]
+    pub attitude_extraction: AttitudeExtraction,
+    /// Point-mass gravity.
+    #[serde(default)]
+    pub gravity: GravitySpec,
+    /// The nominal (true) initial state.
+    #[serde(default)]
+    pub initial: InitialSpec,
+    /// The nominal body-frame sensor truth.
+    pub flight: FlightSpec,
+    /// Initial errors of the SINS solution.
+    #[serde(default)]
+    pub initial_errors: InitialErrorsSpec,
+    /// Accelerometer triad errors.
+    #[serde(default)]
+    pub accelerometer: AccelerometerSpec,
+    /// Gyro triad errors.
+    #[serde(default)]
+    pub gyro: GyroSpec,
+    /// Folder that a relative `flight.csv` path is taken from (the scenario file's folder).
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// `[gravity]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravitySpec {
+    /// Gravitational parameter, m^3/s^2; 0 switches gravity off.
+    #[serde(default = "default_mu")]
+    pub mu_m3_s2: f64,
+    /// Position of the Earth's centre in the inertial frame, m.
+    #[serde(default = "default_center")]
+    pub earth_center_m: [f64; 3],
+}
+
+fn default_mu() -> f64 {
+    MU_EARTH_M3_S2
+}
+fn default_center() -> [f64; 3] {
+    [0.0, -EARTH_RADIUS_M, 0.0]
+}
+
+impl Default for GravitySpec {
+    fn default() -> Self {
+        Self { mu_m3_s2: default_mu(), earth_center_m: default_center() }
+    }
+}
+
+/// `[initial]`: the nominal initial state. Give `attitude_deg` or `dcm`, not both (neither: zero
+/// angles).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Position, m (inertial).
+    #[serde(default)]
+    pub position_m: [f64; 3],
+    /// Velocity, m/s (inertial).
+    #[serde(default)]
+    pub velocity_m_s: [f64; 3],
+    /// Yaw, pitch, roll of eq. (2), degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attitude_deg: Option<[f64; 3]>,
+    /// Body-to-inertial DCM, by rows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dcm: Option<[[f64; 3]; 3]>,
+}
+
+/// `[flight]`: exactly one of a CSV file, segments, or inline arrays.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlightSpec {
+    /// CSV with columns `t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s` (or `w*_deg_s`);
+    /// relative to the scenario file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub csv: Option<PathBuf>,
+    /// Piecewise-constant segments, in order, from t = 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segment: Option<Vec<SegmentSpec>>,
+    /// Inline samples: times, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_s: Option<Vec<f64>>,
+    /// Inline samples: body apparent acceleration, m/s^2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accel_m_s2: Option<Vec<[f64; 3]>>,
+    /// Inline samples: body angular rate, rad/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_rad_s: Option<Vec<[f64; 3]>>,
+}
+
+/// `[[flight.segment]]`: constant inputs for a duration. Give `rate_deg_s` or `rate_rad_s`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSpec {
+    /// Length, s.
+    pub duration_s: f64,
+    /// Body apparent acceleration, m/s^2 (default zero).
+    #[serde(default)]
+    pub accel_m_s2: [f64; 3],
+    /// Body angular rate, deg/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_deg_s: Option<[f64; 3]>,
+    /// Body angular rate, rad/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_rad_s: Option<[f64; 3]>,
+}
+
+/// `[initial_errors]`. Give `attitude_deg` or `rotation_rad`, not both.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialErrorsSpec {
+    /// `dR0`, m.
+    #[serde(default)]
+    pub position_m: [f64; 3],
+    /// `dV0`, m/s.
+    #[serde(default)]
+    pub velocity_m_s: [f64; 3],
+    /// `dpsi0, dtheta0, dgamma0`, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attitude_deg: Option<[f64; 3]>,
+    /// `phi0`, a rotation vector in inertial axes, rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_rad: Option<[f64; 3]>,
+}
+
+/// `[accelerometer]`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AccelerometerSpec {
+    /// Bias (the article's dead zone), m/s^2.
+    #[serde(default)]
+    pub bias_m_s2: [f64; 3],
+    /// Scale-factor errors (0.01 = 1 %).
+    #[serde(default)]
+    pub scale: [f64; 3],
+    /// phi1..phi6, arc-minutes.
+    #[serde(default)]
+    pub nonorthogonality_arcmin: [f64; 6],
+}
+
+/// `[gyro]`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GyroSpec {
+    /// Bias (the article's dead zone), deg/h.
+    #[serde(default)]
+    pub bias_deg_h: [f64; 3],
+    /// Scale-factor errors (0.01 = 1 %).
+    #[serde(default)]
+    pub scale: [f64; 3],
+    /// phi1..phi6, arc-minutes.
+    #[serde(default)]
+    pub nonorthogonality_arcmin: [f64; 6],
+}
+
+impl Scenario {
+    /// Parses TOML; errors name the key and the line.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| SinsError::Parse { message: e.to_string() })
+    }
+
+    /// Parses JSON; errors name the key, line and column.
+    pub fn from_json_str(text: &str) -> Result<Self> {
+        serde_json::from_str(text).map_err(|e| SinsError::Parse { message: e.to_string() })
+    }
+
+    /// Reads a TOML (or, by the `.json` extension, JSON) file; a relative CSV path in it is taken
+    /// from the file's folder.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SinsError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let mut scenario = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+            Self::from_json_str(&text)
+        } else {
+            Self::from_toml_str(&text)
+        }
+        .map_err(|e| match e {
+            SinsError::Parse { message } => SinsError::Parse { message: format!("{}: {message}", path.display()) },
+            other => other,
+        })?;
+        scenario.base_dir = path.parent().map(Path::to_path_buf);
+        Ok(scenario)
+    }
+
+    /// The scenario as TOML.
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| SinsError::Parse { message: e.to_string() })
+    }
+
+    /// The scenario as JSON.
+    pub fn to_json_string(&self) -> Result<String> {
+        serde_json::to_string_pretty(self).map_err(|e| SinsError::Parse { message: e.to_string() })
+    }
+
+    /// Converts to SI, loads the flight, and checks everything a run checks.
+    pub fn to_problem(&self) -> Result<Problem> {
+        let mut p = Problem::new(self.flight.to_flight(self.base_dir.as_deref())?, self.duration_s, self.step_s);
+        p.output_every = self.output_every;
+        p.attitude_extraction = self.attitude_extraction;
+        p.gravity = Gravity { mu_m3_s2: self.gravity.mu_m3_s2, earth_center_m: self.gravity.earth_center_m.into() };
+        p.position_m = self.initial.position_m.into();
+        p.velocity_m_s = self.initial.velocity_m_s.into();
+        p.attitude = match (self.initial.attitude_deg, self.initial.dcm) {
+            (Some(_), Some(_)) => return Err(both("initial", "attitude_deg", "dcm")),
+            (Some(a), None) => InitialAttitude::Angles(Vector3::from(a) * DEG),
+            (None, Some(rows)) => InitialAttitude::Dcm(Matrix3::from_fn(|i, j| rows[i][j])),
+            (None, None) => InitialAttitude::Angles(Vector3::zeros()),
+        };
+        let e = &self.initial_errors;
+        p.initial_errors = InitialErrors {
+            position_m: e.position_m.into(),
+            velocity_m_s: e.velocity_m_s.into(),
+            attitude: match (e.attitude_deg, e.rotation_rad) {
+                (Some(_), Some(_)) => return Err(both("initial_errors", "attitude_deg", "rotation_rad")),
+                (Some(d), None) => AttitudeError::Angles(Vector3::from(d) * DEG),
+                (None, Some(phi)) => AttitudeError::Rotation(phi.into()),
+                (None, None) => AttitudeError::Angles(Vector3::zeros()),
+            },
+        };
+        let a = &self.accelerometer;
+        p.accelerometer = TriadErrors::accelerometer(a.bias_m_s2, a.scale, a.nonorthogonality_arcmin);
+        let g = &self.gyro;
+        p.gyro = TriadErrors::gyro(g.bias_deg_h, g.scale, g.nonorthogonality_arcmin);
+        p.validate()?;
+        Ok(p)
+    }
+}
+
+fn both(section: &str, a: &str, b: &str) -> SinsError {
+    SinsError::Invalid { field: format!("{section}.{a}"), reason: format!("give {section}.{a} or {section}.{b}, not both") }
+}
+
+impl FlightSpec {
+    /// Builds the flight: from the CSV (relative paths from `base_dir`), the segments, or the arrays.
+    pub fn to_flight(&self, base_dir: Option<&Path>) -> Result<Flight> {
+        let arrays = self.t_s.is_some() || self.accel_m_s2.is_some() || self.rate_rad_s.is_some();
+        match (&self.csv, &self.segment, arrays) {
+            (Some(csv), None, false) => {
+                let path = match base_dir {
+                    Some(dir) if csv.is_relative() => dir.join(csv),
+                    _ => csv.clone(),
+                };
+                Ok(Flight::Table(read_flight_csv(&path)?))
+            }
+            (None, Some(segments), false) => {
+                let pieces = segments
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| {
+                        let rate_rad_s = match (s.rate_deg_s, s.rate_rad_s) {
+                            (Some(_), Some(_)) => return Err(both(&format!("flight.segment[{i}]"), "rate_deg_s", "rate_rad_s")),
+                            (Some(d), None) => Vector3::from(d) * DEG_PER_S,
+                            (None, Some(r)) => r.into(),
+                            (None, None) => Vector3::zeros(),
+                        };
+                        Ok(Segment { duration_s: s.duration_s, inputs: BodyInputs { accel_m_s2: s.accel_m_s2.into(), rate_rad_s } })
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                Ok(Flight::Segments(Segments::new(&pieces)?))
+            }
+            (None, None, true) => {
+                let missing = |name: &str| SinsError::Invalid {
+                    field: format!("flight.{name}"),
+                    reason: "inline flight arrays need all of t_s, accel_m_s2, rate_rad_s".into(),
+                };
+                let t = self.t_s.as_ref().ok_or_else(|| missing("t_s"))?;
+                let a = self.accel_m_s2.as_ref().ok_or_else(|| missing("accel_m_s2"))?;
+                let w = self.rate_rad_s.as_ref().ok_or_else(|| missing("rate_rad_s"))?;
+                Ok(Flight::Table(FlightTable::new(t, a, w)?))
+            }
+            _ => Err(SinsError::Invalid {
+                field: "flight".into(),
+                reason: "give exactly one of: csv, segment, or the arrays t_s + accel_m_s2 + rate_rad_s".into(),
+            }),
+        }
+    }
+}
+
+/// The columns of a flight CSV; the rates may be in rad/s or deg/s, named by the header.
+const CSV_ACCEL_COLUMNS: [&str; 4] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2"];
+
+/// Reads a flight CSV: header `t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s` (or
+/// `wx_deg_s,...`); errors name the row (the file's line) and column.
+pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
+    let shown = path.display().to_string();
+    let err = |row: usize, column: &str, reason: String| SinsError::Csv { path: shown.clone(), row, column: column.into(), reason };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_path(path)
+        .map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
+    let header: Vec<String> =
+        reader.headers().map_err(|e| err(1, "header", e.to_string()))?.iter().map(str::to_owned).collect();
+    let rate_unit = ["_rad_s", "_deg_s"]
+        .into_iter()
+        .find(|unit| {
+            let expected: Vec<String> = CSV_ACCEL_COLUMNS
+                .iter()
+                .map(|c| (*c).to_owned())
+                .chain(["wx", "wy", "wz"].iter().map(|c| format!("{c}{unit}")))
+                .collect();
+            header == expected
+        })
+        .ok_or_else(|| {
+            err(1, "header", format!("expected t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s (or wx_deg_s,...), found {}", header.join(",")))
+        })?;
+    let rate_scale = if rate_unit == "_deg_s" { DEG_PER_S } else { 1.0 };
+    let (mut t, mut accel, mut rate) = (Vec::new(), Vec::new(), Vec::new());
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+            err(line, "-", e.to_string())
+        })?;
+        let line = record.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+        let mut values = [0.0; 7];
+        for (c, value) in values.iter_mut().enumerate() {
+            let cell = &record[c];
+            *value = cell.parse::<f64>().map_err(|_| err(line, &header[c], format!("{cell:?} is not a number")))?;
+            if !value.is_finite() {
+                return Err(err(line, &header[c], format!("{cell:?} is not finite")));
+            }
+        }
+        if let Some(&previous_s) = t.last() {
+            if values[0] <= previous_s {
+                return Err(err(line, "t_s", format!("time {} s does not increase after {previous_s} s", values[0])));
+            }
+        }
+        t.push(values[0]);
+        accel.push([values[1], values[2], values[3]]);
+        rate.push([values[4] * rate_scale, values[5] * rate_scale, values[6] * rate_scale]);
+    }
+    FlightTable::new(&t, &accel, &rate)
+}
