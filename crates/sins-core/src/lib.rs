@@ -23,6 +23,7 @@
 //! `[psi, theta, gamma]` = yaw (about Y), pitch (about Z), roll (about X); errors are computed minus
 //! true.
 pub mod angle_errors;
+pub mod article;
 pub mod attitude;
 pub mod error;
 pub mod error_model;

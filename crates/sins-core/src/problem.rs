@@ -334,3 +334,27 @@ pub(crate) fn integrate<S: OdeState>(
     }
     Ok(x)
 }
+
+/// Number of sensor parameters in a batch row: per triad bias (3), scale (3), phi1..phi6 (6);
+/// accelerometer first (bias in m/s^2), then gyro (bias in rad/s). All SI.
+pub const SENSOR_PARAMETERS: usize = 24;
+
+impl Problem {
+    /// The sensor errors as one row of [`SENSOR_PARAMETERS`] SI numbers.
+    #[must_use]
+    pub fn sensor_parameters(&self) -> [f64; SENSOR_PARAMETERS] {
+        let mut row = [0.0; SENSOR_PARAMETERS];
+        row[..12].copy_from_slice(&self.accelerometer.to_array());
+        row[12..].copy_from_slice(&self.gyro.to_array());
+        row
+    }
+
+    /// This problem with the sensor errors of one batch row (see [`SENSOR_PARAMETERS`]).
+    pub fn with_sensor_parameters(&self, row: &[f64; SENSOR_PARAMETERS]) -> Result<Self> {
+        let (a, g) = row.split_at(12);
+        let mut p = self.clone();
+        p.accelerometer = TriadErrors::from_array("accelerometer", a.try_into().expect("12 entries"))?;
+        p.gyro = TriadErrors::from_array("gyro", g.try_into().expect("12 entries"))?;
+        Ok(p)
+    }
+}

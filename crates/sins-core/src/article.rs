@@ -1,0 +1,59 @@
+//! The article's example (METHOD.md section 7), reconstructed: the embedded default scenario of
+//! the command line and the figures the article publishes, to compare with.
+//!
+//! FIRST DRAFT: the flight below is a placeholder to be tuned (see the issue on the wheel).
+use crate::scenario::{AccelerometerSpec, GyroSpec, Scenario};
+
+/// One published figure of the article's example.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PublishedFigure {
+    /// Short name, as printed by `sins example`.
+    pub name: &'static str,
+    /// The article's value.
+    pub value: f64,
+    /// Its unit.
+    pub unit: &'static str,
+}
+
+/// The figures the article reports for its example (section "Пример"): maxima of |dVx| and |dx|,
+/// dx/x at the end, |dz| and dz/z at the end, |dtheta| at the end.
+pub const PUBLISHED: [PublishedFigure; 6] = [
+    PublishedFigure { name: "max |dVx|", value: 18.0, unit: "m/s" },
+    PublishedFigure { name: "max |dx|", value: 350.0, unit: "m" },
+    PublishedFigure { name: "dx/x at end", value: 1.5, unit: "%" },
+    PublishedFigure { name: "|dz| at end", value: 25.0, unit: "m" },
+    PublishedFigure { name: "dz/z at end", value: 5.0, unit: "%" },
+    PublishedFigure { name: "|dtheta| at end", value: 1.0, unit: "deg" },
+];
+
+/// The article's sensor table, the same on every axis, all errors taken positive.
+#[must_use]
+pub fn article_sensors() -> (AccelerometerSpec, GyroSpec) {
+    (
+        AccelerometerSpec { bias_m_s2: [0.01; 3], scale: [0.01; 3], nonorthogonality_arcmin: [1.0; 6] },
+        GyroSpec { bias_deg_h: [1.0; 3], scale: [0.01; 3], nonorthogonality_arcmin: [1.0; 6] },
+    )
+}
+
+/// The embedded default scenario: the reconstructed flight with the article's sensor table and
+/// zero initial errors.
+#[must_use]
+pub fn article_example() -> Scenario {
+    let (accelerometer, gyro) = article_sensors();
+    let text = r#"
+duration_s = 66.0
+step_s = 0.01
+output_every = 10
+[initial]
+attitude_deg = [0.0, 89.0, 0.0]
+[flight]
+[[flight.segment]]
+duration_s = 66.0
+accel_m_s2 = [30.0, 0.0, 0.0]
+rate_deg_s = [0.0, 0.0, -1.5]
+"#;
+    let mut s = Scenario::from_toml_str(text).expect("the embedded scenario parses");
+    s.accelerometer = accelerometer;
+    s.gyro = gyro;
+    s
+}
