@@ -57,3 +57,38 @@ rate_deg_s = [0.0, 0.0, -1.5]
     s.gyro = gyro;
     s
 }
+
+/// One of the article's figures beside the same figure of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureComparison {
+    /// The published figure.
+    pub published: PublishedFigure,
+    /// The same figure computed from a run, in the same unit.
+    pub computed: f64,
+}
+
+impl FigureComparison {
+    /// `computed / published`.
+    #[must_use]
+    pub fn ratio(&self) -> f64 {
+        self.computed / self.published.value
+    }
+}
+
+/// The article's figures computed from a run, in the order of [`PUBLISHED`]; `None` for an empty
+/// history.
+#[must_use]
+pub fn compare(history: &crate::result::ErrorHistory) -> Option<Vec<FigureComparison>> {
+    let last = history.len().checked_sub(1)?;
+    let max_abs = |series: &[nalgebra::Vector3<f64>], c: usize| series.iter().map(|v| v[c].abs()).fold(0.0, f64::max);
+    let (dr, r) = (history.dr_m[last], history.r_m[last]);
+    let computed = [
+        max_abs(&history.dv_m_s, 0),
+        max_abs(&history.dr_m, 0),
+        100.0 * dr.x.abs() / r.x.abs(),
+        dr.z.abs(),
+        100.0 * dr.z.abs() / r.z.abs(),
+        history.dangles_rad[last].y.abs() / crate::units::DEG,
+    ];
+    Some(PUBLISHED.iter().zip(computed).map(|(p, c)| FigureComparison { published: *p, computed: c }).collect())
+}
