@@ -55,6 +55,15 @@ pub fn skew(w: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -w.z, w.y, w.z, 0.0, -w.x, -w.y, w.x, 0.0)
 }
 
+/// `m * skew(w)` without forming `skew(w)`: column j is `m (w x e_j)`, 27 flops instead of 45.
+/// This product is the attitude kinematics `A Omega` of eq. (7) and (8), the inner loop's largest term.
+#[inline]
+#[must_use]
+pub fn mul_skew(m: &Matrix3<f64>, w: &Vector3<f64>) -> Matrix3<f64> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    Matrix3::from_columns(&[c1 * w.z - c2 * w.y, c2 * w.x - c0 * w.z, c0 * w.y - c1 * w.x])
+}
+
 /// The vector of the antisymmetric part of `m`: `vee(skew(w)) = w` and, for any `m`,
 /// `skew(vee(m)) = (m - m^T) / 2`.
 #[must_use]
@@ -167,6 +176,13 @@ mod tests {
         let x = Vector3::new(-0.7, 0.4, 1.1);
         assert!((skew(&w) * x - w.cross(&x)).norm() < 1e-15);
         assert_eq!(vee(&skew(&w)), w);
+    }
+
+    #[test]
+    fn mul_skew_is_the_product_with_skew() {
+        let m = Matrix3::new(1.0, -2.0, 3.0, 0.5, 4.0, -1.5, 2.5, 0.25, -3.0);
+        let w = Vector3::new(0.3, -1.2, 2.5);
+        assert!((mul_skew(&m, &w) - m * skew(&w)).norm() < 1e-14);
     }
 
     #[test]

@@ -6,7 +6,9 @@
 //! ```
 //! with `dW = b_a + M_a W` and `dOmega = skew(b_g + M_g omega)` (section 3). The fourth line of (8),
 //! `dA/dt = A Omega`, is the nominal attitude of [`crate::navigation`], integrated in the same step.
-use crate::attitude::skew;
+use crate::attitude::mul_skew;
+use crate::gravity::Gravity;
+use crate::navigation::derivative_with_gravity;
 use crate::flight::BodyInputs;
 use crate::navigation::NavState;
 use crate::rk4::OdeState;
@@ -52,23 +54,41 @@ pub struct SensorErrors {
     pub gyro: AffineError,
 }
 
-/// The right-hand side of (8) at one instant: nominal attitude `a`, true inputs, and the gravity
-/// gradient `G` at the nominal position.
+/// The true inputs at one RK4 stage time with the sensor errors they cause (section 3), computed
+/// once per distinct time of a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrivenInputs {
+    /// True `W` and `omega`.
+    pub truth: BodyInputs,
+    /// `dW`, m/s^2.
+    pub accel_error_m_s2: Vector3<f64>,
+    /// `d omega`, rad/s.
+    pub rate_error_rad_s: Vector3<f64>,
+}
+
+impl SensorErrors {
+    /// The sensor errors at the true inputs.
+    #[inline]
+    #[must_use]
+    pub fn drive(&self, truth: &BodyInputs) -> DrivenInputs {
+        DrivenInputs {
+            truth: *truth,
+            accel_error_m_s2: self.accelerometer.error(&truth.accel_m_s2),
+            rate_error_rad_s: self.gyro.error(&truth.rate_rad_s),
+        }
+    }
+}
+
+/// The right-hand side of (8) at one instant: nominal attitude `a`, the driven inputs, and the
+/// gravity error `dg = G dR` at the nominal position.
 #[inline]
 #[must_use]
-pub fn derivative(
-    a: &Matrix3<f64>,
-    e: &ErrorState,
-    inputs: &BodyInputs,
-    sensors: &SensorErrors,
-    gravity_gradient: &Matrix3<f64>,
-) -> ErrorState {
-    let d_accel = sensors.accelerometer.error(&inputs.accel_m_s2);
-    let d_rate = sensors.gyro.error(&inputs.rate_rad_s);
+pub fn derivative(a: &Matrix3<f64>, e: &ErrorState, d: &DrivenInputs, dg_m_s2: &Vector3<f64>) -> ErrorState {
     ErrorState {
-        dv_m_s: a * d_accel + e.da * inputs.accel_m_s2 + gravity_gradient * e.dr_m,
+        dv_m_s: a * d.accel_error_m_s2 + e.da * d.truth.accel_m_s2 + dg_m_s2,
         dr_m: e.dv_m_s,
-        da: a * skew(&d_rate) + e.da * skew(&inputs.rate_rad_s),
+        // A dOmega + dA Omega, each product with a skew matrix done column-wise.
+        da: mul_skew(a, &d.rate_error_rad_s) + mul_skew(&e.da, &d.truth.rate_rad_s),
     }
 }
 
@@ -76,16 +96,8 @@ pub fn derivative(
 /// `R(t)` that `dg` needs comes from the same integration).
 #[inline]
 #[must_use]
-pub fn joint_derivative(
-    x: &(NavState, ErrorState),
-    inputs: &BodyInputs,
-    sensors: &SensorErrors,
-    gravity: &crate::gravity::Gravity,
-) -> (NavState, ErrorState) {
+pub fn joint_derivative(x: &(NavState, ErrorState), d: &DrivenInputs, gravity: &Gravity) -> (NavState, ErrorState) {
     let (nominal, error) = x;
-    let (g, gradient) = gravity.acceleration_and_gradient(&nominal.r_m);
-    (
-        crate::navigation::derivative_with_gravity(nominal, inputs, &g),
-        derivative(&nominal.a, error, inputs, sensors, &gradient),
-    )
+    let (g, dg) = gravity.acceleration_and_error(&nominal.r_m, &error.dr_m);
+    (derivative_with_gravity(nominal, &d.truth, &g), derivative(&nominal.a, error, d, &dg))
 }

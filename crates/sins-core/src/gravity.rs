@@ -72,6 +72,20 @@ impl Gravity {
         -self.mu_m3_s2 / (r2 * r2.sqrt()) * rho
     }
 
+    /// `g(R)` and the gravity error `dg = G dR` of eq. (8) together, sharing `|rho|`, without forming
+    /// `G`: `G dR = (mu/|rho|^3) (3 rho (rho . dR) / |rho|^2 - dR)`.
+    #[inline]
+    #[must_use]
+    pub fn acceleration_and_error(&self, r_m: &Vector3<f64>, dr_m: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        if self.mu_m3_s2 == 0.0 {
+            return (Vector3::zeros(), Vector3::zeros());
+        }
+        let rho = r_m - self.earth_center_m;
+        let r2 = rho.norm_squared();
+        let mu_r3 = self.mu_m3_s2 / (r2 * r2.sqrt());
+        (-mu_r3 * rho, mu_r3 * ((3.0 * rho.dot(dr_m) / r2) * rho - dr_m))
+    }
+
     /// `g(R)` and its gradient `G = dg/dR` (s^-2) together, sharing `|rho|`.
     #[inline]
     #[must_use]
@@ -107,6 +121,16 @@ mod tests {
                 assert!((gradient[(i, j)] - column[i]).abs() < 1e-8 * gradient.norm(), "G[{i}][{j}]");
             }
         }
+    }
+
+    #[test]
+    fn gravity_error_is_the_gradient_times_the_position_error() {
+        let gravity = Gravity::default();
+        let (r, dr) = (Vector3::new(250_000.0, 40_000.0, -90_000.0), Vector3::new(30.0, -12.0, 7.0));
+        let (g, gradient) = gravity.acceleration_and_gradient(&r);
+        let (g2, dg) = gravity.acceleration_and_error(&r, &dr);
+        assert_eq!(g, g2);
+        assert!((dg - gradient * dr).norm() < 1e-15 * (gradient * dr).norm().max(1e-300) * 10.0);
     }
 
     #[test]

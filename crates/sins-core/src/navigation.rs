@@ -1,6 +1,6 @@
 //! The navigation equations a SINS solves, eq. (7) (METHOD.md section 2), in the inertial frame:
 //! `dV/dt = A W + g(R)`, `dR/dt = V`, `dA/dt = A Omega`, with `Omega = skew(omega)`.
-use crate::attitude::skew;
+use crate::attitude::mul_skew;
 use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
 use crate::rk4::OdeState;
@@ -45,5 +45,5 @@ pub fn derivative(x: &NavState, inputs: &BodyInputs, gravity: &Gravity) -> NavSt
 #[inline]
 #[must_use]
 pub fn derivative_with_gravity(x: &NavState, inputs: &BodyInputs, g_m_s2: &Vector3<f64>) -> NavState {
-    NavState { r_m: x.v_m_s, v_m_s: x.a * inputs.accel_m_s2 + g_m_s2, a: x.a * skew(&inputs.rate_rad_s) }
+    NavState { r_m: x.v_m_s, v_m_s: x.a * inputs.accel_m_s2 + g_m_s2, a: mul_skew(&x.a, &inputs.rate_rad_s) }
 }

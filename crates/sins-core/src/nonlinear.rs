@@ -37,7 +37,8 @@ impl Problem {
             &grid,
             &self.flight,
             (self.initial_state(), self.erroneous_initial_state()),
-            |(truth, sins), inputs| (derivative(truth, inputs, &gravity), derivative(sins, &measured(inputs), &gravity)),
+            |inputs| (*inputs, measured(inputs)),
+            |(truth, sins), (inputs, measured)| (derivative(truth, inputs, &gravity), derivative(sins, measured, &gravity)),
             |(truth, sins)| truth.is_finite() && sins.is_finite(),
             |t_s, (truth, sins), inputs| {
                 let angles = angles_from_dcm(&truth.a);

@@ -269,7 +269,8 @@ impl Problem {
             &grid,
             &self.flight,
             (self.initial_state(), self.initial_error_state()),
-            |x, inputs| joint_derivative(x, inputs, &sensors, &gravity),
+            |inputs| sensors.drive(inputs),
+            |x, driven| joint_derivative(x, driven, &gravity),
             |(n, e)| n.is_finite() && e.is_finite(),
             |t_s, (n, e), inputs| {
                 history.push(&Sample {
@@ -298,7 +299,8 @@ impl Problem {
             &grid,
             &self.flight,
             (self.initial_state(), self.initial_error_state()),
-            |x, inputs| joint_derivative(x, inputs, &sensors, &gravity),
+            |inputs| sensors.drive(inputs),
+            |x, driven| joint_derivative(x, driven, &gravity),
             |(n, e)| n.is_finite() && e.is_finite(),
             |_, _, _| {},
         )
@@ -307,12 +309,14 @@ impl Problem {
 
 /// The fixed-step loop shared by every run: RK4 steps on the grid, a finiteness check after each
 /// (an error naming the time, never NaN in the output), and `record` at the output times with the
-/// inputs there.
-pub(crate) fn integrate<S: OdeState>(
+/// inputs there. `prepare` turns the flight's inputs at each of a step's three times into what `f`
+/// needs (the sensor errors, say), once per time.
+pub(crate) fn integrate<S: OdeState, I>(
     grid: &Grid,
     flight: &Flight,
     x0: S,
-    f: impl Fn(&S, &BodyInputs) -> S,
+    prepare: impl Fn(&BodyInputs) -> I,
+    f: impl Fn(&S, &I) -> S,
     is_finite: impl Fn(&S) -> bool,
     mut record: impl FnMut(f64, &S, &BodyInputs),
 ) -> Result<S> {
@@ -324,7 +328,7 @@ pub(crate) fn integrate<S: OdeState>(
         let t_s = grid.start_s + k as f64 * grid.step_s;
         let h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
         let inputs = flight.step_inputs(&mut cursor, t_s, h);
-        x = rk4_step(&x, h, &inputs, &f);
+        x = rk4_step(&x, h, &[prepare(&inputs[0]), prepare(&inputs[1]), prepare(&inputs[2])], &f);
         if !is_finite(&x) {
             return Err(SinsError::Diverged { t_s: t_s + h });
         }

@@ -1,7 +1,5 @@
 //! The classic fixed-step fourth-order Runge-Kutta step, shared by the navigation equations, the
 //! error model (8) and the exact nonlinear error, so that all of them see the same discretisation.
-use crate::flight::BodyInputs;
-
 /// A state that RK4 can combine: `self + h k` without allocation.
 pub trait OdeState: Copy {
     /// `self + h * k`.
@@ -10,9 +8,11 @@ pub trait OdeState: Copy {
 }
 
 /// One RK4 step of `dx/dt = f(x, inputs)` over `h`, with the inputs at the start, the middle and
-/// the end of the step (`inputs[0..3]`); time enters only through them.
+/// the end of the step (`inputs[0..3]`); time enters only through them. The two middle stages
+/// share `inputs[1]`, so whatever `I` precomputes from the inputs is computed three times a step,
+/// not four.
 #[inline]
-pub fn rk4_step<S: OdeState>(x: &S, h: f64, inputs: &[BodyInputs; 3], f: impl Fn(&S, &BodyInputs) -> S) -> S {
+pub fn rk4_step<S: OdeState, I>(x: &S, h: f64, inputs: &[I; 3], f: impl Fn(&S, &I) -> S) -> S {
     let k1 = f(x, &inputs[0]);
     let k2 = f(&x.add_scaled(&k1, 0.5 * h), &inputs[1]);
     let k3 = f(&x.add_scaled(&k2, 0.5 * h), &inputs[1]);
@@ -42,7 +42,7 @@ mod tests {
     #[test]
     fn one_step_of_exponential_growth_is_the_fourth_order_taylor_polynomial() {
         let h = 0.1;
-        let x = rk4_step(&Scalar(1.0), h, &[BodyInputs::default(); 3], |x, _| Scalar(x.0));
+        let x = rk4_step(&Scalar(1.0), h, &[(); 3], |x, ()| Scalar(x.0));
         let taylor = 1.0 + h + h * h / 2.0 + h.powi(3) / 6.0 + h.powi(4) / 24.0;
         assert!((x.0 - taylor).abs() < 1e-16);
     }
