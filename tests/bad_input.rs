@@ -8,6 +8,9 @@ fn good() -> Problem {
     Problem::new(common::tumbling_flight(), 2.0, 0.01)
 }
 
+/// A named way to spoil a valid problem.
+type Spoiler = (&'static str, Box<dyn Fn(&mut Problem)>);
+
 fn field_of(e: &SinsError) -> String {
     match e {
         SinsError::NonFinite { field, .. }
@@ -22,7 +25,7 @@ fn field_of(e: &SinsError) -> String {
 
 #[test]
 fn non_finite_and_out_of_range_settings() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut Problem)>)> = vec![
+    let cases: Vec<Spoiler> = vec![
         ("step_s", Box::new(|p| p.step_s = f64::NAN)),
         ("duration_s", Box::new(|p| p.duration_s = f64::INFINITY)),
         ("gravity.mu_m3_s2", Box::new(|p| p.gravity.mu_m3_s2 = f64::NAN)),
@@ -43,7 +46,7 @@ fn non_finite_and_out_of_range_settings() {
         assert!(e.to_string().contains(field), "{e}");
         assert_eq!(p.run_nonlinear().unwrap_err().to_string(), e.to_string(), "the nonlinear run checks the same");
     }
-    let cases: Vec<(&str, Box<dyn Fn(&mut Problem)>)> = vec![
+    let cases: Vec<Spoiler> = vec![
         ("step_s", Box::new(|p| p.step_s = 0.0)),
         ("step_s", Box::new(|p| p.step_s = -0.01)),
         ("duration_s", Box::new(|p| p.duration_s = 0.0)),
