@@ -1,1 +1,121 @@
+//! `sins._sins`: the Python bindings of `sins-core`, thin by design: conversion of Python values and
+//! numpy arrays, validation of shapes, one error mapping ([`SinsError`]), and the interpreter
+//! released around every integration. The numerics are all in `sins-core`.
+//!
+//! Modules: [`convert`] (dicts, TOML values and numpy arrays), [`scenario`] (`sins.Scenario`),
+//! [`result`] (`sins.Result` and `sins.run`), [`batch`] (`sins.run_batch` and `sins.BatchResult`).
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 
+mod batch;
+mod convert;
+mod result;
+mod scenario;
+
+create_exception!(
+    sins,
+    SinsError,
+    PyValueError,
+    "Every bad input and every failed run: the message names the field, the row or the time."
+);
+
+/// A Python [`SinsError`] with this message.
+pub(crate) fn sins_error(message: impl Into<String>) -> PyErr {
+    SinsError::new_err(message.into())
+}
+
+/// The one mapping of the core's errors: their `Display` text, which names the field, row or time.
+pub(crate) fn core_error(e: &sins_core::SinsError) -> PyErr {
+    sins_error(e.to_string())
+}
+
+/// Runs a core computation, turning a panic (a bug, never expected) into an error message, so that
+/// it reaches Python as an exception and never takes the interpreter down.
+pub(crate) fn guarded<T>(f: impl FnOnce() -> sins_core::Result<T>) -> Result<T, String> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(value)) => Ok(value),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_owned());
+            Err(format!("internal error in sins (please report it): {what}"))
+        }
+    }
+}
+
+/// Which error the run computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Method {
+    /// The error model (8), linearised (METHOD.md section 4).
+    Linear,
+    /// The exact error: two nonlinear navigation runs (METHOD.md section 6).
+    Nonlinear,
+}
+
+impl Method {
+    pub(crate) fn parse(method: &str) -> PyResult<Self> {
+        match method {
+            "linear" => Ok(Self::Linear),
+            "nonlinear" => Ok(Self::Nonlinear),
+            other => Err(sins_error(format!("method = {other:?} is invalid: expected \"linear\" or \"nonlinear\""))),
+        }
+    }
+
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Self::Linear => "linear",
+            Self::Nonlinear => "nonlinear",
+        }
+    }
+
+    /// The whole history of one run.
+    pub(crate) fn run(self, problem: &sins_core::Problem) -> sins_core::Result<sins_core::ErrorHistory> {
+        match self {
+            Self::Linear => problem.run_linear(),
+            Self::Nonlinear => problem.run_nonlinear(),
+        }
+    }
+}
+
+/// The names of the 24 sensor parameters of a `run_batch` row, in order
+/// (`sins_core::problem::SENSOR_PARAMETERS`): per triad, accelerometer then gyro, the bias (x, y,
+/// z), the scale-factor errors (x, y, z), the non-orthogonality phi1..phi6.
+pub(crate) fn parameter_names() -> Vec<String> {
+    let mut names = Vec::with_capacity(sins_core::problem::SENSOR_PARAMETERS);
+    for triad in ["accelerometer", "gyro"] {
+        for quantity in ["bias", "scale"] {
+            names.extend(["x", "y", "z"].map(|axis| format!("{triad}.{quantity}.{axis}")));
+        }
+        names.extend((1..=6).map(|i| format!("{triad}.nonorthogonality.phi{i}")));
+    }
+    names
+}
+
+/// The embedded default scenario: the article's example (METHOD.md section 7).
+#[pyfunction]
+fn article_example() -> scenario::PyScenario {
+    scenario::PyScenario { inner: sins_core::article::article_example() }
+}
+
+#[pymodule]
+fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("SinsError", py.get_type::<SinsError>())?;
+    m.add("PARAMETER_NAMES", PyTuple::new(py, parameter_names())?)?;
+    m.add("CSV_HEADER", PyTuple::new(py, sins_core::CSV_HEADER)?)?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<result::RunResult>()?;
+    m.add_class::<batch::BatchResult>()?;
+    m.add_function(wrap_pyfunction!(result::run, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(article_example, m)?)?;
+    m.add_function(wrap_pyfunction!(result::article_comparison, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,458 @@
+//! `sins.run_batch`: N runs of one scenario with N sets of sensor errors, on all cores (rayon) with
+//! the interpreter released. Rows run in chunks of about [`CHUNK_SECONDS`]; between chunks the
+//! interpreter is taken back to check for Ctrl-C and to call the progress callback.
+use crate::convert::{as_f64, check_shape, expected_text, numeric_array, vector, vectors};
+use crate::scenario::scenario_arg;
+use crate::{guarded, parameter_names, sins_error, Method};
+use nalgebra::Vector3;
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use rayon::prelude::*;
+use sins_core::angle_errors::{angle_errors, small_rotation};
+use sins_core::problem::SENSOR_PARAMETERS;
+use sins_core::{ErrorHistory, Problem, SinsError, TriadErrors};
+use std::time::Instant;
+
+/// Wall time aimed at for one chunk of rows, s: how often progress is reported and Ctrl-C seen.
+const CHUNK_SECONDS: f64 = 0.1;
+/// Memory assumed available where the system does not say (no /proc/meminfo), bytes.
+const FALLBACK_MEMORY_BYTES: f64 = 8.0 * GIB;
+/// Share of the available memory a batch may take for its output.
+const MEMORY_SHARE: f64 = 0.8;
+const GIB: f64 = 1024.0 * 1024.0 * 1024.0;
+
+/// What to do with a row that fails.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OnError {
+    /// Raise `SinsError` naming the row (the default).
+    Raise,
+    /// Keep going: the row is NaN in the output, `ok[row]` is False, `(row, message)` is in `errors`.
+    Report,
+}
+
+impl OnError {
+    fn parse(on_error: &str) -> PyResult<Self> {
+        match on_error {
+            "raise" => Ok(Self::Raise),
+            "report" => Ok(Self::Report),
+            other => Err(sins_error(format!("on_error = {other:?} is invalid: expected \"raise\" or \"report\""))),
+        }
+    }
+}
+
+/// N runs stacked: the error series (N, T, 3) (with `final_only`, the final values (N, 3)), the
+/// nominal flight broadcast to the same shape (read-only views: it is the same for every row),
+/// and which rows failed.
+#[pyclass(name = "BatchResult", module = "sins._sins", frozen)]
+pub struct BatchResult {
+    /// Output times, s, (T,); with `final_only`, the final time alone, (1,).
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// Position errors dR, m, (N, T, 3) or (N, 3).
+    #[pyo3(get)]
+    dr: Py<PyAny>,
+    /// Velocity errors dV, m/s.
+    #[pyo3(get)]
+    dv: Py<PyAny>,
+    /// Angle errors (dpsi, dtheta, dgamma) of eq. (9), rad.
+    #[pyo3(get)]
+    dangles: Py<PyAny>,
+    /// Small rotations phi (inertial axes), rad.
+    #[pyo3(get)]
+    phi: Py<PyAny>,
+    /// Nominal position R, m (the same in every row: a read-only broadcast view).
+    #[pyo3(get)]
+    r: Py<PyAny>,
+    /// Nominal velocity V, m/s (broadcast view).
+    #[pyo3(get)]
+    v: Py<PyAny>,
+    /// Nominal angles (psi, theta, gamma), rad (broadcast view).
+    #[pyo3(get)]
+    angles: Py<PyAny>,
+    /// Nominal body apparent acceleration W, m/s^2 (broadcast view).
+    #[pyo3(get)]
+    accel: Py<PyAny>,
+    /// Nominal body angular rate omega, rad/s (broadcast view).
+    #[pyo3(get)]
+    rate: Py<PyAny>,
+    /// The parameter rows used, (N, 24) float64, SI, in the order of `PARAMETER_NAMES`.
+    #[pyo3(get)]
+    params: Py<PyAny>,
+    /// (N,) bool: True where the row ran.
+    #[pyo3(get)]
+    ok: Py<PyAny>,
+    /// `(row, message)` of each failed row (only with `on_error="report"`).
+    #[pyo3(get)]
+    errors: Vec<(usize, String)>,
+    /// Warnings of the scenario that did not stop the runs.
+    #[pyo3(get)]
+    warnings: Vec<String>,
+    /// "linear" or "nonlinear".
+    #[pyo3(get)]
+    method: &'static str,
+    /// True when only the final values were kept.
+    #[pyo3(get)]
+    final_only: bool,
+    rows: usize,
+}
+
+#[pymethods]
+impl BatchResult {
+    /// Number of rows N.
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "BatchResult(method={:?}, {} rows, {} failed, final_only={})",
+            self.method,
+            self.rows,
+            self.errors.len(),
+            if self.final_only { "True" } else { "False" }
+        )
+    }
+}
+
+/// What every row shares: the scenario's problem (its own sensor errors replaced row by row), the
+/// method, and the output layout.
+struct Job {
+    base: Problem,
+    method: Method,
+    final_only: bool,
+    /// Numbers per row in each output: 3 T, or 3 with `final_only`.
+    row_len: usize,
+}
+
+/// One row's slices of the four error outputs.
+struct RowOut<'a> {
+    dr: &'a mut [f64],
+    dv: &'a mut [f64],
+    dangles: &'a mut [f64],
+    phi: &'a mut [f64],
+}
+
+impl RowOut<'_> {
+    fn fill(&mut self, value: f64) {
+        for out in [&mut *self.dr, &mut *self.dv, &mut *self.dangles, &mut *self.phi] {
+            out.fill(value);
+        }
+    }
+}
+
+fn write(out: &mut [f64], series: &[Vector3<f64>]) {
+    for (o, v) in out.chunks_exact_mut(3).zip(series) {
+        o.copy_from_slice(v.as_slice());
+    }
+}
+
+/// The last output row of a history: `[dR, dV, dangles, phi]`.
+fn last_errors(h: &ErrorHistory) -> [Vector3<f64>; 4] {
+    let i = h.len() - 1;
+    [h.dr_m[i], h.dv_m_s[i], h.dangles_rad[i], h.phi_rad[i]]
+}
+
+impl Job {
+    /// Runs one parameter row and writes its errors.
+    fn run_row(&self, params: &[f64; SENSOR_PARAMETERS], out: &mut RowOut<'_>) -> sins_core::Result<()> {
+        let mut problem = self.base.with_sensor_parameters(params)?;
+        if self.final_only {
+            let [dr, dv, dangles, phi] = match self.method {
+                Method::Linear => {
+                    let (n, e) = problem.final_linear_state()?;
+                    let extraction = problem.attitude_extraction;
+                    [e.dr_m, e.dv_m_s, angle_errors(&n.a, &e.da, extraction), small_rotation(&n.a, &e.da)]
+                }
+                Method::Nonlinear => {
+                    problem.output_every = usize::MAX;
+                    last_errors(&problem.run_nonlinear()?)
+                }
+            };
+            out.dr.copy_from_slice(dr.as_slice());
+            out.dv.copy_from_slice(dv.as_slice());
+            out.dangles.copy_from_slice(dangles.as_slice());
+            out.phi.copy_from_slice(phi.as_slice());
+        } else {
+            let h = self.method.run(&problem)?;
+            if 3 * h.len() != self.row_len {
+                return Err(SinsError::Invalid {
+                    field: "output".into(),
+                    reason: format!("a run gave {} times, the batch expects {}", h.len(), self.row_len / 3),
+                });
+            }
+            write(out.dr, &h.dr_m);
+            write(out.dv, &h.dv_m_s);
+            write(out.dangles, &h.dangles_rad);
+            write(out.phi, &h.phi_rad);
+        }
+        Ok(())
+    }
+
+    /// Runs rows `first..` (as many as `ok` holds) in parallel, skipping rows already marked
+    /// failed; returns the rows that failed, in order.
+    fn run_rows(&self, params: &[f64], first: usize, outs: [&mut [f64]; 4], ok: &mut [bool]) -> Vec<(usize, String)> {
+        let w = self.row_len;
+        let [dr, dv, dangles, phi] = outs;
+        (
+            dr.par_chunks_mut(w),
+            dv.par_chunks_mut(w),
+            dangles.par_chunks_mut(w),
+            phi.par_chunks_mut(w),
+            ok.par_iter_mut(),
+        )
+            .into_par_iter()
+            .zip(params.par_chunks_exact(SENSOR_PARAMETERS))
+            .enumerate()
+            .filter_map(|(i, ((dr, dv, dangles, phi, ok), row))| {
+                if !*ok {
+                    return None;
+                }
+                let mut out = RowOut { dr, dv, dangles, phi };
+                let result = guarded(|| {
+                    let row: &[f64; SENSOR_PARAMETERS] = row.try_into().map_err(|_| SinsError::Invalid {
+                        field: "params".into(),
+                        reason: "row of the wrong length".into(),
+                    })?;
+                    self.run_row(row, &mut out)
+                });
+                result.err().map(|message| {
+                    *ok = false;
+                    out.fill(f64::NAN);
+                    (first + i, message)
+                })
+            })
+            .collect()
+    }
+}
+
+/// The first non-finite entry of a row, as an error message naming the parameter.
+fn check_row(row: &[f64], names: &[String]) -> Option<String> {
+    row.iter()
+        .zip(names)
+        .enumerate()
+        .find(|(_, (v, _))| !v.is_finite())
+        .map(|(c, (v, name))| format!("{name} (column {c}) is not finite ({v})"))
+}
+
+/// Memory the system reports available (`MemAvailable`), bytes.
+fn available_memory_bytes() -> f64 {
+    let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return FALLBACK_MEMORY_BYTES };
+    text.lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))
+        .and_then(|rest| rest.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .map_or(FALLBACK_MEMORY_BYTES, |kib| kib * 1024.0)
+}
+
+/// Refuses, before anything is allocated, an output that would not fit in memory.
+fn check_memory(rows: usize, times: usize) -> PyResult<()> {
+    #[allow(clippy::cast_precision_loss)]
+    let needed = 4.0 * 3.0 * 8.0 * rows as f64 * times as f64;
+    let available = available_memory_bytes();
+    if needed <= MEMORY_SHARE * available {
+        return Ok(());
+    }
+    Err(sins_error(format!(
+        "run_batch output for {rows} runs x {times} output times would need {:.1} GiB, more than {:.0} % of the \
+         memory available ({:.1} GiB): pass final_only=True to keep only the final errors ((N, 3) arrays), raise \
+         the scenario's output_every, or split params into smaller batches",
+        needed / GIB,
+        100.0 * MEMORY_SHARE,
+        available / GIB
+    )))
+}
+
+/// `numpy.broadcast_to(array, shape)`: a read-only view, no copy.
+fn broadcast<'py>(py: Python<'py>, array: &Bound<'py, PyAny>, shape: &[usize]) -> PyResult<Py<PyAny>> {
+    Ok(py.import("numpy")?.call_method1("broadcast_to", (array, shape.to_vec()))?.unbind())
+}
+
+/// Runs every row still `ok`, in chunks of about [`CHUNK_SECONDS`] with the interpreter released;
+/// between chunks checks for Ctrl-C and calls `progress(done, total)`. Returns the failed rows
+/// (with `OnError::Raise`, raises at the first).
+fn run_chunks(
+    py: Python<'_>,
+    job: &Job,
+    params: &[f64],
+    ok: &mut [bool],
+    outs: &mut [Vec<f64>; 4],
+    on_error: OnError,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Vec<(usize, String)>> {
+    let (rows, width) = (ok.len(), job.row_len);
+    let threads = rayon::current_num_threads().max(1);
+    let mut errors = Vec::new();
+    let (mut done, mut chunk) = (0, threads);
+    while done < rows {
+        let end = (done + chunk).min(rows);
+        let started = Instant::now();
+        let [dr, dv, dangles, phi] = outs;
+        let span = done * width..end * width;
+        let slices = [&mut dr[span.clone()], &mut dv[span.clone()], &mut dangles[span.clone()], &mut phi[span]];
+        let chunk_params = &params[done * SENSOR_PARAMETERS..end * SENSOR_PARAMETERS];
+        let chunk_ok = &mut ok[done..end];
+        let failed = py.detach(|| job.run_rows(chunk_params, done, slices, chunk_ok));
+        if let (Some((row, message)), OnError::Raise) = (failed.first(), on_error) {
+            return Err(sins_error(format!("params row {row}: {message}")));
+        }
+        errors.extend(failed);
+        #[allow(clippy::cast_precision_loss)]
+        let seconds_per_row = started.elapsed().as_secs_f64() / (end - done) as f64;
+        done = end;
+        py.check_signals()?;
+        if let Some(p) = progress {
+            p.call1((done, rows))?;
+        }
+        // The next chunk: about CHUNK_SECONDS of work, a whole number of rows per thread.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_precision_loss)]
+        let per_thread = (CHUNK_SECONDS / seconds_per_row.max(1e-9) / threads as f64).clamp(1.0, 1e6) as usize;
+        chunk = per_thread * threads;
+    }
+    if rows == 0 {
+        if let Some(p) = progress {
+            p.call1((0, 0))?;
+        }
+    }
+    Ok(errors)
+}
+
+/// The nominal series of `nominal` (all its times, or the last) broadcast to `shape`, and its times.
+fn nominal_views(
+    py: Python<'_>,
+    nominal: &ErrorHistory,
+    final_only: bool,
+    shape: &[usize],
+) -> PyResult<(Vec<f64>, [Py<PyAny>; 5])> {
+    let first = if final_only { nominal.len() - 1 } else { 0 };
+    let all = [&nominal.r_m, &nominal.v_m_s, &nominal.angles_rad, &nominal.accel_m_s2, &nominal.rate_rad_s];
+    let mut views = Vec::with_capacity(all.len());
+    for series in all {
+        let one = vectors(py, &series[first..])?;
+        let one = if final_only { one.reshape([3])?.into_any() } else { one.into_any() };
+        views.push(broadcast(py, &one, shape)?);
+    }
+    let views = views.try_into().map_err(|_| PyRuntimeError::new_err("five nominal series"))?;
+    Ok((nominal.t_s[first..].to_vec(), views))
+}
+
+/// N runs of `scenario`, row `i` with the sensor errors `params[i]`, on all cores with the
+/// interpreter released; equal, number for number, to N calls of `run`.
+///
+/// `params`: (N, 24) array-like of sensor errors in SI, in the order of `PARAMETER_NAMES`:
+/// accelerometer bias (3, m/s^2), scale (3), non-orthogonality phi1..phi6 (6, rad), then the gyro's
+/// bias (3, rad/s), scale (3), non-orthogonality (6, rad). They replace the scenario's own sensor
+/// errors; its initial errors are kept. Float64 C-order arrays are read in place; other layouts
+/// and integer dtypes are converted.
+///
+/// `method`: "linear" (the error model (8)) or "nonlinear" (the exact error).
+/// `progress`: `progress(done, total)`, called from the calling thread after each chunk of rows
+/// (about every 0.1 s) and at the end with `done == total`; Ctrl-C stops the batch between chunks.
+/// `on_error`: "raise" (default) raises `SinsError` at the first failed row, naming it
+/// ("params row 7: accelerometer.bias.y (column 1) is not finite (NaN)"); "report" runs the others:
+/// a failed row is NaN in the error arrays, False in `ok`, and `(row, message)` in `errors`.
+/// `final_only`: keep only the final errors, (N, 3) arrays (and `t` of shape (1,)), for batches
+/// whose whole histories (N, T, 3) would not fit in memory; such batches are refused, before
+/// anything is allocated, with a message saying so.
+#[pyfunction]
+#[pyo3(signature = (scenario, params, *, method = "linear", progress = None, on_error = "raise", final_only = false))]
+#[allow(clippy::needless_pass_by_value)]
+pub(crate) fn run_batch(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    params: &Bound<'_, PyAny>,
+    method: &str,
+    progress: Option<Bound<'_, PyAny>>,
+    on_error: &str,
+    final_only: bool,
+) -> PyResult<BatchResult> {
+    let method = Method::parse(method)?;
+    let on_error = OnError::parse(on_error)?;
+    if progress.as_ref().is_some_and(|p| !p.is_callable()) {
+        return Err(sins_error("progress must be a callable progress(done, total) or None"));
+    }
+    let spec = scenario_arg(scenario)?;
+    let (base, grid) = py
+        .detach(|| {
+            guarded(|| {
+                let mut base = spec.to_problem()?;
+                base.accelerometer = TriadErrors::ZERO;
+                base.gyro = TriadErrors::ZERO;
+                let grid = base.validate()?;
+                Ok((base, grid))
+            })
+        })
+        .map_err(sins_error)?;
+    let times = if final_only { 1 } else { grid.output_rows() };
+
+    // The rows: their shape, then the memory the output needs, and only then any conversion.
+    let expected = [None, Some(SENSOR_PARAMETERS)];
+    let raw = numeric_array(params, "params", &expected_text(&expected))?;
+    let rows = check_shape(&raw, "params", &expected)?[0];
+    check_memory(rows, times)?;
+    let array = as_f64(&raw)?;
+    let view = array.try_readonly().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let gathered: Vec<f64>;
+    let values: &[f64] = if let (Ok(v), true) = (view.as_slice(), array.is_c_contiguous()) {
+        v // float64, C order: used in place
+    } else {
+        gathered = view.as_array().iter().copied().collect();
+        &gathered
+    };
+
+    // Rows with a non-finite entry fail before anything runs.
+    let names = parameter_names();
+    let mut ok = vec![true; rows];
+    let mut errors = Vec::new();
+    for (i, row) in values.chunks_exact(SENSOR_PARAMETERS).enumerate() {
+        if let Some(message) = check_row(row, &names) {
+            if on_error == OnError::Raise {
+                return Err(sins_error(format!("params row {i}: {message}")));
+            }
+            ok[i] = false;
+            errors.push((i, message));
+        }
+    }
+
+    // The nominal flight, the same for every row, from one run without sensor errors.
+    let nominal = {
+        let mut p = base.clone();
+        if final_only {
+            p.output_every = usize::MAX;
+        }
+        py.detach(|| guarded(|| method.run(&p))).map_err(sins_error)?
+    };
+    let warnings = base.warnings();
+    let job = Job { base, method, final_only, row_len: 3 * times };
+    let mut outs: [Vec<f64>; 4] = std::array::from_fn(|_| vec![f64::NAN; rows * job.row_len]);
+    errors.extend(run_chunks(py, &job, values, &mut ok, &mut outs, on_error, progress.as_ref())?);
+    errors.sort_unstable_by_key(|(row, _)| *row);
+    drop(view);
+
+    let shape: Vec<usize> = if final_only { vec![rows, 3] } else { vec![rows, times, 3] };
+    let [dr, dv, dangles, phi] = outs.map(|values| {
+        ArrayD::from_shape_vec(IxDyn(&shape), values)
+            .map(|a| a.into_pyarray(py).into_any().unbind())
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    });
+    let (t, [r, v, angles, accel, rate]) = nominal_views(py, &nominal, final_only, &shape)?;
+    Ok(BatchResult {
+        t: vector(py, &t).into_any().unbind(),
+        dr: dr?,
+        dv: dv?,
+        dangles: dangles?,
+        phi: phi?,
+        r,
+        v,
+        angles,
+        accel,
+        rate,
+        params: array.into_any().unbind(),
+        ok: PyArray1::from_vec(py, ok).into_any().unbind(),
+        errors,
+        warnings,
+        method: method.name(),
+        final_only,
+        rows,
+    })
+}

@@ -1,0 +1,147 @@
+//! `sins.run` and its `sins.Result`: one run's time series as numpy arrays.
+use crate::convert::{array2, vector, vectors};
+use crate::scenario::scenario_arg;
+use crate::{guarded, sins_error, Method};
+use pyo3::exceptions::PyImportError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use sins_core::{ErrorHistory, CSV_HEADER};
+use std::path::PathBuf;
+
+/// The errors ("computed minus true", inertial frame) and the nominal flight at the output times.
+#[pyclass(name = "Result", module = "sins._sins", frozen)]
+pub struct RunResult {
+    history: ErrorHistory,
+    /// Time, s, (T,).
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// Position error dR, m, (T, 3).
+    #[pyo3(get)]
+    dr: Py<PyAny>,
+    /// Velocity error dV, m/s, (T, 3).
+    #[pyo3(get)]
+    dv: Py<PyAny>,
+    /// Angle errors (dpsi, dtheta, dgamma) of eq. (9), rad, (T, 3).
+    #[pyo3(get)]
+    dangles: Py<PyAny>,
+    /// Small rotation phi (inertial axes), rad, (T, 3).
+    #[pyo3(get)]
+    phi: Py<PyAny>,
+    /// Nominal position R, m, (T, 3).
+    #[pyo3(get)]
+    r: Py<PyAny>,
+    /// Nominal velocity V, m/s, (T, 3).
+    #[pyo3(get)]
+    v: Py<PyAny>,
+    /// Nominal angles (psi, theta, gamma), rad, (T, 3).
+    #[pyo3(get)]
+    angles: Py<PyAny>,
+    /// Nominal body apparent acceleration W, m/s^2, (T, 3).
+    #[pyo3(get)]
+    accel: Py<PyAny>,
+    /// Nominal body angular rate omega, rad/s, (T, 3).
+    #[pyo3(get)]
+    rate: Py<PyAny>,
+    /// Warnings that did not stop the run.
+    #[pyo3(get)]
+    warnings: Vec<String>,
+    /// "linear" or "nonlinear".
+    #[pyo3(get)]
+    method: &'static str,
+}
+
+impl RunResult {
+    pub(crate) fn new(py: Python<'_>, history: ErrorHistory, warnings: Vec<String>, method: Method) -> PyResult<Self> {
+        let h = &history;
+        let series = |s: &[nalgebra::Vector3<f64>]| -> PyResult<Py<PyAny>> { Ok(vectors(py, s)?.into_any().unbind()) };
+        Ok(Self {
+            t: vector(py, &h.t_s).into_any().unbind(),
+            dr: series(&h.dr_m)?,
+            dv: series(&h.dv_m_s)?,
+            dangles: series(&h.dangles_rad)?,
+            phi: series(&h.phi_rad)?,
+            r: series(&h.r_m)?,
+            v: series(&h.v_m_s)?,
+            angles: series(&h.angles_rad)?,
+            accel: series(&h.accel_m_s2)?,
+            rate: series(&h.rate_rad_s)?,
+            warnings,
+            method: method.name(),
+            history,
+        })
+    }
+}
+
+#[pymethods]
+impl RunResult {
+    /// Writes the CSV: header `CSV_HEADER`, SI units and radians, one row per output time.
+    #[allow(clippy::needless_pass_by_value)]
+    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
+        self.history.to_csv_file(&path).map_err(|e| crate::core_error(&e))
+    }
+
+    /// A `pandas.DataFrame` with the columns of `CSV_HEADER` (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|e| {
+            PyImportError::new_err(format!(
+                "Result.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install pandas` \
+                 (or `pip install 'sins[pandas]'`)"
+            ))
+        })?;
+        let rows = self.history.len();
+        let values = (0..rows).flat_map(|i| self.history.row(i)).collect();
+        let data = array2(py, rows, CSV_HEADER.len(), values)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", CSV_HEADER.to_vec())?;
+        pandas.getattr("DataFrame")?.call((data,), Some(&kwargs))
+    }
+
+    /// Number of output times T.
+    fn __len__(&self) -> usize {
+        self.history.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let end = self.history.t_s.last().copied().unwrap_or(f64::NAN);
+        format!("Result(method={:?}, {} times up to t = {end:?} s)", self.method, self.history.len())
+    }
+}
+
+/// One run of `scenario` (a `Scenario`, or a dict as for `Scenario.from_dict`): the linear error
+/// model (8) (`method="linear"`) or the exact error of two nonlinear navigation runs
+/// (`method="nonlinear"`). The interpreter is released while it integrates. Bad input raises
+/// `SinsError` naming the field.
+#[pyfunction]
+#[pyo3(signature = (scenario, method = "linear"))]
+pub(crate) fn run(py: Python<'_>, scenario: &Bound<'_, PyAny>, method: &str) -> PyResult<RunResult> {
+    let method = Method::parse(method)?;
+    let scenario = scenario_arg(scenario)?;
+    let (history, warnings) = py
+        .detach(move || {
+            guarded(|| {
+                let problem = scenario.to_problem()?;
+                Ok((method.run(&problem)?, problem.warnings()))
+            })
+        })
+        .map_err(sins_error)?;
+    RunResult::new(py, history, warnings, method)
+}
+
+/// The article's published figures beside the same figures of `result`: a list of dicts with keys
+/// `name`, `unit`, `article`, `computed`, `ratio` (computed / article).
+#[pyfunction]
+pub(crate) fn article_comparison<'py>(py: Python<'py>, result: &RunResult) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let Some(figures) = sins_core::article::compare(&result.history) else { return Ok(Vec::new()) };
+    figures
+        .iter()
+        .map(|f| {
+            let d = PyDict::new(py);
+            d.set_item("name", f.published.name)?;
+            d.set_item("unit", f.published.unit)?;
+            d.set_item("article", f.published.value)?;
+            d.set_item("computed", f.computed)?;
+            d.set_item("ratio", f.ratio())?;
+            Ok(d)
+        })
+        .collect()
+}

@@ -1,0 +1,247 @@
+//! `sins.Scenario`: the scenario file (`sins_core::Scenario`) as a Python object, read from TOML, a
+//! TOML string, JSON or a dict, and written back to each. Reading checks the structure (unknown
+//! keys, types, array shapes); the values themselves are checked by `run` (and `validate`), which
+//! name the field.
+use crate::convert::{array2, from_toml, rows3_of, to_toml, vector, vector_of};
+use crate::{core_error, sins_error};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use sins_core::{Scenario, SinsError, TriadErrors};
+use std::path::{Path, PathBuf};
+
+/// A whole scenario: flight, initial state and errors, sensor errors, step and duration.
+#[pyclass(name = "Scenario", module = "sins._sins", eq)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct PyScenario {
+    pub(crate) inner: Scenario,
+}
+
+/// The inline flight arrays of `[flight]`, which may be numpy arrays.
+const FLIGHT_ARRAYS: [&str; 3] = ["t_s", "accel_m_s2", "rate_rad_s"];
+
+/// A dict mirroring the TOML file. The arrays `flight.t_s` (N,), `flight.accel_m_s2` (N, 3) and
+/// `flight.rate_rad_s` (N, 3) are read as numpy arrays (float64 in place, other numbers converted);
+/// the rest goes through a TOML value tree into the core's deserialiser, with the key path in
+/// errors.
+pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf>) -> PyResult<Scenario> {
+    let d = d.copy()?;
+    let mut arrays: [Option<Bound<'_, PyAny>>; 3] = [None, None, None];
+    if let Some(flight) = d.get_item("flight")? {
+        if let Ok(flight) = flight.cast::<PyDict>() {
+            let flight = flight.copy()?;
+            for (slot, key) in arrays.iter_mut().zip(FLIGHT_ARRAYS) {
+                *slot = flight.get_item(key)?.filter(|v| !v.is_none());
+                if slot.is_some() {
+                    flight.del_item(key)?;
+                }
+            }
+            d.set_item("flight", flight)?;
+        }
+    }
+    let value = to_toml(d.as_any(), "")?.unwrap_or_else(|| toml::Value::Table(toml::Table::new()));
+    let mut scenario: Scenario = serde_path_to_error::deserialize(value).map_err(|e| {
+        // The path of serde_path_to_error (with list indices), and toml's bare message.
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let message = if path == "." { inner.message().to_owned() } else { format!("{path}: {}", inner.message()) };
+        core_error(&SinsError::Parse { message })
+    })?;
+    let [t, accel, rate] = arrays;
+    if let Some(t) = t {
+        scenario.flight.t_s = Some(vector_of(&t, "flight.t_s")?);
+    }
+    if let Some(accel) = accel {
+        scenario.flight.accel_m_s2 = Some(rows3_of(&accel, "flight.accel_m_s2")?);
+    }
+    if let Some(rate) = rate {
+        scenario.flight.rate_rad_s = Some(rows3_of(&rate, "flight.rate_rad_s")?);
+    }
+    scenario.base_dir = base_dir;
+    Ok(scenario)
+}
+
+/// A `scenario` argument: a `Scenario`, or a dict taken as by `Scenario.from_dict`.
+pub(crate) fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if let Ok(s) = obj.cast::<PyScenario>() {
+        Ok(s.try_borrow()?.inner.clone())
+    } else if let Ok(d) = obj.cast::<PyDict>() {
+        scenario_from_dict(d, None)
+    } else {
+        Err(sins_error(format!("scenario must be a sins.Scenario or a dict, not {}", obj.get_type().name()?)))
+    }
+}
+
+/// The scenario's CSV path as it should be written into a file at `target`: unchanged unless it is
+/// relative to a folder other than the target's, then absolute, so that the written file still
+/// finds it.
+fn csv_path_for(scenario: &Scenario, target: &Path) -> std::io::Result<Option<PathBuf>> {
+    let (Some(csv), Some(dir)) = (&scenario.flight.csv, &scenario.base_dir) else { return Ok(None) };
+    if csv.is_absolute() {
+        return Ok(None);
+    }
+    let target_dir = std::path::absolute(target.parent().unwrap_or_else(|| Path::new("")))?;
+    let dir = std::path::absolute(dir)?;
+    Ok((target_dir != dir).then(|| dir.join(csv)))
+}
+
+#[pymethods]
+impl PyScenario {
+    /// Reads a TOML file (a `.json` file as JSON); a relative CSV path in it is taken from the
+    /// file's folder.
+    #[staticmethod]
+    #[allow(clippy::needless_pass_by_value)]
+    fn from_toml(path: PathBuf) -> PyResult<Self> {
+        Ok(Self { inner: Scenario::from_file(&path).map_err(|e| core_error(&e))? })
+    }
+
+    /// Parses TOML text; a relative CSV path is taken from `base_dir` (default: the working folder).
+    #[staticmethod]
+    #[pyo3(signature = (text, base_dir = None))]
+    fn from_toml_str(text: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let mut inner = Scenario::from_toml_str(text).map_err(|e| core_error(&e))?;
+        inner.base_dir = base_dir;
+        Ok(Self { inner })
+    }
+
+    /// Parses JSON text (the form of `to_json`).
+    #[staticmethod]
+    #[pyo3(signature = (text, base_dir = None))]
+    fn from_json(text: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let mut inner = Scenario::from_json_str(text).map_err(|e| core_error(&e))?;
+        inner.base_dir = base_dir;
+        Ok(Self { inner })
+    }
+
+    /// From a dict with the keys of the TOML file. `flight` may hold numpy arrays `t_s` (N,),
+    /// `accel_m_s2` (N, 3), `rate_rad_s` (N, 3), or `segment` (a list of dicts), or `csv` (a path,
+    /// relative to `base_dir`). Unknown keys are errors; `None` means "not given".
+    #[staticmethod]
+    #[pyo3(signature = (d, base_dir = None))]
+    fn from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        Ok(Self { inner: scenario_from_dict(d, base_dir)? })
+    }
+
+    /// The dict form (the keys of the TOML file); inline flight arrays as numpy arrays.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let mut rest = self.inner.clone();
+        let t = rest.flight.t_s.take();
+        let accel = rest.flight.accel_m_s2.take();
+        let rate = rest.flight.rate_rad_s.take();
+        let value = toml::Value::try_from(&rest).map_err(|e| sins_error(format!("scenario cannot be written: {e}")))?;
+        let d = from_toml(py, &value)?.cast_into::<PyDict>()?;
+        let flight = match d.get_item("flight")? {
+            Some(f) => f.cast_into::<PyDict>()?,
+            None => PyDict::new(py),
+        };
+        if let Some(t) = t {
+            flight.set_item("t_s", vector(py, &t))?;
+        }
+        for (key, rows) in [("accel_m_s2", accel), ("rate_rad_s", rate)] {
+            if let Some(rows) = rows {
+                flight.set_item(key, array2(py, rows.len(), 3, rows.iter().flatten().copied().collect())?)?;
+            }
+        }
+        d.set_item("flight", flight)?;
+        Ok(d)
+    }
+
+    /// The scenario as TOML text; with `path`, also written there (a relative CSV path is kept
+    /// valid from the new file's folder).
+    #[pyo3(signature = (path = None))]
+    fn to_toml(&self, path: Option<PathBuf>) -> PyResult<String> {
+        let Some(path) = path else { return self.inner.to_toml_string().map_err(|e| core_error(&e)) };
+        let io =
+            |e: std::io::Error| core_error(&SinsError::Io { path: path.display().to_string(), reason: e.to_string() });
+        let mut written = self.inner.clone();
+        if let Some(csv) = csv_path_for(&self.inner, &path).map_err(io)? {
+            written.flight.csv = Some(csv);
+        }
+        let text = written.to_toml_string().map_err(|e| core_error(&e))?;
+        std::fs::write(&path, &text).map_err(io)?;
+        Ok(text)
+    }
+
+    /// The scenario as JSON text (NaN and infinity, which JSON lacks, become null).
+    fn to_json(&self) -> PyResult<String> {
+        self.inner.to_json_string().map_err(|e| core_error(&e))
+    }
+
+    /// Checks everything a run checks (loads the CSV), raising `SinsError` naming the field.
+    fn validate(&self) -> PyResult<()> {
+        self.inner.to_problem().map(|_| ()).map_err(|e| core_error(&e))
+    }
+
+    /// The sensor errors as one `run_batch` row: 24 SI numbers in the order of `PARAMETER_NAMES`.
+    fn sensor_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        let (a, g) = (&self.inner.accelerometer, &self.inner.gyro);
+        let accelerometer = TriadErrors::accelerometer(a.bias_m_s2, a.scale, a.nonorthogonality_arcmin).to_array();
+        let gyro = TriadErrors::gyro(g.bias_deg_h, g.scale, g.nonorthogonality_arcmin).to_array();
+        vector(py, &[accelerometer, gyro].concat())
+    }
+
+    /// Simulated time from the flight's first sample, s.
+    #[getter]
+    fn duration_s(&self) -> f64 {
+        self.inner.duration_s
+    }
+
+    #[setter]
+    fn set_duration_s(&mut self, value: f64) {
+        self.inner.duration_s = value;
+    }
+
+    /// RK4 step, s.
+    #[getter]
+    fn step_s(&self) -> f64 {
+        self.inner.step_s
+    }
+
+    #[setter]
+    fn set_step_s(&mut self, value: f64) {
+        self.inner.step_s = value;
+    }
+
+    /// Keep every n-th step in the output (the first and last times are always kept).
+    #[getter]
+    fn output_every(&self) -> usize {
+        self.inner.output_every
+    }
+
+    #[setter]
+    fn set_output_every(&mut self, value: i64) -> PyResult<()> {
+        self.inner.output_every = usize::try_from(value)
+            .ok()
+            .filter(|n| *n >= 1)
+            .ok_or_else(|| sins_error(format!("output_every = {value} is invalid: must be an integer >= 1")))?;
+        Ok(())
+    }
+
+    /// The folder a relative `flight.csv` path is taken from (None: the working folder).
+    #[getter]
+    fn base_dir(&self) -> Option<String> {
+        self.inner.base_dir.as_ref().map(|p| p.display().to_string())
+    }
+
+    fn __repr__(&self) -> String {
+        let f = &self.inner.flight;
+        let flight = if let Some(csv) = &f.csv {
+            format!("csv {:?}", csv.display().to_string())
+        } else if let Some(segments) = &f.segment {
+            format!("{} segment(s)", segments.len())
+        } else {
+            format!("{} sample(s)", f.t_s.as_ref().map_or(0, Vec::len))
+        };
+        format!(
+            "Scenario(duration_s={:?}, step_s={:?}, output_every={}, flight={flight})",
+            self.inner.duration_s, self.inner.step_s, self.inner.output_every
+        )
+    }
+
+    /// Pickling (and `copy.deepcopy`) through the TOML text.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let text = self.inner.to_toml_string().map_err(|e| core_error(&e))?;
+        let rebuild = py.get_type::<Self>().getattr("from_toml_str")?;
+        let args = (text, self.inner.base_dir.clone()).into_pyobject(py)?;
+        PyTuple::new(py, [rebuild, args.into_any()])
+    }
+}
