@@ -32,7 +32,8 @@ struct Knot {
 /// exactly, so samples spaced h/2 on the RK4 grid are used without interpolation error.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlightTable {
-    knots: Vec<Knot>,
+    /// Shared, so that cloning a problem for each row of a batch does not copy the table.
+    knots: Arc<[Knot]>,
 }
 
 impl FlightTable {
@@ -62,7 +63,7 @@ impl FlightTable {
             .zip(rate_rad_s)
             .map(|(a, w)| BodyInputs { accel_m_s2: Vector3::from(*a), rate_rad_s: Vector3::from(*w) })
             .collect();
-        let knots = (0..t_s.len())
+        let knots: Arc<[Knot]> = (0..t_s.len())
             .map(|i| {
                 let (accel_slope, rate_slope) = if i + 1 < t_s.len() {
                     let dt = t_s[i + 1] - t_s[i];
