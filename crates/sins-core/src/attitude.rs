@@ -88,10 +88,13 @@ pub fn rotation_exp(phi_rad: &Vector3<f64>) -> Matrix3<f64> {
     Rotation3::new(*phi_rad).into_inner()
 }
 
-/// The rotation vector of a rotation matrix (the inverse of [`rotation_exp`]).
+/// The rotation vector of a rotation matrix (the inverse of [`rotation_exp`]). The angle is
+/// `atan2(|vee(r)|, (tr r - 1)/2)`, not `acos((tr r - 1)/2)`: an integrated DCM is orthogonal only to
+/// rounding, its trace can exceed 3, and acos then gives NaN (and it loses small angles below ~1e-8 rad).
 #[must_use]
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    Rotation3::from_matrix_unchecked(*r).scaled_axis()
+    let (v, sin) = (vee(r), vee(r).norm());
+    if sin > 0.0 { v * (sin.atan2(0.5 * (r.trace() - 1.0)) / sin) } else { Vector3::zeros() }
 }
 
 /// The rotation nearest to `m` in the Frobenius norm (the orthogonal factor of its polar

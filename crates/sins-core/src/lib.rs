@@ -25,6 +25,7 @@
 pub mod angle_errors;
 pub mod article;
 pub mod attitude;
+pub mod budget;
 pub mod error;
 pub mod error_model;
 pub mod flight;
@@ -34,8 +35,11 @@ pub mod nonlinear;
 pub mod problem;
 pub mod result;
 pub mod rk4;
+pub mod requirements;
 pub mod scenario;
+pub mod sensitivity;
 pub mod sensor;
+pub mod statistics;
 pub mod units;
 
 pub use angle_errors::AttitudeExtraction;
@@ -46,3 +50,4 @@ pub use problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
 pub use result::{ErrorHistory, CSV_HEADER};
 pub use scenario::Scenario;
 pub use sensor::TriadErrors;
+pub use sensitivity::{ArticleParameters, Sensitivity};

@@ -5,7 +5,7 @@
 //! zero; omitted error sections mean zero errors; `attitude_extraction = "article"`.
 //! Unknown keys are errors, so a misspelt key never silently becomes a default.
 use crate::angle_errors::AttitudeExtraction;
-use crate::error::{Result, SinsError};
+use crate::error::{all_finite, Result, SinsError};
 use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
 use crate::gravity::{Gravity, EARTH_RADIUS_M, MU_EARTH_M3_S2};
 use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
@@ -46,6 +46,10 @@ pub struct Scenario {
     /// Gyro triad errors.
     #[serde(default)]
     pub gyro: GyroSpec,
+    /// `[uncertainty]`: the spread of the errors for statistics and 3-sigma requirements (see
+    /// [`crate::statistics`]); absent by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::statistics::UncertaintySpec>,
     /// Folder that a relative `flight.csv` path is taken from (the scenario file's folder).
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,
@@ -252,8 +256,19 @@ impl Scenario {
             },
         };
         let a = &self.accelerometer;
-        p.accelerometer = TriadErrors::accelerometer(a.bias_m_s2, a.scale, a.nonorthogonality_arcmin);
         let g = &self.gyro;
+        // Checked here too so that a bad number is named by its key in the file.
+        for (key, values) in [
+            ("accelerometer.bias_m_s2", &a.bias_m_s2[..]),
+            ("accelerometer.scale", &a.scale),
+            ("accelerometer.nonorthogonality_arcmin", &a.nonorthogonality_arcmin),
+            ("gyro.bias_deg_h", &g.bias_deg_h),
+            ("gyro.scale", &g.scale),
+            ("gyro.nonorthogonality_arcmin", &g.nonorthogonality_arcmin),
+        ] {
+            all_finite(key, values)?;
+        }
+        p.accelerometer = TriadErrors::accelerometer(a.bias_m_s2, a.scale, a.nonorthogonality_arcmin);
         p.gyro = TriadErrors::gyro(g.bias_deg_h, g.scale, g.nonorthogonality_arcmin);
         p.validate()?;
         Ok(p)

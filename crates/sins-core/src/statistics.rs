@@ -1,0 +1,680 @@
+//! Statistics of the errors for uncertain sensors: linear propagation of the covariance through
+//! the sensitivities of [`crate::sensitivity`], a Monte Carlo of the linear model pushed through the
+//! same sensitivities, and an optional Monte Carlo of the exact nonlinear error (METHOD.md
+//! section 6) to show where linearity ends.
+//!
+//! # The `[uncertainty]` section of a scenario
+//! ```toml
+//! [uncertainty]
+//! distribution = "normal"          # or "uniform"; required
+//! [uncertainty.accelerometer]      # the keys of [accelerometer]
+//! bias_m_s2 = [0.01, 0.01, 0.01]
+//! scale = [0.01, 0.01, 0.01]
+//! nonorthogonality_arcmin = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+//! [uncertainty.gyro]               # the keys of [gyro]
+//! bias_deg_h = [1.0, 1.0, 1.0]
+//! scale = [0.01, 0.01, 0.01]
+//! nonorthogonality_arcmin = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+//! [uncertainty.initial_errors]     # the keys of [initial_errors]
+//! position_m = [10.0, 10.0, 10.0]
+//! velocity_m_s = [0.1, 0.1, 0.1]
+//! attitude_deg = [0.1, 0.1, 0.1]   # or rotation_rad, the key the scenario's initial_errors use
+//! ```
+//! Each value is the 1-sigma of a normal distribution, or the half-width of a uniform one, of
+//! that parameter, in the unit of its key; omitted keys (and sections) are zero; unknown keys are
+//! errors. Every parameter is independent of the others.
+//!
+//! # Mean and spread
+//! The samples are drawn in the article's parameters (bias, scale, non-orthogonality per axis,
+//! initial errors) **around the scenario's present values**: the mean of each parameter is its
+//! value in `[accelerometer]`, `[gyro]`, `[initial_errors]`, its spread the uncertainty. A
+//! zero-mean study sets the present values to zero.
+//!
+//! # Where first order is used
+//! - The covariance: `Sigma_p = J Sigma_x J^T` with `J = dp/dx` of the map from the article's
+//!   parameters to the linear ones ([`crate::sensitivity::ParameterMap::jacobian`], at the mean: the products
+//!   `(1 + k_i) phi` of `M = (I + K)(I + N) - I` and the initial attitude `A(angles + d)` are
+//!   linearised), then `sigma_c(t)^2 = (R_c S(t)) Sigma_p (R_c S(t))^T`, with `R_c` the
+//!   component map of [`component_rows`] (exact for `dR`, `dV`, `phi`; the angle errors (9)
+//!   linearised at the mean `A + dA`). `Sigma_x` is diagonal: `sigma^2` (normal) or
+//!   `half_width^2 / 3` (uniform).
+//! - The Monte Carlo is exact in the map: each sample is mapped to `p` exactly and its angle
+//!   errors taken by (9) from `A + dA`. Only the error model (8) itself is linear; the nonlinear
+//!   Monte Carlo removes that too.
+//!
+//! # Reproducibility
+//! Samples are drawn in chunks of [`CHUNK`]: chunk `c` uses `ChaCha8` seeded with `seed` on stream
+//! `c`, each sample 33 draws in the order of [`ArticleParameters::values`] (all 33, zero spread or
+//! not). So sample `i` is the same whatever the number of threads or runs, the nonlinear and the
+//! linear Monte Carlo with one seed see the same samples, and sums are reduced in chunk order:
+//! a seed gives bit-identical results.
+use crate::error::{Result, SinsError};
+use crate::problem::Problem;
+use crate::scenario::{AccelerometerSpec, GyroSpec, InitialErrorsSpec, Scenario};
+use crate::sensitivity::{
+    component_rows, components_of, error_state_from, ArticleParameters, AttitudeParametrization, Components,
+    Sensitivity, ARTICLE_PARAMETERS, COMPONENTS, COMPONENT_COUNT, GROUP_COUNT, LINEAR_PARAMETERS, STATE_ROWS,
+};
+use crate::units::{ARCMIN, DEG, DEG_PER_H};
+use nalgebra::{Const, Dyn, OMatrix, SMatrix};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+/// Samples per chunk of the Monte Carlo (one random stream each).
+pub const CHUNK: usize = 2048;
+
+/// The distribution of every uncertain parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Distribution {
+    /// Normal; the values are 1-sigma.
+    Normal,
+    /// Uniform on `[mean - w, mean + w]`; the values are the half-widths `w`.
+    Uniform,
+}
+
+/// `[uncertainty]`: the spread of each error parameter, in the units and keys of the error
+/// sections (see the module doc).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintySpec {
+    /// `"normal"` (values are 1-sigma) or `"uniform"` (values are half-widths).
+    pub distribution: Distribution,
+    /// `[uncertainty.accelerometer]`: `bias_m_s2`, `scale`, `nonorthogonality_arcmin`.
+    #[serde(default)]
+    pub accelerometer: AccelerometerSpec,
+    /// `[uncertainty.gyro]`: `bias_deg_h`, `scale`, `nonorthogonality_arcmin`.
+    #[serde(default)]
+    pub gyro: GyroSpec,
+    /// `[uncertainty.initial_errors]`: `position_m`, `velocity_m_s`, `attitude_deg` or
+    /// `rotation_rad`.
+    #[serde(default)]
+    pub initial_errors: InitialErrorsSpec,
+}
+
+/// The uncertainty in SI, in the order of [`ArticleParameters::values`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Uncertainty {
+    /// The distribution of every parameter.
+    pub distribution: Distribution,
+    /// 1-sigma (normal) or half-width (uniform) per parameter, SI (m/s^2, 1, rad, rad/s, m, m/s,
+    /// rad).
+    pub spread_si: [f64; ARTICLE_PARAMETERS],
+    /// How the attitude spread is given (`None`: not given, zero).
+    pub attitude: Option<AttitudeParametrization>,
+}
+
+impl UncertaintySpec {
+    /// Converts to SI, checking that every value is finite and not negative.
+    pub fn to_uncertainty(&self) -> Result<Uncertainty> {
+        let mut spread_si = [0.0; ARTICLE_PARAMETERS];
+        let mut put = |field: &str, offset: usize, values: &[f64], unit: f64| -> Result<()> {
+            for (i, v) in values.iter().enumerate() {
+                if !v.is_finite() || *v < 0.0 {
+                    return Err(SinsError::OutOfRange {
+                        field: format!("uncertainty.{field}[{i}]"),
+                        value: *v,
+                        reason: "a spread must be finite and >= 0".into(),
+                    });
+                }
+                spread_si[offset + i] = v * unit;
+            }
+            Ok(())
+        };
+        let (a, g, e) = (&self.accelerometer, &self.gyro, &self.initial_errors);
+        put("accelerometer.bias_m_s2", 0, &a.bias_m_s2, 1.0)?;
+        put("accelerometer.scale", 3, &a.scale, 1.0)?;
+        put("accelerometer.nonorthogonality_arcmin", 6, &a.nonorthogonality_arcmin, ARCMIN)?;
+        put("gyro.bias_deg_h", 12, &g.bias_deg_h, DEG_PER_H)?;
+        put("gyro.scale", 15, &g.scale, 1.0)?;
+        put("gyro.nonorthogonality_arcmin", 18, &g.nonorthogonality_arcmin, ARCMIN)?;
+        put("initial_errors.position_m", 24, &e.position_m, 1.0)?;
+        put("initial_errors.velocity_m_s", 27, &e.velocity_m_s, 1.0)?;
+        let attitude = match (e.attitude_deg, e.rotation_rad) {
+            (Some(_), Some(_)) => {
+                return Err(SinsError::Invalid {
+                    field: "uncertainty.initial_errors.attitude_deg".into(),
+                    reason: "give uncertainty.initial_errors.attitude_deg or rotation_rad, not both".into(),
+                })
+            }
+            (Some(d), None) => {
+                put("initial_errors.attitude_deg", 30, &d, DEG)?;
+                Some(AttitudeParametrization::Angles)
+            }
+            (None, Some(r)) => {
+                put("initial_errors.rotation_rad", 30, &r, 1.0)?;
+                Some(AttitudeParametrization::Rotation)
+            }
+            (None, None) => None,
+        };
+        Ok(Uncertainty { distribution: self.distribution, spread_si, attitude })
+    }
+}
+
+impl Scenario {
+    /// The `[uncertainty]` section in SI, if there is one.
+    pub fn uncertainty_si(&self) -> Result<Option<Uncertainty>> {
+        self.uncertainty.as_ref().map(UncertaintySpec::to_uncertainty).transpose()
+    }
+}
+
+impl Uncertainty {
+    /// The standard deviation of each parameter: the spread (normal) or `half_width / sqrt(3)`
+    /// (uniform).
+    #[must_use]
+    pub fn standard_deviation(&self) -> [f64; ARTICLE_PARAMETERS] {
+        match self.distribution {
+            Distribution::Normal => self.spread_si,
+            Distribution::Uniform => self.spread_si.map(|w| w / 3.0_f64.sqrt()),
+        }
+    }
+
+    /// The mean of the samples: the problem's present values, with the attitude error read as
+    /// the uncertainty gives it. A problem whose initial attitude error is zero takes the
+    /// uncertainty's parametrization; a nonzero one in the other parametrization is an error.
+    pub fn mean_for(&self, problem: &Problem) -> Result<ArticleParameters> {
+        let mut mean = ArticleParameters::from_problem(problem);
+        if let Some(kind) = self.attitude {
+            if kind != mean.attitude {
+                if mean.values[30..].iter().any(|v| *v != 0.0) {
+                    return Err(SinsError::Invalid {
+                        field: "uncertainty.initial_errors".into(),
+                        reason: format!(
+                            "the attitude spread is given as {} but the initial attitude error as {}; use the same key",
+                            key(kind),
+                            key(mean.attitude)
+                        ),
+                    });
+                }
+                mean.attitude = kind;
+            }
+        }
+        Ok(mean)
+    }
+
+    /// True when any parameter of group `g` (index into [`crate::sensitivity::GROUPS`]) has a
+    /// spread.
+    #[must_use]
+    pub fn group_is_uncertain(&self, g: usize) -> bool {
+        crate::sensitivity::GROUPS[g].1.clone().any(|j| self.spread_si[j] != 0.0)
+    }
+}
+
+fn key(kind: AttitudeParametrization) -> &'static str {
+    match kind {
+        AttitudeParametrization::Angles => "attitude_deg",
+        AttitudeParametrization::Rotation => "rotation_rad",
+    }
+}
+
+/// The linear propagation: the mean (the linear model at the present values) and the standard
+/// deviation of every component at every output time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Covariance {
+    /// Output times, s.
+    pub t_s: Vec<f64>,
+    /// The linear model (8) at the mean, components of [`COMPONENTS`] (m, m/s, rad).
+    pub mean: Vec<Components>,
+    /// 1-sigma of each component from `S Sigma S^T` (m, m/s, rad).
+    pub sigma: Vec<Components>,
+}
+
+/// The first-order map from standardised parameters (one unit = one standard deviation) to the
+/// components at each output row: `C(t) = R(t) S(t) J diag(sd)`, 12x33.
+pub(crate) struct Propagation {
+    scaled_jacobian: SMatrix<f64, LINEAR_PARAMETERS, ARTICLE_PARAMETERS>,
+    mean_p: crate::sensitivity::LinearParameters,
+}
+
+impl Propagation {
+    pub(crate) fn new(sensitivity: &Sensitivity, mean: &ArticleParameters, uncertainty: &Uncertainty) -> Self {
+        let sd = uncertainty.standard_deviation();
+        let mut scaled_jacobian = sensitivity.map.jacobian(mean);
+        for (j, s) in sd.iter().enumerate() {
+            scaled_jacobian.column_mut(j).scale_mut(*s);
+        }
+        Self { scaled_jacobian, mean_p: sensitivity.map.exact(mean) }
+    }
+
+    /// `(mean components, C)` at `row`.
+    pub(crate) fn at(
+        &self,
+        sensitivity: &Sensitivity,
+        row: usize,
+    ) -> (Components, SMatrix<f64, COMPONENT_COUNT, ARTICLE_PARAMETERS>) {
+        let e = sensitivity.error_state(row, &self.mean_p);
+        let a = &sensitivity.nominal[row].a;
+        let rows = component_rows(a, &e.da, sensitivity.attitude_extraction);
+        let mean = components_of(a, &e, sensitivity.attitude_extraction);
+        (mean, rows * sensitivity.matrices[row] * self.scaled_jacobian)
+    }
+
+    /// The variance of each component by group at `row` (their sum over groups is the variance).
+    pub(crate) fn variance_by_group(
+        c: &SMatrix<f64, COMPONENT_COUNT, ARTICLE_PARAMETERS>,
+    ) -> [[f64; GROUP_COUNT]; COMPONENT_COUNT] {
+        let mut out = [[0.0; GROUP_COUNT]; COMPONENT_COUNT];
+        for (g, (_, range)) in crate::sensitivity::GROUPS.iter().enumerate() {
+            for (k, row) in out.iter_mut().enumerate() {
+                row[g] = range.clone().map(|j| c[(k, j)].powi(2)).sum();
+            }
+        }
+        out
+    }
+}
+
+/// The covariance of every component at every output time, by linear propagation.
+#[must_use]
+pub fn covariance(sensitivity: &Sensitivity, mean: &ArticleParameters, uncertainty: &Uncertainty) -> Covariance {
+    let propagation = Propagation::new(sensitivity, mean, uncertainty);
+    let (mut means, mut sigma) = (Vec::with_capacity(sensitivity.len()), Vec::with_capacity(sensitivity.len()));
+    for row in 0..sensitivity.len() {
+        let (m, c) = propagation.at(sensitivity, row);
+        means.push(m);
+        let mut s = [0.0; COMPONENT_COUNT];
+        for (k, v) in s.iter_mut().enumerate() {
+            *v = c.row(k).norm();
+        }
+        sigma.push(s);
+    }
+    Covariance { t_s: sensitivity.t_s.clone(), mean: means, sigma }
+}
+
+/// Which output rows a Monte Carlo evaluates.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Rows {
+    /// Every output time.
+    All,
+    /// The last output time only (final errors).
+    Last,
+    /// These output rows, in this order.
+    Indices(Vec<usize>),
+}
+
+impl Rows {
+    fn resolve(&self, len: usize) -> Result<Vec<usize>> {
+        match self {
+            Self::All => Ok((0..len).collect()),
+            Self::Last => Ok(vec![len.saturating_sub(1)]),
+            Self::Indices(rows) => {
+                if let Some(bad) = rows.iter().find(|r| **r >= len) {
+                    #[allow(clippy::cast_precision_loss)]
+                    return Err(SinsError::OutOfRange {
+                        field: "rows".into(),
+                        value: *bad as f64,
+                        reason: format!("there are {len} output rows"),
+                    });
+                }
+                Ok(rows.clone())
+            }
+        }
+    }
+}
+
+/// Options of a Monte Carlo.
+#[derive(Clone, Copy)]
+pub struct MonteCarloOptions<'a> {
+    /// Number of samples (at least 2).
+    pub runs: usize,
+    /// Seed of the random streams.
+    pub seed: u64,
+    /// How many sample trajectories to keep (the first ones, at most [`CHUNK`]), for plots.
+    pub keep: usize,
+    /// Called with `(samples done, runs)` as the work proceeds.
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+impl MonteCarloOptions<'_> {
+    /// `runs` samples with `seed`, none kept, no progress report.
+    #[must_use]
+    pub fn new(runs: usize, seed: u64) -> Self {
+        Self { runs, seed, keep: 0, progress: None }
+    }
+}
+
+/// Sample statistics of a Monte Carlo at the evaluated rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonteCarlo {
+    /// Number of samples.
+    pub runs: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The evaluated output rows.
+    pub rows: Vec<usize>,
+    /// Their times, s.
+    pub t_s: Vec<f64>,
+    /// Sample mean of each component (m, m/s, rad).
+    pub mean: Vec<Components>,
+    /// Sample standard deviation (with `runs - 1`) of each component.
+    pub sigma: Vec<Components>,
+    /// The first kept samples: `samples[k][i]` is sample `k` at `rows[i]`.
+    pub samples: Vec<Vec<Components>>,
+}
+
+/// Draws samples `first .. first + count` of the article's parameters: the mean plus the spread
+/// times a standard normal (or a uniform on [-1, 1)), the streams of the module doc.
+#[must_use]
+pub fn draw_samples(
+    mean: &ArticleParameters,
+    uncertainty: &Uncertainty,
+    seed: u64,
+    first: usize,
+    count: usize,
+) -> Vec<ArticleParameters> {
+    let mut out = Vec::with_capacity(count);
+    let end = first.saturating_add(count);
+    let mut chunk = first / CHUNK;
+    while chunk * CHUNK < end {
+        let (start, stop) = ((chunk * CHUNK).max(first), ((chunk + 1) * CHUNK).min(end));
+        let mut rng = stream(seed, chunk);
+        for i in chunk * CHUNK..stop {
+            let x = draw_one(&mut rng, mean, uncertainty);
+            if i >= start {
+                out.push(x);
+            }
+        }
+        chunk += 1;
+    }
+    out
+}
+
+fn stream(seed: u64, chunk: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(chunk as u64);
+    rng
+}
+
+#[inline]
+fn draw_one(rng: &mut ChaCha8Rng, mean: &ArticleParameters, uncertainty: &Uncertainty) -> ArticleParameters {
+    let mut x = *mean;
+    for (v, spread) in x.values.iter_mut().zip(&uncertainty.spread_si) {
+        let z: f64 = match uncertainty.distribution {
+            Distribution::Normal => rng.sample(StandardNormal),
+            Distribution::Uniform => 2.0 * rng.random::<f64>() - 1.0,
+        };
+        *v += spread * z;
+    }
+    x
+}
+
+/// Sums of `x - shift` and `(x - shift)^2` per row and component, and the kept samples.
+struct Sums {
+    first: Vec<Components>,
+    second: Vec<Components>,
+    kept: Vec<Vec<Components>>,
+}
+
+impl Sums {
+    fn zeros(rows: usize) -> Self {
+        Self { first: vec![[0.0; COMPONENT_COUNT]; rows], second: vec![[0.0; COMPONENT_COUNT]; rows], kept: Vec::new() }
+    }
+
+    fn add_sample(&mut self, ri: usize, x: &Components, shift: &Components) {
+        for c in 0..COMPONENT_COUNT {
+            let d = x[c] - shift[c];
+            self.first[ri][c] += d;
+            self.second[ri][c] += d * d;
+        }
+    }
+
+    fn merge(&mut self, other: Self) {
+        for (a, b) in self.first.iter_mut().zip(&other.first).chain(self.second.iter_mut().zip(&other.second)) {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += y;
+            }
+        }
+        self.kept.extend(other.kept);
+    }
+
+    fn finish(self, runs: usize, seed: u64, rows: Vec<usize>, t_s: Vec<f64>, shift: &[Components]) -> MonteCarlo {
+        #[allow(clippy::cast_precision_loss)]
+        let n = runs as f64;
+        let mut mean = Vec::with_capacity(rows.len());
+        let mut sigma = Vec::with_capacity(rows.len());
+        for (ri, s) in shift.iter().enumerate() {
+            let (mut m, mut sd) = ([0.0; COMPONENT_COUNT], [0.0; COMPONENT_COUNT]);
+            for c in 0..COMPONENT_COUNT {
+                let (s1, s2) = (self.first[ri][c], self.second[ri][c]);
+                m[c] = s[c] + s1 / n;
+                sd[c] = ((s2 - s1 * s1 / n) / (n - 1.0)).max(0.0).sqrt();
+            }
+            mean.push(m);
+            sigma.push(sd);
+        }
+        MonteCarlo { runs, seed, rows, t_s, mean, sigma, samples: self.kept }
+    }
+}
+
+fn check_runs(runs: usize) -> Result<()> {
+    if runs < 2 {
+        #[allow(clippy::cast_precision_loss)]
+        return Err(SinsError::OutOfRange {
+            field: "runs".into(),
+            value: runs as f64,
+            reason: "a Monte Carlo needs at least 2 runs".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The Monte Carlo of the linear model: samples of the article's parameters around `mean`, each
+/// mapped exactly to `p` and pushed through `S(t)` at the chosen rows (`S P` for a chunk of
+/// samples at once, no allocation per sample), angles by (9).
+#[allow(clippy::many_single_char_names)]
+pub fn monte_carlo(
+    sensitivity: &Sensitivity,
+    mean: &ArticleParameters,
+    uncertainty: &Uncertainty,
+    rows: &Rows,
+    options: &MonteCarloOptions<'_>,
+) -> Result<MonteCarlo> {
+    check_runs(options.runs)?;
+    let rows = rows.resolve(sensitivity.len())?;
+    let shift: Vec<Components> = {
+        let p = sensitivity.map.exact(mean);
+        rows.iter().map(|&r| sensitivity.components(r, &p)).collect()
+    };
+    let chunks = options.runs.div_ceil(CHUNK);
+    let keep = options.keep.min(CHUNK).min(options.runs);
+    let process = |chunk: usize| -> Sums {
+        let n = CHUNK.min(options.runs - chunk * CHUNK);
+        let mut rng = stream(options.seed, chunk);
+        let mut p = OMatrix::<f64, Const<LINEAR_PARAMETERS>, Dyn>::zeros(n);
+        for k in 0..n {
+            p.set_column(k, &sensitivity.map.exact(&draw_one(&mut rng, mean, uncertainty)));
+        }
+        let mut e = OMatrix::<f64, Const<STATE_ROWS>, Dyn>::zeros(n);
+        let mut sums = Sums::zeros(rows.len());
+        let kept_here = if chunk == 0 { keep } else { 0 };
+        sums.kept = vec![Vec::with_capacity(rows.len()); kept_here];
+        for (ri, &row) in rows.iter().enumerate() {
+            e.gemm(1.0, &sensitivity.matrices[row], &p, 0.0);
+            let a = &sensitivity.nominal[row].a;
+            for k in 0..n {
+                let x = components_of(
+                    a,
+                    &error_state_from(&e.fixed_view::<STATE_ROWS, 1>(0, k).into_owned()),
+                    sensitivity.attitude_extraction,
+                );
+                sums.add_sample(ri, &x, &shift[ri]);
+                if k < kept_here {
+                    sums.kept[k].push(x);
+                }
+            }
+        }
+        sums
+    };
+    let total =
+        reduce_in_order(chunks, rows.len(), options, |c| Ok(process(c)), |c| CHUNK.min(options.runs - c * CHUNK))?;
+    let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
+    Ok(total.finish(options.runs, options.seed, rows, t_s, &shift))
+}
+
+/// Runs `process` over `0..items` in parallel batches and merges the results in order, so the
+/// sums do not depend on the number of threads.
+fn reduce_in_order(
+    items: usize,
+    rows: usize,
+    options: &MonteCarloOptions<'_>,
+    process: impl Fn(usize) -> Result<Sums> + Sync,
+    samples_in: impl Fn(usize) -> usize,
+) -> Result<Sums> {
+    let batch = 4 * rayon::current_num_threads().max(1);
+    let mut total = Sums::zeros(rows);
+    let mut done = 0;
+    let mut start = 0;
+    while start < items {
+        let end = (start + batch).min(items);
+        let results: Vec<Result<Sums>> = (start..end).into_par_iter().map(&process).collect();
+        for (i, r) in (start..end).zip(results) {
+            total.merge(r?);
+            done += samples_in(i);
+        }
+        if let Some(progress) = options.progress {
+            progress(done, options.runs);
+        }
+        start = end;
+    }
+    Ok(total)
+}
+
+/// The Monte Carlo of the exact error: [`Problem::run_nonlinear`] for each of the first `runs`
+/// samples (the same samples as [`monte_carlo`] with the same seed), at every output row.
+pub fn nonlinear_monte_carlo(
+    problem: &Problem,
+    mean: &ArticleParameters,
+    uncertainty: &Uncertainty,
+    options: &MonteCarloOptions<'_>,
+) -> Result<MonteCarlo> {
+    const BLOCK: usize = 16;
+    check_runs(options.runs)?;
+    let grid = problem.validate()?;
+    let rows = grid.output_rows();
+    // The shift only steadies the sums: the linear model at the mean.
+    let mean_run = mean.apply(problem)?.run_linear()?;
+    let shift: Vec<Components> = (0..mean_run.len()).map(|i| row_components(&mean_run, i)).collect();
+    let keep = options.keep.min(options.runs);
+    let blocks = options.runs.div_ceil(BLOCK);
+    let process = |b: usize| -> Result<Sums> {
+        let first = b * BLOCK;
+        let count = BLOCK.min(options.runs - first);
+        let mut sums = Sums::zeros(rows);
+        for (k, x) in draw_samples(mean, uncertainty, options.seed, first, count).iter().enumerate() {
+            let h = x.apply(problem)?.run_nonlinear()?;
+            let kept = first + k < keep;
+            let mut trajectory = Vec::with_capacity(if kept { rows } else { 0 });
+            for (i, s) in shift.iter().enumerate() {
+                let c = row_components(&h, i);
+                sums.add_sample(i, &c, s);
+                if kept {
+                    trajectory.push(c);
+                }
+            }
+            if kept {
+                sums.kept.push(trajectory);
+            }
+        }
+        Ok(sums)
+    };
+    let total = reduce_in_order(blocks, rows, options, process, |b| BLOCK.min(options.runs - b * BLOCK))?;
+    Ok(total.finish(options.runs, options.seed, (0..rows).collect(), mean_run.t_s.clone(), &shift))
+}
+
+fn row_components(h: &crate::ErrorHistory, i: usize) -> Components {
+    let mut c = [0.0; COMPONENT_COUNT];
+    c.copy_from_slice(&h.row(i)[1..=COMPONENT_COUNT]);
+    c
+}
+
+/// Everything the statistics of one scenario give: the covariance against time and, if asked,
+/// the Monte Carlo of the linear model and of the exact error (every output row).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Statistics {
+    /// The distribution of the parameters.
+    pub distribution: Distribution,
+    /// The mean and the linear propagation.
+    pub covariance: Covariance,
+    /// The linear-model Monte Carlo (runs > 0).
+    pub monte_carlo: Option<MonteCarlo>,
+    /// The nonlinear Monte Carlo (nonlinear runs > 0).
+    pub nonlinear: Option<MonteCarlo>,
+}
+
+/// The statistics of a problem with `uncertainty` around its present errors: the covariance, and
+/// `runs` linear and `nonlinear_runs` nonlinear Monte Carlo samples with `seed` (0: none).
+pub fn statistics(
+    problem: &Problem,
+    uncertainty: &Uncertainty,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<Statistics> {
+    let mean = uncertainty.mean_for(problem)?;
+    let sensitivity = Sensitivity::compute(problem)?;
+    let covariance = covariance(&sensitivity, &mean, uncertainty);
+    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress };
+    let monte_carlo =
+        (runs > 0).then(|| monte_carlo(&sensitivity, &mean, uncertainty, &Rows::All, &options(runs))).transpose()?;
+    let nonlinear = (nonlinear_runs > 0)
+        .then(|| nonlinear_monte_carlo(problem, &mean, uncertainty, &options(nonlinear_runs)))
+        .transpose()?;
+    Ok(Statistics { distribution: uncertainty.distribution, covariance, monte_carlo, nonlinear })
+}
+
+/// [`statistics`] of a scenario with its `[uncertainty]` section (an error if it has none).
+pub fn scenario_statistics(scenario: &Scenario, runs: usize, seed: u64, nonlinear_runs: usize) -> Result<Statistics> {
+    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
+        field: "uncertainty".into(),
+        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
+    })?;
+    statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, None)
+}
+
+/// The components written to the statistics CSV: `dx .. dgamma`.
+const CSV_COMPONENTS: usize = 9;
+
+impl Statistics {
+    /// Writes the statistics CSV: `t`, `sigma_dx .. sigma_dgamma` (covariance), `mean_dx ..
+    /// mean_dgamma` (the linear model at the mean), then with a Monte Carlo `mc_mean_*`,
+    /// `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*` (m, m/s, rad).
+    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
+        let names = &COMPONENTS[..CSV_COMPONENTS];
+        let mut header = vec!["t".to_owned()];
+        let mut blocks: Vec<(&str, &[Components])> =
+            vec![("sigma", &self.covariance.sigma), ("mean", &self.covariance.mean)];
+        for (prefix, mc) in [("mc", &self.monte_carlo), ("nl", &self.nonlinear)] {
+            if let Some(mc) = mc.as_ref().filter(|m| m.rows.len() == self.covariance.t_s.len()) {
+                blocks.push((if prefix == "mc" { "mc_mean" } else { "nl_mean" }, &mc.mean));
+                blocks.push((if prefix == "mc" { "mc_sigma" } else { "nl_sigma" }, &mc.sigma));
+            }
+        }
+        for (prefix, _) in &blocks {
+            header.extend(names.iter().map(|n| format!("{prefix}_{n}")));
+        }
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(&header)?;
+        for (i, t) in self.covariance.t_s.iter().enumerate() {
+            let mut record = vec![format!("{t:?}")];
+            for (_, values) in &blocks {
+                record.extend(values[i][..CSV_COMPONENTS].iter().map(|v| format!("{v:?}")));
+            }
+            w.write_record(&record)?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+
+    /// Writes [`Statistics::write_csv`] to a file.
+    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
+        let file = std::fs::File::create(path).map_err(|e| io(&e))?;
+        self.write_csv(std::io::BufWriter::new(file)).map_err(|e| io(&e))
+    }
+}
