@@ -1,6 +1,6 @@
 //! The inner loop: one RK4 step of the error model (8) with the nominal navigation equations and a
 //! tabulated flight, and a whole 66 s flight of the article's example at h = 1 ms.
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sins::error_model::joint_derivative;
 use sins::rk4::rk4_step;
 use sins::{Flight, FlightTable, Problem};
@@ -57,9 +57,7 @@ fn whole_flight(c: &mut Criterion) {
     group.bench_function("linear_as_given", |b| b.iter(|| black_box(problem.run_linear().expect("runs"))));
     let mut tabulated_problem = problem.clone();
     tabulated_problem.flight = tabulated(&problem, 0.0005);
-    group.bench_function("linear_tabulated", |b| {
-        b.iter_batched(|| (), |()| black_box(tabulated_problem.run_linear().expect("runs")), BatchSize::SmallInput)
-    });
+    group.bench_function("linear_tabulated", |b| b.iter(|| black_box(tabulated_problem.run_linear().expect("runs"))));
     group.bench_function("nonlinear_as_given", |b| b.iter(|| black_box(problem.run_nonlinear().expect("runs"))));
     group.finish();
 }

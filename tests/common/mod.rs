@@ -31,6 +31,6 @@ pub fn scale_errors(p: &Problem, factor: f64) -> Problem {
 
 /// Largest |a - b| over a series, divided by the largest |b|.
 pub fn max_relative_difference(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
-    let scale = b.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let scale = b.iter().map(nalgebra::Matrix::norm).fold(0.0, f64::max);
     a.iter().zip(b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max) / scale
 }

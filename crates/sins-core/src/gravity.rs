@@ -22,7 +22,7 @@ pub struct Gravity {
 }
 
 impl Default for Gravity {
-    /// The launch-centred frame of the article's example: Y up, centre at (0, -R_E, 0).
+    /// The launch-centred frame of the article's example: Y up, centre at `(0, -R_E, 0)`.
     fn default() -> Self {
         Self { mu_m3_s2: MU_EARTH_M3_S2, earth_center_m: Vector3::new(0.0, -EARTH_RADIUS_M, 0.0) }
     }

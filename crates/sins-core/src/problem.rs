@@ -355,10 +355,12 @@ impl Problem {
 
     /// This problem with the sensor errors of one batch row (see [`SENSOR_PARAMETERS`]).
     pub fn with_sensor_parameters(&self, row: &[f64; SENSOR_PARAMETERS]) -> Result<Self> {
-        let (a, g) = row.split_at(12);
+        let (mut accelerometer, mut gyro) = ([0.0; 12], [0.0; 12]);
+        accelerometer.copy_from_slice(&row[..12]);
+        gyro.copy_from_slice(&row[12..]);
         let mut p = self.clone();
-        p.accelerometer = TriadErrors::from_array("accelerometer", a.try_into().expect("12 entries"))?;
-        p.gyro = TriadErrors::from_array("gyro", g.try_into().expect("12 entries"))?;
+        p.accelerometer = TriadErrors::from_array("accelerometer", &accelerometer)?;
+        p.gyro = TriadErrors::from_array("gyro", &gyro)?;
         Ok(p)
     }
 }
