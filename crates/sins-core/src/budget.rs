@@ -128,6 +128,11 @@ impl Budget {
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
         to_file(path.as_ref(), |f| self.write_csv(f))
     }
+
+    /// Writes [`Budget::write_groups_csv`] to a file.
+    pub fn to_groups_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
+        to_file(path.as_ref(), |f| self.write_groups_csv(f))
+    }
 }
 
 /// The budget of a problem's present errors at `at_s` (the nearest output time; `None`: the end).

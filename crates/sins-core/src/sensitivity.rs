@@ -115,6 +115,60 @@ pub mod state_index {
 pub const COMPONENTS: [&str; COMPONENT_COUNT] =
     ["dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "dgamma", "phi_x", "phi_y", "phi_z"];
 
+/// The unit of each of [`COMPONENTS`]: m, m/s, rad.
+pub const COMPONENT_UNITS: [&str; COMPONENT_COUNT] =
+    ["m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad", "rad", "rad", "rad"];
+
+/// The names of the 39 linear parameters `p`, in the order of the module table: `m11` .. `m33`
+/// are the entries of `M` (row, column), `initial.dcm.a11` .. `a33` those of `dA0`.
+pub const LINEAR_PARAMETER_NAMES: [&str; LINEAR_PARAMETERS] = [
+    "accelerometer.bias.x",
+    "accelerometer.bias.y",
+    "accelerometer.bias.z",
+    "accelerometer.m11",
+    "accelerometer.m12",
+    "accelerometer.m13",
+    "accelerometer.m21",
+    "accelerometer.m22",
+    "accelerometer.m23",
+    "accelerometer.m31",
+    "accelerometer.m32",
+    "accelerometer.m33",
+    "gyro.bias.x",
+    "gyro.bias.y",
+    "gyro.bias.z",
+    "gyro.m11",
+    "gyro.m12",
+    "gyro.m13",
+    "gyro.m21",
+    "gyro.m22",
+    "gyro.m23",
+    "gyro.m31",
+    "gyro.m32",
+    "gyro.m33",
+    "initial.position.x",
+    "initial.position.y",
+    "initial.position.z",
+    "initial.velocity.x",
+    "initial.velocity.y",
+    "initial.velocity.z",
+    "initial.dcm.a11",
+    "initial.dcm.a12",
+    "initial.dcm.a13",
+    "initial.dcm.a21",
+    "initial.dcm.a22",
+    "initial.dcm.a23",
+    "initial.dcm.a31",
+    "initial.dcm.a32",
+    "initial.dcm.a33",
+];
+
+/// The names of the 15 rows of a [`SensitivityMatrix`]: `dV` (m/s), `dR` (m), the entries of `dA`
+/// row-major.
+pub const STATE_NAMES: [&str; STATE_ROWS] = [
+    "dvx", "dvy", "dvz", "dx", "dy", "dz", "da11", "da12", "da13", "da21", "da22", "da23", "da31", "da32", "da33",
+];
+
 /// How the initial attitude error is given among the article's parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

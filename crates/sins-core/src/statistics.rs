@@ -629,11 +629,24 @@ pub fn statistics(
 
 /// [`statistics`] of a scenario with its `[uncertainty]` section (an error if it has none).
 pub fn scenario_statistics(scenario: &Scenario, runs: usize, seed: u64, nonlinear_runs: usize) -> Result<Statistics> {
+    scenario_statistics_with_progress(scenario, runs, seed, nonlinear_runs, None)
+}
+
+/// [`scenario_statistics`] with a progress report: `progress(done, total)` from the calling
+/// thread as each Monte Carlo proceeds (the linear one first, then the nonlinear one, each with
+/// its own `total`).
+pub fn scenario_statistics_with_progress(
+    scenario: &Scenario,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<Statistics> {
     let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
         field: "uncertainty".into(),
         reason: "the scenario has no [uncertainty] section; statistics need one".into(),
     })?;
-    statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, None)
+    statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, progress)
 }
 
 /// The components written to the statistics CSV: `dx .. dgamma`.

@@ -3,13 +3,16 @@
 //! released around every integration. The numerics are all in `sins-core`.
 //!
 //! Modules: [`convert`] (dicts, TOML values and numpy arrays), [`scenario`] (`sins.Scenario`),
-//! [`result`] (`sins.Result` and `sins.run`), [`batch`] (`sins.run_batch` and `sins.BatchResult`).
+//! [`result`] (`sins.Result` and `sins.run`), [`batch`] (`sins.run_batch` and `sins.BatchResult`),
+//! [`analysis`] (`sins.sensitivity`, `sins.budget`, `sins.statistics`, `sins.check` and their
+//! results).
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+mod analysis;
 mod batch;
 mod convert;
 mod result;
@@ -84,17 +87,12 @@ impl Method {
 }
 
 /// The names of the 24 sensor parameters of a `run_batch` row, in order
-/// (`sins_core::problem::SENSOR_PARAMETERS`): per triad, accelerometer then gyro, the bias (x, y,
+/// (`sins_core::problem::SENSOR_PARAMETERS`): the first 24 of the budget's sources
+/// (`sins_core::sensitivity::source_names`): per triad, accelerometer then gyro, the bias (x, y,
 /// z), the scale-factor errors (x, y, z), the non-orthogonality phi1..phi6.
 pub(crate) fn parameter_names() -> Vec<String> {
-    let mut names = Vec::with_capacity(sins_core::problem::SENSOR_PARAMETERS);
-    for triad in ["accelerometer", "gyro"] {
-        for quantity in ["bias", "scale"] {
-            names.extend(["x", "y", "z"].map(|axis| format!("{triad}.{quantity}.{axis}")));
-        }
-        names.extend((1..=6).map(|i| format!("{triad}.nonorthogonality.phi{i}")));
-    }
-    names
+    let names = sins_core::sensitivity::source_names(sins_core::sensitivity::AttitudeParametrization::Angles);
+    names[..sins_core::problem::SENSOR_PARAMETERS].iter().map(|s| (*s).to_owned()).collect()
 }
 
 /// The embedded default scenario: the article's example (METHOD.md section 7).
@@ -110,11 +108,21 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SinsError", py.get_type::<SinsError>())?;
     m.add("PARAMETER_NAMES", PyTuple::new(py, parameter_names())?)?;
     m.add("CSV_HEADER", PyTuple::new(py, sins_core::CSV_HEADER)?)?;
+    m.add("COMPONENTS", PyTuple::new(py, sins_core::sensitivity::COMPONENTS)?)?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<result::RunResult>()?;
     m.add_class::<batch::BatchResult>()?;
+    m.add_class::<analysis::PySensitivity>()?;
+    m.add_class::<analysis::PyBudget>()?;
+    m.add_class::<analysis::PyInfluenceTable>()?;
+    m.add_class::<analysis::PyStatistics>()?;
+    m.add_class::<analysis::PyVerdict>()?;
     m.add_function(wrap_pyfunction!(result::run, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::sensitivity, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::budget, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::statistics, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::check, m)?)?;
     m.add_function(wrap_pyfunction!(article_example, m)?)?;
     m.add_function(wrap_pyfunction!(result::article_comparison, m)?)?;
     Ok(())

@@ -7,6 +7,12 @@ The numerics live in the Rust core (``sins-core``); this package is its Python f
   of numpy arrays;
 - :func:`run_batch` -- N runs with N sets of sensor errors on all cores, as a :class:`BatchResult`;
 - :func:`article_example` and :func:`article_comparison` -- the article's example and its figures;
+- :func:`sensitivity` -- the sensitivities of the error model (8) to its 39 linear parameters;
+- :func:`budget` -- which error source makes which error (a :class:`Budget`, with influence
+  coefficients);
+- :func:`statistics` -- the spread of the errors for the scenario's ``[uncertainty]``: covariance and
+  Monte Carlo (a :class:`Statistics`);
+- :func:`check` -- the verdict on a requirements file, with the allocation (a :class:`Verdict`);
 - :exc:`SinsError` (a :class:`ValueError`) -- every bad input, naming the field, row or time.
 
 Conventions: SI units and radians; vectors in the inertial frame; angle triples are
@@ -14,29 +20,49 @@ Conventions: SI units and radians; vectors in the inertial frame; angle triples 
 """
 
 from sins._sins import (
+    COMPONENTS,
     CSV_HEADER,
     PARAMETER_NAMES,
     BatchResult,
+    Budget,
+    InfluenceTable,
     Result,
     Scenario,
+    Sensitivity,
     SinsError,
+    Statistics,
+    Verdict,
     __version__,
     article_comparison,
     article_example,
+    budget,
+    check,
     run,
     run_batch,
+    sensitivity,
+    statistics,
 )
 
 __all__ = [
+    "COMPONENTS",
     "CSV_HEADER",
     "PARAMETER_NAMES",
     "BatchResult",
+    "Budget",
+    "InfluenceTable",
     "Result",
     "Scenario",
+    "Sensitivity",
     "SinsError",
+    "Statistics",
+    "Verdict",
     "__version__",
     "article_comparison",
     "article_example",
+    "budget",
+    "check",
     "run",
     "run_batch",
+    "sensitivity",
+    "statistics",
 ]

@@ -8,17 +8,27 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "COMPONENTS",
     "CSV_HEADER",
     "PARAMETER_NAMES",
     "BatchResult",
+    "Budget",
+    "InfluenceTable",
     "Result",
     "Scenario",
+    "Sensitivity",
     "SinsError",
+    "Statistics",
+    "Verdict",
     "__version__",
     "article_comparison",
     "article_example",
+    "budget",
+    "check",
     "run",
     "run_batch",
+    "sensitivity",
+    "statistics",
 ]
 
 __version__: Final[str]
@@ -31,6 +41,10 @@ PARAMETER_NAMES: Final[tuple[str, ...]]
 CSV_HEADER: Final[tuple[str, ...]]
 """The columns of ``Result.to_csv`` and ``Result.to_pandas``: t, dx..dz, dvx..dvz, dpsi, dtheta,
 dgamma, phi_x..phi_z, x..z, vx..vz, psi, theta, gamma (SI units and radians)."""
+
+COMPONENTS: Final[tuple[str, ...]]
+"""The 12 error components of a budget and of the statistics, in order: dx, dy, dz (m), dvx, dvy,
+dvz (m/s), dpsi, dtheta, dgamma (eq. (9), rad), phi_x, phi_y, phi_z (small rotation, rad)."""
 
 _Method = Literal["linear", "nonlinear"]
 _Path = str | os.PathLike[str]
@@ -207,3 +221,207 @@ def article_example() -> Scenario:
 
 def article_comparison(result: Result) -> list[_Figure]:
     """The article's published figures beside the same figures of ``result``."""
+
+@final
+class Sensitivity:
+    """The sensitivities S(t) = d(dV, dR, dA)/dp of the error model (8) to its 39 linear
+    parameters p, at the T output times of ``run``: ``matrix[i] @ parameters`` is the linear run's
+    state (dV, dR, dA) at ``t[i]``."""
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """Output times, s, (T,)."""
+    @property
+    def matrix(self) -> NDArray[np.float64]:
+        """S(t), (T, 15, 39): rows ``state_names``, columns ``parameter_names``."""
+    @property
+    def parameters(self) -> NDArray[np.float64]:
+        """The scenario's own p, (39,), SI."""
+    @property
+    def parameter_names(self) -> list[str]:
+        """The 39 linear parameters: ``accelerometer.bias.x`` .. (m/s^2), ``accelerometer.m11`` ..
+        ``m33`` (entries of M = (I+K)(I+N) - I), the same for ``gyro`` (bias in rad/s),
+        ``initial.position.*`` (m), ``initial.velocity.*`` (m/s), ``initial.dcm.a11`` .. ``a33``."""
+    @property
+    def state_names(self) -> list[str]:
+        """The 15 state rows: dvx, dvy, dvz (m/s), dx, dy, dz (m), da11 .. da33."""
+    def __len__(self) -> int: ...
+
+@final
+class InfluenceTable:
+    """First-order change of every component per engineering unit of each source (per m/s^2,
+    ppm, arcmin, deg/h, m, m/s, deg), about zero error."""
+
+    @property
+    def t(self) -> float:
+        """The output time used, s."""
+    @property
+    def sources(self) -> list[str]: ...
+    @property
+    def units(self) -> list[str]:
+        """The engineering unit of each source."""
+    @property
+    def components(self) -> list[str]: ...
+    @property
+    def coefficients(self) -> NDArray[np.float64]:
+        """(33, 12): m, m/s, rad per unit of each source."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes ``source,unit,dx,..,phi_z``."""
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` indexed by source: ``unit`` and one column per component."""
+
+@final
+class Budget:
+    """The error budget at one output time: each of the 33 sources alone at its present value,
+    their sum beside the total (every source at once), the nine groups; m, m/s, rad."""
+
+    @property
+    def t(self) -> float:
+        """The output time used, s."""
+    @property
+    def row(self) -> int:
+        """Its output row."""
+    @property
+    def sources(self) -> list[str]:
+        """``accelerometer.bias.x`` .. ``gyro.nonorthogonality.phi6``, ``initial.position.x`` ..
+        ``initial.attitude.gamma`` (33)."""
+    @property
+    def components(self) -> list[str]:
+        """dx .. dgamma, phi_x .. phi_z (12)."""
+    @property
+    def units(self) -> list[str]:
+        """The unit of each component: m, m/s, rad."""
+    @property
+    def present(self) -> NDArray[np.float64]:
+        """The present value of each source, SI, (33,)."""
+    @property
+    def contributions(self) -> NDArray[np.float64]:
+        """(33, 12): each source alone."""
+    @property
+    def sum(self) -> NDArray[np.float64]:
+        """(12,): the sum of the contributions."""
+    @property
+    def total(self) -> NDArray[np.float64]:
+        """(12,): every source at once (the linear run at ``t``)."""
+    @property
+    def group_names(self) -> list[str]:
+        """The nine groups, ``accelerometer.bias`` .. ``initial.attitude``."""
+    @property
+    def groups(self) -> NDArray[np.float64]:
+        """(9, 12): each group alone."""
+    @property
+    def influence(self) -> InfluenceTable: ...
+    def ranked(self, component: str) -> list[tuple[str, float]]:
+        """``(source, contribution)`` to ``component``, largest magnitude first."""
+    def ranked_groups(self, component: str) -> list[tuple[str, float]]:
+        """``(group, value)`` for ``component``, largest magnitude first."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes ``source,dx,..,dgamma``: one row per source, then ``sum`` and ``total``."""
+    def to_groups_csv(self, path: _Path) -> None:
+        """Writes ``group,dx,..,phi_z``: one row per group, then ``total``."""
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` indexed by source (then ``sum``, ``total``), 12 columns."""
+
+@final
+class Statistics:
+    """Statistics of the errors for the scenario's ``[uncertainty]``; arrays (T, 12) over
+    ``components`` (m, m/s, rad)."""
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """Output times, s, (T,)."""
+    @property
+    def sigma(self) -> NDArray[np.float64]:
+        """1-sigma from the covariance S Sigma S^T, (T, 12)."""
+    @property
+    def mean(self) -> NDArray[np.float64]:
+        """The linear model at the mean (the present values), (T, 12)."""
+    @property
+    def mc_mean(self) -> NDArray[np.float64] | None: ...
+    @property
+    def mc_sigma(self) -> NDArray[np.float64] | None:
+        """Sample standard deviation of the linear Monte Carlo, (T, 12); None without runs."""
+    @property
+    def samples(self) -> NDArray[np.float64] | None:
+        """The first (up to 50) linear Monte Carlo samples, (K, T, 12)."""
+    @property
+    def nl_mean(self) -> NDArray[np.float64] | None: ...
+    @property
+    def nl_sigma(self) -> NDArray[np.float64] | None:
+        """Sample standard deviation of the exact-error Monte Carlo, (T, 12); None without."""
+    @property
+    def nl_samples(self) -> NDArray[np.float64] | None:
+        """The first (up to 50) exact-error samples, (K, T, 12)."""
+    @property
+    def distribution(self) -> Literal["normal", "uniform"]: ...
+    @property
+    def runs(self) -> int: ...
+    @property
+    def nonlinear_runs(self) -> int: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def components(self) -> list[str]: ...
+    def to_csv(self, path: _Path) -> None:
+        """Writes ``t, sigma_dx .. sigma_dgamma, mean_*`` (then ``mc_mean_*, mc_sigma_*``,
+        ``nl_mean_*, nl_sigma_*`` when present)."""
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame``: ``t`` and every block present, for all 12 components."""
+    def __len__(self) -> int: ...
+
+class _RequirementResult(TypedDict):
+    label: str
+    quantity: str
+    at: Literal["end", "max"]
+    basis: Literal["value", "3sigma"]
+    unit: str
+    achieved: float
+    limit: float
+    margin: float
+    ratio: float
+    met: bool
+    t: float
+
+class _Allocation(TypedDict):
+    group: str
+    status: Literal["limited", "unbounded", "infeasible"]
+    multiple: float
+    binding: str | None
+
+@final
+class Verdict:
+    """The verdict on a requirements file, with the allocation of the error groups."""
+
+    @property
+    def all_met(self) -> bool: ...
+    @property
+    def results(self) -> list[_RequirementResult]: ...
+    @property
+    def allocation(self) -> list[_Allocation]: ...
+    @property
+    def uniform(self) -> _Allocation: ...
+    def to_json(self) -> str:
+        """The verdict as JSON (``check.json``)."""
+    def __str__(self) -> str:
+        """The printed table: one line per requirement, then the allocation."""
+
+def sensitivity(scenario: Scenario | dict[str, Any]) -> Sensitivity:
+    """The sensitivities of the linear error model (8) along the nominal flight."""
+
+def budget(scenario: Scenario | dict[str, Any], at_s: float | None = None) -> Budget:
+    """The error budget at the output time nearest ``at_s`` (None: the end)."""
+
+def statistics(
+    scenario: Scenario | dict[str, Any],
+    runs: int = 0,
+    seed: int = 0,
+    nonlinear_runs: int = 0,
+    *,
+    progress: Callable[[str, int, int], object] | None = None,
+) -> Statistics:
+    """Covariance and (with runs) Monte Carlo statistics for the scenario's ``[uncertainty]``;
+    ``progress(stage, done, total)`` with stage ``"linear"`` or ``"nonlinear"``."""
+
+def check(scenario: Scenario | dict[str, Any], requirements: _Path | dict[str, Any]) -> Verdict:
+    """The verdict on ``requirements``: a path (``os.PathLike``, or a ``str`` without ``=`` and
+    newlines), TOML text (a ``str`` with them) or a dict ``{"requirement": [...]}``."""

@@ -18,6 +18,15 @@ angle errors where dashed already marks ``phi``):
 ``attitude_errors.png``       dpsi, dtheta, dgamma of eq. (9), deg, and the small rotation phi,
                               deg, dashed (Fig. 9)
 ============================  =============================================================
+
+and for the error budget and the statistics (``sins budget``, ``sins stats``):
+
+============================  =============================================================
+``budget.png``                :func:`plot_budget`: per component, the largest contributions
+                              of single sources as ranked signed horizontal bars
+``stats.png``                 :func:`plot_statistics`: per component, the +-3 sigma envelope of
+                              the covariance with Monte Carlo sample trajectories over it
+============================  =============================================================
 """
 
 from __future__ import annotations
@@ -47,15 +56,16 @@ class PlotsUnavailable(RuntimeError):
     """matplotlib is not installed."""
 
 
-def require_matplotlib() -> None:
-    """Raises :class:`PlotsUnavailable` with an install hint when matplotlib cannot be imported."""
+def require_matplotlib(what: str = "--plots", without: str = "run without --plots") -> None:
+    """Raises :class:`PlotsUnavailable` with an install hint when matplotlib cannot be imported;
+    the message says that ``what`` needs it and how to do ``without``."""
     try:
         import matplotlib  # noqa: F401
         from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
     except ImportError as e:
         raise PlotsUnavailable(
-            f"--plots needs matplotlib, which cannot be imported ({e}); install it with "
-            "`python -m pip install matplotlib`, or run without --plots"
+            f"{what} needs matplotlib, which cannot be imported ({e}); install it with "
+            f"`python -m pip install matplotlib`, or {without}"
         ) from None
 
 
@@ -244,3 +254,151 @@ def save_all(out_dir: str | Path, results: Any, title: str = "") -> list[Path]:
         "attitude": lambda: plot_attitude_errors(results, title),
     }
     return [save_figure(makers[key](), out / name) for name, key in FIGURES]
+
+
+# --------------------------------------------------------------------------------------------
+# Error budget and statistics
+
+#: The components drawn by :func:`plot_budget` and :func:`plot_statistics` (a 3 x 3 grid).
+ANALYSIS_COMPONENTS = ("dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "dgamma")
+#: At most this many Monte Carlo sample trajectories are drawn per panel.
+MAX_SAMPLE_LINES = 30
+#: The SI unit of each component.
+COMPONENT_UNITS = {
+    "dx": "m", "dy": "m", "dz": "m", "dvx": "m/s", "dvy": "m/s", "dvz": "m/s",
+    "dpsi": "rad", "dtheta": "rad", "dgamma": "rad", "phi_x": "rad", "phi_y": "rad", "phi_z": "rad",
+}
+#: The colour of a source's bar by its group's triad.
+SOURCE_COLORS = {"accelerometer": "tab:blue", "gyro": "tab:orange", "initial": "tab:green"}
+_LABELS = {
+    "dx": r"$\delta x$", "dy": r"$\delta y$", "dz": r"$\delta z$",
+    "dvx": r"$\delta V_x$", "dvy": r"$\delta V_y$", "dvz": r"$\delta V_z$",
+    "dpsi": r"$\delta\psi$ (yaw)", "dtheta": r"$\delta\vartheta$ (pitch)", "dgamma": r"$\delta\gamma$ (roll)",
+    "phi_x": r"$\phi_x$", "phi_y": r"$\phi_y$", "phi_z": r"$\phi_z$",
+}
+
+
+def display_unit(unit: str) -> tuple[str, float]:
+    """The unit a component is shown in and the factor from its SI unit: radians as degrees."""
+    return ("deg", DEG) if unit == "rad" else (unit, 1.0)
+
+
+def _grid(count: int) -> tuple[int, int]:
+    cols = 3 if count > 4 else count
+    return max(1, math.ceil(count / max(cols, 1))), max(cols, 1)
+
+
+def plot_budget(
+    budget: Any,
+    components: Sequence[str] = ANALYSIS_COMPONENTS,
+    top: int = 8,
+    title: str = "",
+) -> Figure:
+    """Per component (a panel each), the ``top`` largest contributions of single sources to the
+    error at ``budget.t``, as signed horizontal bars ranked by magnitude (largest at the top),
+    coloured by triad (accelerometer, gyro, initial errors), in m, m/s or deg; the panel's title
+    gives the total (every source at once) and the sum of all contributions."""
+    rows, cols = _grid(len(components))
+    fig, axes = _new_figure(rows, cols, (5.2 * cols, 3.1 * rows))
+    from matplotlib.patches import Patch
+
+    names = list(budget.components)
+
+    for i, ax in enumerate(axes.flat):
+        if i >= len(components):
+            ax.set_visible(False)
+            continue
+        name = components[i]
+        k = names.index(name)
+        unit, scale = display_unit(budget.units[k])
+        ranked = [(s, v * scale) for s, v in budget.ranked(name) if v != 0.0][:top]
+        total, summed = float(budget.total[k]) * scale, float(budget.sum[k]) * scale
+        ax.set_title(f"{_LABELS.get(name, name)}: total {total:.4g} {unit}, sum {summed:.4g}", fontsize=9)
+        ax.set_xlabel(f"contribution, {unit}", fontsize=8)
+        ax.grid(True, axis="x", alpha=0.3)
+        ax.axvline(0.0, color="0.3", lw=0.8)
+        if not ranked:
+            ax.text(0.5, 0.5, "no source contributes", ha="center", va="center", transform=ax.transAxes, fontsize=8)
+            ax.set_yticks([])
+            continue
+        labels = [s for s, _ in ranked][::-1]
+        values = np.array([v for _, v in ranked][::-1])
+        colors = [SOURCE_COLORS.get(s.split(".")[0], "0.5") for s in labels]
+        ax.barh(np.arange(len(values)), values, color=colors, height=0.7)
+        ax.set_ylim(len(values) - max(top, len(values)) - 0.5, len(values) - 0.5)  # same bar height in every panel
+        ax.set_yticks(np.arange(len(values)), [s.replace("nonorthogonality", "nonorth") for s in labels], fontsize=7)
+        ax.tick_params(axis="x", labelsize=7)
+        lim = float(np.max(np.abs(values))) * 1.15
+        ax.set_xlim(-lim if np.any(values < 0) else -0.02 * lim, lim if np.any(values > 0) else 0.02 * lim)
+    handles = [Patch(color=c, label=f"{g} errors") for g, c in SOURCE_COLORS.items()]
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
+    suffix = f"at t = {budget.t:.4g} s: each source alone at its present value (linear model (8))"
+    _suptitle(fig, f"{title}: error budget {suffix}" if title else f"Error budget {suffix}")
+    fig.set_layout_engine("tight", rect=(0.0, 0.04, 1.0, 1.0))
+    return fig
+
+
+def plot_statistics(
+    statistics: Any,
+    components: Sequence[str] = ANALYSIS_COMPONENTS,
+    title: str = "",
+) -> Figure:
+    """Per component (a panel each), the mean (the linear model at the present values) with the
+    +-3 sigma envelope of the covariance shaded, the Monte Carlo sample trajectories over it (grey,
+    the exact error's samples orange) and the sample +-3 sigma (dashed; the exact error's
+    dotted), in m, m/s or deg."""
+    rows, cols = _grid(len(components))
+    fig, axes = _new_figure(rows, cols, (5.0 * cols, 3.1 * rows))
+    names = list(statistics.components)
+    t = np.asarray(statistics.t)
+    sigma, mean = np.asarray(statistics.sigma), np.asarray(statistics.mean)
+    samples = None if statistics.samples is None else np.asarray(statistics.samples)
+    nl_samples = None if statistics.nl_samples is None else np.asarray(statistics.nl_samples)
+    for i, ax in enumerate(axes.flat):
+        if i >= len(components):
+            ax.set_visible(False)
+            continue
+        name = components[i]
+        k = names.index(name)
+        unit, scale = display_unit(COMPONENT_UNITS[name])
+        m, s = mean[:, k] * scale, sigma[:, k] * scale
+        ax.fill_between(t, m - 3 * s, m + 3 * s, color="tab:blue", alpha=0.18, lw=0, label=r"$\pm 3\sigma$, covariance")
+        if samples is not None:
+            for j in range(min(samples.shape[0], MAX_SAMPLE_LINES)):
+                ax.plot(t, samples[j, :, k] * scale, color="0.4", lw=0.6, alpha=0.7, label="linear MC samples" if j == 0 else None)
+        if nl_samples is not None:  # the same samples (same seed), their exact error dashed over them
+            for j in range(min(nl_samples.shape[0], MAX_SAMPLE_LINES)):
+                label = "exact error, same samples" if j == 0 else None
+                ax.plot(t, nl_samples[j, :, k] * scale, "--", color="tab:orange", lw=0.7, alpha=0.9, label=label)
+        ax.plot(t, m, color="tab:blue", lw=1.4, label="mean (present values)")
+        for attr_mean, attr_sigma, style, label in (
+            ("mc_mean", "mc_sigma", "--", r"$\pm 3\sigma$, linear MC"),
+            ("nl_mean", "nl_sigma", ":", r"$\pm 3\sigma$, exact-error MC"),
+        ):
+            mm, ss = getattr(statistics, attr_mean), getattr(statistics, attr_sigma)
+            if mm is None or ss is None:
+                continue
+            mm, ss = np.asarray(mm)[:, k] * scale, np.asarray(ss)[:, k] * scale
+            ax.plot(t, mm + 3 * ss, style, color="k", lw=0.9, label=label)
+            ax.plot(t, mm - 3 * ss, style, color="k", lw=0.9)
+        ax.set_title(f"{_LABELS.get(name, name)}: final $3\\sigma$ = {3 * s[-1]:.4g} {unit}", fontsize=9)
+        ax.set_xlabel("t, s", fontsize=8)
+        ax.set_ylabel(f"{name}, {unit}", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(fontsize=6.5, loc="upper left")
+    runs = f"{statistics.runs} linear" + (f", {statistics.nonlinear_runs} exact-error" if statistics.nonlinear_runs else "")
+    what = f"{statistics.distribution} errors, Monte Carlo: {runs} samples (seed {statistics.seed})" if statistics.runs or statistics.nonlinear_runs else f"{statistics.distribution} errors, covariance only"
+    _suptitle(fig, f"{title}: {what}" if title else what)
+    return fig
+
+
+def save_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) -> Path:
+    """Writes :func:`plot_budget` to ``path``."""
+    return save_figure(plot_budget(budget, top=top, title=title), path)
+
+
+def save_statistics(path: str | Path, statistics: Any, title: str = "") -> Path:
+    """Writes :func:`plot_statistics` to ``path``."""
+    return save_figure(plot_statistics(statistics, title=title), path)

@@ -1,0 +1,684 @@
+//! `sins.sensitivity`, `sins.budget`, `sins.statistics` and `sins.check`: the error budget, the
+//! statistics and the requirements verdict of `sins_core::{sensitivity, budget, statistics,
+//! requirements}`, as Python objects holding numpy arrays. Every computation runs with the
+//! interpreter released and behind the panic guard; the numerics are all in the core.
+use crate::convert::{array2, to_toml, vector};
+use crate::scenario::scenario_arg;
+use crate::{core_error, guarded, sins_error};
+use numpy::ndarray::{Array3, ArrayD, IxDyn};
+use numpy::IntoPyArray;
+use pyo3::exceptions::{PyImportError, PyRuntimeError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+use sins_core::budget::{Budget, InfluenceTable};
+use sins_core::requirements::{check_scenario, Allocation, AllocationStatus, At, Basis, Requirements, Verdict};
+use sins_core::sensitivity::{
+    linear_parameters, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT, COMPONENT_UNITS,
+    LINEAR_PARAMETERS, LINEAR_PARAMETER_NAMES, STATE_NAMES, STATE_ROWS,
+};
+use sins_core::statistics::{scenario_statistics_with_progress, MonteCarlo, Statistics};
+use sins_core::SinsError;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+fn strings(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| (*s).to_owned()).collect()
+}
+
+/// `pandas`, or an `ImportError` saying what needs it and how to install it.
+fn pandas<'py>(py: Python<'py>, what: &str) -> PyResult<Bound<'py, PyModule>> {
+    py.import("pandas").map_err(|e| {
+        PyImportError::new_err(format!(
+            "{what}.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install pandas` \
+             (or `pip install 'sins[pandas]'`)"
+        ))
+    })
+}
+
+/// Rows of components as an owned `(N, 12)` array.
+fn components_array<'py>(py: Python<'py>, rows: &[Components]) -> PyResult<Bound<'py, PyAny>> {
+    Ok(array2(py, rows.len(), COMPONENT_COUNT, rows.iter().flatten().copied().collect())?.into_any())
+}
+
+/// The index of a component name in `COMPONENTS`, or an error naming `component`.
+fn component_index(component: &str) -> PyResult<usize> {
+    COMPONENTS.iter().position(|c| *c == component).ok_or_else(|| {
+        sins_error(format!("component = {component:?} is invalid: expected one of {}", COMPONENTS.join(", ")))
+    })
+}
+
+// --------------------------------------------------------------------------------------------
+// Sensitivity
+
+/// The sensitivities `S(t) = d(dV, dR, dA)/dp` of the error model (8) to its 39 linear parameters
+/// `p`, at the output times of `run`. `matrix[i] @ p` is the linear run's state at `t[i]`.
+#[pyclass(name = "Sensitivity", module = "sins._sins", frozen)]
+pub struct PySensitivity {
+    /// Output times, s, (T,).
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// `S(t)`, (T, 15, 39): rows in the order of `state_names`, columns of `parameter_names`.
+    #[pyo3(get)]
+    matrix: Py<PyAny>,
+    /// The scenario's own `p`, (39,), SI: `matrix @ parameters` is its linear run.
+    #[pyo3(get)]
+    parameters: Py<PyAny>,
+    /// The 39 linear parameters: biases (m/s^2, rad/s), the entries `m11`..`m33` of
+    /// `M = (I + K)(I + N) - I` of each triad, `dR0` (m), `dV0` (m/s), the entries of `dA0`.
+    #[pyo3(get)]
+    parameter_names: Vec<String>,
+    /// The 15 state rows: `dvx, dvy, dvz` (m/s), `dx, dy, dz` (m), `da11`..`da33`.
+    #[pyo3(get)]
+    state_names: Vec<String>,
+    rows: usize,
+}
+
+#[pymethods]
+impl PySensitivity {
+    /// Number of output times T.
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Sensitivity({} times x {STATE_ROWS} states x {LINEAR_PARAMETERS} parameters)", self.rows)
+    }
+}
+
+/// The sensitivities of `scenario`'s linear error model (8) to its 39 linear parameters along the
+/// nominal flight, integrated once by the RK4 of `run` (the interpreter released).
+#[pyfunction]
+pub(crate) fn sensitivity(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PySensitivity> {
+    let scenario = scenario_arg(scenario)?;
+    let (t, flat, p) = py
+        .detach(move || {
+            guarded(|| {
+                let problem = scenario.to_problem()?;
+                let s = Sensitivity::compute(&problem)?;
+                // nalgebra is column-major; the numpy array is (T, 15, 39) row-major: transpose.
+                let mut flat = Vec::with_capacity(s.len() * STATE_ROWS * LINEAR_PARAMETERS);
+                for m in &s.matrices {
+                    for r in 0..STATE_ROWS {
+                        flat.extend((0..LINEAR_PARAMETERS).map(|c| m[(r, c)]));
+                    }
+                }
+                Ok((s.t_s, flat, linear_parameters(&problem)))
+            })
+        })
+        .map_err(sins_error)?;
+    let rows = t.len();
+    let matrix = Array3::from_shape_vec((rows, STATE_ROWS, LINEAR_PARAMETERS), flat)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
+        .into_pyarray(py);
+    Ok(PySensitivity {
+        t: vector(py, &t).into_any().unbind(),
+        matrix: matrix.into_any().unbind(),
+        parameters: vector(py, p.as_slice()).into_any().unbind(),
+        parameter_names: strings(&LINEAR_PARAMETER_NAMES),
+        state_names: strings(&STATE_NAMES),
+        rows,
+    })
+}
+
+// --------------------------------------------------------------------------------------------
+// Budget and influence coefficients
+
+/// Influence coefficients: the first-order change of every component per engineering unit of each
+/// source (per m/s^2, ppm, arcmin; deg/h, ppm, arcmin; m, m/s, deg), about zero error.
+#[pyclass(name = "InfluenceTable", module = "sins._sins", frozen)]
+pub struct PyInfluenceTable {
+    table: InfluenceTable,
+    /// The output time used, s.
+    #[pyo3(get)]
+    t: f64,
+    /// The 33 source names.
+    #[pyo3(get)]
+    sources: Vec<String>,
+    /// The engineering unit of each source.
+    #[pyo3(get)]
+    units: Vec<String>,
+    /// The 12 components (`dx` .. `phi_z`).
+    #[pyo3(get)]
+    components: Vec<String>,
+    /// (33, 12): component change (m, m/s, rad) per unit of each source.
+    #[pyo3(get)]
+    coefficients: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyInfluenceTable {
+    /// Writes `source,unit,dx,..,phi_z`, one row per source.
+    #[allow(clippy::needless_pass_by_value)]
+    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
+        self.table.to_csv_file(&path).map_err(|e| core_error(&e))
+    }
+
+    /// A `pandas.DataFrame` indexed by source, with a `unit` column and one column per component.
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = pandas(py, "InfluenceTable")?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", &self.components)?;
+        kwargs.set_item("index", index(py, &pd, &self.sources, "source")?)?;
+        let frame = pd.getattr("DataFrame")?.call((self.coefficients.bind(py),), Some(&kwargs))?;
+        frame.call_method1("insert", (0, "unit", &self.units))?;
+        Ok(frame)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("InfluenceTable(t = {:?} s, {} sources)", self.t, self.sources.len())
+    }
+}
+
+/// A `pandas.Index` of `names` called `name`.
+fn index<'py>(py: Python<'py>, pd: &Bound<'py, PyModule>, names: &[String], name: &str) -> PyResult<Bound<'py, PyAny>> {
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("name", name)?;
+    pd.getattr("Index")?.call((names,), Some(&kwargs))
+}
+
+/// The error budget at one output time: the contribution of each of the 33 sources alone (the
+/// linear model with only that source at its present value), their sum beside the total (every
+/// source at once), the nine groups, and the influence coefficients. m, m/s, rad.
+#[pyclass(name = "Budget", module = "sins._sins", frozen)]
+pub struct PyBudget {
+    budget: Budget,
+    /// The output time used, s (the output row nearest to the one asked for).
+    #[pyo3(get)]
+    t: f64,
+    /// Its output row.
+    #[pyo3(get)]
+    row: usize,
+    /// The 33 sources, `accelerometer.bias.x` .. `initial.attitude.gamma`.
+    #[pyo3(get)]
+    sources: Vec<String>,
+    /// The 12 components `dx, dy, dz, dvx, dvy, dvz, dpsi, dtheta, dgamma, phi_x, phi_y, phi_z`.
+    #[pyo3(get)]
+    components: Vec<String>,
+    /// The unit of each component: m, m/s, rad.
+    #[pyo3(get)]
+    units: Vec<String>,
+    /// The present value of each source, SI, (33,).
+    #[pyo3(get)]
+    present: Py<PyAny>,
+    /// (33, 12): each source's contribution to each component.
+    #[pyo3(get)]
+    contributions: Py<PyAny>,
+    /// (12,): the sum of the contributions.
+    #[pyo3(get)]
+    sum: Py<PyAny>,
+    /// (12,): every source at once (the linear run at that time).
+    #[pyo3(get)]
+    total: Py<PyAny>,
+    /// The nine group names (`accelerometer.bias` .. `initial.attitude`).
+    #[pyo3(get)]
+    group_names: Vec<String>,
+    /// (9, 12): each group alone, rows in the order of `group_names`.
+    #[pyo3(get)]
+    groups: Py<PyAny>,
+    /// The influence coefficients at the same time.
+    #[pyo3(get)]
+    influence: Py<PyInfluenceTable>,
+}
+
+#[pymethods]
+impl PyBudget {
+    /// `(source, contribution)` to `component` (a name of `components`), largest magnitude first.
+    fn ranked(&self, component: &str) -> PyResult<Vec<(String, f64)>> {
+        let k = component_index(component)?;
+        Ok(self.budget.ranked(k).into_iter().map(|(j, v)| (self.sources[j].clone(), v)).collect())
+    }
+
+    /// `(group, value)` for `component`, largest magnitude first.
+    fn ranked_groups(&self, component: &str) -> PyResult<Vec<(String, f64)>> {
+        let k = component_index(component)?;
+        Ok(self.budget.ranked_groups(k).into_iter().map(|(g, v)| (g.to_owned(), v)).collect())
+    }
+
+    /// Writes the budget CSV: `source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma`, one row per source,
+    /// then `sum` and `total` (m, m/s, rad).
+    #[allow(clippy::needless_pass_by_value)]
+    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
+        self.budget.to_csv_file(&path).map_err(|e| core_error(&e))
+    }
+
+    /// Writes the group CSV: `group,dx,..,phi_z`, one row per group, then `total`.
+    #[allow(clippy::needless_pass_by_value)]
+    fn to_groups_csv(&self, path: PathBuf) -> PyResult<()> {
+        self.budget.to_groups_csv_file(&path).map_err(|e| core_error(&e))
+    }
+
+    /// A `pandas.DataFrame` indexed by source (then `sum` and `total`), one column per component.
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = pandas(py, "Budget")?;
+        let b = &self.budget;
+        let rows: Vec<Components> = b.contributions.iter().copied().chain([b.sum, b.total]).collect();
+        let mut names = self.sources.clone();
+        names.extend(["sum".to_owned(), "total".to_owned()]);
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", &self.components)?;
+        kwargs.set_item("index", index(py, &pd, &names, "source")?)?;
+        pd.getattr("DataFrame")?.call((components_array(py, &rows)?,), Some(&kwargs))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Budget(t = {:?} s, {} sources)", self.t, self.sources.len())
+    }
+}
+
+/// The error budget of `scenario` at `at_s` (the nearest output time; `None`: the end), with the
+/// influence coefficients there: one sensitivity integration, the interpreter released.
+#[pyfunction]
+#[pyo3(signature = (scenario, at_s = None))]
+pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f64>) -> PyResult<PyBudget> {
+    let scenario = scenario_arg(scenario)?;
+    let (budget, influence) = py
+        .detach(move || {
+            guarded(|| {
+                let problem = scenario.to_problem()?;
+                let s = Sensitivity::compute(&problem)?;
+                let row = s.row_at(at_s)?;
+                let x = ArticleParameters::from_problem(&problem);
+                Ok((Budget::from_sensitivity(&s, &x, row), InfluenceTable::from_sensitivity(&s, row, x.attitude)))
+            })
+        })
+        .map_err(sins_error)?;
+    let influence = PyInfluenceTable {
+        t: influence.t_s,
+        sources: strings(&influence.sources),
+        units: strings(&influence.units),
+        components: strings(&COMPONENTS),
+        coefficients: components_array(py, &influence.coefficients)?.unbind(),
+        table: influence,
+    };
+    let group_rows: Vec<Components> = budget.groups.iter().map(|(_, c)| *c).collect();
+    Ok(PyBudget {
+        t: budget.t_s,
+        row: budget.row,
+        sources: strings(&budget.sources),
+        components: strings(&COMPONENTS),
+        units: strings(&COMPONENT_UNITS),
+        present: vector(py, &budget.present_si).into_any().unbind(),
+        contributions: components_array(py, &budget.contributions)?.unbind(),
+        sum: vector(py, &budget.sum).into_any().unbind(),
+        total: vector(py, &budget.total).into_any().unbind(),
+        group_names: budget.groups.iter().map(|(n, _)| (*n).to_owned()).collect(),
+        groups: components_array(py, &group_rows)?.unbind(),
+        influence: Py::new(py, influence)?,
+        budget,
+    })
+}
+
+// --------------------------------------------------------------------------------------------
+// Statistics
+
+/// The statistics of a scenario with an `[uncertainty]` section, every array (T, 12) over the
+/// components of `components` (m, m/s, rad): the linear propagation (`sigma`, `mean`), and with
+/// Monte Carlo runs their sample statistics (`mc_*`, `nl_*` for the exact nonlinear error).
+#[pyclass(name = "Statistics", module = "sins._sins", frozen)]
+pub struct PyStatistics {
+    statistics: Statistics,
+    /// Output times, s, (T,).
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// 1-sigma from the covariance `S Sigma S^T`, (T, 12).
+    #[pyo3(get)]
+    sigma: Py<PyAny>,
+    /// The linear model at the mean (the present values), (T, 12).
+    #[pyo3(get)]
+    mean: Py<PyAny>,
+    /// Sample mean of the linear-model Monte Carlo, (T, 12), or None without runs.
+    #[pyo3(get)]
+    mc_mean: Option<Py<PyAny>>,
+    /// Sample standard deviation of the linear-model Monte Carlo, (T, 12), or None.
+    #[pyo3(get)]
+    mc_sigma: Option<Py<PyAny>>,
+    /// The first (up to 50) linear Monte Carlo samples, (K, T, 12), or None.
+    #[pyo3(get)]
+    samples: Option<Py<PyAny>>,
+    /// Sample mean of the nonlinear Monte Carlo, (T, 12), or None without nonlinear runs.
+    #[pyo3(get)]
+    nl_mean: Option<Py<PyAny>>,
+    /// Sample standard deviation of the nonlinear Monte Carlo, (T, 12), or None.
+    #[pyo3(get)]
+    nl_sigma: Option<Py<PyAny>>,
+    /// The first (up to 50) nonlinear samples, (K, T, 12), or None.
+    #[pyo3(get)]
+    nl_samples: Option<Py<PyAny>>,
+    /// `"normal"` or `"uniform"`.
+    #[pyo3(get)]
+    distribution: &'static str,
+    /// Linear Monte Carlo samples (0: none).
+    #[pyo3(get)]
+    runs: usize,
+    /// Nonlinear Monte Carlo samples (0: none).
+    #[pyo3(get)]
+    nonlinear_runs: usize,
+    /// The seed of the samples.
+    #[pyo3(get)]
+    seed: u64,
+    /// The 12 components.
+    #[pyo3(get)]
+    components: Vec<String>,
+}
+
+/// The mean, sigma and kept samples of a Monte Carlo as numpy arrays.
+type MonteCarloArrays = (Option<Py<PyAny>>, Option<Py<PyAny>>, Option<Py<PyAny>>);
+
+fn monte_carlo_arrays(py: Python<'_>, mc: Option<&MonteCarlo>) -> PyResult<MonteCarloArrays> {
+    let Some(mc) = mc else { return Ok((None, None, None)) };
+    let samples = if mc.samples.is_empty() {
+        None
+    } else {
+        let times = mc.rows.len();
+        let flat: Vec<f64> = mc.samples.iter().flat_map(|s| s.iter().flatten().copied()).collect();
+        let array = ArrayD::from_shape_vec(IxDyn(&[mc.samples.len(), times, COMPONENT_COUNT]), flat)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Some(array.into_pyarray(py).into_any().unbind())
+    };
+    Ok((
+        Some(components_array(py, &mc.mean)?.unbind()),
+        Some(components_array(py, &mc.sigma)?.unbind()),
+        samples,
+    ))
+}
+
+#[pymethods]
+impl PyStatistics {
+    /// Writes the statistics CSV: `t`, `sigma_dx .. sigma_dgamma` (covariance), `mean_*`, then with
+    /// a Monte Carlo `mc_mean_*`, `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*`.
+    #[allow(clippy::needless_pass_by_value)]
+    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
+        self.statistics.to_csv_file(&path).map_err(|e| core_error(&e))
+    }
+
+    /// A `pandas.DataFrame`: `t`, then `sigma_*`, `mean_*`, `mc_mean_*`, `mc_sigma_*`, `nl_mean_*`,
+    /// `nl_sigma_*` (those present) for all 12 components.
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = pandas(py, "Statistics")?;
+        let data = PyDict::new(py);
+        data.set_item("t", self.t.bind(py))?;
+        let blocks = [
+            ("sigma", Some(&self.sigma)),
+            ("mean", Some(&self.mean)),
+            ("mc_mean", self.mc_mean.as_ref()),
+            ("mc_sigma", self.mc_sigma.as_ref()),
+            ("nl_mean", self.nl_mean.as_ref()),
+            ("nl_sigma", self.nl_sigma.as_ref()),
+        ];
+        for (prefix, array) in blocks {
+            let Some(array) = array else { continue };
+            let array = array.bind(py);
+            for (k, name) in COMPONENTS.iter().enumerate() {
+                let column = array.get_item((py.Ellipsis(), k))?;
+                data.set_item(format!("{prefix}_{name}"), column)?;
+            }
+        }
+        pd.getattr("DataFrame")?.call1((data,))
+    }
+
+    /// Number of output times T.
+    fn __len__(&self) -> usize {
+        self.statistics.covariance.t_s.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Statistics(distribution={:?}, {} times, runs={}, nonlinear_runs={}, seed={})",
+            self.distribution,
+            self.statistics.covariance.t_s.len(),
+            self.runs,
+            self.nonlinear_runs,
+            self.seed
+        )
+    }
+}
+
+/// A Python integer >= 0 that fits 64 bits, or a `SinsError` naming `name` (not an
+/// `OverflowError` for -1 or 2**64).
+fn whole_number(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<u64> {
+    let Some(obj) = obj else { return Ok(0) };
+    obj.extract::<u64>()
+        .map_err(|_| sins_error(format!("{name} = {obj} is invalid: must be an integer from 0 to 2**64 - 1")))
+}
+
+fn to_usize(value: u64, name: &str) -> PyResult<usize> {
+    usize::try_from(value).map_err(|_| sins_error(format!("{name} = {value} is invalid: too large for this platform")))
+}
+
+/// The panic payload that stops a computation from its progress callback (Ctrl-C, or an exception
+/// in the callback); the reason is kept beside it and raised instead.
+struct Stopped;
+
+/// The statistics of `scenario` with its `[uncertainty]` section: the covariance at every output
+/// time and, with `runs` (`nonlinear_runs`), a Monte Carlo of the linear model (of the exact
+/// error) with `seed`. `progress(stage, done, total)`, stage `"linear"` or `"nonlinear"`, is called
+/// from the calling thread as each Monte Carlo proceeds; Ctrl-C stops it there.
+///
+/// `runs`, `seed` and `nonlinear_runs` are integers >= 0 (None: 0); others raise `SinsError`
+/// naming the argument (not `OverflowError`).
+#[pyfunction]
+#[pyo3(
+    signature = (scenario, runs = None, seed = None, nonlinear_runs = None, *, progress = None),
+    text_signature = "(scenario, runs=0, seed=0, nonlinear_runs=0, *, progress=None)"
+)]
+#[allow(clippy::needless_pass_by_value)]
+pub(crate) fn statistics(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    runs: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    nonlinear_runs: Option<&Bound<'_, PyAny>>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<PyStatistics> {
+    let runs = whole_number(runs, "runs")?;
+    let seed = whole_number(seed, "seed")?;
+    let nonlinear_runs = whole_number(nonlinear_runs, "nonlinear_runs")?;
+    let (runs, nonlinear_runs) = (to_usize(runs, "runs")?, to_usize(nonlinear_runs, "nonlinear_runs")?);
+    if progress.as_ref().is_some_and(|p| !p.is_callable()) {
+        return Err(sins_error("progress must be a callable progress(stage, done, total) or None"));
+    }
+    let scenario = scenario_arg(scenario)?;
+    let callback = progress.map(Bound::unbind);
+    let stopped: Mutex<Option<PyErr>> = Mutex::new(None);
+    let linear_done = AtomicBool::new(runs == 0);
+    let report = |done: usize, total: usize| {
+        let stage = if linear_done.load(Ordering::Relaxed) { "nonlinear" } else { "linear" };
+        if stage == "linear" && done >= runs {
+            linear_done.store(true, Ordering::Relaxed);
+        }
+        let outcome = Python::attach(|py| -> PyResult<()> {
+            py.check_signals()?;
+            if let Some(cb) = &callback {
+                cb.call1(py, (stage, done, total))?;
+            }
+            Ok(())
+        });
+        if let Err(e) = outcome {
+            if let Ok(mut slot) = stopped.lock() {
+                *slot = Some(e);
+            }
+            // Unwinds to the guard without the panic hook's message.
+            std::panic::resume_unwind(Box::new(Stopped));
+        }
+    };
+    let result = py.detach(|| {
+        guarded(|| scenario_statistics_with_progress(&scenario, runs, seed, nonlinear_runs, Some(&report)))
+    });
+    let statistics = match result {
+        Ok(s) => s,
+        Err(message) => {
+            let reason = stopped.lock().ok().and_then(|mut slot| slot.take());
+            return Err(reason.unwrap_or_else(|| sins_error(message)));
+        }
+    };
+    let (mc_mean, mc_sigma, samples) = monte_carlo_arrays(py, statistics.monte_carlo.as_ref())?;
+    let (nl_mean, nl_sigma, nl_samples) = monte_carlo_arrays(py, statistics.nonlinear.as_ref())?;
+    let c = &statistics.covariance;
+    Ok(PyStatistics {
+        t: vector(py, &c.t_s).into_any().unbind(),
+        sigma: components_array(py, &c.sigma)?.unbind(),
+        mean: components_array(py, &c.mean)?.unbind(),
+        mc_mean,
+        mc_sigma,
+        samples,
+        nl_mean,
+        nl_sigma,
+        nl_samples,
+        distribution: match statistics.distribution {
+            sins_core::statistics::Distribution::Normal => "normal",
+            sins_core::statistics::Distribution::Uniform => "uniform",
+        },
+        runs,
+        nonlinear_runs,
+        seed,
+        components: strings(&COMPONENTS),
+        statistics,
+    })
+}
+
+// --------------------------------------------------------------------------------------------
+// Requirements
+
+/// The verdict on a requirements file: one result per requirement with its margin, and the
+/// allocation (the largest multiple of each error group's present size meeting every requirement).
+#[pyclass(name = "Verdict", module = "sins._sins", frozen)]
+pub struct PyVerdict {
+    verdict: Verdict,
+    /// True when every requirement is met.
+    #[pyo3(get)]
+    all_met: bool,
+    /// One dict per requirement: `label`, `quantity`, `at`, `basis`, `unit`, `achieved`, `limit`,
+    /// `margin` (limit - achieved), `ratio` (achieved / limit), `met`, `t` (s).
+    #[pyo3(get)]
+    results: Py<PyAny>,
+    /// One dict per sized error group: `group`, `status` (`limited`, `unbounded`, `infeasible`),
+    /// `multiple`, `binding` (the label of the requirement that fails first above it, or None).
+    #[pyo3(get)]
+    allocation: Py<PyAny>,
+    /// The one multiple for every group at once (a dict as in `allocation`, group `uniform`).
+    #[pyo3(get)]
+    uniform: Py<PyAny>,
+}
+
+fn allocation_dict<'py>(py: Python<'py>, a: &Allocation, verdict: &Verdict) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("group", &a.group)?;
+    d.set_item(
+        "status",
+        match a.status {
+            AllocationStatus::Limited => "limited",
+            AllocationStatus::Unbounded => "unbounded",
+            AllocationStatus::Infeasible => "infeasible",
+        },
+    )?;
+    d.set_item("multiple", a.multiple)?;
+    d.set_item("binding", a.binding.and_then(|i| verdict.results.get(i)).map(|r| r.name.clone()))?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyVerdict {
+    /// The verdict as JSON (the content of `check.json`).
+    fn to_json(&self) -> PyResult<String> {
+        self.verdict.to_json_string().map_err(|e| core_error(&e))
+    }
+
+    /// The printed table: one line per requirement, then the allocation.
+    fn __str__(&self) -> String {
+        self.verdict.to_string()
+    }
+
+    fn __repr__(&self) -> String {
+        let met = self.verdict.results.iter().filter(|r| r.met).count();
+        format!("Verdict({met} of {} requirements met)", self.verdict.results.len())
+    }
+}
+
+/// A requirements argument: a path (`str` without `=` or a newline, or `os.PathLike`), TOML text,
+/// or a dict `{"requirement": [...]}`. Errors name the key (`requirement[1].quantity`).
+fn requirements_arg(obj: &Bound<'_, PyAny>) -> PyResult<Requirements> {
+    let (value, origin) = if obj.cast::<PyDict>().is_ok() {
+        (to_toml(obj, "")?.unwrap_or_else(|| toml::Value::Table(toml::Table::new())), String::new())
+    } else {
+        let (text, origin) = match obj.cast::<PyString>() {
+            Ok(s) => {
+                let s = s.to_cow()?;
+                if s.contains('\n') || s.contains('=') {
+                    (s.into_owned(), String::new())
+                } else {
+                    read_text(&PathBuf::from(s.as_ref()))?
+                }
+            }
+            Err(_) if obj.hasattr("__fspath__")? => {
+                let path: PathBuf = obj.py().import("os")?.call_method1("fspath", (obj,))?.extract()?;
+                read_text(&path)?
+            }
+            Err(_) => {
+                return Err(sins_error(format!(
+                    "requirements must be a path, TOML text or a dict, not {}",
+                    obj.get_type().name()?
+                )))
+            }
+        };
+        let table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| sins_error(format!("requirements{origin}: {e}")))?;
+        (toml::Value::Table(table), origin)
+    };
+    let requirements: Requirements = serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if path == "." {
+            sins_error(format!("requirements{origin}: {}", inner.message()))
+        } else {
+            sins_error(format!("requirements{origin}: {path}: {}", inner.message()))
+        }
+    })?;
+    requirements.validate().map_err(|e| sins_error(format!("requirements{origin}: {e}")))?;
+    Ok(requirements)
+}
+
+/// A file's text and ` PATH` for messages.
+fn read_text(path: &std::path::Path) -> PyResult<(String, String)> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| core_error(&SinsError::Io { path: path.display().to_string(), reason: e.to_string() }))?;
+    Ok((text, format!(" {}", path.display())))
+}
+
+/// The verdict on `requirements` for `scenario`: its present errors, and for `3sigma`
+/// requirements its `[uncertainty]`, on the linear model (8); with the allocation. `requirements`
+/// is a path (an `os.PathLike`, or a `str` without `=` and newlines), TOML text (a `str` with
+/// them) or a dict `{"requirement": [...]}`.
+#[pyfunction]
+pub(crate) fn check(py: Python<'_>, scenario: &Bound<'_, PyAny>, requirements: &Bound<'_, PyAny>) -> PyResult<PyVerdict> {
+    let scenario = scenario_arg(scenario)?;
+    let requirements = requirements_arg(requirements)?;
+    let verdict = py.detach(move || guarded(|| check_scenario(&scenario, &requirements))).map_err(sins_error)?;
+    let results = PyList::empty(py);
+    for r in &verdict.results {
+        let d = PyDict::new(py);
+        d.set_item("label", &r.name)?;
+        d.set_item("quantity", r.requirement.quantity.name())?;
+        d.set_item("at", if r.requirement.at == At::End { "end" } else { "max" })?;
+        d.set_item("basis", if r.requirement.basis == Basis::Value { "value" } else { "3sigma" })?;
+        d.set_item("unit", r.unit)?;
+        d.set_item("achieved", r.achieved)?;
+        d.set_item("limit", r.requirement.limit)?;
+        d.set_item("margin", r.margin)?;
+        d.set_item("ratio", r.ratio)?;
+        d.set_item("met", r.met)?;
+        d.set_item("t", r.t_s)?;
+        results.append(d)?;
+    }
+    let allocation = PyList::empty(py);
+    for a in &verdict.allocation {
+        allocation.append(allocation_dict(py, a, &verdict)?)?;
+    }
+    Ok(PyVerdict {
+        all_met: verdict.all_met(),
+        results: results.into_any().unbind(),
+        allocation: allocation.into_any().unbind(),
+        uniform: allocation_dict(py, &verdict.uniform, &verdict)?.into_any().unbind(),
+        verdict,
+    })
+}
