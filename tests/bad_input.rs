@@ -199,3 +199,30 @@ fn bad_flight_csv_names_row_and_column() {
     assert!(matches!(Scenario::from_file(dir.join("missing.toml")).unwrap_err(), SinsError::Io { .. }));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_step_far_too_large_for_the_rates_is_an_error_not_garbage() {
+    // 1e5 rad/s at a 0.05 s step is far beyond RK4's stability: A grows by ~1e13 a step while
+    // finite, and the angles read from it are garbage; the run names the time instead.
+    let mut p = Problem::new(
+        Flight::from_fn(|_| BodyInputs { accel_m_s2: Vector3::zeros(), rate_rad_s: Vector3::new(1e5, 0.0, 0.0) }),
+        1.0,
+        0.05,
+    );
+    p.gravity = Gravity::OFF;
+    p.gyro.scale.x = 0.01;
+    for result in [p.run_linear(), p.run_nonlinear()] {
+        assert!(matches!(result, Err(SinsError::StepTooLarge { t_s, .. }) if t_s == 0.05), "{result:?}");
+    }
+}
+
+#[test]
+fn a_run_stops_when_cancelled() {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let mut p = good();
+    p.cancel = Some(flag.clone());
+    assert_eq!(p.run_linear().unwrap_err(), SinsError::Cancelled { t_s: 0.0 });
+    assert_eq!(p.run_nonlinear().unwrap_err(), SinsError::Cancelled { t_s: 0.0 });
+    flag.store(false, std::sync::atomic::Ordering::Relaxed);
+    assert!(p.run_linear().is_ok());
+}

@@ -47,6 +47,15 @@ pub enum SinsError {
     #[error("the integration became non-finite at t = {t_s} s (step too large for the dynamics, or a pass through the Earth's centre)")]
     Diverged { t_s: f64 },
 
+    /// The integrated attitude matrix stopped being a rotation: the step is too large for the body
+    /// rates (RK4 of `dA/dt = A Omega` needs `|omega| h` well below 1).
+    #[error("at t = {t_s} s the attitude matrix is no longer a rotation (|A^T A - I| = {orthogonality_error:.3e}): step_s is too large for the body rates")]
+    StepTooLarge { t_s: f64, orthogonality_error: f64 },
+
+    /// The run was stopped through [`crate::Problem::cancel`].
+    #[error("the run was cancelled at t = {t_s} s")]
+    Cancelled { t_s: f64 },
+
     /// The scenario text could not be parsed; `message` names the key and the line.
     #[error("scenario parse error: {message}")]
     Parse { message: String },

@@ -7,7 +7,7 @@ use crate::attitude::{angles_from_dcm, rotation_log};
 use crate::error::Result;
 use crate::flight::BodyInputs;
 use crate::navigation::{derivative, NavState};
-use crate::problem::{integrate, Problem};
+use crate::problem::{check_attitude, integrate, Problem};
 use crate::result::{ErrorHistory, Sample};
 
 impl Problem {
@@ -40,9 +40,12 @@ impl Problem {
             |inputs| (*inputs, measured(inputs)),
             |(truth, sins), (inputs, measured)| (derivative(truth, inputs, &gravity), derivative(sins, measured, &gravity)),
             |(truth, sins)| truth.is_finite() && sins.is_finite(),
+            self.cancel.as_deref(),
             |t_s, (truth, sins), inputs| {
+                check_attitude(t_s, &truth.a)?;
+                check_attitude(t_s, &sins.a)?;
                 let angles = angles_from_dcm(&truth.a);
-                history.push(&Sample {
+                history.push_finite(Sample {
                     t_s,
                     dr_m: sins.r_m - truth.r_m,
                     dv_m_s: sins.v_m_s - truth.v_m_s,
@@ -53,7 +56,7 @@ impl Problem {
                     angles_rad: angles,
                     accel_m_s2: inputs.accel_m_s2,
                     rate_rad_s: inputs.rate_rad_s,
-                });
+                })
             },
         )?;
         Ok(history)

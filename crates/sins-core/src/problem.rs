@@ -13,6 +13,8 @@ use crate::rk4::{rk4_step, OdeState};
 use crate::sensor::TriadErrors;
 use crate::units::DEG;
 use nalgebra::{Matrix3, Vector3};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Most output rows a run may produce (about 1.8 GB of results); a longer run must decimate.
 pub const MAX_OUTPUT_ROWS: usize = 10_000_000;
@@ -82,7 +84,28 @@ pub struct Problem {
     pub gyro: TriadErrors,
     /// How angle errors are taken from `A + dA`.
     pub attitude_extraction: AttitudeExtraction,
+    /// Set from another thread to stop a long run: it then returns [`SinsError::Cancelled`] within
+    /// [`CANCEL_CHECK_STEPS`] steps.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
+
+/// Largest `|A^T A - I|` of the integrated attitude accepted at an output time. A sound step keeps
+/// it near 1e-12; past this the rotation itself is wrong, not merely inaccurate.
+pub const ATTITUDE_DRIFT_LIMIT: f64 = 1e-3;
+
+/// [`SinsError::StepTooLarge`] when the integrated `a` has drifted from a rotation.
+pub(crate) fn check_attitude(t_s: f64, a: &Matrix3<f64>) -> Result<()> {
+    let orthogonality_error = crate::attitude::orthogonality_error(a);
+    // Written so that a NaN drift is refused too.
+    if orthogonality_error <= ATTITUDE_DRIFT_LIMIT {
+        Ok(())
+    } else {
+        Err(SinsError::StepTooLarge { t_s, orthogonality_error })
+    }
+}
+
+/// How often a run looks at [`Problem::cancel`], in steps (a relaxed atomic load each time).
+pub const CANCEL_CHECK_STEPS: usize = 1024;
 
 /// The time grid of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,6 +148,7 @@ impl Problem {
             accelerometer: TriadErrors::ZERO,
             gyro: TriadErrors::ZERO,
             attitude_extraction: AttitudeExtraction::Article,
+            cancel: None,
         }
     }
 
@@ -272,8 +296,10 @@ impl Problem {
             |inputs| sensors.drive(inputs),
             |x, driven| joint_derivative(x, driven, &gravity),
             |(n, e)| n.is_finite() && e.is_finite(),
+            self.cancel.as_deref(),
             |t_s, (n, e), inputs| {
-                history.push(&Sample {
+                check_attitude(t_s, &n.a)?;
+                history.push_finite(Sample {
                     t_s,
                     dr_m: e.dr_m,
                     dv_m_s: e.dv_m_s,
@@ -284,7 +310,7 @@ impl Problem {
                     angles_rad: angles_from_dcm(&n.a),
                     accel_m_s2: inputs.accel_m_s2,
                     rate_rad_s: inputs.rate_rad_s,
-                });
+                })
             },
         )?;
         Ok(history)
@@ -302,15 +328,19 @@ impl Problem {
             |inputs| sensors.drive(inputs),
             |x, driven| joint_derivative(x, driven, &gravity),
             |(n, e)| n.is_finite() && e.is_finite(),
-            |_, _, _| {},
+            self.cancel.as_deref(),
+            // The same checks as run_linear, at the same times, so that both agree on every input.
+            |t_s, (n, _), _| check_attitude(t_s, &n.a),
         )
     }
 }
 
 /// The fixed-step loop shared by every run: RK4 steps on the grid, a finiteness check after each
 /// (an error naming the time, never NaN in the output), and `record` at the output times with the
-/// inputs there. `prepare` turns the flight's inputs at each of a step's three times into what `f`
-/// needs (the sensor errors, say), once per time.
+/// inputs there (it may refuse a sample, with the time). `prepare` turns the flight's inputs at each
+/// of a step's three times into what `f` needs (the sensor errors, say), once per time. `cancel`,
+/// when set, stops the run within [`CANCEL_CHECK_STEPS`] steps.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn integrate<S: OdeState, I>(
     grid: &Grid,
     flight: &Flight,
@@ -318,12 +348,17 @@ pub(crate) fn integrate<S: OdeState, I>(
     prepare: impl Fn(&BodyInputs) -> I,
     f: impl Fn(&S, &I) -> S,
     is_finite: impl Fn(&S) -> bool,
-    mut record: impl FnMut(f64, &S, &BodyInputs),
+    cancel: Option<&AtomicBool>,
+    mut record: impl FnMut(f64, &S, &BodyInputs) -> Result<()>,
 ) -> Result<S> {
     let mut x = x0;
     let mut cursor = 0;
-    record(grid.start_s, &x, &flight.sample(grid.start_s));
+    record(grid.start_s, &x, &flight.sample(grid.start_s))?;
     for k in 0..grid.steps {
+        if k % CANCEL_CHECK_STEPS == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            #[allow(clippy::cast_precision_loss)]
+            return Err(SinsError::Cancelled { t_s: grid.start_s + k as f64 * grid.step_s });
+        }
         #[allow(clippy::cast_precision_loss)]
         let t_s = grid.start_s + k as f64 * grid.step_s;
         let h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
@@ -333,7 +368,7 @@ pub(crate) fn integrate<S: OdeState, I>(
             return Err(SinsError::Diverged { t_s: t_s + h });
         }
         if (k + 1) % grid.output_every == 0 || k + 1 == grid.steps {
-            record(t_s + h, &x, &inputs[2]);
+            record(t_s + h, &x, &inputs[2])?;
         }
     }
     Ok(x)

@@ -68,6 +68,23 @@ impl ErrorHistory {
         }
     }
 
+    /// Appends a sample whose every number is finite; otherwise [`SinsError::Diverged`] at its
+    /// time (a state can stay finite while a quantity derived from it, `dA A^T` say, overflows).
+    pub(crate) fn push_finite(&mut self, s: Sample) -> Result<()> {
+        let sum = s.dr_m.sum()
+            + s.dv_m_s.sum()
+            + s.dangles_rad.sum()
+            + s.phi_rad.sum()
+            + s.r_m.sum()
+            + s.v_m_s.sum()
+            + s.angles_rad.sum();
+        if !sum.is_finite() {
+            return Err(SinsError::Diverged { t_s: s.t_s });
+        }
+        self.push(&s);
+        Ok(())
+    }
+
     pub(crate) fn push(&mut self, s: &Sample) {
         self.t_s.push(s.t_s);
         self.dr_m.push(s.dr_m);

@@ -789,11 +789,13 @@ impl Sensitivity {
             |inputs| *inputs,
             |x, inputs| x.derivative(inputs, &gravity),
             Columns::is_finite,
+            problem.cancel.as_deref(),
             |t_s, x, inputs| {
                 out.t_s.push(t_s);
                 out.nominal.push(x.nominal);
                 out.inputs.push(*inputs);
                 out.matrices.push(x.matrix());
+                Ok(())
             },
         )?;
         Ok(out)
