@@ -23,8 +23,9 @@
 //! the initial errors), linearised about zero error: `d(component)/d(source)` at the nominal.
 //!
 //! Every value is SI with angles in radians (m, m/s, rad), like the run CSV ([`crate::CSV_HEADER`]).
-use crate::error::{Result, SinsError};
+use crate::error::Result;
 use crate::problem::Problem;
+use crate::result::write_csv_file;
 use crate::sensitivity::{
     engineering_units, source_names, ArticleParameters, Components, Sensitivity, ARTICLE_PARAMETERS, COMPONENTS,
     COMPONENT_COUNT, GROUPS,
@@ -126,12 +127,12 @@ impl Budget {
 
     /// Writes [`Budget::write_csv`] to a file.
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        to_file(path.as_ref(), |f| self.write_csv(f))
+        write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
 
     /// Writes [`Budget::write_groups_csv`] to a file.
     pub fn to_groups_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        to_file(path.as_ref(), |f| self.write_groups_csv(f))
+        write_csv_file(path.as_ref(), |f| self.write_groups_csv(f))
     }
 }
 
@@ -199,7 +200,7 @@ impl InfluenceTable {
 
     /// Writes [`InfluenceTable::write_csv`] to a file.
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        to_file(path.as_ref(), |f| self.write_csv(f))
+        write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
 }
 
@@ -229,11 +230,3 @@ fn write_table<'a, W: Write>(
     Ok(())
 }
 
-fn to_file(
-    path: &Path,
-    write: impl FnOnce(std::io::BufWriter<std::fs::File>) -> std::result::Result<(), csv::Error>,
-) -> Result<()> {
-    let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
-    let file = std::fs::File::create(path).map_err(|e| io(&e))?;
-    write(std::io::BufWriter::new(file)).map_err(|e| io(&e))
-}

@@ -146,9 +146,16 @@ impl ErrorHistory {
 
     /// Writes the CSV to a file.
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        let path = path.as_ref();
-        let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
-        let file = std::fs::File::create(path).map_err(|e| io(&e))?;
-        self.write_csv(std::io::BufWriter::new(file)).map_err(|e| io(&e))
+        write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
+}
+
+/// Creates `path` and lets `write` fill it, buffered; failures name the path.
+pub(crate) fn write_csv_file(
+    path: &Path,
+    write: impl FnOnce(std::io::BufWriter<std::fs::File>) -> std::result::Result<(), csv::Error>,
+) -> Result<()> {
+    let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
+    let file = std::fs::File::create(path).map_err(|e| io(&e))?;
+    write(std::io::BufWriter::new(file)).map_err(|e| io(&e))
 }

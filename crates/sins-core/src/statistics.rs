@@ -685,9 +685,6 @@ impl Statistics {
 
     /// Writes [`Statistics::write_csv`] to a file.
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        let path = path.as_ref();
-        let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
-        let file = std::fs::File::create(path).map_err(|e| io(&e))?;
-        self.write_csv(std::io::BufWriter::new(file)).map_err(|e| io(&e))
+        crate::result::write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
 }
