@@ -56,8 +56,8 @@ pub enum SinsError {
     #[error("the run was cancelled at t = {t_s} s")]
     Cancelled { t_s: f64 },
 
-    /// The scenario text could not be parsed; `message` names the key and the line.
-    #[error("scenario parse error: {message}")]
+    /// A scenario or requirements text could not be parsed; `message` names the key and the line.
+    #[error("parse error: {message}")]
     Parse { message: String },
 
     /// A flight CSV cell or header is wrong.
