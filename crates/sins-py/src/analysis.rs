@@ -4,7 +4,7 @@
 //! interpreter released and behind the panic guard; the numerics are all in the core.
 use crate::convert::{array2, to_toml, vector};
 use crate::scenario::scenario_arg;
-use crate::{core_error, guarded, sins_error};
+use crate::{core_error, guarded, interruptible_run, sins_error};
 use numpy::ndarray::{Array3, ArrayD, IxDyn};
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyImportError, PyRuntimeError};
@@ -20,7 +20,7 @@ use sins_core::statistics::{scenario_statistics_with_progress, MonteCarlo, Stati
 use sins_core::SinsError;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 fn strings(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| (*s).to_owned()).collect()
@@ -91,10 +91,10 @@ impl PySensitivity {
 #[pyfunction]
 pub(crate) fn sensitivity(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PySensitivity> {
     let scenario = scenario_arg(scenario)?;
-    let (t, flat, p) = py
-        .detach(move || {
+    let (t, flat, p) = interruptible_run(py, move |cancel| {
             guarded(|| {
-                let problem = scenario.to_problem()?;
+                let mut problem = scenario.to_problem()?;
+                problem.cancel = Some(Arc::clone(cancel));
                 let s = Sensitivity::compute(&problem)?;
                 // nalgebra is column-major; the numpy array is (T, 15, 39) row-major: transpose.
                 let mut flat = Vec::with_capacity(s.len() * STATE_ROWS * LINEAR_PARAMETERS);
@@ -105,8 +105,7 @@ pub(crate) fn sensitivity(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResu
                 }
                 Ok((s.t_s, flat, linear_parameters(&problem)))
             })
-        })
-        .map_err(sins_error)?;
+        })??;
     let rows = t.len();
     let matrix = Array3::from_shape_vec((rows, STATE_ROWS, LINEAR_PARAMETERS), flat)
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
@@ -272,17 +271,16 @@ impl PyBudget {
 #[pyo3(signature = (scenario, at_s = None))]
 pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f64>) -> PyResult<PyBudget> {
     let scenario = scenario_arg(scenario)?;
-    let (budget, influence) = py
-        .detach(move || {
+    let (budget, influence) = interruptible_run(py, move |cancel| {
             guarded(|| {
-                let problem = scenario.to_problem()?;
+                let mut problem = scenario.to_problem()?;
+                problem.cancel = Some(Arc::clone(cancel));
                 let s = Sensitivity::compute(&problem)?;
                 let row = s.row_at(at_s)?;
                 let x = ArticleParameters::from_problem(&problem);
                 Ok((Budget::from_sensitivity(&s, &x, row), InfluenceTable::from_sensitivity(&s, row, x.attitude)))
             })
-        })
-        .map_err(sins_error)?;
+        })??;
     let influence = PyInfluenceTable {
         t: influence.t_s,
         sources: strings(&influence.sources),
@@ -507,9 +505,9 @@ pub(crate) fn statistics(
     });
     let statistics = match result {
         Ok(s) => s,
-        Err(message) => {
+        Err(failure) => {
             let reason = stopped.lock().ok().and_then(|mut slot| slot.take());
-            return Err(reason.unwrap_or_else(|| sins_error(message)));
+            return Err(reason.unwrap_or_else(|| failure.into()));
         }
     };
     let (mc_mean, mc_sigma, samples) = monte_carlo_arrays(py, statistics.monte_carlo.as_ref())?;
@@ -603,16 +601,15 @@ fn requirements_arg(obj: &Bound<'_, PyAny>) -> PyResult<Requirements> {
     } else {
         let (text, origin) = match obj.cast::<PyString>() {
             Ok(s) => {
-                let s = s.to_cow()?;
+                let s = crate::convert::text_of(s, "requirements")?;
                 if s.contains('\n') || s.contains('=') {
-                    (s.into_owned(), String::new())
+                    (s, String::new())
                 } else {
-                    read_text(&PathBuf::from(s.as_ref()))?
+                    read_text(&PathBuf::from(s))?
                 }
             }
             Err(_) if obj.hasattr("__fspath__")? => {
-                let path: PathBuf = obj.py().import("os")?.call_method1("fspath", (obj,))?.extract()?;
-                read_text(&path)?
+                read_text(&crate::convert::fs_path(obj, "requirements")?)?
             }
             Err(_) => {
                 return Err(sins_error(format!(
@@ -653,7 +650,7 @@ fn read_text(path: &std::path::Path) -> PyResult<(String, String)> {
 pub(crate) fn check(py: Python<'_>, scenario: &Bound<'_, PyAny>, requirements: &Bound<'_, PyAny>) -> PyResult<PyVerdict> {
     let scenario = scenario_arg(scenario)?;
     let requirements = requirements_arg(requirements)?;
-    let verdict = py.detach(move || guarded(|| check_scenario(&scenario, &requirements))).map_err(sins_error)?;
+    let verdict = py.detach(move || guarded(|| check_scenario(&scenario, &requirements)))?;
     let results = PyList::empty(py);
     for r in &verdict.results {
         let d = PyDict::new(py);

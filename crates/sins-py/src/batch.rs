@@ -1,9 +1,10 @@
 //! `sins.run_batch`: N runs of one scenario with N sets of sensor errors, on all cores (rayon) with
-//! the interpreter released. Rows run in chunks of about [`CHUNK_SECONDS`]; between chunks the
-//! interpreter is taken back to check for Ctrl-C and to call the progress callback.
+//! the interpreter released, driven from a worker thread. Rows run in chunks of about
+//! [`CHUNK_SECONDS`], after each of which the calling thread calls the progress callback; it also
+//! checks for Ctrl-C every 0.05 s and then stops the rows running through their cancel flag.
 use crate::convert::{as_f64, check_shape, expected_text, numeric_array, vector, vectors};
 use crate::scenario::scenario_arg;
-use crate::{guarded, parameter_names, sins_error, Method};
+use crate::{guarded, interruptible, parameter_names, sins_error, Method};
 use nalgebra::Vector3;
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
@@ -13,9 +14,11 @@ use rayon::prelude::*;
 use sins_core::angle_errors::{angle_errors, small_rotation};
 use sins_core::problem::SENSOR_PARAMETERS;
 use sins_core::{ErrorHistory, Problem, SinsError, TriadErrors};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
 use std::time::Instant;
 
-/// Wall time aimed at for one chunk of rows, s: how often progress is reported and Ctrl-C seen.
+/// Wall time aimed at for one chunk of rows, s: how often progress is reported.
 const CHUNK_SECONDS: f64 = 0.1;
 /// Memory assumed available where the system does not say (no /proc/meminfo), bytes.
 const FALLBACK_MEMORY_BYTES: f64 = 8.0 * GIB;
@@ -217,10 +220,10 @@ impl Job {
                     })?;
                     self.run_row(row, &mut out)
                 });
-                result.err().map(|message| {
+                result.err().map(|failure| {
                     *ok = false;
                     out.fill(f64::NAN);
-                    (first + i, message)
+                    (first + i, failure.to_string())
                 })
             })
             .collect()
@@ -245,18 +248,24 @@ fn available_memory_bytes() -> f64 {
         .map_or(FALLBACK_MEMORY_BYTES, |kib| kib * 1024.0)
 }
 
-/// Refuses, before anything is allocated, an output that would not fit in memory.
-fn check_memory(rows: usize, times: usize) -> PyResult<()> {
+/// Refuses, before anything is allocated, an output that would not fit in memory; the advice
+/// depends on whether only the final values are kept already.
+fn check_memory(rows: usize, times: usize, final_only: bool) -> PyResult<()> {
     #[allow(clippy::cast_precision_loss)]
     let needed = 4.0 * 3.0 * 8.0 * rows as f64 * times as f64;
     let available = available_memory_bytes();
     if needed <= MEMORY_SHARE * available {
         return Ok(());
     }
+    let advice = if final_only {
+        "even with final_only=True, which keeps only the final errors: split params into smaller batches"
+    } else {
+        "pass final_only=True to keep only the final errors ((N, 3) arrays), raise the scenario's output_every, or \
+         split params into smaller batches"
+    };
     Err(sins_error(format!(
         "run_batch output for {rows} runs x {times} output times would need {:.1} GiB, more than {:.0} % of the \
-         memory available ({:.1} GiB): pass final_only=True to keep only the final errors ((N, 3) arrays), raise \
-         the scenario's output_every, or split params into smaller batches",
+         memory available ({:.1} GiB): {advice}",
         needed / GIB,
         100.0 * MEMORY_SHARE,
         available / GIB
@@ -268,53 +277,58 @@ fn broadcast<'py>(py: Python<'py>, array: &Bound<'py, PyAny>, shape: &[usize]) -
     Ok(py.import("numpy")?.call_method1("broadcast_to", (array, shape.to_vec()))?.unbind())
 }
 
-/// Runs every row still `ok`, in chunks of about [`CHUNK_SECONDS`] with the interpreter released;
-/// between chunks checks for Ctrl-C and calls `progress(done, total)`. Returns the failed rows
-/// (with `OnError::Raise`, raises at the first).
+/// The nominal run (`nominal`, the scenario without sensor errors), then every row still `ok`, in
+/// chunks of about [`CHUNK_SECONDS`], on a worker thread with the interpreter released. The calling
+/// thread calls `progress(done, total)` after each chunk and checks for Ctrl-C every 0.05 s: then
+/// it sets `cancel`, which every row's problem watches (a run stops within 1024 steps), and raises
+/// `KeyboardInterrupt`. Returns the nominal history and the failed rows (with `OnError::Raise`,
+/// raises at the first).
+#[allow(clippy::too_many_arguments)]
 fn run_chunks(
     py: Python<'_>,
     job: &Job,
+    nominal: &Problem,
+    cancel: &AtomicBool,
     params: &[f64],
     ok: &mut [bool],
     outs: &mut [Vec<f64>; 4],
     on_error: OnError,
     progress: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Vec<(usize, String)>> {
+) -> PyResult<(ErrorHistory, Vec<(usize, String)>)> {
     let (rows, width) = (ok.len(), job.row_len);
-    let threads = rayon::current_num_threads().max(1);
-    let mut errors = Vec::new();
-    let (mut done, mut chunk) = (0, threads);
-    while done < rows {
-        let end = (done + chunk).min(rows);
-        let started = Instant::now();
-        let [dr, dv, dangles, phi] = outs;
-        let span = done * width..end * width;
-        let slices = [&mut dr[span.clone()], &mut dv[span.clone()], &mut dangles[span.clone()], &mut phi[span]];
-        let chunk_params = &params[done * SENSOR_PARAMETERS..end * SENSOR_PARAMETERS];
-        let chunk_ok = &mut ok[done..end];
-        let failed = py.detach(|| job.run_rows(chunk_params, done, slices, chunk_ok));
-        if let (Some((row, message)), OnError::Raise) = (failed.first(), on_error) {
-            return Err(sins_error(format!("params row {row}: {message}")));
+    let work = |tx: &mpsc::Sender<usize>| -> PyResult<(ErrorHistory, Vec<(usize, String)>)> {
+        let history = guarded(|| job.method.run(nominal))?;
+        let threads = rayon::current_num_threads().max(1);
+        let mut errors = Vec::new();
+        let (mut done, mut chunk) = (0, threads);
+        while done < rows && !cancel.load(Ordering::Relaxed) {
+            let end = (done + chunk).min(rows);
+            let started = Instant::now();
+            let [dr, dv, dangles, phi] = &mut *outs;
+            let span = done * width..end * width;
+            let slices = [&mut dr[span.clone()], &mut dv[span.clone()], &mut dangles[span.clone()], &mut phi[span]];
+            let chunk_params = &params[done * SENSOR_PARAMETERS..end * SENSOR_PARAMETERS];
+            let failed = job.run_rows(chunk_params, done, slices, &mut ok[done..end]);
+            if let (Some((row, message)), OnError::Raise) = (failed.first(), on_error) {
+                return Err(sins_error(format!("params row {row}: {message}")));
+            }
+            errors.extend(failed);
+            #[allow(clippy::cast_precision_loss)]
+            let seconds_per_row = started.elapsed().as_secs_f64() / (end - done) as f64;
+            done = end;
+            // The calling thread may have stopped listening (Ctrl-C): nothing to report then.
+            let _ = tx.send(done);
+            // The next chunk: about CHUNK_SECONDS of work, a whole number of rows per thread.
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_precision_loss)]
+            let per_thread = (CHUNK_SECONDS / seconds_per_row.max(1e-9) / threads as f64).clamp(1.0, 1e6) as usize;
+            chunk = per_thread * threads;
         }
-        errors.extend(failed);
-        #[allow(clippy::cast_precision_loss)]
-        let seconds_per_row = started.elapsed().as_secs_f64() / (end - done) as f64;
-        done = end;
-        py.check_signals()?;
-        if let Some(p) = progress {
-            p.call1((done, rows))?;
+        if rows == 0 {
+            let _ = tx.send(0);
         }
-        // The next chunk: about CHUNK_SECONDS of work, a whole number of rows per thread.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_precision_loss)]
-        let per_thread = (CHUNK_SECONDS / seconds_per_row.max(1e-9) / threads as f64).clamp(1.0, 1e6) as usize;
-        chunk = per_thread * threads;
-    }
-    if rows == 0 {
-        if let Some(p) = progress {
-            p.call1((0, 0))?;
-        }
-    }
-    Ok(errors)
+        Ok((history, errors))
+    };
+    interruptible(py, cancel, work, |done| progress.map_or(Ok(()), |p| p.call1((done, rows)).map(drop)))?
 }
 
 /// The nominal series of `nominal` (all its times, or the last) broadcast to `shape`, and its times.
@@ -347,7 +361,8 @@ fn nominal_views(
 ///
 /// `method`: "linear" (the error model (8)) or "nonlinear" (the exact error).
 /// `progress`: `progress(done, total)`, called from the calling thread after each chunk of rows
-/// (about every 0.1 s) and at the end with `done == total`; Ctrl-C stops the batch between chunks.
+/// (about every 0.1 s) and at the end with `done == total`; Ctrl-C stops the batch within about
+/// 0.05 s (plus 1024 steps of each row running).
 /// `on_error`: "raise" (default) raises `SinsError` at the first failed row, naming it
 /// ("params row 7: accelerometer.bias.y (column 1) is not finite (NaN)"); "report" runs the others:
 /// a failed row is NaN in the error arrays, False in `ok`, and `(row, message)` in `errors`.
@@ -381,15 +396,14 @@ pub(crate) fn run_batch(
                 let grid = base.validate()?;
                 Ok((base, grid))
             })
-        })
-        .map_err(sins_error)?;
+        })?;
     let times = if final_only { 1 } else { grid.output_rows() };
 
     // The rows: their shape, then the memory the output needs, and only then any conversion.
     let expected = [None, Some(SENSOR_PARAMETERS)];
     let raw = numeric_array(params, "params", &expected_text(&expected))?;
     let rows = check_shape(&raw, "params", &expected)?[0];
-    check_memory(rows, times)?;
+    check_memory(rows, times, final_only)?;
     let array = as_f64(&raw)?;
     let view = array.try_readonly().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let gathered: Vec<f64>;
@@ -414,18 +428,21 @@ pub(crate) fn run_batch(
         }
     }
 
+    // Ctrl-C sets this flag, shared by every row's problem (`with_sensor_parameters` clones it).
+    let cancel = Arc::new(AtomicBool::new(false));
+    let mut base = base;
+    base.cancel = Some(Arc::clone(&cancel));
     // The nominal flight, the same for every row, from one run without sensor errors.
-    let nominal = {
-        let mut p = base.clone();
-        if final_only {
-            p.output_every = usize::MAX;
-        }
-        py.detach(|| guarded(|| method.run(&p))).map_err(sins_error)?
-    };
+    let mut nominal_problem = base.clone();
+    if final_only {
+        nominal_problem.output_every = usize::MAX;
+    }
     let warnings = base.warnings();
     let job = Job { base, method, final_only, row_len: 3 * times };
     let mut outs: [Vec<f64>; 4] = std::array::from_fn(|_| vec![f64::NAN; rows * job.row_len]);
-    errors.extend(run_chunks(py, &job, values, &mut ok, &mut outs, on_error, progress.as_ref())?);
+    let (nominal, failed) =
+        run_chunks(py, &job, &nominal_problem, &cancel, values, &mut ok, &mut outs, on_error, progress.as_ref())?;
+    errors.extend(failed);
     errors.sort_unstable_by_key(|(row, _)| *row);
     drop(view);
 

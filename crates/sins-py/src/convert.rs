@@ -11,9 +11,10 @@ use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyRuntimeError;
+use pyo3::exceptions::{PyException, PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use std::path::PathBuf;
 use toml::Value;
 
 /// `parent.key`, or `key` at the top.
@@ -25,13 +26,65 @@ fn child(parent: &str, key: &str) -> String {
     }
 }
 
+/// Deepest nesting of dicts and lists accepted in a scenario dict (a scenario is about 4 deep); a
+/// deeper one, or one that contains itself, is refused instead of overflowing the stack.
+pub(crate) const MAX_DEPTH: usize = 32;
+
 /// A Python value as a TOML value; `None` (also inside a dict) means "not given". `path` names the
 /// value in errors.
 pub(crate) fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<Value>> {
-    let py = obj.py();
+    to_toml_at(obj, path, 0)
+}
+
+/// A `str` as a Rust string, or a `SinsError` naming `name` when it holds a lone surrogate
+/// (`'\ud800'`), which Python allows and UTF-8 cannot hold.
+pub(crate) fn text_of(s: &Bound<'_, PyString>, name: &str) -> PyResult<String> {
+    s.to_cow().map(std::borrow::Cow::into_owned).map_err(|_| {
+        sins_error(format!("{name}: the string is not valid Unicode (it holds a lone surrogate such as '\\ud800')"))
+    })
+}
+
+/// A `str` argument (`text`), refused with `SinsError` naming it when it is not valid Unicode; any
+/// other type is a `TypeError`.
+pub(crate) fn str_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
+    let s = obj.cast::<PyString>().map_err(|_| {
+        let kind = obj.get_type().name().map_or_else(|_| "?".to_owned(), |n| n.to_string());
+        PyTypeError::new_err(format!("{name} must be a str, not {kind}"))
+    })?;
+    text_of(s, name)
+}
+
+/// The path of an `os.PathLike` whose `__fspath__` gives a `str`, or a `SinsError` naming `name`
+/// (for `bytes`, which a scenario file could not hold either, for a lone surrogate, for a failing
+/// `__fspath__`).
+pub(crate) fn fs_path(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<PathBuf> {
+    let refuse = |what: String| sins_error(format!("{name}: {what}"));
+    let path = obj
+        .py()
+        .import("os")?
+        .call_method1("fspath", (obj,))
+        .map_err(|e| refuse(format!("the path-like cannot be read as a path: {e}")))?;
+    let Ok(text) = path.cast::<PyString>() else {
+        let kind = path.get_type().name().map_or_else(|_| "?".to_owned(), |n| n.to_string());
+        return Err(refuse(format!(
+            "the path-like gives a {kind} path ({}); give a str path (os.fsdecode it)",
+            path.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string())
+        )));
+    };
+    Ok(PathBuf::from(text_of(text, name)?))
+}
+
+fn to_toml_at(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<Option<Value>> {
     if obj.is_none() {
         return Ok(None);
     }
+    let nested = || {
+        if depth >= MAX_DEPTH {
+            Err(sins_error(format!("{}: nested deeper than {MAX_DEPTH} levels", display(path))))
+        } else {
+            Ok(())
+        }
+    };
     let value = if let Ok(b) = obj.cast::<PyBool>() {
         Value::Boolean(b.is_true())
     } else if obj.is_instance_of::<PyInt>() {
@@ -39,30 +92,33 @@ pub(crate) fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<Option<Val
     } else if let Ok(f) = obj.cast::<PyFloat>() {
         Value::Float(f.value())
     } else if let Ok(s) = obj.cast::<PyString>() {
-        Value::String(s.to_cow()?.into_owned())
+        Value::String(text_of(s, display(path))?)
     } else if let Ok(d) = obj.cast::<PyDict>() {
+        nested()?;
         let mut table = toml::Table::new();
         for (key, item) in d.iter() {
-            let key: String = key
-                .extract()
-                .map_err(|_| sins_error(format!("{}: keys must be strings, found {key:?}", display(path))))?;
-            if let Some(v) = to_toml(&item, &child(path, &key))? {
+            let key: String = match key.cast::<PyString>() {
+                Ok(k) => text_of(k, &format!("{}: key {}", display(path), k.repr()?))?,
+                Err(_) => return Err(sins_error(format!("{}: keys must be strings, found {key:?}", display(path)))),
+            };
+            if let Some(v) = to_toml_at(&item, &child(path, &key), depth + 1)? {
                 table.insert(key, v);
             }
         }
         Value::Table(table)
     } else if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        nested()?;
         let mut items = Vec::new();
         for (i, item) in obj.try_iter()?.enumerate() {
             let name = format!("{path}[{i}]");
-            items.push(to_toml(&item?, &name)?.ok_or_else(|| sins_error(format!("{name} is None")))?);
+            items.push(to_toml_at(&item?, &name, depth + 1)?.ok_or_else(|| sins_error(format!("{name} is None")))?);
         }
         Value::Array(items)
     } else if is_numpy(obj)? {
         // Arrays and numpy scalars (np.int64, np.float32, ...) as Python lists and numbers.
-        return to_toml(&obj.call_method0("tolist")?, path);
+        return to_toml_at(&obj.call_method0("tolist")?, path, depth);
     } else if obj.hasattr("__fspath__")? {
-        Value::String(py.import("os")?.call_method1("fspath", (obj,))?.extract()?)
+        Value::String(fs_path(obj, display(path))?.to_string_lossy().into_owned())
     } else {
         return Err(sins_error(format!(
             "{}: a value of type {} cannot be used; expected a number, a string, a list or a dict",
@@ -119,7 +175,16 @@ pub(crate) fn numeric_array<'py>(
         .py()
         .import("numpy")?
         .call_method1("asarray", (obj,))
-        .map_err(|e| refuse(format!("numpy cannot read it: {e}")))?;
+        .map_err(|e| {
+            // Ctrl-C (KeyboardInterrupt, any BaseException not an Exception) and MemoryError
+            // while numpy reads the argument are passed on, not disguised as bad input.
+            let py = obj.py();
+            if !e.is_instance_of::<PyException>(py) || e.is_instance_of::<PyMemoryError>(py) {
+                e
+            } else {
+                refuse(format!("numpy cannot read it: {e}"))
+            }
+        })?;
     let array = array.cast_into::<PyUntypedArray>().map_err(|e| refuse(e.to_string()))?;
     let dtype = array.dtype();
     if !matches!(dtype.kind(), b'f' | b'i' | b'u') {

@@ -7,10 +7,14 @@
 //! [`analysis`] (`sins.sensitivity`, `sins.budget`, `sins.statistics`, `sins.check` and their
 //! results).
 use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::Duration;
 
 mod analysis;
 mod batch;
@@ -30,26 +34,118 @@ pub(crate) fn sins_error(message: impl Into<String>) -> PyErr {
     SinsError::new_err(message.into())
 }
 
-/// The one mapping of the core's errors: their `Display` text, which names the field, row or time.
+/// The one mapping of the core's errors: their `Display` text, which names the field, row or time;
+/// a run stopped through its cancel flag (after Ctrl-C) is a `KeyboardInterrupt`.
 pub(crate) fn core_error(e: &sins_core::SinsError) -> PyErr {
-    sins_error(e.to_string())
+    match e {
+        sins_core::SinsError::Cancelled { .. } => PyKeyboardInterrupt::new_err(e.to_string()),
+        _ => sins_error(e.to_string()),
+    }
+}
+
+/// Why a guarded computation failed: the core's error, or a panic (a bug).
+#[derive(Debug)]
+pub(crate) enum Failure {
+    Core(sins_core::SinsError),
+    Panic(String),
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Core(e) => e.fmt(f),
+            Self::Panic(what) => write!(f, "internal error in sins (please report it): {what}"),
+        }
+    }
+}
+
+impl From<Failure> for PyErr {
+    fn from(failure: Failure) -> Self {
+        match failure {
+            Failure::Core(e) => core_error(&e),
+            Failure::Panic(_) => sins_error(failure.to_string()),
+        }
+    }
 }
 
 /// Runs a core computation, turning a panic (a bug, never expected) into an error message, so that
 /// it reaches Python as an exception and never takes the interpreter down.
-pub(crate) fn guarded<T>(f: impl FnOnce() -> sins_core::Result<T>) -> Result<T, String> {
+pub(crate) fn guarded<T>(f: impl FnOnce() -> sins_core::Result<T>) -> Result<T, Failure> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(value)) => Ok(value),
-        Ok(Err(e)) => Err(e.to_string()),
+        Ok(Err(e)) => Err(Failure::Core(e)),
         Err(payload) => {
             let what = payload
                 .downcast_ref::<&str>()
                 .map(|s| (*s).to_owned())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".to_owned());
-            Err(format!("internal error in sins (please report it): {what}"))
+            Err(Failure::Panic(what))
         }
     }
+}
+
+/// How often the calling thread looks for Ctrl-C while a worker computes.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+/// Stack of the worker thread (the main thread's usual size, more than a spawned thread's default).
+const WORKER_STACK_BYTES: usize = 8 << 20;
+
+/// Runs `work` on a worker thread while the calling thread, with the interpreter released, waits
+/// for its messages (at most [`SIGNAL_POLL`] at a time), hands each to `on_message` (with the
+/// interpreter: a progress callback) and checks for Ctrl-C. On Ctrl-C, or an error from
+/// `on_message`, it sets `cancel` (which the problems being run watch), waits for the worker to
+/// stop, and returns that error. `work` must not touch the interpreter.
+pub(crate) fn interruptible<T: Send, M: Send>(
+    py: Python<'_>,
+    cancel: &AtomicBool,
+    work: impl FnOnce(&mpsc::Sender<M>) -> T + Send,
+    mut on_message: impl FnMut(M) -> PyResult<()>,
+) -> PyResult<T> {
+    std::thread::scope(|scope| {
+        let (tx, rx) = mpsc::channel::<M>();
+        let worker = std::thread::Builder::new()
+            .name("sins-worker".into())
+            .stack_size(WORKER_STACK_BYTES)
+            .spawn_scoped(scope, move || work(&tx))
+            .map_err(|e| PyRuntimeError::new_err(format!("sins cannot start a worker thread: {e}")))?;
+        let mut rx = rx;
+        let mut stop: Option<PyErr> = None;
+        loop {
+            let (received, back) = py.detach(move || (rx.recv_timeout(SIGNAL_POLL), rx));
+            rx = back;
+            match received {
+                Ok(message) => {
+                    if stop.is_none() {
+                        if let Err(e) = on_message(message) {
+                            cancel.store(true, Ordering::Relaxed);
+                            stop = Some(e);
+                        }
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => break,
+                Err(RecvTimeoutError::Timeout) => {}
+            }
+            if stop.is_none() {
+                if let Err(e) = py.check_signals() {
+                    cancel.store(true, Ordering::Relaxed);
+                    stop = Some(e);
+                }
+            }
+        }
+        let value = py.detach(move || worker.join()).unwrap_or_else(|payload| std::panic::resume_unwind(payload));
+        stop.map_or(Ok(value), Err)
+    })
+}
+
+/// [`interruptible`] for a computation without progress messages: `work` gets the cancel flag to
+/// put into the problems it runs.
+pub(crate) fn interruptible_run<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce(&Arc<AtomicBool>) -> T + Send,
+) -> PyResult<T> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = &cancel;
+    interruptible(py, &cancel, move |_: &mpsc::Sender<()>| work(flag), |()| Ok(()))
 }
 
 /// Which error the run computes.

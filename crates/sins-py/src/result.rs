@@ -1,12 +1,13 @@
 //! `sins.run` and its `sins.Result`: one run's time series as numpy arrays.
 use crate::convert::{array2, vector, vectors};
 use crate::scenario::scenario_arg;
-use crate::{guarded, sins_error, Method};
+use crate::{guarded, interruptible_run, Method};
 use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sins_core::{ErrorHistory, CSV_HEADER};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// The errors ("computed minus true", inertial frame) and the nominal flight at the output times.
 #[pyclass(name = "Result", module = "sins._sins", frozen)]
@@ -109,21 +110,21 @@ impl RunResult {
 
 /// One run of `scenario` (a `Scenario`, or a dict as for `Scenario.from_dict`): the linear error
 /// model (8) (`method="linear"`) or the exact error of two nonlinear navigation runs
-/// (`method="nonlinear"`). The interpreter is released while it integrates. Bad input raises
+/// (`method="nonlinear"`). The interpreter is released while it integrates; Ctrl-C stops it
+/// within about 0.05 s (plus 1024 steps). Bad input raises
 /// `SinsError` naming the field.
 #[pyfunction]
 #[pyo3(signature = (scenario, method = "linear"))]
 pub(crate) fn run(py: Python<'_>, scenario: &Bound<'_, PyAny>, method: &str) -> PyResult<RunResult> {
     let method = Method::parse(method)?;
     let scenario = scenario_arg(scenario)?;
-    let (history, warnings) = py
-        .detach(move || {
-            guarded(|| {
-                let problem = scenario.to_problem()?;
-                Ok((method.run(&problem)?, problem.warnings()))
-            })
+    let (history, warnings) = interruptible_run(py, move |cancel| {
+        guarded(|| {
+            let mut problem = scenario.to_problem()?;
+            problem.cancel = Some(Arc::clone(cancel));
+            Ok((method.run(&problem)?, problem.warnings()))
         })
-        .map_err(sins_error)?;
+    })??;
     RunResult::new(py, history, warnings, method)
 }
 

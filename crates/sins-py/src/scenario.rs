@@ -2,7 +2,7 @@
 //! TOML string, JSON or a dict, and written back to each. Reading checks the structure (unknown
 //! keys, types, array shapes); the values themselves are checked by `run` (and `validate`), which
 //! name the field.
-use crate::convert::{array2, from_toml, rows3_of, to_toml, vector, vector_of};
+use crate::convert::{array2, from_toml, rows3_of, str_arg, to_toml, vector, vector_of};
 use crate::{core_error, sins_error};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -84,6 +84,16 @@ fn csv_path_for(scenario: &Scenario, target: &Path) -> std::io::Result<Option<Pa
     Ok((target_dir != dir).then(|| dir.join(csv)))
 }
 
+/// A number set on a `Scenario` attribute (a float, an int, anything with `__float__`), or a
+/// `SinsError` naming the attribute.
+fn number_arg(value: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    value.extract::<f64>().map_err(|_| {
+        let shown = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
+        let kind = value.get_type().name().map_or_else(|_| "?".to_owned(), |n| n.to_string());
+        sins_error(format!("{name} = {shown} is invalid: must be a number (got {kind})"))
+    })
+}
+
 #[pymethods]
 impl PyScenario {
     /// Reads a TOML file (a `.json` file as JSON); a relative CSV path in it is taken from the
@@ -97,8 +107,9 @@ impl PyScenario {
     /// Parses TOML text; a relative CSV path is taken from `base_dir` (default: the working folder).
     #[staticmethod]
     #[pyo3(signature = (text, base_dir = None))]
-    fn from_toml_str(text: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
-        let mut inner = Scenario::from_toml_str(text).map_err(|e| core_error(&e))?;
+    fn from_toml_str(text: &Bound<'_, PyAny>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let text = str_arg(text, "text")?;
+        let mut inner = Scenario::from_toml_str(&text).map_err(|e| core_error(&e))?;
         inner.base_dir = base_dir;
         Ok(Self { inner })
     }
@@ -106,8 +117,9 @@ impl PyScenario {
     /// Parses JSON text (the form of `to_json`).
     #[staticmethod]
     #[pyo3(signature = (text, base_dir = None))]
-    fn from_json(text: &str, base_dir: Option<PathBuf>) -> PyResult<Self> {
-        let mut inner = Scenario::from_json_str(text).map_err(|e| core_error(&e))?;
+    fn from_json(text: &Bound<'_, PyAny>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+        let text = str_arg(text, "text")?;
+        let mut inner = Scenario::from_json_str(&text).map_err(|e| core_error(&e))?;
         inner.base_dir = base_dir;
         Ok(Self { inner })
     }
@@ -186,8 +198,9 @@ impl PyScenario {
     }
 
     #[setter]
-    fn set_duration_s(&mut self, value: f64) {
-        self.inner.duration_s = value;
+    fn set_duration_s(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.duration_s = number_arg(value, "duration_s")?;
+        Ok(())
     }
 
     /// RK4 step, s.
@@ -197,8 +210,9 @@ impl PyScenario {
     }
 
     #[setter]
-    fn set_step_s(&mut self, value: f64) {
-        self.inner.step_s = value;
+    fn set_step_s(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.step_s = number_arg(value, "step_s")?;
+        Ok(())
     }
 
     /// Keep every n-th step in the output (the first and last times are always kept).
@@ -208,11 +222,15 @@ impl PyScenario {
     }
 
     #[setter]
-    fn set_output_every(&mut self, value: i64) -> PyResult<()> {
-        self.inner.output_every = usize::try_from(value)
-            .ok()
-            .filter(|n| *n >= 1)
-            .ok_or_else(|| sins_error(format!("output_every = {value} is invalid: must be an integer >= 1")))?;
+    fn set_output_every(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        // Any integer (not a float, which `extract` would refuse with a TypeError), too large or
+        // not: an OverflowError for 2**64 would name nothing.
+        let refuse = || {
+            let shown = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
+            sins_error(format!("output_every = {shown} is invalid: must be an integer >= 1"))
+        };
+        let n = value.extract::<i128>().map_err(|_| refuse())?;
+        self.inner.output_every = usize::try_from(n).ok().filter(|n| *n >= 1).ok_or_else(refuse)?;
         Ok(())
     }
 
