@@ -323,7 +323,7 @@ def test_wrong_types_and_lengths_are_named() -> None:
 
 
 def test_bad_values_are_named() -> None:
-    _bad(still_dict(step_s=0.0), r"step_s = 0 is invalid")
+    _bad(still_dict(step_s=0.0), r"step_s = 0(\.0)? is invalid")
     _bad(still_dict(step_s=-0.01), "step_s")
     _bad(still_dict(step_s=math.nan), r"step_s is not finite")
     d = still_dict()

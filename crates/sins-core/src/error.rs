@@ -1,5 +1,6 @@
 //! The one error type of `sins-core`. Every variant carries what a user needs to find the fault:
-//! the field, the row and column, or the simulated time.
+//! the field, the row and column, or the simulated time. Numbers print as `{:?}`, the shortest
+//! text that reads back to the same value (`1e-300`, not 300 zeros).
 use thiserror::Error;
 
 /// Everything that can go wrong, from a bad scenario key to a run that left the finite numbers.
@@ -7,15 +8,15 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum SinsError {
     /// A value that must be a finite number is NaN or infinite.
-    #[error("{field} is not finite ({value})")]
+    #[error("{field} is not finite ({value:?})")]
     NonFinite { field: String, value: f64 },
 
     /// A value outside the range the method accepts (a non-positive step, say).
-    #[error("{field} = {value} is invalid: {reason}")]
+    #[error("{field} = {value:?} is invalid: {reason}")]
     OutOfRange { field: String, value: f64, reason: String },
 
     /// Sample times must increase strictly.
-    #[error("flight time is not strictly increasing at row {row}: t = {t_s} s after {previous_s} s")]
+    #[error("flight time is not strictly increasing at row {row}: t = {t_s:?} s after {previous_s:?} s")]
     TimeNotIncreasing { row: usize, t_s: f64, previous_s: f64 },
 
     /// A tabulated flight needs at least two samples to interpolate.
@@ -27,33 +28,33 @@ pub enum SinsError {
     LengthMismatch { field: String, expected: usize, found: usize },
 
     /// The step is longer than the simulated span.
-    #[error("step_s = {step_s} s is longer than the flight ({duration_s} s)")]
+    #[error("step_s = {step_s:?} s is longer than the flight ({duration_s:?} s)")]
     StepLongerThanFlight { step_s: f64, duration_s: f64 },
 
     /// The requested span runs past the end of the flight data.
-    #[error("duration_s = {duration_s} s runs past the end of the flight data ({available_s} s available)")]
+    #[error("duration_s = {duration_s:?} s runs past the end of the flight data ({available_s:?} s available)")]
     DurationBeyondFlight { duration_s: f64, available_s: f64 },
 
     /// Gravity is singular where the vehicle sits at the Earth's centre.
-    #[error("{field} puts the vehicle at the Earth's centre (|R - c| = {distance_m} m)")]
+    #[error("{field} puts the vehicle at the Earth's centre (|R - c| = {distance_m:?} m)")]
     AtEarthCenter { field: String, distance_m: f64 },
 
     /// A given direction-cosine matrix is not a proper rotation.
-    #[error("{field} is not a rotation matrix: |A^T A - I| = {orthogonality_error:.3e}, det = {det}")]
+    #[error("{field} is not a rotation matrix: |A^T A - I| = {orthogonality_error:.3e}, det = {det:?}")]
     NotRotation { field: String, orthogonality_error: f64, det: f64 },
 
     /// The run produced a non-finite or overflowing state (a flight through the Earth's centre, a
     /// step far too large for the dynamics).
-    #[error("the integration became non-finite at t = {t_s} s (step too large for the dynamics, or a pass through the Earth's centre)")]
+    #[error("the integration became non-finite at t = {t_s:?} s (step too large for the dynamics, or a pass through the Earth's centre)")]
     Diverged { t_s: f64 },
 
     /// The integrated attitude matrix stopped being a rotation: the step is too large for the body
     /// rates (RK4 of `dA/dt = A Omega` needs `|omega| h` well below 1).
-    #[error("at t = {t_s} s the attitude matrix is no longer a rotation (|A^T A - I| = {orthogonality_error:.3e}): step_s is too large for the body rates")]
+    #[error("at t = {t_s:?} s the attitude matrix is no longer a rotation (|A^T A - I| = {orthogonality_error:.3e}): step_s is too large for the body rates")]
     StepTooLarge { t_s: f64, orthogonality_error: f64 },
 
     /// The run was stopped through [`crate::Problem::cancel`].
-    #[error("the run was cancelled at t = {t_s} s")]
+    #[error("the run was cancelled at t = {t_s:?} s")]
     Cancelled { t_s: f64 },
 
     /// A scenario or requirements text could not be parsed; `message` names the key and the line.
