@@ -101,7 +101,9 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
 /// decomposition, `U V^T` of the SVD with the sign fixed so that the determinant is +1).
 #[must_use]
 pub fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let svd = m.svd(true, true);
+    // The polar factor does not change with a positive scale; without it, the SVD of a matrix with
+    // entries above ~1e154 overflows to NaN.
+    let svd = (m / m.amax().max(f64::MIN_POSITIVE)).svd(true, true);
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
         return *m;
     };

@@ -213,7 +213,11 @@ impl Problem {
         all_finite("initial_errors.velocity_m_s", e.velocity_m_s.as_slice())?;
         match &e.attitude {
             AttitudeError::Angles(d) => all_finite("initial_errors.attitude_deg", d.as_slice())?,
-            AttitudeError::Rotation(p) => all_finite("initial_errors.rotation_rad", p.as_slice())?,
+            AttitudeError::Rotation(p) => {
+                all_finite("initial_errors.rotation_rad", p.as_slice())?;
+                // Above ~1.3e154 rad the norm overflows and exp(skew(phi0)) is NaN.
+                finite(|| "|initial_errors.rotation_rad|".into(), p.norm())?;
+            }
         }
         self.gravity.check_position("initial position plus initial_errors.position_m", &(self.position_m + e.position_m))?;
         self.accelerometer.validate("accelerometer")?;

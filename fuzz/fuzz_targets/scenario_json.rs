@@ -1,0 +1,3 @@
+//! Arbitrary bytes as a JSON scenario: parse, round trip, convert, and (if short) run.
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| sins_fuzz::scenario_json(data));
