@@ -288,10 +288,22 @@ impl Problem {
 
     /// Integrates the error model (8) along the nominal flight: the linear error.
     pub fn run_linear(&self) -> Result<ErrorHistory> {
+        let mut history = ErrorHistory::with_capacity(self.validate()?.output_rows());
+        self.integrate_linear(|sample| history.push(&sample))?;
+        Ok(history)
+    }
+
+    /// The final error state of (8) only, without building a history (for batches). It checks what
+    /// [`Self::run_linear`] checks, at the same times, so both succeed or fail together.
+    pub fn final_linear_state(&self) -> Result<(NavState, ErrorState)> {
+        self.integrate_linear(|_| {})
+    }
+
+    /// The linear run, handing each checked output sample to `keep`.
+    fn integrate_linear(&self, mut keep: impl FnMut(Sample)) -> Result<(NavState, ErrorState)> {
         let grid = self.validate()?;
         let sensors = self.sensor_errors();
         let gravity = self.gravity;
-        let mut history = ErrorHistory::with_capacity(grid.output_rows());
         let extraction = self.attitude_extraction;
         integrate(
             &grid,
@@ -303,7 +315,7 @@ impl Problem {
             self.cancel.as_deref(),
             |t_s, (n, e), inputs| {
                 check_attitude(t_s, &n.a)?;
-                history.push_finite(Sample {
+                let sample = Sample {
                     t_s,
                     dr_m: e.dr_m,
                     dv_m_s: e.dv_m_s,
@@ -314,27 +326,11 @@ impl Problem {
                     angles_rad: angles_from_dcm(&n.a),
                     accel_m_s2: inputs.accel_m_s2,
                     rate_rad_s: inputs.rate_rad_s,
-                })
+                };
+                sample.check_finite()?;
+                keep(sample);
+                Ok(())
             },
-        )?;
-        Ok(history)
-    }
-
-    /// The final error state of (8) only, without building a history (for batches).
-    pub fn final_linear_state(&self) -> Result<(NavState, ErrorState)> {
-        let grid = self.validate()?;
-        let sensors = self.sensor_errors();
-        let gravity = self.gravity;
-        integrate(
-            &grid,
-            &self.flight,
-            (self.initial_state(), self.initial_error_state()),
-            |inputs| sensors.drive(inputs),
-            |x, driven| joint_derivative(x, driven, &gravity),
-            |(n, e)| n.is_finite() && e.is_finite(),
-            self.cancel.as_deref(),
-            // The same checks as run_linear, at the same times, so that both agree on every input.
-            |t_s, (n, _), _| check_attitude(t_s, &n.a),
         )
     }
 }

@@ -51,6 +51,25 @@ pub(crate) struct Sample {
     pub rate_rad_s: Vector3<f64>,
 }
 
+impl Sample {
+    /// [`SinsError::Diverged`] at the sample's time unless every number is finite (a state can stay
+    /// finite while a quantity derived from it, `dA A^T` say, overflows).
+    pub(crate) fn check_finite(&self) -> Result<()> {
+        let sum = self.dr_m.sum()
+            + self.dv_m_s.sum()
+            + self.dangles_rad.sum()
+            + self.phi_rad.sum()
+            + self.r_m.sum()
+            + self.v_m_s.sum()
+            + self.angles_rad.sum();
+        if sum.is_finite() {
+            Ok(())
+        } else {
+            Err(SinsError::Diverged { t_s: self.t_s })
+        }
+    }
+}
+
 impl ErrorHistory {
     pub(crate) fn with_capacity(n: usize) -> Self {
         let v = || Vec::with_capacity(n);
@@ -68,19 +87,9 @@ impl ErrorHistory {
         }
     }
 
-    /// Appends a sample whose every number is finite; otherwise [`SinsError::Diverged`] at its
-    /// time (a state can stay finite while a quantity derived from it, `dA A^T` say, overflows).
+    /// Appends a sample after [`Sample::check_finite`].
     pub(crate) fn push_finite(&mut self, s: Sample) -> Result<()> {
-        let sum = s.dr_m.sum()
-            + s.dv_m_s.sum()
-            + s.dangles_rad.sum()
-            + s.phi_rad.sum()
-            + s.r_m.sum()
-            + s.v_m_s.sum()
-            + s.angles_rad.sum();
-        if !sum.is_finite() {
-            return Err(SinsError::Diverged { t_s: s.t_s });
-        }
+        s.check_finite()?;
         self.push(&s);
         Ok(())
     }
