@@ -328,7 +328,7 @@ def test_bad_values_are_named() -> None:
     _bad(still_dict(step_s=math.nan), r"step_s is not finite")
     d = still_dict()
     d["duration_s"] = 5.0
-    _bad(d, r"duration_s = 5 s runs past the end of the flight")
+    _bad(d, r"duration_s = 5(\.0)? s runs past the end of the flight")
     _bad(still_dict(gyro={"scale": [0.0, math.inf, 0.0]}), r"gyro\.scale\[1\] is not finite")
     _bad(still_dict(initial={"attitude_deg": [0.0, math.nan, 0.0]}), r"initial\.attitude_deg\[1\]")
     d = still_dict()
