@@ -11,7 +11,7 @@ use sins::attitude::dcm_from_angles;
 use sins::scenario::read_flight_csv;
 use sins::{
     AttitudeError, AttitudeExtraction, BodyInputs, ErrorHistory, Flight, FlightTable, Gravity, InitialAttitude,
-    InitialErrors, Problem, Scenario, Segment, Segments, SinsError, TriadErrors,
+    InitialErrors, Problem, Scenario, Segment, Segments, TriadErrors,
 };
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
@@ -77,22 +77,13 @@ pub fn check_problem(p: &Problem, max_steps: usize) -> bool {
     if let Ok(h) = &linear {
         assert_history_finite("run_linear", h, rows);
     }
+    // One loop serves both: they succeed or fail together, with the same error.
     match (&linear, p.final_linear_state()) {
         (Ok(h), Ok((nominal, e))) => {
             let last = h.len() - 1;
             assert_eq!((h.dr_m[last], h.dv_m_s[last], h.r_m[last]), (e.dr_m, e.dv_m_s, nominal.r_m), "final state differs");
         }
-        (Err(a), Err(b)) if a.to_string() == b.to_string() => {}
-        // The history also refuses a sample whose derived quantities (dA A^T, the angles) overflow
-        // while the state is still finite: it may stop sooner than the final state alone, which
-        // may even succeed (docs/FUZZING.md). Such a final state must still be finite.
-        (Err(SinsError::Diverged { t_s: a }), Err(b)) => {
-            let later = matches!(b, SinsError::Diverged { t_s } | SinsError::StepTooLarge { t_s, .. } if *a <= t_s);
-            assert!(later, "run_linear diverged at {a} s, final_linear_state gave {b:?}");
-        }
-        (Err(SinsError::Diverged { .. }), Ok((nominal, e))) => {
-            assert!(nominal.is_finite() && e.is_finite(), "final_linear_state is Ok but not finite: {nominal:?} {e:?}");
-        }
+        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "run_linear and final_linear_state fail differently"),
         (a, b) => panic!("run_linear gave {:?} but final_linear_state gave {:?}", a.as_ref().err(), b.err()),
     }
     if let Ok(h) = &p.run_nonlinear() {
