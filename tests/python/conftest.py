@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import copy
 import math
+import threading
+import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -100,3 +103,25 @@ def random_sensor_dicts(n: int, seed: int = 7) -> list[dict[str, Any]]:
             }
         )
     return out
+
+
+def counts_during(call: Callable[[], object]) -> int:
+    """How far a Python thread counts while `call` runs: in the thousands only if `call` releases
+    the interpreter (a call holding it lets the thread run for a few switch intervals at most)."""
+    counter = [0]
+    stop = threading.Event()
+
+    def count() -> None:
+        while not stop.is_set():
+            counter[0] += 1
+
+    thread = threading.Thread(target=count)
+    thread.start()
+    try:
+        time.sleep(0.05)
+        before = counter[0]
+        call()
+        return counter[0] - before
+    finally:
+        stop.set()
+        thread.join()

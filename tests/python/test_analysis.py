@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import ARTICLE_SENSORS, flight_dict, still_dict
+from conftest import ARTICLE_SENSORS, counts_during, flight_dict, still_dict
 
 import sins
 
@@ -429,21 +429,4 @@ def test_bad_budget_time_names_at_s() -> None:
 def test_budget_releases_the_interpreter() -> None:
     d = still_dict(duration_s=60.0, step_s=0.001, output_every=1000, accel_m_s2=(1.0, 0.0, 0.0))
     s = sins.Scenario.from_dict(d)
-    counter = [0]
-    stop = threading.Event()
-
-    def count() -> None:
-        while not stop.is_set():
-            counter[0] += 1
-
-    thread = threading.Thread(target=count)
-    thread.start()
-    try:
-        time.sleep(0.05)
-        before = counter[0]
-        sins.budget(s)
-        during = counter[0] - before
-    finally:
-        stop.set()
-        thread.join()
-    assert during > 1000
+    assert counts_during(lambda: sins.budget(s)) > 1000

@@ -6,14 +6,12 @@ import csv
 import math
 import pickle
 import sys
-import threading
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from conftest import ARCMIN, DEG_PER_H, flight_dict, still_dict
+from conftest import ARCMIN, DEG_PER_H, counts_during, flight_dict, still_dict
 
 import sins
 
@@ -275,24 +273,7 @@ def test_run_releases_the_interpreter() -> None:
     # 200 000 steps: long enough for a Python thread to count while the run integrates.
     d = still_dict(duration_s=200.0, step_s=0.001, output_every=1000, accel_m_s2=(1.0, 0.0, 0.0))
     s = sins.Scenario.from_dict(d)
-    counter = [0]
-    stop = threading.Event()
-
-    def count() -> None:
-        while not stop.is_set():
-            counter[0] += 1
-
-    thread = threading.Thread(target=count)
-    thread.start()
-    try:
-        time.sleep(0.05)
-        before = counter[0]
-        sins.run(s)
-        during = counter[0] - before
-    finally:
-        stop.set()
-        thread.join()
-    assert during > 1000
+    assert counts_during(lambda: sins.run(s)) > 1000
 
 
 # --- bad input: SinsError naming the field -------------------------------------------------------------

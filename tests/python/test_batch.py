@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import flight_dict, random_sensor_dicts, still_dict
+from conftest import counts_during, flight_dict, random_sensor_dicts, still_dict
 
 import sins
 
@@ -165,24 +165,7 @@ def test_an_exception_in_progress_stops_the_batch(flight_scenario: sins.Scenario
 def test_the_interpreter_is_released_during_a_batch() -> None:
     scenario = sins.Scenario.from_dict(still_dict(duration_s=10.0, accel_m_s2=(1.0, 0.0, 0.0)))
     params = np.zeros((3000, 24))
-    counter = [0]
-    stop = threading.Event()
-
-    def count() -> None:
-        while not stop.is_set():
-            counter[0] += 1
-
-    thread = threading.Thread(target=count)
-    thread.start()
-    try:
-        time.sleep(0.05)
-        before = counter[0]
-        sins.run_batch(scenario, params)
-        during = counter[0] - before
-    finally:
-        stop.set()
-        thread.join()
-    assert during > 1000
+    assert counts_during(lambda: sins.run_batch(scenario, params)) > 1000
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT") or os.name != "posix", reason="needs POSIX signals")
