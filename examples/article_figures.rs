@@ -16,5 +16,8 @@ fn main() {
     }
     let last = history.len() - 1;
     let (r, angles) = (history.r_m[last], history.angles_rad[last] / sins::units::DEG);
-    println!("end: R = ({:.0}, {:.0}, {:.0}) m, yaw/pitch/roll = ({:.2}, {:.2}, {:.2}) deg", r.x, r.y, r.z, angles.x, angles.y, angles.z);
+    println!(
+        "end: R = ({:.0}, {:.0}, {:.0}) m, yaw/pitch/roll = ({:.2}, {:.2}, {:.2}) deg",
+        r.x, r.y, r.z, angles.x, angles.y, angles.z
+    );
 }

@@ -46,7 +46,11 @@ fn every_published_figure_is_within_a_factor_of_one_and_a_half() {
         assert_eq!(f.published.name, name);
         assert!((f.published.value - article).abs() < 1e-12, "{name}: published value {}", f.published.value);
         let ratio = f.computed / article;
-        assert!((1.0 / 1.5..=1.5).contains(&ratio), "{name}: computed {} vs article {article} (ratio {ratio})", f.computed);
+        assert!(
+            (1.0 / 1.5..=1.5).contains(&ratio),
+            "{name}: computed {} vs article {article} (ratio {ratio})",
+            f.computed
+        );
     }
 }
 
@@ -54,7 +58,11 @@ fn every_published_figure_is_within_a_factor_of_one_and_a_half() {
 fn every_published_figure_is_within_a_factor_of_one_and_a_quarter() {
     for (f, (name, article)) in sins::article::compare(&linear()).expect("non-empty").iter().zip(ARTICLE_FIGURES) {
         let ratio = f.computed / article;
-        assert!((1.0 / 1.25..=1.25).contains(&ratio), "{name}: computed {} vs article {article} (ratio {ratio})", f.computed);
+        assert!(
+            (1.0 / 1.25..=1.25).contains(&ratio),
+            "{name}: computed {} vs article {article} (ratio {ratio})",
+            f.computed
+        );
     }
 }
 
@@ -68,7 +76,11 @@ fn the_end_pitch_is_the_integrated_program_and_the_linear_error_matches_the_exac
     let expected_pitch_deg = INITIAL_PITCH_DEG + PITCH_PROGRAM.iter().map(|(d, r)| d * r).sum::<f64>();
     assert!((expected_pitch_deg - -11.1).abs() < 1e-12);
     let angles = lin.angles_rad[last] / DEG;
-    assert!((angles.y - expected_pitch_deg).abs() < 1e-6, "end pitch {} deg, program {expected_pitch_deg} deg", angles.y);
+    assert!(
+        (angles.y - expected_pitch_deg).abs() < 1e-6,
+        "end pitch {} deg, program {expected_pitch_deg} deg",
+        angles.y
+    );
     assert!(angles.x.abs() < 1e-9 && angles.z.abs() < 1e-9, "yaw and roll stay zero: {angles:?}");
 
     let close = |name: &str, l: f64, e: f64| assert!((l - e).abs() <= 0.02 * e.abs(), "{name}: linear {l}, exact {e}");

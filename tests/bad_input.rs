@@ -32,7 +32,10 @@ fn non_finite_and_out_of_range_settings() {
         ("gravity.earth_center_m[1]", Box::new(|p| p.gravity.earth_center_m.y = f64::NAN)),
         ("initial.position_m[2]", Box::new(|p| p.position_m.z = f64::NAN)),
         ("initial.velocity_m_s[0]", Box::new(|p| p.velocity_m_s.x = f64::NEG_INFINITY)),
-        ("initial.attitude_deg[1]", Box::new(|p| p.attitude = InitialAttitude::Angles(Vector3::new(0.0, f64::NAN, 0.0)))),
+        (
+            "initial.attitude_deg[1]",
+            Box::new(|p| p.attitude = InitialAttitude::Angles(Vector3::new(0.0, f64::NAN, 0.0))),
+        ),
         ("initial_errors.position_m[0]", Box::new(|p| p.initial_errors.position_m.x = f64::NAN)),
         ("accelerometer.bias[2]", Box::new(|p| p.accelerometer.bias.z = f64::NAN)),
         ("gyro.nonorthogonality[5]", Box::new(|p| p.gyro.nonorthogonality_rad[5] = f64::INFINITY)),
@@ -129,7 +132,8 @@ fn a_run_that_leaves_the_finite_numbers_names_the_time() {
     );
     assert_eq!(p.run_linear().unwrap_err(), SinsError::Diverged { t_s: 1.25 });
     // Overflow: an absurd acceleration that becomes infinite in the state.
-    p.flight = Flight::from_fn(|_| BodyInputs { accel_m_s2: Vector3::new(1.7e308, 0.0, 0.0), rate_rad_s: Vector3::zeros() });
+    p.flight =
+        Flight::from_fn(|_| BodyInputs { accel_m_s2: Vector3::new(1.7e308, 0.0, 0.0), rate_rad_s: Vector3::zeros() });
     p.gravity = Gravity::OFF;
     assert!(matches!(p.run_nonlinear().unwrap_err(), SinsError::Diverged { .. }));
 }
@@ -152,7 +156,8 @@ fn bad_scenario_text() {
         Scenario::from_toml_str(&short).unwrap().to_problem().unwrap_err(),
         SinsError::DurationBeyondFlight { .. }
     ));
-    let both = format!("{base}[initial]\nattitude_deg = [0.0, 0.0, 0.0]\ndcm = [[1.0,0.0,0.0],[0.0,1.0,0.0],[0.0,0.0,1.0]]\n");
+    let both =
+        format!("{base}[initial]\nattitude_deg = [0.0, 0.0, 0.0]\ndcm = [[1.0,0.0,0.0],[0.0,1.0,0.0],[0.0,0.0,1.0]]\n");
     assert_eq!(field_of(&Scenario::from_toml_str(&both).unwrap().to_problem().unwrap_err()), "initial.attitude_deg");
     let no_flight = "duration_s = 1.0\nstep_s = 0.1\n[flight]\n";
     assert_eq!(field_of(&Scenario::from_toml_str(no_flight).unwrap().to_problem().unwrap_err()), "flight");
@@ -164,7 +169,9 @@ fn bad_scenario_text() {
         SinsError::LengthMismatch { expected: 2, found: 1, .. }
     ));
     let json_typo = r#"{"duration_s": 1.0, "step_s": 0.1, "flight": {"segment": [{"duration_s": 1.0}]}, "gravty": {}}"#;
-    assert!(matches!(Scenario::from_json_str(json_typo).unwrap_err(), SinsError::Parse { message } if message.contains("gravty")));
+    assert!(
+        matches!(Scenario::from_json_str(json_typo).unwrap_err(), SinsError::Parse { message } if message.contains("gravty"))
+    );
 }
 
 #[test]
@@ -178,7 +185,10 @@ fn bad_flight_csv_names_row_and_column() {
         std::fs::write(dir.join("flight.csv"), csv).unwrap();
         Scenario::from_file(dir.join("s.toml")).unwrap().to_problem()
     };
-    assert!(load(&format!("{header}0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n")).is_ok(), "a relative path is taken from the file's folder");
+    assert!(
+        load(&format!("{header}0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n")).is_ok(),
+        "a relative path is taken from the file's folder"
+    );
     let cases = [
         (format!("{header}0,0,0,0,0,0,0\n1,0,x,0,0,0,0\n"), 3, "ay_m_s2"),
         (format!("{header}0,0,0,0,0,0,0\n1,0,0,0,0,nan,0\n"), 3, "wy_rad_s"),
@@ -193,7 +203,10 @@ fn bad_flight_csv_names_row_and_column() {
         }
     }
     assert!(matches!(load(&format!("{header}0,0,0,0,0,0,0\n")).unwrap_err(), SinsError::TooFewSamples { count: 1 }));
-    assert!(matches!(load(&format!("{header}0,0,0,0,0,0,0\n0.5,0,0,0,0,0,0\n")).unwrap_err(), SinsError::DurationBeyondFlight { .. }));
+    assert!(matches!(
+        load(&format!("{header}0,0,0,0,0,0,0\n0.5,0,0,0,0,0,0\n")).unwrap_err(),
+        SinsError::DurationBeyondFlight { .. }
+    ));
     std::fs::remove_file(dir.join("flight.csv")).unwrap();
     assert!(matches!(Scenario::from_file(dir.join("s.toml")).unwrap().to_problem().unwrap_err(), SinsError::Io { .. }));
     assert!(matches!(Scenario::from_file(dir.join("missing.toml")).unwrap_err(), SinsError::Io { .. }));

@@ -5,13 +5,19 @@ mod common;
 use nalgebra::Vector3;
 use sins::attitude::dcm_from_angles;
 use sins::units::DEG;
-use sins::{AttitudeError, AttitudeExtraction, BodyInputs, Flight, Gravity, InitialAttitude, Problem, Segment, Segments, TriadErrors};
+use sins::{
+    AttitudeError, AttitudeExtraction, BodyInputs, Flight, Gravity, InitialAttitude, Problem, Segment, Segments,
+    TriadErrors,
+};
 use std::f64::consts::PI;
 
 fn segments(pieces: &[(f64, [f64; 3], [f64; 3])]) -> Flight {
     let pieces: Vec<Segment> = pieces
         .iter()
-        .map(|(d, a, w)| Segment { duration_s: *d, inputs: BodyInputs { accel_m_s2: (*a).into(), rate_rad_s: (*w).into() } })
+        .map(|(d, a, w)| Segment {
+            duration_s: *d,
+            inputs: BodyInputs { accel_m_s2: (*a).into(), rate_rad_s: (*w).into() },
+        })
         .collect();
     Flight::Segments(Segments::new(&pieces).unwrap())
 }

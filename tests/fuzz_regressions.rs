@@ -49,13 +49,17 @@ fn bytes(path: &Path) -> Vec<u8> {
 
 #[test]
 fn scenario_toml_inputs() {
-    let n = replay(&["fuzz/regressions/scenario_toml", "fuzz/seeds/scenario_toml"], None, |p| harness::scenario_toml(&bytes(p)));
+    let n = replay(&["fuzz/regressions/scenario_toml", "fuzz/seeds/scenario_toml"], None, |p| {
+        harness::scenario_toml(&bytes(p))
+    });
     assert!(n > 0);
 }
 
 #[test]
 fn scenario_json_inputs() {
-    let n = replay(&["fuzz/regressions/scenario_json", "fuzz/seeds/scenario_json"], None, |p| harness::scenario_json(&bytes(p)));
+    let n = replay(&["fuzz/regressions/scenario_json", "fuzz/seeds/scenario_json"], None, |p| {
+        harness::scenario_json(&bytes(p))
+    });
     assert!(n > 0);
 }
 

@@ -24,11 +24,7 @@ fn halving_the_step_divides_the_error_by_sixteen() {
     let (reference_nominal, reference) = final_state(0.002);
     let error = |h: f64| {
         let (nominal, e) = final_state(h);
-        (
-            (e.dr_m - reference.dr_m).norm(),
-            (e.da - reference.da).norm(),
-            (nominal.r_m - reference_nominal.r_m).norm(),
-        )
+        ((e.dr_m - reference.dr_m).norm(), (e.da - reference.da).norm(), (nominal.r_m - reference_nominal.r_m).norm())
     };
     let (coarse, fine) = (error(0.2), error(0.1));
     for (name, c, f) in [("dR", coarse.0, fine.0), ("dA", coarse.1, fine.1), ("nominal R", coarse.2, fine.2)] {

@@ -71,10 +71,8 @@ fn pieces() -> impl Strategy<Value = Vec<Piece>> {
 }
 
 fn segments(pieces: &[Piece]) -> Flight {
-    let s: Vec<Segment> = pieces
-        .iter()
-        .map(|p| Segment { duration_s: f64::from(p.steps) * STEP_S, inputs: p.inputs })
-        .collect();
+    let s: Vec<Segment> =
+        pieces.iter().map(|p| Segment { duration_s: f64::from(p.steps) * STEP_S, inputs: p.inputs }).collect();
     Flight::Segments(Segments::new(&s).expect("valid segments"))
 }
 
@@ -93,11 +91,8 @@ struct Nominal {
 }
 
 fn nominal() -> impl Strategy<Value = Nominal> {
-    (pieces(), vec3(1e4), vec3(300.0), angles(80.0)).prop_map(|(pieces, position_m, velocity_m_s, angles_rad)| Nominal {
-        pieces,
-        position_m,
-        velocity_m_s,
-        angles_rad,
+    (pieces(), vec3(1e4), vec3(300.0), angles(80.0)).prop_map(|(pieces, position_m, velocity_m_s, angles_rad)| {
+        Nominal { pieces, position_m, velocity_m_s, angles_rad }
     })
 }
 
@@ -135,7 +130,10 @@ fn sources() -> impl Strategy<Value = Sources> {
 
 impl Sources {
     fn combine(&self, other: &Self, c: f64) -> Self {
-        let af = |a: &AffineError, b: &AffineError| AffineError { bias: a.bias + c * b.bias, matrix: a.matrix + c * b.matrix };
+        let af = |a: &AffineError, b: &AffineError| AffineError {
+            bias: a.bias + c * b.bias,
+            matrix: a.matrix + c * b.matrix,
+        };
         Self {
             dr0: self.dr0 + c * other.dr0,
             dv0: self.dv0 + c * other.dv0,
@@ -190,7 +188,10 @@ fn close_states(a: &ErrorState, b: &ErrorState, relative: f64) -> Result<(), Tes
     ] {
         let scale = x.iter().chain(y).fold(0.0_f64, |m, v| m.max(v.abs()));
         let diff = x.iter().zip(y).fold(0.0_f64, |m, (u, v)| m.max((u - v).abs()));
-        prop_assert!(diff <= relative * scale + 1e-300, "{name}: {x:?} vs {y:?} (difference {diff:e}, scale {scale:e})");
+        prop_assert!(
+            diff <= relative * scale + 1e-300,
+            "{name}: {x:?} vs {y:?} (difference {diff:e}, scale {scale:e})"
+        );
     }
     Ok(())
 }
@@ -298,8 +299,12 @@ fn problem_sources(with_scale: bool) -> impl Strategy<Value = ProblemSources> {
             }
         })
     };
-    (vec3(10.0), vec3(1.0), triad(0.05), triad(100.0 * DEG_PER_H))
-        .prop_map(|(dr0, dv0, accel, gyro)| ProblemSources { dr0, dv0, accel, gyro })
+    (vec3(10.0), vec3(1.0), triad(0.05), triad(100.0 * DEG_PER_H)).prop_map(|(dr0, dv0, accel, gyro)| ProblemSources {
+        dr0,
+        dv0,
+        accel,
+        gyro,
+    })
 }
 
 impl ProblemSources {
@@ -319,10 +324,19 @@ impl ProblemSources {
             }
             TriadErrors { bias: a.bias + c * b.bias, scale: a.scale + c * b.scale, nonorthogonality_rad: phi }
         };
-        Self { dr0: self.dr0 + c * o.dr0, dv0: self.dv0 + c * o.dv0, accel: t(&self.accel, &o.accel), gyro: t(&self.gyro, &o.gyro) }
+        Self {
+            dr0: self.dr0 + c * o.dr0,
+            dv0: self.dv0 + c * o.dv0,
+            accel: t(&self.accel, &o.accel),
+            gyro: t(&self.gyro, &o.gyro),
+        }
     }
     fn negated(&self) -> Self {
-        let t = |a: &TriadErrors| TriadErrors { bias: -a.bias, scale: -a.scale, nonorthogonality_rad: a.nonorthogonality_rad.map(|v| -v) };
+        let t = |a: &TriadErrors| TriadErrors {
+            bias: -a.bias,
+            scale: -a.scale,
+            nonorthogonality_rad: a.nonorthogonality_rad.map(|v| -v),
+        };
         Self { dr0: -self.dr0, dv0: -self.dv0, accel: t(&self.accel), gyro: t(&self.gyro) }
     }
 }
@@ -373,7 +387,13 @@ proptest! {
 
 fn negate(h: &ErrorHistory) -> ErrorHistory {
     let n = |x: &[Vector3<f64>]| x.iter().map(|v| -v).collect();
-    ErrorHistory { t_s: h.t_s.clone(), dr_m: n(&h.dr_m), dv_m_s: n(&h.dv_m_s), phi_rad: n(&h.phi_rad), ..ErrorHistory::default() }
+    ErrorHistory {
+        t_s: h.t_s.clone(),
+        dr_m: n(&h.dr_m),
+        dv_m_s: n(&h.dv_m_s),
+        phi_rad: n(&h.phi_rad),
+        ..ErrorHistory::default()
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -397,7 +417,9 @@ fn signed(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
 
 fn article_errors() -> impl Strategy<Value = ArticleErrors> {
     let three = move |lo: f64, hi: f64| [signed(lo, hi), signed(lo, hi), signed(lo, hi)];
-    let six = |lo: f64, hi: f64| [signed(lo, hi), signed(lo, hi), signed(lo, hi), signed(lo, hi), signed(lo, hi), signed(lo, hi)];
+    let six = |lo: f64, hi: f64| {
+        [signed(lo, hi), signed(lo, hi), signed(lo, hi), signed(lo, hi), signed(lo, hi), signed(lo, hi)]
+    };
     (
         any::<bool>(),
         three(0.2, 1.0),

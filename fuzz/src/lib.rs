@@ -47,7 +47,11 @@ pub fn assert_history_finite(what: &str, h: &ErrorHistory, rows: usize) {
     for (name, s) in series {
         assert_eq!(s.len(), rows, "{what}: {name} has {} rows, t_s has {rows}", s.len());
         for (i, v) in s.iter().enumerate() {
-            assert!(v.iter().all(|x| x.is_finite()), "{what}: {name}[{i}] = {v:?} at t = {} s in an Ok result", h.t_s[i]);
+            assert!(
+                v.iter().all(|x| x.is_finite()),
+                "{what}: {name}[{i}] = {v:?} at t = {} s in an Ok result",
+                h.t_s[i]
+            );
         }
     }
 }
@@ -81,9 +85,15 @@ pub fn check_problem(p: &Problem, max_steps: usize) -> bool {
     match (&linear, p.final_linear_state()) {
         (Ok(h), Ok((nominal, e))) => {
             let last = h.len() - 1;
-            assert_eq!((h.dr_m[last], h.dv_m_s[last], h.r_m[last]), (e.dr_m, e.dv_m_s, nominal.r_m), "final state differs");
+            assert_eq!(
+                (h.dr_m[last], h.dv_m_s[last], h.r_m[last]),
+                (e.dr_m, e.dv_m_s, nominal.r_m),
+                "final state differs"
+            );
         }
-        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "run_linear and final_linear_state fail differently"),
+        (Err(a), Err(b)) => {
+            assert_eq!(a.to_string(), b.to_string(), "run_linear and final_linear_state fail differently")
+        }
         (a, b) => panic!("run_linear gave {:?} but final_linear_state gave {:?}", a.as_ref().err(), b.err()),
     }
     if let Ok(h) = &p.run_nonlinear() {
@@ -113,9 +123,14 @@ struct Format {
 fn check_scenario(mut s: Scenario, format: &Format) {
     // Round trip: the text the scenario writes reads back (and writes the same text again).
     if let Ok(text) = (format.write)(&s) {
-        let back = (format.read)(&text).unwrap_or_else(|e| panic!("a written scenario does not read back: {e}\n{text}"));
+        let back =
+            (format.read)(&text).unwrap_or_else(|e| panic!("a written scenario does not read back: {e}\n{text}"));
         if format.exact {
-            assert_eq!((format.write)(&back).ok().as_deref(), Some(text.as_str()), "the round trip changes the scenario");
+            assert_eq!(
+                (format.write)(&back).ok().as_deref(),
+                Some(text.as_str()),
+                "the round trip changes the scenario"
+            );
         }
     }
     if let Some(csv) = &s.flight.csv {
@@ -248,7 +263,8 @@ impl RunCase {
         };
         let mut p = Problem::new(flight, self.duration_s, self.step_s);
         p.output_every = self.output_every;
-        p.attitude_extraction = if self.projected { AttitudeExtraction::Projected } else { AttitudeExtraction::Article };
+        p.attitude_extraction =
+            if self.projected { AttitudeExtraction::Projected } else { AttitudeExtraction::Article };
         p.gravity = Gravity { mu_m3_s2: self.mu_m3_s2, earth_center_m: self.earth_center_m.into() };
         p.position_m = self.position_m.into();
         p.velocity_m_s = self.velocity_m_s.into();
@@ -382,7 +398,8 @@ impl RunCase {
                 other => return Err(format!("unknown key {other:?}")),
             }
         }
-        c.flight = if table || !samples.is_empty() { CaseFlight::Table(samples) } else { CaseFlight::Segments(segments) };
+        c.flight =
+            if table || !samples.is_empty() { CaseFlight::Table(samples) } else { CaseFlight::Segments(segments) };
         Ok(c)
     }
 }

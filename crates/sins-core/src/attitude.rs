@@ -35,11 +35,7 @@ pub fn dcm_from_angles(angles_rad: &Vector3<f64>) -> Matrix3<f64> {
 /// because `A + dA` of the error model is only orthogonal to first order.
 #[must_use]
 pub fn angles_from_dcm(a: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        (-a[(2, 0)]).atan2(a[(0, 0)]),
-        a[(1, 0)].clamp(-1.0, 1.0).asin(),
-        (-a[(1, 2)]).atan2(a[(1, 1)]),
-    )
+    Vector3::new((-a[(2, 0)]).atan2(a[(0, 0)]), a[(1, 0)].clamp(-1.0, 1.0).asin(), (-a[(1, 2)]).atan2(a[(1, 1)]))
 }
 
 /// `|cos theta|` of a DCM: the distance of the yaw-pitch-roll set from its singularity at
@@ -94,7 +90,11 @@ pub fn rotation_exp(phi_rad: &Vector3<f64>) -> Matrix3<f64> {
 #[must_use]
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     let (v, sin) = (vee(r), vee(r).norm());
-    if sin > 0.0 { v * (sin.atan2(0.5 * (r.trace() - 1.0)) / sin) } else { Vector3::zeros() }
+    if sin > 0.0 {
+        v * (sin.atan2(0.5 * (r.trace() - 1.0)) / sin)
+    } else {
+        Vector3::zeros()
+    }
 }
 
 /// The rotation nearest to `m` in the Frobenius norm (the orthogonal factor of its polar

@@ -229,4 +229,3 @@ fn write_table<'a, W: Write>(
     w.flush()?;
     Ok(())
 }
-

@@ -7,9 +7,9 @@
 //! with `dW = b_a + M_a W` and `dOmega = skew(b_g + M_g omega)` (section 3). The fourth line of (8),
 //! `dA/dt = A Omega`, is the nominal attitude of [`crate::navigation`], integrated in the same step.
 use crate::attitude::mul_skew;
+use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
 use crate::navigation::derivative_with_gravity;
-use crate::flight::BodyInputs;
 use crate::navigation::NavState;
 use crate::rk4::OdeState;
 use crate::sensor::AffineError;
@@ -28,7 +28,11 @@ pub struct ErrorState {
 
 impl ErrorState {
     /// No error.
-    pub const ZERO: Self = Self { dv_m_s: Vector3::new(0.0, 0.0, 0.0), dr_m: Vector3::new(0.0, 0.0, 0.0), da: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
+    pub const ZERO: Self = Self {
+        dv_m_s: Vector3::new(0.0, 0.0, 0.0),
+        dr_m: Vector3::new(0.0, 0.0, 0.0),
+        da: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
 
     /// True when every component is finite (see [`NavState::is_finite`]).
     #[inline]

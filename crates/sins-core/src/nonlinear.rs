@@ -38,7 +38,9 @@ impl Problem {
             &self.flight,
             (self.initial_state(), self.erroneous_initial_state()),
             |inputs| (*inputs, measured(inputs)),
-            |(truth, sins), (inputs, measured)| (derivative(truth, inputs, &gravity), derivative(sins, measured, &gravity)),
+            |(truth, sins), (inputs, measured)| {
+                (derivative(truth, inputs, &gravity), derivative(sins, measured, &gravity))
+            },
             |(truth, sins)| truth.is_finite() && sins.is_finite(),
             self.cancel.as_deref(),
             |t_s, (truth, sins), inputs| {

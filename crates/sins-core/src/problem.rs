@@ -52,7 +52,11 @@ pub struct InitialErrors {
 
 impl Default for InitialErrors {
     fn default() -> Self {
-        Self { position_m: Vector3::zeros(), velocity_m_s: Vector3::zeros(), attitude: AttitudeError::Angles(Vector3::zeros()) }
+        Self {
+            position_m: Vector3::zeros(),
+            velocity_m_s: Vector3::zeros(),
+            attitude: AttitudeError::Angles(Vector3::zeros()),
+        }
     }
 }
 
@@ -160,13 +164,21 @@ impl Problem {
             return Err(SinsError::OutOfRange { field: "step_s".into(), value: step_s, reason: "must be > 0".into() });
         }
         if duration_s <= 0.0 {
-            return Err(SinsError::OutOfRange { field: "duration_s".into(), value: duration_s, reason: "must be > 0".into() });
+            return Err(SinsError::OutOfRange {
+                field: "duration_s".into(),
+                value: duration_s,
+                reason: "must be > 0".into(),
+            });
         }
         if step_s > duration_s * (1.0 + 1e-12) {
             return Err(SinsError::StepLongerThanFlight { step_s, duration_s });
         }
         if self.output_every == 0 {
-            return Err(SinsError::OutOfRange { field: "output_every".into(), value: 0.0, reason: "must be >= 1".into() });
+            return Err(SinsError::OutOfRange {
+                field: "output_every".into(),
+                value: 0.0,
+                reason: "must be >= 1".into(),
+            });
         }
         let (start_s, end_s) = (self.flight.start_s(), self.flight.end_s());
         let available_s = end_s - start_s;
@@ -219,7 +231,8 @@ impl Problem {
                 finite(|| "|initial_errors.rotation_rad|".into(), p.norm())?;
             }
         }
-        self.gravity.check_position("initial position plus initial_errors.position_m", &(self.position_m + e.position_m))?;
+        self.gravity
+            .check_position("initial position plus initial_errors.position_m", &(self.position_m + e.position_m))?;
         self.accelerometer.validate("accelerometer")?;
         self.gyro.validate("gyro")?;
         Ok(grid)

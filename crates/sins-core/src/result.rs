@@ -124,17 +124,10 @@ impl ErrorHistory {
     pub fn row(&self, i: usize) -> [f64; 22] {
         let mut row = [0.0; 22];
         row[0] = self.t_s[i];
-        for (k, series) in [
-            &self.dr_m,
-            &self.dv_m_s,
-            &self.dangles_rad,
-            &self.phi_rad,
-            &self.r_m,
-            &self.v_m_s,
-            &self.angles_rad,
-        ]
-        .iter()
-        .enumerate()
+        for (k, series) in
+            [&self.dr_m, &self.dv_m_s, &self.dangles_rad, &self.phi_rad, &self.r_m, &self.v_m_s, &self.angles_rad]
+                .iter()
+                .enumerate()
         {
             row[1 + 3 * k..4 + 3 * k].copy_from_slice(series[i].as_slice());
         }

@@ -276,7 +276,10 @@ impl Scenario {
 }
 
 fn both(section: &str, a: &str, b: &str) -> SinsError {
-    SinsError::Invalid { field: format!("{section}.{a}"), reason: format!("give {section}.{a} or {section}.{b}, not both") }
+    SinsError::Invalid {
+        field: format!("{section}.{a}"),
+        reason: format!("give {section}.{a} or {section}.{b}, not both"),
+    }
 }
 
 impl FlightSpec {
@@ -297,12 +300,17 @@ impl FlightSpec {
                     .enumerate()
                     .map(|(i, s)| {
                         let rate_rad_s = match (s.rate_deg_s, s.rate_rad_s) {
-                            (Some(_), Some(_)) => return Err(both(&format!("flight.segment[{i}]"), "rate_deg_s", "rate_rad_s")),
+                            (Some(_), Some(_)) => {
+                                return Err(both(&format!("flight.segment[{i}]"), "rate_deg_s", "rate_rad_s"))
+                            }
                             (Some(d), None) => Vector3::from(d) * DEG_PER_S,
                             (None, Some(r)) => r.into(),
                             (None, None) => Vector3::zeros(),
                         };
-                        Ok(Segment { duration_s: s.duration_s, inputs: BodyInputs { accel_m_s2: s.accel_m_s2.into(), rate_rad_s } })
+                        Ok(Segment {
+                            duration_s: s.duration_s,
+                            inputs: BodyInputs { accel_m_s2: s.accel_m_s2.into(), rate_rad_s },
+                        })
                     })
                     .collect::<Result<Vec<_>>>()?;
                 Ok(Flight::Segments(Segments::new(&pieces)?))
@@ -332,7 +340,12 @@ const CSV_ACCEL_COLUMNS: [&str; 4] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2"];
 /// `wx_deg_s,...`); errors name the row (the file's line) and column.
 pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
     let shown = path.display().to_string();
-    let err = |row: usize, column: &str, reason: String| SinsError::Csv { path: shown.clone(), row, column: column.into(), reason };
+    let err = |row: usize, column: &str, reason: String| SinsError::Csv {
+        path: shown.clone(),
+        row,
+        column: column.into(),
+        reason,
+    };
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
@@ -351,7 +364,14 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
             header == expected
         })
         .ok_or_else(|| {
-            err(1, "header", format!("expected t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s (or wx_deg_s,...), found {}", header.join(",")))
+            err(
+                1,
+                "header",
+                format!(
+                    "expected t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s (or wx_deg_s,...), found {}",
+                    header.join(",")
+                ),
+            )
         })?;
     let rate_scale = if rate_unit == "_deg_s" { DEG_PER_S } else { 1.0 };
     let (mut t, mut accel, mut rate) = (Vec::new(), Vec::new(), Vec::new());

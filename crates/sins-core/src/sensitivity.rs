@@ -165,9 +165,8 @@ pub const LINEAR_PARAMETER_NAMES: [&str; LINEAR_PARAMETERS] = [
 
 /// The names of the 15 rows of a [`SensitivityMatrix`]: `dV` (m/s), `dR` (m), the entries of `dA`
 /// row-major.
-pub const STATE_NAMES: [&str; STATE_ROWS] = [
-    "dvx", "dvy", "dvz", "dx", "dy", "dz", "da11", "da12", "da13", "da21", "da22", "da23", "da31", "da32", "da33",
-];
+pub const STATE_NAMES: [&str; STATE_ROWS] =
+    ["dvx", "dvy", "dvz", "dx", "dy", "dz", "da11", "da12", "da13", "da21", "da22", "da23", "da31", "da32", "da33"];
 
 /// How the initial attitude error is given among the article's parameters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

@@ -73,7 +73,11 @@ impl TriadErrors {
         all_finite(field, p)?;
         let mut phi = [0.0; 6];
         phi.copy_from_slice(&p[6..]);
-        Ok(Self { bias: Vector3::new(p[0], p[1], p[2]), scale: Vector3::new(p[3], p[4], p[5]), nonorthogonality_rad: phi })
+        Ok(Self {
+            bias: Vector3::new(p[0], p[1], p[2]),
+            scale: Vector3::new(p[3], p[4], p[5]),
+            nonorthogonality_rad: phi,
+        })
     }
 
     /// `N`, the non-orthogonality matrix `[[0, phi1, -phi2], [-phi3, 0, phi4], [phi5, -phi6, 0]]`.

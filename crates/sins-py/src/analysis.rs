@@ -92,20 +92,20 @@ impl PySensitivity {
 pub(crate) fn sensitivity(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PySensitivity> {
     let scenario = scenario_arg(scenario)?;
     let (t, flat, p) = interruptible_run(py, move |cancel| {
-            guarded(|| {
-                let mut problem = scenario.to_problem()?;
-                problem.cancel = Some(Arc::clone(cancel));
-                let s = Sensitivity::compute(&problem)?;
-                // nalgebra is column-major; the numpy array is (T, 15, 39) row-major: transpose.
-                let mut flat = Vec::with_capacity(s.len() * STATE_ROWS * LINEAR_PARAMETERS);
-                for m in &s.matrices {
-                    for r in 0..STATE_ROWS {
-                        flat.extend((0..LINEAR_PARAMETERS).map(|c| m[(r, c)]));
-                    }
+        guarded(|| {
+            let mut problem = scenario.to_problem()?;
+            problem.cancel = Some(Arc::clone(cancel));
+            let s = Sensitivity::compute(&problem)?;
+            // nalgebra is column-major; the numpy array is (T, 15, 39) row-major: transpose.
+            let mut flat = Vec::with_capacity(s.len() * STATE_ROWS * LINEAR_PARAMETERS);
+            for m in &s.matrices {
+                for r in 0..STATE_ROWS {
+                    flat.extend((0..LINEAR_PARAMETERS).map(|c| m[(r, c)]));
                 }
-                Ok((s.t_s, flat, linear_parameters(&problem)))
-            })
-        })??;
+            }
+            Ok((s.t_s, flat, linear_parameters(&problem)))
+        })
+    })??;
     let rows = t.len();
     let matrix = Array3::from_shape_vec((rows, STATE_ROWS, LINEAR_PARAMETERS), flat)
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
@@ -272,15 +272,15 @@ impl PyBudget {
 pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f64>) -> PyResult<PyBudget> {
     let scenario = scenario_arg(scenario)?;
     let (budget, influence) = interruptible_run(py, move |cancel| {
-            guarded(|| {
-                let mut problem = scenario.to_problem()?;
-                problem.cancel = Some(Arc::clone(cancel));
-                let s = Sensitivity::compute(&problem)?;
-                let row = s.row_at(at_s)?;
-                let x = ArticleParameters::from_problem(&problem);
-                Ok((Budget::from_sensitivity(&s, &x, row), InfluenceTable::from_sensitivity(&s, row, x.attitude)))
-            })
-        })??;
+        guarded(|| {
+            let mut problem = scenario.to_problem()?;
+            problem.cancel = Some(Arc::clone(cancel));
+            let s = Sensitivity::compute(&problem)?;
+            let row = s.row_at(at_s)?;
+            let x = ArticleParameters::from_problem(&problem);
+            Ok((Budget::from_sensitivity(&s, &x, row), InfluenceTable::from_sensitivity(&s, row, x.attitude)))
+        })
+    })??;
     let influence = PyInfluenceTable {
         t: influence.t_s,
         sources: strings(&influence.sources),
@@ -374,11 +374,7 @@ fn monte_carlo_arrays(py: Python<'_>, mc: Option<&MonteCarlo>) -> PyResult<Monte
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Some(array.into_pyarray(py).into_any().unbind())
     };
-    Ok((
-        Some(components_array(py, &mc.mean)?.unbind()),
-        Some(components_array(py, &mc.sigma)?.unbind()),
-        samples,
-    ))
+    Ok((Some(components_array(py, &mc.mean)?.unbind()), Some(components_array(py, &mc.sigma)?.unbind()), samples))
 }
 
 #[pymethods]
@@ -500,9 +496,8 @@ pub(crate) fn statistics(
             std::panic::resume_unwind(Box::new(Stopped));
         }
     };
-    let result = py.detach(|| {
-        guarded(|| scenario_statistics_with_progress(&scenario, runs, seed, nonlinear_runs, Some(&report)))
-    });
+    let result = py
+        .detach(|| guarded(|| scenario_statistics_with_progress(&scenario, runs, seed, nonlinear_runs, Some(&report))));
     let statistics = match result {
         Ok(s) => s,
         Err(failure) => {
@@ -608,9 +603,7 @@ fn requirements_arg(obj: &Bound<'_, PyAny>) -> PyResult<Requirements> {
                     read_text(&PathBuf::from(s))?
                 }
             }
-            Err(_) if obj.hasattr("__fspath__")? => {
-                read_text(&crate::convert::fs_path(obj, "requirements")?)?
-            }
+            Err(_) if obj.hasattr("__fspath__")? => read_text(&crate::convert::fs_path(obj, "requirements")?)?,
             Err(_) => {
                 return Err(sins_error(format!(
                     "requirements must be a path, TOML text or a dict, not {}",
@@ -647,7 +640,11 @@ fn read_text(path: &std::path::Path) -> PyResult<(String, String)> {
 /// is a path (an `os.PathLike`, or a `str` without `=` and newlines), TOML text (a `str` with
 /// them) or a dict `{"requirement": [...]}`.
 #[pyfunction]
-pub(crate) fn check(py: Python<'_>, scenario: &Bound<'_, PyAny>, requirements: &Bound<'_, PyAny>) -> PyResult<PyVerdict> {
+pub(crate) fn check(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    requirements: &Bound<'_, PyAny>,
+) -> PyResult<PyVerdict> {
     let scenario = scenario_arg(scenario)?;
     let requirements = requirements_arg(requirements)?;
     let verdict = py.detach(move || guarded(|| check_scenario(&scenario, &requirements)))?;

@@ -387,16 +387,15 @@ pub(crate) fn run_batch(
         return Err(sins_error("progress must be a callable progress(done, total) or None"));
     }
     let spec = scenario_arg(scenario)?;
-    let (base, grid) = py
-        .detach(|| {
-            guarded(|| {
-                let mut base = spec.to_problem()?;
-                base.accelerometer = TriadErrors::ZERO;
-                base.gyro = TriadErrors::ZERO;
-                let grid = base.validate()?;
-                Ok((base, grid))
-            })
-        })?;
+    let (base, grid) = py.detach(|| {
+        guarded(|| {
+            let mut base = spec.to_problem()?;
+            base.accelerometer = TriadErrors::ZERO;
+            base.gyro = TriadErrors::ZERO;
+            let grid = base.validate()?;
+            Ok((base, grid))
+        })
+    })?;
     let times = if final_only { 1 } else { grid.output_rows() };
 
     // The rows: their shape, then the memory the output needs, and only then any conversion.

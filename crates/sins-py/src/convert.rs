@@ -171,20 +171,16 @@ pub(crate) fn numeric_array<'py>(
     expected: &str,
 ) -> PyResult<Bound<'py, PyUntypedArray>> {
     let refuse = |what: String| sins_error(format!("{name} must be an array of numbers of shape {expected}; {what}"));
-    let array = obj
-        .py()
-        .import("numpy")?
-        .call_method1("asarray", (obj,))
-        .map_err(|e| {
-            // Ctrl-C (KeyboardInterrupt, any BaseException not an Exception) and MemoryError
-            // while numpy reads the argument are passed on, not disguised as bad input.
-            let py = obj.py();
-            if !e.is_instance_of::<PyException>(py) || e.is_instance_of::<PyMemoryError>(py) {
-                e
-            } else {
-                refuse(format!("numpy cannot read it: {e}"))
-            }
-        })?;
+    let array = obj.py().import("numpy")?.call_method1("asarray", (obj,)).map_err(|e| {
+        // Ctrl-C (KeyboardInterrupt, any BaseException not an Exception) and MemoryError
+        // while numpy reads the argument are passed on, not disguised as bad input.
+        let py = obj.py();
+        if !e.is_instance_of::<PyException>(py) || e.is_instance_of::<PyMemoryError>(py) {
+            e
+        } else {
+            refuse(format!("numpy cannot read it: {e}"))
+        }
+    })?;
     let array = array.cast_into::<PyUntypedArray>().map_err(|e| refuse(e.to_string()))?;
     let dtype = array.dtype();
     if !matches!(dtype.kind(), b'f' | b'i' | b'u') {
