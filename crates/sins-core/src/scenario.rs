@@ -47,9 +47,9 @@ pub struct Scenario {
     #[serde(default)]
     pub gyro: GyroSpec,
     /// `[uncertainty]`: the spread of the errors for statistics and 3-sigma requirements (see
-    /// [`crate::statistics`]); absent by default.
+    /// [`crate::statistics`] for what the numbers mean); absent by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub uncertainty: Option<crate::statistics::UncertaintySpec>,
+    pub uncertainty: Option<UncertaintySpec>,
     /// Folder that a relative `flight.csv` path is taken from (the scenario file's folder).
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,
@@ -399,4 +399,33 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         rate.push([values[4] * rate_scale, values[5] * rate_scale, values[6] * rate_scale]);
     }
     FlightTable::new(&t, &accel, &rate)
+}
+
+/// The distribution of every uncertain parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Distribution {
+    /// Normal; the values are 1-sigma.
+    Normal,
+    /// Uniform on `[mean - w, mean + w]`; the values are the half-widths `w`.
+    Uniform,
+}
+
+/// `[uncertainty]`: the spread of each error parameter, in the units and keys of the error
+/// sections (see the module doc of [`crate::statistics`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintySpec {
+    /// `"normal"` (values are 1-sigma) or `"uniform"` (values are half-widths).
+    pub distribution: Distribution,
+    /// `[uncertainty.accelerometer]`: `bias_m_s2`, `scale`, `nonorthogonality_arcmin`.
+    #[serde(default)]
+    pub accelerometer: AccelerometerSpec,
+    /// `[uncertainty.gyro]`: `bias_deg_h`, `scale`, `nonorthogonality_arcmin`.
+    #[serde(default)]
+    pub gyro: GyroSpec,
+    /// `[uncertainty.initial_errors]`: `position_m`, `velocity_m_s`, `attitude_deg` or
+    /// `rotation_rad`.
+    #[serde(default)]
+    pub initial_errors: InitialErrorsSpec,
 }

@@ -50,7 +50,9 @@
 //! a seed gives bit-identical results.
 use crate::error::{Result, SinsError};
 use crate::problem::Problem;
-use crate::scenario::{AccelerometerSpec, GyroSpec, InitialErrorsSpec, Scenario};
+// The file format's types live with the format; re-exported here, where the numbers are.
+use crate::scenario::Scenario;
+pub use crate::scenario::{Distribution, UncertaintySpec};
 use crate::sensitivity::{
     component_rows, components_of, error_state_from, ArticleParameters, AttitudeParametrization, Components,
     Sensitivity, ARTICLE_PARAMETERS, COMPONENTS, COMPONENT_COUNT, GROUP_COUNT, LINEAR_PARAMETERS, STATE_ROWS,
@@ -61,41 +63,11 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
 
 /// Samples per chunk of the Monte Carlo (one random stream each).
 pub const CHUNK: usize = 2048;
-
-/// The distribution of every uncertain parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Distribution {
-    /// Normal; the values are 1-sigma.
-    Normal,
-    /// Uniform on `[mean - w, mean + w]`; the values are the half-widths `w`.
-    Uniform,
-}
-
-/// `[uncertainty]`: the spread of each error parameter, in the units and keys of the error
-/// sections (see the module doc).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct UncertaintySpec {
-    /// `"normal"` (values are 1-sigma) or `"uniform"` (values are half-widths).
-    pub distribution: Distribution,
-    /// `[uncertainty.accelerometer]`: `bias_m_s2`, `scale`, `nonorthogonality_arcmin`.
-    #[serde(default)]
-    pub accelerometer: AccelerometerSpec,
-    /// `[uncertainty.gyro]`: `bias_deg_h`, `scale`, `nonorthogonality_arcmin`.
-    #[serde(default)]
-    pub gyro: GyroSpec,
-    /// `[uncertainty.initial_errors]`: `position_m`, `velocity_m_s`, `attitude_deg` or
-    /// `rotation_rad`.
-    #[serde(default)]
-    pub initial_errors: InitialErrorsSpec,
-}
 
 /// The uncertainty in SI, in the order of [`ArticleParameters::values`].
 #[derive(Debug, Clone, Copy, PartialEq)]
