@@ -223,7 +223,9 @@ proptest! {
     fn a_stays_a_rotation_under_random_rates(n in nominal()) {
         let (nominal, _) = n.problem().final_linear_state().unwrap();
         let drift = orthogonality_error(&nominal.a);
-        prop_assert!(drift < 1e-9, "|A^T A - I| = {:e}", drift);
+        // RK4 leaves the rotations by about (|omega| h)^5 / 120 a step: up to 1e-9 a step at the
+        // strategy's largest rate (0.87 rad/s, h = 0.05 s), 36 steps at most.
+        prop_assert!(drift < 4e-8, "|A^T A - I| = {:e}", drift);
         prop_assert!((nominal.a.determinant() - 1.0).abs() < 1e-9);
     }
 

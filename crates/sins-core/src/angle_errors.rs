@@ -43,3 +43,63 @@ pub fn angle_differences(computed_rad: &Vector3<f64>, true_rad: &Vector3<f64>) -
 pub fn small_rotation(a: &Matrix3<f64>, da: &Matrix3<f64>) -> Vector3<f64> {
     vee(&(da * a.transpose()))
 }
+
+/// How close to pitch = +-90 deg the nominal may come before a warning: 1 deg.
+pub const PITCH_WARNING_RAD: f64 = std::f64::consts::PI / 180.0;
+
+/// Watches the nominal attitude at every step and collects the spans of time during which its
+/// pitch is within [`PITCH_WARNING_RAD`] of +-90 deg, where `dpsi` and `dgamma` of (9) are
+/// amplified by `1/cos(pitch)` and mean little (a 0.01 deg `phi` can read as 45 deg of yaw).
+#[derive(Debug, Clone, Default)]
+pub struct PitchSingularityWatch {
+    /// Start of the span in progress, s.
+    open_since: Option<f64>,
+    /// The last time seen, s.
+    last: f64,
+    /// Closed spans `(from, to)`, s.
+    spans: Vec<(f64, f64)>,
+}
+
+impl PitchSingularityWatch {
+    /// Looks at the nominal `a` at `t_s` (times in increasing order).
+    #[inline]
+    pub fn observe(&mut self, t_s: f64, a: &Matrix3<f64>) {
+        let near = crate::attitude::singularity_distance(a) < PITCH_WARNING_RAD.sin();
+        match (near, self.open_since) {
+            (true, None) => self.open_since = Some(t_s),
+            (false, Some(start_s)) => {
+                self.spans.push((start_s, self.last));
+                self.open_since = None;
+            }
+            _ => {}
+        }
+        self.last = t_s;
+    }
+
+    /// The spans `(from, to)` in s, closed at the last time seen.
+    #[must_use]
+    pub fn spans_s(&self) -> Vec<(f64, f64)> {
+        let mut spans = self.spans.clone();
+        spans.extend(self.open_since.map(|start_s| (start_s, self.last)));
+        spans
+    }
+
+    /// One warning per span.
+    #[must_use]
+    pub fn warnings(&self) -> Vec<String> {
+        self.spans_s()
+            .into_iter()
+            .map(|(from_s, to_s)| {
+                let when = if from_s == to_s {
+                    format!("at t = {from_s:?} s")
+                } else {
+                    format!("from t = {from_s:?} s to {to_s:?} s")
+                };
+                format!(
+                    "the nominal pitch is within 1 deg of +-90 deg {when}: dpsi and dgamma of eq. (9) are ill-defined \
+                     there (amplified by 1/cos(pitch)); use phi, the small rotation, instead"
+                )
+            })
+            .collect()
+    }
+}

@@ -161,16 +161,16 @@ impl FigureComparison {
     }
 }
 
-/// The article's figures computed from a run, in the order of [`PUBLISHED`]; `None` for an empty
-/// history.
+/// The article's figures computed from a run, in the order of [`PUBLISHED`] (maxima over every
+/// step of the run); `None` for an empty history.
 #[must_use]
 pub fn compare(history: &crate::result::ErrorHistory) -> Option<Vec<FigureComparison>> {
     let last = history.len().checked_sub(1)?;
-    let max_abs = |series: &[nalgebra::Vector3<f64>], c: usize| series.iter().map(|v| v[c].abs()).fold(0.0, f64::max);
     let (dr, r) = (history.dr_m[last], history.r_m[last]);
+    // The maxima over every RK4 step, not over the output rows that `output_every` keeps.
     let computed = [
-        max_abs(&history.dv_m_s, 0),
-        max_abs(&history.dr_m, 0),
+        history.max_abs[3],
+        history.max_abs[0],
         100.0 * dr.x.abs() / r.x.abs(),
         dr.z.abs(),
         100.0 * dr.z.abs() / r.z.abs(),

@@ -35,9 +35,11 @@ pub enum SinsError {
     #[error("duration_s = {duration_s:?} s runs past the end of the flight data ({available_s:?} s available)")]
     DurationBeyondFlight { duration_s: f64, available_s: f64 },
 
-    /// Gravity is singular where the vehicle sits at the Earth's centre.
-    #[error("{field} puts the vehicle at the Earth's centre (|R - c| = {distance_m:?} m)")]
-    AtEarthCenter { field: String, distance_m: f64 },
+    /// A position (initial, or on the nominal path or the SINS's solution at `t_s`) closer to the
+    /// Earth's centre than the radius where point-mass gravity passes 1000 m/s^2: gravity is
+    /// singular at the centre and no flight goes there.
+    #[error("{field} at t = {t_s:?} s is {distance_m:.6} m from the Earth's centre, inside the {limit_m:.6} m radius where point-mass gravity passes 1000 m/s^2: the path runs through the Earth (check gravity.earth_center_m, the initial state and the flight)")]
+    AtEarthCenter { field: String, t_s: f64, distance_m: f64, limit_m: f64 },
 
     /// A given direction-cosine matrix is not a proper rotation.
     #[error("{field} is not a rotation matrix: |A^T A - I| = {orthogonality_error:.3e}, det = {det:?}")]
@@ -56,6 +58,10 @@ pub enum SinsError {
     /// The run was stopped through [`crate::Problem::cancel`].
     #[error("the run was cancelled at t = {t_s:?} s")]
     Cancelled { t_s: f64 },
+
+    /// A Monte Carlo was stopped through its cancel flag.
+    #[error("the Monte Carlo was cancelled after {done} of {runs} samples")]
+    MonteCarloCancelled { done: usize, runs: usize },
 
     /// A scenario or requirements text could not be parsed; `message` names the key and the line.
     #[error("parse error: {message}")]

@@ -191,6 +191,22 @@ impl Segments {
     }
 }
 
+impl Segments {
+    /// The first segment boundary strictly inside `(from_s, to_s)`, beyond the rounding tolerance of
+    /// [`Segments::at`]; `cursor` only moves forward. The flight's end is not a boundary inside it.
+    #[inline]
+    fn boundary_within(&self, cursor: &mut usize, from_s: f64, to_s: f64) -> Option<f64> {
+        let tolerance = |t: f64| 1e-9 * t.abs().max(1.0);
+        let inner = self.ends_s.len() - 1;
+        let mut i = *cursor;
+        while i < inner && self.ends_s[i] <= from_s + tolerance(from_s) {
+            i += 1;
+        }
+        *cursor = i;
+        (i < inner && self.ends_s[i] < to_s - tolerance(to_s)).then(|| self.ends_s[i])
+    }
+}
+
 /// A user function of time, for flights given in closed form.
 pub type InputFunction = Arc<dyn Fn(f64) -> BodyInputs + Send + Sync>;
 
@@ -248,6 +264,19 @@ impl Flight {
             Self::Table(t) => t.at(&mut cursor, t_s),
             Self::Segments(s) => s.at(&mut cursor, t_s, false),
             Self::Function(f) => f(t_s),
+        }
+    }
+
+    /// The first jump of the inputs strictly inside `(from_s, to_s)`: a segment boundary. A step
+    /// must end there, since RK4 across a jump is first order. A table has none (its linear
+    /// interpolation is continuous; its kinks, where samples fall inside a step, lower the order to
+    /// two at worst, and samples on the step's times and midpoints cost nothing); a function's are
+    /// unknown.
+    #[inline]
+    pub fn discontinuity_within(&self, cursor: &mut usize, from_s: f64, to_s: f64) -> Option<f64> {
+        match self {
+            Self::Segments(s) => s.boundary_within(cursor, from_s, to_s),
+            Self::Table(_) | Self::Function(_) => None,
         }
     }
 

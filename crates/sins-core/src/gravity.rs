@@ -12,6 +12,10 @@ pub const MU_EARTH_M3_S2: f64 = 3.986e14;
 /// The Earth's mean radius used for the launch-centred frame, m.
 pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
 
+/// The strongest gravity a nominal path may meet, m/s^2 (about 100 g): see
+/// [`Gravity::min_distance_m`].
+pub const MAX_GRAVITY_M_S2: f64 = 1000.0;
+
 /// Point-mass gravity in the inertial frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gravity {
@@ -51,11 +55,23 @@ impl Gravity {
         all_finite("gravity.earth_center_m", self.earth_center_m.as_slice())
     }
 
-    /// Checks that a position is not at the Earth's centre (where g is singular).
-    pub fn check_position(&self, field: &str, r_m: &Vector3<f64>) -> Result<()> {
-        let distance_m = (r_m - self.earth_center_m).norm();
-        if self.mu_m3_s2 > 0.0 && distance_m < 1.0 {
-            return Err(SinsError::AtEarthCenter { field: field.into(), distance_m });
+    /// The radius inside which a path is refused: where point-mass gravity passes
+    /// [`MAX_GRAVITY_M_S2`], `sqrt(mu / g_max)` (631 km for the Earth; 0 with gravity off). Nothing
+    /// flies there: such a path has gone through the Earth, and near the singular centre every
+    /// step size fails (a fall through it leaves at 1e8 m/s).
+    #[must_use]
+    pub fn min_distance_m(&self) -> f64 {
+        (self.mu_m3_s2 / MAX_GRAVITY_M_S2).sqrt()
+    }
+
+    /// Checks that `what` at `t_s` is no closer to the Earth's centre than [`Self::min_distance_m`].
+    #[inline]
+    pub fn check_distance(&self, what: &str, t_s: f64, r_m: &Vector3<f64>) -> Result<()> {
+        if self.mu_m3_s2 > 0.0 {
+            let (distance_m, limit_m) = ((r_m - self.earth_center_m).norm(), self.min_distance_m());
+            if distance_m.is_nan() || distance_m < limit_m {
+                return Err(SinsError::AtEarthCenter { field: what.into(), t_s, distance_m, limit_m });
+            }
         }
         Ok(())
     }

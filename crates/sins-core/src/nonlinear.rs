@@ -2,7 +2,7 @@
 //! the same RK4, once with the true inputs and initial state, once with the measured inputs
 //! `W + dW`, `omega + d omega` and the erroneous initial state; their difference is the error that
 //! the linear model (8) approximates to first order.
-use crate::angle_errors::angle_differences;
+use crate::angle_errors::{angle_differences, PitchSingularityWatch};
 use crate::attitude::{angles_from_dcm, rotation_log};
 use crate::error::Result;
 use crate::flight::BodyInputs;
@@ -33,6 +33,7 @@ impl Problem {
             rate_rad_s: inputs.rate_rad_s + sensors.gyro.error(&inputs.rate_rad_s),
         };
         let mut history = ErrorHistory::with_capacity(grid.output_rows());
+        let mut pitch = PitchSingularityWatch::default();
         integrate(
             &grid,
             &self.flight,
@@ -43,11 +44,14 @@ impl Problem {
             },
             |(truth, sins)| truth.is_finite() && sins.is_finite(),
             self.cancel.as_deref(),
-            |t_s, (truth, sins), inputs| {
+            |t_s, (truth, sins), inputs, output| {
                 check_attitude(t_s, &truth.a)?;
                 check_attitude(t_s, &sins.a)?;
+                gravity.check_distance("the nominal position", t_s, &truth.r_m)?;
+                gravity.check_distance("the SINS's computed position", t_s, &sins.r_m)?;
+                pitch.observe(t_s, &truth.a);
                 let angles = angles_from_dcm(&truth.a);
-                history.push_finite(Sample {
+                let sample = Sample {
                     t_s,
                     dr_m: sins.r_m - truth.r_m,
                     dv_m_s: sins.v_m_s - truth.v_m_s,
@@ -58,9 +62,11 @@ impl Problem {
                     angles_rad: angles,
                     accel_m_s2: inputs.accel_m_s2,
                     rate_rad_s: inputs.rate_rad_s,
-                })
+                };
+                history.take(&sample, output)
             },
         )?;
+        history.warnings = pitch.warnings();
         Ok(history)
     }
 }

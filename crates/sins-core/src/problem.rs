@@ -1,7 +1,7 @@
 //! A validated run: the nominal flight and initial state, the step, the initial and sensor errors,
 //! and the fixed-step loop that integrates the error model (8) along the nominal (METHOD.md
 //! sections 2-5).
-use crate::angle_errors::{angle_errors, small_rotation, AttitudeExtraction};
+use crate::angle_errors::{angle_errors, small_rotation, AttitudeExtraction, PitchSingularityWatch};
 use crate::attitude::{angles_from_dcm, check_rotation, dcm_from_angles, rotation_exp, singularity_distance};
 use crate::error::{all_finite, finite, Result, SinsError};
 use crate::error_model::{joint_derivative, ErrorState, SensorErrors};
@@ -127,6 +127,15 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// The time at the start of step `k`, `t0 + k h` (computed, never accumulated), s.
+    #[must_use]
+    #[inline]
+    pub fn time_s(&self, k: usize) -> f64 {
+        #[allow(clippy::cast_precision_loss)]
+        let k = k as f64;
+        self.start_s + k * self.step_s
+    }
+
     /// Number of output rows: the start, every n-th step, and the last.
     #[must_use]
     pub fn output_rows(&self) -> usize {
@@ -219,7 +228,8 @@ impl Problem {
             InitialAttitude::Angles(a) => all_finite("initial.attitude_deg", a.as_slice())?,
             InitialAttitude::Dcm(a) => check_rotation("initial.dcm", a)?,
         }
-        self.gravity.check_position("initial.position_m", &self.position_m)?;
+        let start_s = self.flight.start_s();
+        self.gravity.check_distance("initial.position_m", start_s, &self.position_m)?;
         let e = &self.initial_errors;
         all_finite("initial_errors.position_m", e.position_m.as_slice())?;
         all_finite("initial_errors.velocity_m_s", e.velocity_m_s.as_slice())?;
@@ -231,8 +241,11 @@ impl Problem {
                 finite(|| "|initial_errors.rotation_rad|".into(), p.norm())?;
             }
         }
-        self.gravity
-            .check_position("initial position plus initial_errors.position_m", &(self.position_m + e.position_m))?;
+        self.gravity.check_distance(
+            "initial position plus initial_errors.position_m",
+            start_s,
+            &(self.position_m + e.position_m),
+        )?;
         self.accelerometer.validate("accelerometer")?;
         self.gyro.validate("gyro")?;
         Ok(grid)
@@ -262,6 +275,18 @@ impl Problem {
         }
     }
 
+    /// The nominal initial angles `[psi, theta, gamma]` that an angle error applies to: those the
+    /// user gave, or, for a given DCM, eq. (2) inverted (pitch within +-90 deg). Past pitch 90 deg
+    /// the two differ (`(0, 100, 0)` and `(180, 80, 180)` are one attitude) and so does the sign
+    /// of a pitch error: the error is the user's, on the user's angles.
+    #[must_use]
+    pub fn initial_angles(&self) -> Vector3<f64> {
+        match &self.attitude {
+            InitialAttitude::Angles(a) => *a,
+            InitialAttitude::Dcm(a) => angles_from_dcm(a),
+        }
+    }
+
     /// The nominal initial state `(R0, V0, A0)`.
     #[must_use]
     pub fn initial_state(&self) -> NavState {
@@ -276,7 +301,7 @@ impl Problem {
             AttitudeError::Angles(d) => {
                 // dA0 = A(angles + d) - A(angles) with both through eq. (2), as the article does;
                 // adding it to the given A0 keeps A0' within rounding of A(angles + d).
-                let angles = angles_from_dcm(&a0);
+                let angles = self.initial_angles();
                 a0 + (dcm_from_angles(&(angles + d)) - dcm_from_angles(&angles))
             }
             AttitudeError::Rotation(phi) => rotation_exp(phi) * a0,
@@ -299,21 +324,34 @@ impl Problem {
         SensorErrors { accelerometer: self.accelerometer.affine(), gyro: self.gyro.affine() }
     }
 
-    /// Integrates the error model (8) along the nominal flight: the linear error.
+    /// Integrates the error model (8) along the nominal flight: the linear error. Its maxima and
+    /// warnings come from every RK4 step.
     pub fn run_linear(&self) -> Result<ErrorHistory> {
         let mut history = ErrorHistory::with_capacity(self.validate()?.output_rows());
-        self.integrate_linear(|sample| history.push(&sample))?;
+        let mut pitch = PitchSingularityWatch::default();
+        let mut linearity = LinearityWatch::new(self);
+        self.integrate_linear(|sample, a, output| {
+            pitch.observe(sample.t_s, a);
+            linearity.observe(sample);
+            history.observe(sample);
+            if output {
+                history.push(sample);
+            }
+        })?;
+        history.warnings = pitch.warnings();
+        history.warnings.extend(linearity.warnings());
         Ok(history)
     }
 
     /// The final error state of (8) only, without building a history (for batches). It checks what
     /// [`Self::run_linear`] checks, at the same times, so both succeed or fail together.
     pub fn final_linear_state(&self) -> Result<(NavState, ErrorState)> {
-        self.integrate_linear(|_| {})
+        self.integrate_linear(|_, _, _| {})
     }
 
-    /// The linear run, handing each checked output sample to `keep`.
-    fn integrate_linear(&self, mut keep: impl FnMut(Sample)) -> Result<(NavState, ErrorState)> {
+    /// The linear run, handing each checked sample of every step, with the nominal attitude and
+    /// whether it is an output sample, to `keep`.
+    fn integrate_linear(&self, mut keep: impl FnMut(&Sample, &Matrix3<f64>, bool)) -> Result<(NavState, ErrorState)> {
         let grid = self.validate()?;
         let sensors = self.sensor_errors();
         let gravity = self.gravity;
@@ -326,8 +364,9 @@ impl Problem {
             |x, driven| joint_derivative(x, driven, &gravity),
             |(n, e)| n.is_finite() && e.is_finite(),
             self.cancel.as_deref(),
-            |t_s, (n, e), inputs| {
+            |t_s, (n, e), inputs, output| {
                 check_attitude(t_s, &n.a)?;
+                gravity.check_distance("the nominal position", t_s, &n.r_m)?;
                 let sample = Sample {
                     t_s,
                     dr_m: e.dr_m,
@@ -341,18 +380,87 @@ impl Problem {
                     rate_rad_s: inputs.rate_rad_s,
                 };
                 sample.check_finite()?;
-                keep(sample);
+                keep(&sample, &n.a, output);
                 Ok(())
             },
         )
     }
 }
 
+/// The linear model (8) drops products of errors (`dA dW`, `dA dOmega`, the second-order gravity
+/// terms). Relative to the terms it keeps they are of the size of `|phi|` (rad), of the sensor
+/// error matrices `M` (scale and non-orthogonality) and of `|dR| / |R - c|`: past this size a
+/// linear run warns, and the exact error (`method = "nonlinear"`) is the one to trust.
+pub const LINEARITY_LIMIT: f64 = 0.05;
+
+/// Watches a linear run for errors beyond [`LINEARITY_LIMIT`].
+struct LinearityWatch {
+    sensor_warnings: Vec<String>,
+    center_m: Option<Vector3<f64>>,
+    phi: (f64, f64),
+    relative_dr: (f64, f64),
+}
+
+impl LinearityWatch {
+    fn new(problem: &Problem) -> Self {
+        let mut sensor_warnings = Vec::new();
+        for (name, triad) in [("accelerometer", &problem.accelerometer), ("gyro", &problem.gyro)] {
+            let size = triad.matrix().amax();
+            if size > LINEARITY_LIMIT {
+                sensor_warnings.push(format!(
+                    "the {name}'s scale and non-orthogonality errors reach {size:.3e} (more than {LINEARITY_LIMIT}):                      the linear model (8) drops terms of that relative size; compare with method = \"nonlinear\""
+                ));
+            }
+        }
+        let center_m = (problem.gravity.mu_m3_s2 > 0.0).then_some(problem.gravity.earth_center_m);
+        Self { sensor_warnings, center_m, phi: (0.0, 0.0), relative_dr: (0.0, 0.0) }
+    }
+
+    #[inline]
+    fn observe(&mut self, s: &Sample) {
+        let phi = s.phi_rad.norm();
+        if phi > self.phi.0 {
+            self.phi = (phi, s.t_s);
+        }
+        if let Some(c) = self.center_m {
+            let relative = s.dr_m.norm() / (s.r_m - c).norm();
+            if relative > self.relative_dr.0 {
+                self.relative_dr = (relative, s.t_s);
+            }
+        }
+    }
+
+    fn warnings(self) -> Vec<String> {
+        let mut out = self.sensor_warnings;
+        let advice = "the linear model (8) drops terms of that relative size; compare with method = \"nonlinear\"";
+        if self.phi.0 > LINEARITY_LIMIT {
+            out.push(format!(
+                "the attitude error |phi| reaches {:.4} deg at t = {:?} s (more than {LINEARITY_LIMIT} rad = {:.2} deg): {advice}",
+                self.phi.0 / DEG,
+                self.phi.1,
+                LINEARITY_LIMIT / DEG
+            ));
+        }
+        if self.relative_dr.0 > LINEARITY_LIMIT {
+            out.push(format!(
+                "the position error reaches {:.3} of the distance to the Earth's centre at t = {:?} s (more than \
+                 {LINEARITY_LIMIT}): {advice}",
+                self.relative_dr.0, self.relative_dr.1
+            ));
+        }
+        out
+    }
+}
+
 /// The fixed-step loop shared by every run: RK4 steps on the grid, a finiteness check after each
-/// (an error naming the time, never NaN in the output), and `record` at the output times with the
-/// inputs there (it may refuse a sample, with the time). `prepare` turns the flight's inputs at each
-/// of a step's three times into what `f` needs (the sensor errors, say), once per time. `cancel`,
-/// when set, stops the run within [`CANCEL_CHECK_STEPS`] steps.
+/// (an error naming the time, never NaN in the output), and `record` after every step with the
+/// inputs there and whether the time is an output time (it may refuse a sample, with the time):
+/// maxima and checks see every step, whatever `output_every` keeps. A grid step that straddles a
+/// discontinuity of the inputs (a segment boundary) is split there into two RK4 steps, since RK4
+/// across a jump is only first order; the split point is recorded too, as a non-output time.
+/// `prepare` turns the flight's inputs at each of a step's three times into what `f` needs (the
+/// sensor errors, say), once per time. `cancel`, when set, stops the run within
+/// [`CANCEL_CHECK_STEPS`] steps.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn integrate<S: OdeState, I>(
     grid: &Grid,
@@ -362,27 +470,36 @@ pub(crate) fn integrate<S: OdeState, I>(
     f: impl Fn(&S, &I) -> S,
     is_finite: impl Fn(&S) -> bool,
     cancel: Option<&AtomicBool>,
-    mut record: impl FnMut(f64, &S, &BodyInputs) -> Result<()>,
+    mut record: impl FnMut(f64, &S, &BodyInputs, bool) -> Result<()>,
 ) -> Result<S> {
     let mut x = x0;
-    let mut cursor = 0;
-    record(grid.start_s, &x, &flight.sample(grid.start_s))?;
+    let (mut cursor, mut boundary_cursor) = (0, 0);
+    record(grid.start_s, &x, &flight.sample(grid.start_s), true)?;
     for k in 0..grid.steps {
         if k % CANCEL_CHECK_STEPS == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            #[allow(clippy::cast_precision_loss)]
-            return Err(SinsError::Cancelled { t_s: grid.start_s + k as f64 * grid.step_s });
+            return Err(SinsError::Cancelled { t_s: grid.time_s(k) });
         }
-        #[allow(clippy::cast_precision_loss)]
-        let t_s = grid.start_s + k as f64 * grid.step_s;
-        let h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
-        let inputs = flight.step_inputs(&mut cursor, t_s, h);
+        let t_s = grid.time_s(k);
+        let mut h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
+        let end_s = t_s + h;
+        let mut from_s = t_s;
+        while let Some(boundary_s) = flight.discontinuity_within(&mut boundary_cursor, from_s, end_s) {
+            let inputs = flight.step_inputs(&mut cursor, from_s, boundary_s - from_s);
+            x = rk4_step(&x, boundary_s - from_s, &[prepare(&inputs[0]), prepare(&inputs[1]), prepare(&inputs[2])], &f);
+            if !is_finite(&x) {
+                return Err(SinsError::Diverged { t_s: boundary_s });
+            }
+            record(boundary_s, &x, &inputs[2], false)?;
+            from_s = boundary_s;
+            // Only a split step's remainder is recomputed: `(t + h) - t` need not equal `h`.
+            h = end_s - from_s;
+        }
+        let inputs = flight.step_inputs(&mut cursor, from_s, h);
         x = rk4_step(&x, h, &[prepare(&inputs[0]), prepare(&inputs[1]), prepare(&inputs[2])], &f);
         if !is_finite(&x) {
-            return Err(SinsError::Diverged { t_s: t_s + h });
+            return Err(SinsError::Diverged { t_s: end_s });
         }
-        if (k + 1) % grid.output_every == 0 || k + 1 == grid.steps {
-            record(t_s + h, &x, &inputs[2])?;
-        }
+        record(end_s, &x, &inputs[2], (k + 1) % grid.output_every == 0 || k + 1 == grid.steps)?;
     }
     Ok(x)
 }

@@ -27,7 +27,8 @@
 //!   values and sigma the linear propagation of [`crate::statistics`] (for a norm,
 //!   `|mean vector| + 3 sqrt(trace of its covariance)`).
 //!
-//! `at = "end"` takes the last output time, `at = "max"` the largest value over every output time.
+//! `at = "end"` takes the end of the flight, `at = "max"` the largest value over every RK4 step
+//! (whatever `output_every` keeps).
 //! The verdict gives `margin = limit - achieved` and `ratio = achieved / limit` (met when <= 1).
 //!
 //! # Allocation
@@ -480,7 +481,12 @@ pub fn check_with_uncertainty(
         Some(u) => u.mean_for(problem)?,
         None => ArticleParameters::from_problem(problem),
     };
-    let sensitivity = Sensitivity::compute(problem)?;
+    // A maximum is over every RK4 step, not only the output rows that `output_every` keeps.
+    let sensitivity = if reqs.iter().any(|r| r.at == At::Max) {
+        Sensitivity::compute_every_step(problem)?
+    } else {
+        Sensitivity::compute(problem)?
+    };
     let rows: Vec<usize> =
         if reqs.iter().any(|r| r.at == At::Max) { (0..sensitivity.len()).collect() } else { vec![sensitivity.last()] };
     let variance_by_group = match (three_sigma, uncertainty) {

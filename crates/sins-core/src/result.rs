@@ -34,7 +34,18 @@ pub struct ErrorHistory {
     pub accel_m_s2: Vec<Vector3<f64>>,
     /// Nominal body-frame angular rate `omega`, rad/s (the article's Fig. 4).
     pub rate_rad_s: Vec<Vector3<f64>>,
+    /// The largest `|value|` of each error column `dx .. phi_z` ([`ERROR_COLUMNS`]) over every RK4
+    /// step of the run, not only the output rows that `output_every` keeps (m, m/s, rad).
+    pub max_abs: [f64; ERROR_COLUMNS],
+    /// The time of each maximum (its first occurrence), s.
+    pub max_abs_t_s: [f64; ERROR_COLUMNS],
+    /// What the run found that the numbers alone do not say: passes near pitch +-90 deg, errors
+    /// beyond the linear model's validity.
+    pub warnings: Vec<String>,
 }
+
+/// The error columns of a history, `dx .. phi_z` (columns 1..=12 of [`CSV_HEADER`]).
+pub const ERROR_COLUMNS: usize = 12;
 
 /// One output sample, as pushed by the integrator.
 #[derive(Debug, Clone, Copy)]
@@ -84,16 +95,36 @@ impl ErrorHistory {
             angles_rad: v(),
             accel_m_s2: v(),
             rate_rad_s: v(),
+            // Below any |value|, so the first sample observed sets every maximum.
+            max_abs: [-1.0; ERROR_COLUMNS],
+            max_abs_t_s: [f64::NAN; ERROR_COLUMNS],
+            warnings: Vec::new(),
         }
     }
 
-    /// Appends a sample after [`Sample::check_finite`].
-    pub(crate) fn push_finite(&mut self, s: Sample) -> Result<()> {
+    /// Takes a sample of any step into the maxima (only output samples are pushed as rows).
+    #[inline]
+    pub(crate) fn observe(&mut self, s: &Sample) {
+        for (k, v) in s.dr_m.iter().chain(&s.dv_m_s).chain(&s.dangles_rad).chain(&s.phi_rad).enumerate() {
+            if v.abs() > self.max_abs[k] {
+                self.max_abs[k] = v.abs();
+                self.max_abs_t_s[k] = s.t_s;
+            }
+        }
+    }
+
+    /// Checks a sample of any step ([`Sample::check_finite`]), takes it into the maxima, and
+    /// appends it as a row when it is an output sample.
+    pub(crate) fn take(&mut self, s: &Sample, output: bool) -> Result<()> {
         s.check_finite()?;
-        self.push(&s);
+        self.observe(s);
+        if output {
+            self.push(s);
+        }
         Ok(())
     }
 
+    /// Appends a row (its maxima are the caller's: see [`Self::observe`]).
     pub(crate) fn push(&mut self, s: &Sample) {
         self.t_s.push(s.t_s);
         self.dr_m.push(s.dr_m);
@@ -152,12 +183,28 @@ impl ErrorHistory {
     }
 }
 
-/// Creates `path` and lets `write` fill it, buffered; failures name the path.
+/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is synced
+/// and renamed over `path` only when complete. A failure (a full disk, say) leaves any earlier
+/// `path` intact and no temporary file behind; failures name the path.
 pub(crate) fn write_csv_file(
     path: &Path,
-    write: impl FnOnce(std::io::BufWriter<std::fs::File>) -> std::result::Result<(), csv::Error>,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::result::Result<(), csv::Error>,
 ) -> Result<()> {
     let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
-    let file = std::fs::File::create(path).map_err(|e| io(&e))?;
-    write(std::io::BufWriter::new(file)).map_err(|e| io(&e))
+    let name = path.file_name().ok_or_else(|| io(&"is not a file name"))?;
+    let mut temporary_name = std::ffi::OsString::from(".");
+    temporary_name.push(name);
+    temporary_name.push(format!(".{}.tmp", std::process::id()));
+    let temporary = path.with_file_name(temporary_name);
+    let result = (|| {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&temporary).map_err(|e| io(&e))?);
+        write(&mut out).map_err(|e| io(&e))?;
+        let file = out.into_inner().map_err(|e| io(&e.error()))?;
+        file.sync_all().map_err(|e| io(&e))?;
+        std::fs::rename(&temporary, path).map_err(|e| io(&e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temporary);
+    }
+    result
 }

@@ -334,8 +334,9 @@ impl ArticleParameters {
 pub struct ParameterMap {
     /// The nominal `A0`.
     pub a0: Matrix3<f64>,
-    /// Its angles `[psi, theta, gamma]`, rad (eq. (2) inverted), from which an angle error is
-    /// taken as `A(angles + d) - A(angles)`, as [`Problem::erroneous_initial_dcm`] does.
+    /// Its angles `[psi, theta, gamma]`, rad ([`Problem::initial_angles`]: as given), from which an
+    /// angle error is taken as `A(angles + d) - A(angles)`, as [`Problem::erroneous_initial_dcm`]
+    /// does.
     pub angles0_rad: Vector3<f64>,
 }
 
@@ -343,8 +344,7 @@ impl ParameterMap {
     /// The map for a problem's nominal initial attitude.
     #[must_use]
     pub fn new(problem: &Problem) -> Self {
-        let a0 = problem.initial_dcm();
-        Self { a0, angles0_rad: angles_from_dcm(&a0) }
+        Self { a0: problem.initial_dcm(), angles0_rad: problem.initial_angles() }
     }
 
     /// `p` from the article's parameters, exactly: `M = (I + K)(I + N) - I` of both triads and the
@@ -789,15 +789,36 @@ impl Sensitivity {
             |x, inputs| x.derivative(inputs, &gravity),
             Columns::is_finite,
             problem.cancel.as_deref(),
-            |t_s, x, inputs| {
-                out.t_s.push(t_s);
-                out.nominal.push(x.nominal);
-                out.inputs.push(*inputs);
-                out.matrices.push(x.matrix());
+            |t_s, x, inputs, output| {
+                gravity.check_distance("the nominal position", t_s, &x.nominal.r_m)?;
+                if output {
+                    out.t_s.push(t_s);
+                    out.nominal.push(x.nominal);
+                    out.inputs.push(*inputs);
+                    out.matrices.push(x.matrix());
+                }
                 Ok(())
             },
         )?;
         Ok(out)
+    }
+
+    /// [`Self::compute`] at every RK4 step, whatever the problem's `output_every`: for maxima over
+    /// the whole flight (requirements `at = "max"`), which thinned output rows would understate.
+    pub fn compute_every_step(problem: &Problem) -> Result<Self> {
+        if problem.output_every == 1 {
+            return Self::compute(problem);
+        }
+        let mut dense = problem.clone();
+        dense.output_every = 1;
+        Self::compute(&dense).map_err(|e| match e {
+            SinsError::OutOfRange { field, value, reason } if field == "output_every" => SinsError::OutOfRange {
+                field: "output_every".into(),
+                value,
+                reason: format!("a maximum over every step needs the sensitivities at every step: {reason}"),
+            },
+            other => other,
+        })
     }
 
     /// Number of output times.
@@ -856,14 +877,15 @@ impl Sensitivity {
     }
 
     /// The whole linear-model history of `p`: what [`Problem::run_linear`] returns for the same
-    /// errors, from `S p` (angles by (9), `phi`, and the nominal).
+    /// errors, from `S p` (angles by (9), `phi`, and the nominal). Its maxima are over these rows
+    /// (every step for [`Self::compute_every_step`]); it carries no warnings.
     #[must_use]
     pub fn history(&self, p: &LinearParameters) -> ErrorHistory {
         let mut h = ErrorHistory::with_capacity(self.len());
         for row in 0..self.len() {
             let e = self.error_state(row, p);
             let n = &self.nominal[row];
-            h.push(&Sample {
+            let sample = Sample {
                 t_s: self.t_s[row],
                 dr_m: e.dr_m,
                 dv_m_s: e.dv_m_s,
@@ -874,7 +896,9 @@ impl Sensitivity {
                 angles_rad: angles_from_dcm(&n.a),
                 accel_m_s2: self.inputs[row].accel_m_s2,
                 rate_rad_s: self.inputs[row].rate_rad_s,
-            });
+            };
+            h.observe(&sample);
+            h.push(&sample);
         }
         h
     }

@@ -49,7 +49,7 @@
 //! linear Monte Carlo with one seed see the same samples, and sums are reduced in chunk order:
 //! a seed gives bit-identical results.
 use crate::error::{Result, SinsError};
-use crate::problem::Problem;
+use crate::problem::{Problem, LINEARITY_LIMIT};
 // The file format's types live with the format; re-exported here, where the numbers are.
 use crate::scenario::Scenario;
 pub use crate::scenario::{Distribution, UncertaintySpec};
@@ -65,6 +65,7 @@ use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Samples per chunk of the Monte Carlo (one random stream each).
 pub const CHUNK: usize = 2048;
@@ -299,13 +300,16 @@ pub struct MonteCarloOptions<'a> {
     pub keep: usize,
     /// Called with `(samples done, runs)` as the work proceeds.
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    /// Set from another thread to stop: the Monte Carlo then returns
+    /// [`SinsError::MonteCarloCancelled`] within one chunk's output row.
+    pub cancel: Option<&'a AtomicBool>,
 }
 
 impl MonteCarloOptions<'_> {
-    /// `runs` samples with `seed`, none kept, no progress report.
+    /// `runs` samples with `seed`, none kept, no progress report, no cancel flag.
     #[must_use]
     pub fn new(runs: usize, seed: u64) -> Self {
-        Self { runs, seed, keep: 0, progress: None }
+        Self { runs, seed, keep: 0, progress: None, cancel: None }
     }
 }
 
@@ -326,6 +330,26 @@ pub struct MonteCarlo {
     pub sigma: Vec<Components>,
     /// The first kept samples: `samples[k][i]` is sample `k` at `rows[i]`.
     pub samples: Vec<Vec<Components>>,
+}
+
+impl MonteCarlo {
+    /// The statistics themselves, refused when one is not finite (the samples' spread overflows
+    /// f64), naming the component and the time.
+    fn checked(self, what: &str) -> Result<Self> {
+        for (i, (mean, sigma)) in self.mean.iter().zip(&self.sigma).enumerate() {
+            if let Some(c) = (0..COMPONENT_COUNT).find(|&c| !(mean[c].is_finite() && sigma[c].is_finite())) {
+                return Err(SinsError::Invalid {
+                    field: format!("{what}: {} at t = {:?} s", COMPONENTS[c], self.t_s[i]),
+                    reason: format!(
+                        "its sample mean {:?} or sigma {:?} is not finite: the [uncertainty] spreads are too large for \
+                         the numbers to be represented",
+                        mean[c], sigma[c]
+                    ),
+                });
+            }
+        }
+        Ok(self)
+    }
 }
 
 /// Draws samples `first .. first + count` of the article's parameters: the mean plus the spread
@@ -453,7 +477,7 @@ pub fn monte_carlo(
     };
     let chunks = options.runs.div_ceil(CHUNK);
     let keep = options.keep.min(CHUNK).min(options.runs);
-    let process = |chunk: usize| -> Sums {
+    let process = |chunk: usize| -> Result<Sums> {
         let n = CHUNK.min(options.runs - chunk * CHUNK);
         let mut rng = stream(options.seed, chunk);
         let mut p = OMatrix::<f64, Const<LINEAR_PARAMETERS>, Dyn>::zeros(n);
@@ -465,6 +489,9 @@ pub fn monte_carlo(
         let kept_here = if chunk == 0 { keep } else { 0 };
         sums.kept = vec![Vec::with_capacity(rows.len()); kept_here];
         for (ri, &row) in rows.iter().enumerate() {
+            if cancelled(options) {
+                return Err(SinsError::MonteCarloCancelled { done: chunk * CHUNK, runs: options.runs });
+            }
             e.gemm(1.0, &sensitivity.matrices[row], &p, 0.0);
             let a = &sensitivity.nominal[row].a;
             for k in 0..n {
@@ -479,12 +506,15 @@ pub fn monte_carlo(
                 }
             }
         }
-        sums
+        Ok(sums)
     };
-    let total =
-        reduce_in_order(chunks, rows.len(), options, |c| Ok(process(c)), |c| CHUNK.min(options.runs - c * CHUNK))?;
+    let total = reduce_in_order(chunks, rows.len(), options, process, |c| CHUNK.min(options.runs - c * CHUNK))?;
     let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    Ok(total.finish(options.runs, options.seed, rows, t_s, &shift))
+    total.finish(options.runs, options.seed, rows, t_s, &shift).checked("the linear-model Monte Carlo")
+}
+
+fn cancelled(options: &MonteCarloOptions<'_>) -> bool {
+    options.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
 }
 
 /// Runs `process` over `0..items` in parallel batches and merges the results in order, so the
@@ -501,6 +531,9 @@ fn reduce_in_order(
     let mut done = 0;
     let mut start = 0;
     while start < items {
+        if cancelled(options) {
+            return Err(SinsError::MonteCarloCancelled { done, runs: options.runs });
+        }
         let end = (start + batch).min(items);
         let results: Vec<Result<Sums>> = (start..end).into_par_iter().map(&process).collect();
         for (i, r) in (start..end).zip(results) {
@@ -554,7 +587,9 @@ pub fn nonlinear_monte_carlo(
         Ok(sums)
     };
     let total = reduce_in_order(blocks, rows, options, process, |b| BLOCK.min(options.runs - b * BLOCK))?;
-    Ok(total.finish(options.runs, options.seed, (0..rows).collect(), mean_run.t_s.clone(), &shift))
+    total
+        .finish(options.runs, options.seed, (0..rows).collect(), mean_run.t_s.clone(), &shift)
+        .checked("the exact-error Monte Carlo")
 }
 
 fn row_components(h: &crate::ErrorHistory, i: usize) -> Components {
@@ -575,6 +610,71 @@ pub struct Statistics {
     pub monte_carlo: Option<MonteCarlo>,
     /// The nonlinear Monte Carlo (nonlinear runs > 0).
     pub nonlinear: Option<MonteCarlo>,
+    /// Spreads beyond the linear model's validity ([`LINEARITY_LIMIT`] on 3 sigma).
+    pub warnings: Vec<String>,
+}
+
+/// Refuses a covariance with a non-finite sigma, naming the source whose spread overflows it.
+fn check_covariance(
+    covariance: &Covariance,
+    sensitivity: &Sensitivity,
+    mean: &ArticleParameters,
+    uncertainty: &Uncertainty,
+) -> Result<()> {
+    let Some((row, c)) = covariance.sigma.iter().enumerate().find_map(|(row, s)| {
+        (0..COMPONENT_COUNT).find(|&c| !(s[c].is_finite() && covariance.mean[row][c].is_finite())).map(|c| (row, c))
+    }) else {
+        return Ok(());
+    };
+    let propagation = Propagation::new(sensitivity, mean, uncertainty);
+    let (_, map) = propagation.at(sensitivity, row);
+    let names = crate::sensitivity::source_names(mean.attitude);
+    // The source whose own contribution is not finite, else the one contributing most.
+    let j = (0..ARTICLE_PARAMETERS)
+        .find(|&j| !(map[(c, j)] * map[(c, j)]).is_finite())
+        .or_else(|| (0..ARTICLE_PARAMETERS).max_by(|&a, &b| map[(c, a)].abs().total_cmp(&map[(c, b)].abs())))
+        .unwrap_or(0);
+    Err(SinsError::Invalid {
+        field: format!("uncertainty ({})", names[j]),
+        reason: format!(
+            "its spread makes the covariance of {} at t = {:?} s overflow (sigma {:?}): no finite statistic follows; \
+             such a spread is also far beyond the linear model",
+            COMPONENTS[c], covariance.t_s[row], covariance.sigma[row][c]
+        ),
+    })
+}
+
+/// Warnings where 3 sigma passes [`LINEARITY_LIMIT`]: of a scale or non-orthogonality parameter,
+/// or of the attitude error `|phi|` at some time. The covariance and the linear Monte Carlo then
+/// drop terms of that relative size; the exact-error Monte Carlo does not.
+fn linearity_warnings(covariance: &Covariance, uncertainty: &Uncertainty) -> Vec<String> {
+    let mut out = Vec::new();
+    let sd = uncertainty.standard_deviation();
+    let names = crate::sensitivity::source_names(uncertainty.attitude.unwrap_or_default());
+    let matrix_parameters = (3..12).chain(15..24);
+    if let Some(j) =
+        matrix_parameters.filter(|&j| 3.0 * sd[j] > LINEARITY_LIMIT).max_by(|&a, &b| sd[a].total_cmp(&sd[b]))
+    {
+        out.push(format!(
+            "3 sigma of {} is {:.3e} (more than {LINEARITY_LIMIT}): the linear model (8) drops terms of that relative \
+             size; compare with nonlinear runs",
+            names[j],
+            3.0 * sd[j]
+        ));
+    }
+    let phi = |s: &Components| 3.0 * (s[9] * s[9] + s[10] * s[10] + s[11] * s[11]).sqrt();
+    if let Some((row, s)) = covariance.sigma.iter().enumerate().max_by(|a, b| phi(a.1).total_cmp(&phi(b.1))) {
+        if phi(s) > LINEARITY_LIMIT {
+            out.push(format!(
+                "3 sigma of the attitude error |phi| reaches {:.4} deg at t = {:?} s (more than {LINEARITY_LIMIT} rad = \
+                 {:.2} deg): the linear model (8) drops terms of that relative size; compare with nonlinear runs",
+                phi(s) / DEG,
+                covariance.t_s[row],
+                LINEARITY_LIMIT / DEG
+            ));
+        }
+    }
+    out
 }
 
 /// The statistics of a problem with `uncertainty` around its present errors: the covariance, and
@@ -590,13 +690,16 @@ pub fn statistics(
     let mean = uncertainty.mean_for(problem)?;
     let sensitivity = Sensitivity::compute(problem)?;
     let covariance = covariance(&sensitivity, &mean, uncertainty);
-    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress };
+    check_covariance(&covariance, &sensitivity, &mean, uncertainty)?;
+    let warnings = linearity_warnings(&covariance, uncertainty);
+    let cancel = problem.cancel.as_deref();
+    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress, cancel };
     let monte_carlo =
         (runs > 0).then(|| monte_carlo(&sensitivity, &mean, uncertainty, &Rows::All, &options(runs))).transpose()?;
     let nonlinear = (nonlinear_runs > 0)
         .then(|| nonlinear_monte_carlo(problem, &mean, uncertainty, &options(nonlinear_runs)))
         .transpose()?;
-    Ok(Statistics { distribution: uncertainty.distribution, covariance, monte_carlo, nonlinear })
+    Ok(Statistics { distribution: uncertainty.distribution, covariance, monte_carlo, nonlinear, warnings })
 }
 
 /// [`statistics`] of a scenario with its `[uncertainty]` section (an error if it has none).
