@@ -44,6 +44,18 @@ pub fn assert_history_finite(what: &str, h: &ErrorHistory, rows: usize) {
         ("accel_m_s2", &h.accel_m_s2),
         ("rate_rad_s", &h.rate_rad_s),
     ];
+    // The maxima are over every step: finite, taken at a time of the run, and at least those of
+    // the rows (which are steps too).
+    for k in 0..h.max_abs.len() {
+        let (max, t) = (h.max_abs[k], h.max_abs_t_s[k]);
+        assert!(max.is_finite() && max >= 0.0, "{what}: max_abs[{k}] = {max}");
+        assert!(t >= h.t_s[0] && t <= h.t_s[rows - 1], "{what}: max_abs_t_s[{k}] = {t} outside the run");
+        let of_rows = (0..rows).map(|i| h.row(i)[1 + k].abs()).fold(0.0, f64::max);
+        assert!(max >= of_rows, "{what}: max_abs[{k}] = {max} below the rows' {of_rows}");
+    }
+    for w in &h.warnings {
+        assert!(!w.is_empty(), "{what}: an empty warning");
+    }
     for (name, s) in series {
         assert_eq!(s.len(), rows, "{what}: {name} has {} rows, t_s has {rows}", s.len());
         for (i, v) in s.iter().enumerate() {
