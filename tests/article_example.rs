@@ -1,4 +1,4 @@
-//! The reconstructed article example (`sins::article::article_example`, METHOD.md section 7)
+//! The reconstructed article example (`sins::article::article_example`, docs/METHOD.md section 7)
 //! against the article's own numbers, stated here, not taken from the code under test.
 use sins::units::DEG;
 use sins::ErrorHistory;

@@ -43,7 +43,7 @@ fn constant_accelerometer_bias_without_rotation_or_gravity() {
 }
 
 /// Pitch program from 80 deg to -20 deg at a constant rate about body Z (a turn of D = -100 deg), a
-/// gyro scale error k: the exact pitch error is k D (METHOD.md section 5).
+/// gyro scale error k: the exact pitch error is k D (docs/METHOD.md section 5).
 fn pitch_turn(k: f64) -> (Problem, f64, f64) {
     let (theta0, turn, duration) = (80.0 * DEG, -100.0 * DEG, 50.0);
     let mut p = Problem::new(segments(&[(duration, [0.0; 3], [0.0, 0.0, turn / duration])]), duration, 0.01);
@@ -71,7 +71,7 @@ fn gyro_scale_error_in_a_pitch_turn() {
     assert!((dtheta - article).abs() <= 1e-9 * delta.abs(), "(9) on A + dA: {dtheta} vs {article}");
     let second_order = theta_end.tan() * delta * delta / 2.0;
     assert!(((dtheta - delta) - second_order).abs() < 0.05 * second_order.abs());
-    assert!((dtheta / DEG - -1.0032).abs() < 5e-5, "METHOD.md's -1.0032 deg: {}", dtheta / DEG);
+    assert!((dtheta / DEG - -1.0032).abs() < 5e-5, "docs/METHOD.md's -1.0032 deg: {}", dtheta / DEG);
 
     // Projected onto the nearest rotation, I + delta skew(z) becomes the rotation by atan(delta).
     p.attitude_extraction = AttitudeExtraction::Projected;
@@ -90,7 +90,7 @@ fn free_body_on_a_circular_orbit_follows_clohessy_wiltshire() {
     // With the article's printed sign of the gravity gradient (G -> -G) the radial equation becomes
     // xddot = -2 n^2 x + ... instead of +2 n^2 x, and the model leaves this solution within the
     // period: run with G flipped in gravity.rs, this test fails with a max relative dR difference of
-    // 1.49 (against 3.5e-13 with the sign of METHOD.md section 4, which the project uses).
+    // 1.49 (against 3.5e-13 with the sign of docs/METHOD.md section 4, which the project uses).
     let gravity = Gravity::geocentric();
     let r0: f64 = 6_771_000.0;
     let n = (gravity.mu_m3_s2 / r0.powi(3)).sqrt();

@@ -1,5 +1,5 @@
 //! Numerical properties of the integration: the order of RK4, the orthonormality of A, and the
-//! linear model (8) against the exact nonlinear error (METHOD.md section 6).
+//! linear model (8) against the exact nonlinear error (docs/METHOD.md section 6).
 mod common;
 
 use nalgebra::Vector3;

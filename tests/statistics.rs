@@ -138,7 +138,7 @@ fn nonlinear_monte_carlo_agrees_with_the_linear_one_for_the_articles_table() {
     let last = linear.rows.len() - 1;
     let mut report = Vec::new();
     // Position, velocity, pitch and phi at the end; dpsi, dgamma are left out, as the example
-    // starts at pitch 89 deg where they are ill-defined (METHOD.md section 5).
+    // starts at pitch 89 deg where they are ill-defined (docs/METHOD.md section 5).
     for c in [0, 1, 2, 3, 4, 5, 7, 9, 10, 11] {
         let (l, e) = (linear.sigma[last][c], exact.sigma[last][c]);
         let relative = (e - l).abs() / l;

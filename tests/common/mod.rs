@@ -12,7 +12,7 @@ pub fn tumbling_flight() -> Flight {
     })
 }
 
-/// The article's sensor table (METHOD.md section 7), the same on every axis, all positive.
+/// The article's sensor table (docs/METHOD.md section 7), the same on every axis, all positive.
 pub fn article_triads() -> (TriadErrors, TriadErrors) {
     (TriadErrors::accelerometer([0.01; 3], [0.01; 3], [1.0; 6]), TriadErrors::gyro([1.0; 3], [0.01; 3], [1.0; 6]))
 }

@@ -1,4 +1,4 @@
-//! Attitude errors from `A` and `dA`, eq. (9) (METHOD.md section 5):
+//! Attitude errors from `A` and `dA`, eq. (9) (docs/METHOD.md section 5):
 //! `dpsi = psi(A + dA) - psi(A)` and likewise for theta and gamma, with atan2, a clamped asin and
 //! each difference wrapped to (-pi, pi]; and the singularity-free small rotation `phi`,
 //! `skew(phi) = antisymmetric part of dA A^T`, in inertial axes.

@@ -1,4 +1,4 @@
-//! The article's example (METHOD.md section 7), reconstructed: the embedded default scenario of
+//! The article's example (docs/METHOD.md section 7), reconstructed: the embedded default scenario of
 //! the command line and the figures the article publishes, to compare with.
 //!
 //! The article gives its flight only as plots (Fig. 3-6: body-axis apparent acceleration and rate,

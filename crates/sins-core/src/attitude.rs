@@ -1,4 +1,4 @@
-//! Attitude: the direction-cosine matrix of eq. (2) and its inverse (METHOD.md section 1).
+//! Attitude: the direction-cosine matrix of eq. (2) and its inverse (docs/METHOD.md section 1).
 //!
 //! `A` maps body (B) to inertial (I) axes, `v_I = A v_B`, and is
 //! `A = R_Y(psi) R_Z(theta) R_X(gamma)`: yaw psi about Y, pitch theta about Z, roll gamma about X,
@@ -16,7 +16,7 @@ pub fn dcm_from_angles(angles_rad: &Vector3<f64>) -> Matrix3<f64> {
     let (sp, cp) = angles_rad[0].sin_cos();
     let (st, ct) = angles_rad[1].sin_cos();
     let (sg, cg) = angles_rad[2].sin_cos();
-    // The entries a11..a33 of METHOD.md section 1, row by row.
+    // The entries a11..a33 of docs/METHOD.md section 1, row by row.
     Matrix3::new(
         ct * cp,
         sg * sp - cg * cp * st,

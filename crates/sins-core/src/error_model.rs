@@ -1,4 +1,4 @@
-//! The error model, eq. (8) (METHOD.md section 4), linearised about the nominal flight:
+//! The error model, eq. (8) (docs/METHOD.md section 4), linearised about the nominal flight:
 //! ```text
 //! d(dV)/dt = A dW + dA W + dg,   dg = G(rho) dR
 //! d(dR)/dt = dV

@@ -1,9 +1,9 @@
-//! Point-mass gravity `g(R) = -mu rho / |rho|^3` (METHOD.md section 2) and its gradient, which
+//! Point-mass gravity `g(R) = -mu rho / |rho|^3` (docs/METHOD.md section 2) and its gradient, which
 //! drives the gravity error `dg = G dR` of eq. (8).
 //!
 //! Sign: `G = -(mu/|rho|^3) (I - 3 rho rho^T / |rho|^2)`, the true derivative of `g`. The article
 //! prints the opposite overall sign; with it the circular-orbit test against Clohessy-Wiltshire
-//! fails (METHOD.md section 4).
+//! fails (docs/METHOD.md section 4).
 use crate::error::{all_finite, finite, Result, SinsError};
 use nalgebra::{Matrix3, Vector3};
 

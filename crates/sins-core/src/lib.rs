@@ -9,7 +9,7 @@
 //! One module per idea of the method:
 //! - [`attitude`]: the DCM of eq. (2) and its inverse (atan2, clamped asin);
 //! - [`sensor`]: the triad error model (bias, scale, non-orthogonality);
-//! - [`gravity`]: point-mass gravity and its gradient (sign of METHOD.md section 4);
+//! - [`gravity`]: point-mass gravity and its gradient (sign of docs/METHOD.md section 4);
 //! - [`flight`]: the nominal body-frame inputs (table, segments, function);
 //! - [`navigation`]: the navigation equations (7);
 //! - [`error_model`]: the error model (8);

@@ -1,4 +1,4 @@
-//! The navigation equations a SINS solves, eq. (7) (METHOD.md section 2), in the inertial frame:
+//! The navigation equations a SINS solves, eq. (7) (docs/METHOD.md section 2), in the inertial frame:
 //! `dV/dt = A W + g(R)`, `dR/dt = V`, `dA/dt = A Omega`, with `Omega = skew(omega)`.
 use crate::attitude::mul_skew;
 use crate::flight::BodyInputs;

@@ -1,4 +1,4 @@
-//! The exact (nonlinear) error (METHOD.md section 6): the navigation equations integrated twice by
+//! The exact (nonlinear) error (docs/METHOD.md section 6): the navigation equations integrated twice by
 //! the same RK4, once with the true inputs and initial state, once with the measured inputs
 //! `W + dW`, `omega + d omega` and the erroneous initial state; their difference is the error that
 //! the linear model (8) approximates to first order.

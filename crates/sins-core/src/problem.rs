@@ -1,5 +1,5 @@
 //! A validated run: the nominal flight and initial state, the step, the initial and sensor errors,
-//! and the fixed-step loop that integrates the error model (8) along the nominal (METHOD.md
+//! and the fixed-step loop that integrates the error model (8) along the nominal (docs/METHOD.md
 //! sections 2-5).
 use crate::angle_errors::{angle_errors, small_rotation, AttitudeExtraction};
 use crate::attitude::{angles_from_dcm, check_rotation, dcm_from_angles, rotation_exp, singularity_distance};

@@ -34,7 +34,7 @@
 //!
 //! # The article's 33 parameters, [`ArticleParameters`]
 //! The article writes the sensor errors as bias, scale-factor errors `k` and non-orthogonality
-//! `phi1..phi6`, with `M = (I + K)(I + N) - I = K + N + K N` (METHOD.md section 3): `M` is
+//! `phi1..phi6`, with `M = (I + K)(I + N) - I = K + N + K N` (docs/METHOD.md section 3): `M` is
 //! nonlinear in `(k, phi)` through the products `(1 + k_i) phi`. [`ParameterMap::exact`] maps
 //! article parameters to `p` exactly, per sample (so a budget or Monte Carlo sample is exactly the
 //! run of the linear model with those errors); first order is used only where a linear map is

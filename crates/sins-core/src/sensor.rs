@@ -1,4 +1,4 @@
-//! Sensor error model of a triad (METHOD.md section 3), the same form for the accelerometers and
+//! Sensor error model of a triad (docs/METHOD.md section 3), the same form for the accelerometers and
 //! the gyros (the article's ДУС).
 //!
 //! ```text
@@ -138,7 +138,7 @@ mod tests {
             nonorthogonality_rad: [1e-3, -2e-3, 3e-3, -4e-3, 5e-3, -6e-3],
         };
         let (w, b, k, p) = (Vector3::new(3.0, -5.0, 7.0), e.bias, e.scale, e.nonorthogonality_rad);
-        // The three rows of METHOD.md section 3, written out.
+        // The three rows of docs/METHOD.md section 3, written out.
         let rows = Vector3::new(
             b.x + k.x * w.x + (1.0 + k.x) * p[0] * w.y - (1.0 + k.x) * p[1] * w.z,
             b.y + k.y * w.y - (1.0 + k.y) * p[2] * w.x + (1.0 + k.y) * p[3] * w.z,

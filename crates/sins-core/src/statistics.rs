@@ -1,6 +1,6 @@
 //! Statistics of the errors for uncertain sensors: linear propagation of the covariance through
 //! the sensitivities of [`crate::sensitivity`], a Monte Carlo of the linear model pushed through the
-//! same sensitivities, and an optional Monte Carlo of the exact nonlinear error (METHOD.md
+//! same sensitivities, and an optional Monte Carlo of the exact nonlinear error (docs/METHOD.md
 //! section 6) to show where linearity ends.
 //!
 //! # The `[uncertainty]` section of a scenario

@@ -151,9 +151,9 @@ pub(crate) fn interruptible_run<T: Send>(
 /// Which error the run computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Method {
-    /// The error model (8), linearised (METHOD.md section 4).
+    /// The error model (8), linearised (docs/METHOD.md section 4).
     Linear,
-    /// The exact error: two nonlinear navigation runs (METHOD.md section 6).
+    /// The exact error: two nonlinear navigation runs (docs/METHOD.md section 6).
     Nonlinear,
 }
 
@@ -191,7 +191,7 @@ pub(crate) fn parameter_names() -> Vec<String> {
     names[..sins_core::problem::SENSOR_PARAMETERS].iter().map(|s| (*s).to_owned()).collect()
 }
 
-/// The embedded default scenario: the article's example (METHOD.md section 7).
+/// The embedded default scenario: the article's example (docs/METHOD.md section 7).
 #[pyfunction]
 fn article_example() -> scenario::PyScenario {
     scenario::PyScenario { inner: sins_core::article::article_example() }
