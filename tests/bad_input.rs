@@ -15,6 +15,7 @@ fn field_of(e: &SinsError) -> String {
     match e {
         SinsError::NonFinite { field, .. }
         | SinsError::OutOfRange { field, .. }
+        | SinsError::CountOutOfRange { field, .. }
         | SinsError::LengthMismatch { field, .. }
         | SinsError::AtEarthCenter { field, .. }
         | SinsError::NotRotation { field, .. }
@@ -53,7 +54,6 @@ fn non_finite_and_out_of_range_settings() {
         ("step_s", Box::new(|p| p.step_s = 0.0)),
         ("step_s", Box::new(|p| p.step_s = -0.01)),
         ("duration_s", Box::new(|p| p.duration_s = 0.0)),
-        ("output_every", Box::new(|p| p.output_every = 0)),
         ("gravity.mu_m3_s2", Box::new(|p| p.gravity.mu_m3_s2 = -1.0)),
     ];
     for (field, spoil) in &cases {
@@ -63,6 +63,12 @@ fn non_finite_and_out_of_range_settings() {
         assert!(matches!(e, SinsError::OutOfRange { .. }), "{field}: {e:?}");
         assert_eq!(&field_of(&e), field);
     }
+    // A count prints as an integer.
+    let mut p = good();
+    p.output_every = 0;
+    let e = p.run_linear().unwrap_err();
+    assert!(matches!(e, SinsError::CountOutOfRange { value: 0, .. }), "{e:?}");
+    assert_eq!(e.to_string(), "output_every = 0 is invalid: must be >= 1");
 }
 
 #[test]
@@ -83,7 +89,7 @@ fn grid_against_the_flight() {
     assert!(matches!(p.run_linear().unwrap_err(), SinsError::OutOfRange { ref field, .. } if field == "step_s"));
     p.step_s = 1e-2;
     match p.run_linear().unwrap_err() {
-        SinsError::OutOfRange { field, reason, .. } => {
+        SinsError::CountOutOfRange { field, reason, .. } => {
             assert_eq!(field, "output_every");
             assert!(reason.contains("raise output_every"), "{reason}");
         }

@@ -219,7 +219,7 @@ fn statistics_csv_has_the_covariance_and_the_monte_carlo_columns() {
     let mean = uncertainty.mean_for(&problem).unwrap();
     assert!(matches!(
         monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &MonteCarloOptions::new(1, 0)),
-        Err(SinsError::OutOfRange { .. })
+        Err(SinsError::CountOutOfRange { field, value: 1, .. }) if field == "runs"
     ));
     assert!(monte_carlo(
         &sensitivity,

@@ -1,6 +1,8 @@
 //! The one error type of `sins-core`. Every variant carries what a user needs to find the fault:
-//! the field, the row and column, or the simulated time. Numbers print as `{:?}`, the shortest
-//! text that reads back to the same value (`1e-300`, not 300 zeros).
+//! the field, the file line and column (or the 0-based index into an array), or the simulated
+//! time. Times and values print through [`short`]: rounded to 12 significant digits, then the
+//! shortest text that reads back to that (`0.1`, not `0.09999999999999999`; `1e-300`, not 300
+//! zeros; `-0.0` as `0.0`). Counts (`output_every`, `runs`) print as integers.
 use thiserror::Error;
 
 /// Everything that can go wrong, from a bad scenario key to a run that left the finite numbers.
@@ -8,16 +10,25 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum SinsError {
     /// A value that must be a finite number is NaN or infinite.
-    #[error("{field} is not finite ({value:?})")]
+    #[error("{field} is not finite ({})", short(*.value))]
     NonFinite { field: String, value: f64 },
 
     /// A value outside the range the method accepts (a non-positive step, say).
-    #[error("{field} = {value:?} is invalid: {reason}")]
+    #[error("{field} = {} is invalid: {reason}", short(*.value))]
     OutOfRange { field: String, value: f64, reason: String },
 
-    /// Sample times must increase strictly.
-    #[error("flight time is not strictly increasing at row {row}: t = {t_s:?} s after {previous_s:?} s")]
+    /// A count outside the range the method accepts (`output_every = 0`, `runs = 1`).
+    #[error("{field} = {value} is invalid: {reason}")]
+    CountOutOfRange { field: String, value: usize, reason: String },
+
+    /// Sample times must increase strictly; `row` is the 0-based index of the sample in the arrays.
+    #[error("flight time is not strictly increasing at index {row}: t = {} s after {} s", short(*.t_s), short(*.previous_s))]
     TimeNotIncreasing { row: usize, t_s: f64, previous_s: f64 },
+
+    /// Two samples (0-based indices `index` and `index + 1`) so close in time that the change
+    /// between them overflows the slope.
+    #[error("flight samples at index {index} and {} are {} s apart: too close for the change between them (the slope overflows)", .index + 1, short(*.dt_s))]
+    SamplesTooClose { index: usize, dt_s: f64 },
 
     /// A tabulated flight needs at least two samples to interpolate.
     #[error("flight has {count} sample(s); at least 2 are needed")]
@@ -28,41 +39,43 @@ pub enum SinsError {
     LengthMismatch { field: String, expected: usize, found: usize },
 
     /// The step is longer than the simulated span.
-    #[error("step_s = {step_s:?} s is longer than the flight ({duration_s:?} s)")]
+    #[error("step_s = {} s is longer than the flight ({} s)", short(*.step_s), short(*.duration_s))]
     StepLongerThanFlight { step_s: f64, duration_s: f64 },
 
     /// The requested span runs past the end of the flight data.
-    #[error("duration_s = {duration_s:?} s runs past the end of the flight data ({available_s:?} s available)")]
+    #[error("duration_s = {} s runs past the end of the flight data ({} s available)", short(*.duration_s), short(*.available_s))]
     DurationBeyondFlight { duration_s: f64, available_s: f64 },
 
     /// Gravity is singular where the vehicle sits at the Earth's centre.
-    #[error("{field} puts the vehicle at the Earth's centre (|R - c| = {distance_m:?} m)")]
+    #[error("{field} puts the vehicle at the Earth's centre (|R - c| = {} m)", short(*.distance_m))]
     AtEarthCenter { field: String, distance_m: f64 },
 
     /// A given direction-cosine matrix is not a proper rotation.
-    #[error("{field} is not a rotation matrix: |A^T A - I| = {orthogonality_error:.3e}, det = {det:?}")]
+    #[error("{field} is not a rotation matrix: |A^T A - I| = {orthogonality_error:.3e}, det = {}", short(*.det))]
     NotRotation { field: String, orthogonality_error: f64, det: f64 },
 
     /// The run produced a non-finite or overflowing state (a flight through the Earth's centre, a
     /// step far too large for the dynamics).
-    #[error("the integration became non-finite at t = {t_s:?} s (step too large for the dynamics, or a pass through the Earth's centre)")]
+    #[error("the integration became non-finite at t = {} s (step too large for the dynamics, or a pass through the Earth's centre)", short(*.t_s))]
     Diverged { t_s: f64 },
 
     /// The integrated attitude matrix stopped being a rotation: the step is too large for the body
     /// rates (RK4 of `dA/dt = A Omega` needs `|omega| h` well below 1).
-    #[error("at t = {t_s:?} s the attitude matrix is no longer a rotation (|A^T A - I| = {orthogonality_error:.3e}): step_s is too large for the body rates")]
+    #[error("at t = {} s the attitude matrix is no longer a rotation (|A^T A - I| = {orthogonality_error:.3e}): step_s is too large for the body rates", short(*.t_s))]
     StepTooLarge { t_s: f64, orthogonality_error: f64 },
 
     /// The run was stopped through [`crate::Problem::cancel`].
-    #[error("the run was cancelled at t = {t_s:?} s")]
+    #[error("the run was cancelled at t = {} s", short(*.t_s))]
     Cancelled { t_s: f64 },
 
     /// A scenario or requirements text could not be parsed; `message` names the key and the line.
     #[error("parse error: {message}")]
     Parse { message: String },
 
-    /// A flight CSV cell or header is wrong.
-    #[error("flight CSV {path}: row {row}, column {column}: {reason}")]
+    /// A flight CSV cell or header is wrong. `row` is the file's line number as an editor shows it
+    /// (1 = the first line, blank and comment lines counted); `column` is `-` when no one column
+    /// is at fault.
+    #[error("flight CSV {path}: line {row}{}: {reason}", column_part(.column))]
     Csv { path: String, row: usize, column: String, reason: String },
 
     /// Reading or writing a file failed.
@@ -76,6 +89,32 @@ pub enum SinsError {
 
 /// The crate's result type.
 pub type Result<T, E = SinsError> = std::result::Result<T, E>;
+
+/// A time or value for a message: rounded to 12 significant digits, then the shortest text that
+/// reads back to the rounded value (`0.1 + 0.2` prints `0.3`, `1e-300` stays `1e-300`); `-0.0`
+/// prints `0.0`; NaN and infinities as `NaN`, `inf`, `-inf`. Every variant of [`SinsError`] that
+/// prints a time or a value uses it.
+#[must_use]
+pub fn short(value: f64) -> String {
+    if value == 0.0 {
+        return "0.0".to_owned();
+    }
+    if !value.is_finite() {
+        return format!("{value:?}");
+    }
+    let rounded: f64 = format!("{value:.11e}").parse().unwrap_or(value);
+    // Rounding up past the largest f64 would print inf: keep the value as it is.
+    let shown = if rounded.is_finite() { rounded } else { value };
+    format!("{shown:?}")
+}
+
+fn column_part(column: &str) -> String {
+    if column.is_empty() || column == "-" {
+        String::new()
+    } else {
+        format!(", column {column}")
+    }
+}
 
 /// `Ok(value)` when finite, else [`SinsError::NonFinite`] naming `field`.
 pub(crate) fn finite(field: impl FnOnce() -> String, value: f64) -> Result<f64> {

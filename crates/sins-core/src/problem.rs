@@ -174,9 +174,9 @@ impl Problem {
             return Err(SinsError::StepLongerThanFlight { step_s, duration_s });
         }
         if self.output_every == 0 {
-            return Err(SinsError::OutOfRange {
+            return Err(SinsError::CountOutOfRange {
                 field: "output_every".into(),
-                value: 0.0,
+                value: 0,
                 reason: "must be >= 1".into(),
             });
         }
@@ -201,10 +201,9 @@ impl Problem {
         let last_step_s = duration_s - (steps - 1) as f64 * step_s;
         let grid = Grid { start_s, step_s, steps: steps.max(1), last_step_s, output_every: self.output_every };
         if grid.output_rows() > MAX_OUTPUT_ROWS {
-            return Err(SinsError::OutOfRange {
+            return Err(SinsError::CountOutOfRange {
                 field: "output_every".into(),
-                #[allow(clippy::cast_precision_loss)]
-                value: self.output_every as f64,
+                value: self.output_every,
                 reason: format!(
                     "{} output rows would exceed the limit of {MAX_OUTPUT_ROWS}; raise output_every",
                     grid.output_rows()

@@ -145,7 +145,7 @@ impl Quantity {
 }
 
 /// When a requirement applies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum At {
     /// At the last output time.
@@ -153,6 +153,8 @@ pub enum At {
     End,
     /// The largest value over every output time.
     Max,
+    /// stub
+    Time(f64),
 }
 
 /// What is compared with the limit.

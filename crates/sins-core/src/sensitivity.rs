@@ -763,10 +763,9 @@ impl Sensitivity {
         let rows = grid.output_rows();
         let bytes = rows.saturating_mul(std::mem::size_of::<SensitivityMatrix>());
         if bytes > MAX_SENSITIVITY_BYTES {
-            return Err(SinsError::OutOfRange {
+            return Err(SinsError::CountOutOfRange {
                 field: "output_every".into(),
-                #[allow(clippy::cast_precision_loss)]
-                value: problem.output_every as f64,
+                value: problem.output_every,
                 reason: format!(
                     "{rows} output rows of 15x39 sensitivities need {bytes} bytes (at most {MAX_SENSITIVITY_BYTES}); raise output_every"
                 ),

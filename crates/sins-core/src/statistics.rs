@@ -275,10 +275,9 @@ impl Rows {
             Self::Last => Ok(vec![len.saturating_sub(1)]),
             Self::Indices(rows) => {
                 if let Some(bad) = rows.iter().find(|r| **r >= len) {
-                    #[allow(clippy::cast_precision_loss)]
-                    return Err(SinsError::OutOfRange {
+                    return Err(SinsError::CountOutOfRange {
                         field: "rows".into(),
-                        value: *bad as f64,
+                        value: *bad,
                         reason: format!("there are {len} output rows"),
                     });
                 }
@@ -424,10 +423,9 @@ impl Sums {
 
 fn check_runs(runs: usize) -> Result<()> {
     if runs < 2 {
-        #[allow(clippy::cast_precision_loss)]
-        return Err(SinsError::OutOfRange {
+        return Err(SinsError::CountOutOfRange {
             field: "runs".into(),
-            value: runs as f64,
+            value: runs,
             reason: "a Monte Carlo needs at least 2 runs".into(),
         });
     }
