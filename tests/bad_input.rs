@@ -208,7 +208,12 @@ fn bad_flight_csv_names_row_and_column() {
             other => panic!("{csv}: {other:?}"),
         }
     }
-    assert!(matches!(load(&format!("{header}0,0,0,0,0,0,0\n")).unwrap_err(), SinsError::TooFewSamples { count: 1 }));
+    match load(&format!("{header}0,0,0,0,0,0,0\n")).unwrap_err() {
+        SinsError::Csv { path, row: 2, reason, .. } => {
+            assert!(path.ends_with("flight.csv") && reason.contains("1 data row(s)"), "{path}: {reason}");
+        }
+        other => panic!("{other:?}"),
+    }
     assert!(matches!(
         load(&format!("{header}0,0,0,0,0,0,0\n0.5,0,0,0,0,0,0\n")).unwrap_err(),
         SinsError::DurationBeyondFlight { .. }

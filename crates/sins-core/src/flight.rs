@@ -79,13 +79,7 @@ impl FlightTable {
             .collect();
         // Samples too close for the change between them (1e-320 s apart, say) overflow the slope.
         if let Some(row) = knots.iter().position(|k| !(k.accel_slope.sum() + k.rate_slope.sum()).is_finite()) {
-            return Err(SinsError::Invalid {
-                field: format!("flight rows {row} and {}", row + 1),
-                reason: format!(
-                    "samples {:?} s apart are too close for the change between them (the slope overflows)",
-                    t_s[row + 1] - t_s[row]
-                ),
-            });
+            return Err(SinsError::SamplesTooClose { index: row, dt_s: t_s[row + 1] - t_s[row] });
         }
         Ok(Self { knots })
     }
@@ -326,7 +320,7 @@ mod tests {
         ));
         assert!(matches!(
             FlightTable::new(&[0.0, 1e-320], &[[0.0; 3], [1.0, 0.0, 0.0]], &a[..2]),
-            Err(SinsError::Invalid { ref field, .. }) if field == "flight rows 0 and 1"
+            Err(SinsError::SamplesTooClose { index: 0, .. })
         ));
         let mut bad = a;
         bad[1][2] = f64::NAN;

@@ -5,7 +5,7 @@
 //! zero; omitted error sections mean zero errors; `attitude_extraction = "article"`.
 //! Unknown keys are errors, so a misspelt key never silently becomes a default.
 use crate::angle_errors::AttitudeExtraction;
-use crate::error::{all_finite, Result, SinsError};
+use crate::error::{all_finite, short, Result, SinsError};
 use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
 use crate::gravity::{Gravity, EARTH_RADIUS_M, MU_EARTH_M3_S2};
 use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
@@ -292,7 +292,30 @@ impl FlightSpec {
                     Some(dir) if csv.is_relative() => dir.join(csv),
                     _ => csv.clone(),
                 };
-                Ok(Flight::Table(read_flight_csv(&path)?))
+                let table = read_flight_csv(&path).map_err(|e| match e {
+                    // A relative path: say it as written and where it was looked for.
+                    SinsError::Io { path: shown, reason } if csv.is_relative() => {
+                        let resolved = if path.is_relative() {
+                            std::env::current_dir().map_or_else(|_| path.clone(), |d| d.join(&path))
+                        } else {
+                            path.clone()
+                        };
+                        let from = match base_dir {
+                            Some(_) => "the scenario file's folder",
+                            None => "the current directory",
+                        };
+                        SinsError::Io {
+                            path: shown,
+                            reason: format!(
+                                "{reason} (flight.csv = {:?} in the scenario, relative to {from}: {})",
+                                csv.display().to_string(),
+                                resolved.display()
+                            ),
+                        }
+                    }
+                    other => other,
+                })?;
+                Ok(Flight::Table(table))
             }
             (None, Some(segments), false) => {
                 let pieces = segments
@@ -336,8 +359,28 @@ impl FlightSpec {
 /// The columns of a flight CSV; the rates may be in rad/s or deg/s, named by the header.
 const CSV_ACCEL_COLUMNS: [&str; 4] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2"];
 
+/// The line of `bytes` (1 = the first) on which the record at `position` starts. The csv crate's
+/// own line count leaves out blank and comment lines, and a record's byte offset is where the
+/// reader resumed (before the lines it skipped): skip those, then count the newlines before it
+/// (`newlines`: the offsets of every `\n` of `bytes`, in order).
+fn editor_line(bytes: &[u8], newlines: &[usize], position: Option<&csv::Position>) -> usize {
+    position.map_or(1, |p| {
+        let mut start = usize::try_from(p.byte()).unwrap_or(usize::MAX).min(bytes.len());
+        while start < bytes.len() && matches!(bytes[start], b'\n' | b'\r' | b'#') {
+            if bytes[start] == b'#' {
+                start += bytes[start..].iter().position(|b| *b == b'\n').unwrap_or(bytes.len() - start);
+            } else {
+                start += 1;
+            }
+        }
+        1 + newlines.partition_point(|&n| n < start)
+    })
+}
+
 /// Reads a flight CSV: header `t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s` (or
-/// `wx_deg_s,...`); errors name the row (the file's line) and column.
+/// `wx_deg_s,...`); lines starting with `#` and blank lines are skipped. Errors
+/// ([`SinsError::Csv`]) name the file, the line as an editor shows it (blank and comment lines
+/// counted, 1 = the first) and the column.
 pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
     let shown = path.display().to_string();
     let err = |row: usize, column: &str, reason: String| SinsError::Csv {
@@ -346,13 +389,13 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         column: column.into(),
         reason,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_path(path)
-        .map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
-    let header: Vec<String> =
-        reader.headers().map_err(|e| err(1, "header", e.to_string()))?.iter().map(str::to_owned).collect();
+    let bytes = std::fs::read(path).map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
+    let newlines: Vec<usize> = bytes.iter().enumerate().filter(|(_, b)| **b == b'\n').map(|(i, _)| i).collect();
+    let line_at = |position: Option<&csv::Position>| editor_line(&bytes, &newlines, position);
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(&bytes[..]);
+    let header_record = reader.byte_headers().map_err(|e| err(line_at(e.position()), "header", e.to_string()))?;
+    let header_line = line_at(header_record.position());
+    let header: Vec<String> = header_record.iter().map(|c| String::from_utf8_lossy(c).into_owned()).collect();
     let rate_unit = ["_rad_s", "_deg_s"]
         .into_iter()
         .find(|unit| {
@@ -365,7 +408,7 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         })
         .ok_or_else(|| {
             err(
-                1,
+                header_line,
                 "header",
                 format!(
                     "expected t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s (or wx_deg_s,...), found {}",
@@ -374,13 +417,20 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
             )
         })?;
     let rate_scale = if rate_unit == "_deg_s" { DEG_PER_S } else { 1.0 };
-    let (mut t, mut accel, mut rate) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut t, mut accel, mut rate, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for record in reader.records() {
         let record = record.map_err(|e| {
-            let line = e.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
-            err(line, "-", e.to_string())
+            let reason = match e.kind() {
+                // The csv crate's own text names its line count, not the file's line.
+                csv::ErrorKind::UnequalLengths { len, expected_len, .. } => {
+                    format!("{len} fields, expected {expected_len}")
+                }
+                csv::ErrorKind::Utf8 { err, .. } => format!("not valid UTF-8 ({err})"),
+                _ => e.to_string(),
+            };
+            err(line_at(e.position()), "-", reason)
         })?;
-        let line = record.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+        let line = line_at(record.position());
         let mut values = [0.0; 7];
         for (c, value) in values.iter_mut().enumerate() {
             let cell = &record[c];
@@ -391,14 +441,44 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         }
         if let Some(&previous_s) = t.last() {
             if values[0] <= previous_s {
-                return Err(err(line, "t_s", format!("time {} s does not increase after {previous_s} s", values[0])));
+                return Err(err(
+                    line,
+                    "t_s",
+                    format!("time {} s does not increase after {} s", short(values[0]), short(previous_s)),
+                ));
             }
         }
         t.push(values[0]);
         accel.push([values[1], values[2], values[3]]);
         rate.push([values[4] * rate_scale, values[5] * rate_scale, values[6] * rate_scale]);
+        lines.push(line);
     }
-    FlightTable::new(&t, &accel, &rate)
+    if t.len() < 2 {
+        return Err(err(
+            lines.last().copied().unwrap_or(header_line),
+            "-",
+            format!("{} data row(s) after the header; a flight needs at least 2 samples", t.len()),
+        ));
+    }
+    // The table's own checks speak of 0-based indices: say the file's lines instead.
+    FlightTable::new(&t, &accel, &rate).map_err(|e| match e {
+        SinsError::SamplesTooClose { index, dt_s } => err(
+            lines[index + 1],
+            "t_s",
+            format!(
+                "the samples on lines {} and {} are {} s apart: too close for the change between them (the slope overflows)",
+                lines[index],
+                lines[index + 1],
+                short(dt_s)
+            ),
+        ),
+        SinsError::TimeNotIncreasing { row, t_s, previous_s } => err(
+            lines[row],
+            "t_s",
+            format!("time {} s does not increase after {} s", short(t_s), short(previous_s)),
+        ),
+        other => other,
+    })
 }
 
 /// The distribution of every uncertain parameter.
