@@ -198,28 +198,38 @@ fn parse_errors_show_no_serde_internals() {
         ("[]".into(), true, "a table of the scenario's keys"),
         ("3".into(), true, "a table of the scenario's keys"),
         (
-            r#"{"duration_s": 1.0, "step_s": 0.1, "flight": {"segment": [{"duration_s": 1.0}]}, "gravity": [1, 2]}"#
-                .into(),
+            r#"{"duration_s": 1.0, "step_s": 0.1, "flight": {"segment": [{"duration_s": 1.0}]}, "gravity": 3}"#.into(),
             true,
             "[gravity]",
         ),
+        (r#"{"duration_s": 1.0, "step_s": 0.1, "flight": {"segment": [3]}}"#.into(), true, "[[flight.segment]]"),
+        (format!("attitude_extraction = 3\n{BASE}"), false, "a name in quotes"),
     ];
     for (text, json, expected) in cases {
         let e = if json { Scenario::from_json_str(&text) } else { Scenario::from_toml_str(&text) }.unwrap_err();
         let m = message(&e);
         assert!(m.contains(expected), "{text:?}: {m}");
-        for internal in ["struct ", "Spec", " elements", "usize", "f64", "unit variant", "string only"] {
+        for internal in ["struct ", "Spec", " elements", "usize", "f64", "unit variant", "string only", "wanted"] {
             assert!(!m.contains(internal), "{text:?}: {m}");
         }
     }
-    for text in
-        ["requirement = 3\n", "[[requirement]]\nquantity = 3\nlimit = 1.0\n", "[requirement]\nquantity = \"dx\"\n"]
-    {
+    for (text, expected) in [
+        ("requirement = 3\n", "a list"),
+        ("[[requirement]]\nquantity = 3\nlimit = 1.0\n", "a name in quotes"),
+        ("[requirement]\nquantity = \"dx\"\n", "[[...]] tables"),
+        ("requirement = [3]\n", "a [[requirement]] table"),
+        ("[[requirement]]\nquantity = \"dx\"\nlimit = \"a\"\n", "expected a number"),
+    ] {
         let m = message(&Requirements::from_toml_str(text).unwrap_err());
-        for internal in ["struct ", "Requirements", "Requirement ", "enum ", "f64"] {
+        assert!(m.contains(expected), "{text:?}: {m}");
+        for internal in ["struct ", "Requirements", "Requirement ", "enum ", "f64", "sequence", "map"] {
             assert!(!m.contains(internal), "{text:?}: {m}");
         }
     }
+    assert_eq!(
+        sins::error::in_user_words("expected struct Other with 2 elements here"),
+        "expected a table (Other) here"
+    );
 }
 
 // --- item 11: absurd sensor errors refused up front -----------------------------------------------

@@ -108,6 +108,59 @@ pub fn short(value: f64) -> String {
     format!("{shown:?}")
 }
 
+/// The Rust type names that serde puts in its messages, and what the user wrote instead. Those
+/// of a struct read from a sequence (`struct Scenario with 11 elements`, a JSON array) come first.
+const SERDE_WORDS: [(&str, &str); 21] = [
+    ("struct Scenario with 11 elements", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
+    ("struct Scenario", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
+    ("struct GravitySpec", "the [gravity] section (a table)"),
+    ("struct InitialSpec", "the [initial] section (a table)"),
+    ("struct FlightSpec", "the [flight] section (a table)"),
+    ("struct SegmentSpec", "a [[flight.segment]] table"),
+    ("struct InitialErrorsSpec", "the [initial_errors] section (a table)"),
+    ("struct AccelerometerSpec", "the [accelerometer] section (a table)"),
+    ("struct GyroSpec", "the [gyro] section (a table)"),
+    ("struct UncertaintySpec", "the [uncertainty] section (a table)"),
+    ("struct Requirements", "a requirements file of [[requirement]] tables"),
+    ("struct Requirement", "a [[requirement]] table"),
+    ("expected usize", "expected a whole number >= 0"),
+    ("expected u64", "expected a whole number >= 0"),
+    ("expected f64", "expected a number"),
+    ("expected a sequence", "expected a list (an array, or [[...]] tables)"),
+    ("wanted string or table", "expected a name in quotes"),
+    ("invalid type: map", "invalid type: table"),
+    ("invalid type: sequence", "invalid type: array"),
+    ("unit variant", "name"),
+    ("string only", "a name in quotes"),
+];
+
+/// A `toml` or `serde_json` message in the user's words: the Rust type names serde shows
+/// (`expected struct GravitySpec`, `expected struct Scenario with 11 elements`, `expected usize`)
+/// become what the file holds there (`the [gravity] section`, `a whole number >= 0`).
+#[must_use]
+pub fn in_user_words(message: &str) -> String {
+    let mut out = message.to_owned();
+    for (internal, words) in SERDE_WORDS {
+        if out.contains(internal) {
+            out = out.replace(internal, words);
+        }
+    }
+    // Any other struct a sequence was read into: its number of fields means nothing to a user.
+    while let Some(start) = out.find("struct ") {
+        let rest = &out[start + "struct ".len()..];
+        let name_end = rest.find(|c: char| !c.is_alphanumeric() && c != '_').unwrap_or(rest.len());
+        let mut end = start + "struct ".len() + name_end;
+        if let Some(with) = out[end..].strip_prefix(" with ") {
+            if let Some(elements) = with.find(" elements").or_else(|| with.find(" element")) {
+                end += " with ".len() + elements + if with[elements..].starts_with(" elements") { 9 } else { 8 };
+            }
+        }
+        let name = out[start + "struct ".len()..start + "struct ".len() + name_end].to_owned();
+        out.replace_range(start..end, &format!("a table ({name})"));
+    }
+    out
+}
+
 fn column_part(column: &str) -> String {
     if column.is_empty() || column == "-" {
         String::new()

@@ -7,7 +7,7 @@
 //! [[requirement]]
 //! name = "final position"            # optional, for the report
 //! quantity = "position_error_norm"   # see below
-//! at = "end"                         # "end" (default) or "max" (over the whole flight)
+//! at = "end"                         # "end" (default), "max" (over the whole flight) or seconds
 //! limit = 500.0                      # in the quantity's unit: m, m/s, deg
 //! basis = "value"                    # "value" (default) or "3sigma" (needs [uncertainty])
 //!
@@ -27,7 +27,9 @@
 //!   values and sigma the linear propagation of [`crate::statistics`] (for a norm,
 //!   `|mean vector| + 3 sqrt(trace of its covariance)`).
 //!
-//! `at = "end"` takes the last output time, `at = "max"` the largest value over every output time.
+//! `at = "end"` takes the last output time, `at = "max"` the largest value over every output time,
+//! `at = 30.0` (seconds of flight time) the output time nearest to 30 s (the result's `t_s` says
+//! which; a time outside the run is an error naming `requirement[i].at`).
 //! The verdict gives `margin = limit - achieved` and `ratio = achieved / limit` (met when <= 1).
 //!
 //! # Allocation
@@ -38,7 +40,7 @@
 //! linear model by a scan over powers of two up to [`MAX_MULTIPLE`] and bisection to 1e-9
 //! relative. For the 3-sigma basis the spread of a scaled group is its linearised spread at the
 //! present values times the multiple (first order).
-use crate::error::{Result, SinsError};
+use crate::error::{in_user_words, short, Result, SinsError};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
 use crate::sensitivity::{ArticleParameters, Sensitivity, COMPONENT_COUNT, GROUPS, GROUP_COUNT};
@@ -144,17 +146,69 @@ impl Quantity {
     }
 }
 
-/// When a requirement applies.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+/// When a requirement applies: in the file `"end"`, `"max"` or a number of seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum At {
     /// At the last output time.
     #[default]
     End,
     /// The largest value over every output time.
     Max,
-    /// stub
+    /// At the output time nearest to this flight time, s (it must lie within the run; the result's
+    /// `t_s` is the output time used).
     Time(f64),
+}
+
+impl fmt::Display for At {
+    /// `end`, `max` or `at 30.0 s`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::End => f.write_str("end"),
+            Self::Max => f.write_str("max"),
+            Self::Time(t) => write!(f, "at {} s", short(*t)),
+        }
+    }
+}
+
+impl Serialize for At {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Self::End => serializer.serialize_str("end"),
+            Self::Max => serializer.serialize_str("max"),
+            Self::Time(t) => serializer.serialize_f64(*t),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for At {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = At;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("\"end\", \"max\" or a time in seconds")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<At, E> {
+                match v {
+                    "end" => Ok(At::End),
+                    "max" => Ok(At::Max),
+                    other => Err(E::custom(format!("expected \"end\", \"max\" or a time in seconds, found {other:?}"))),
+                }
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<At, E> {
+                Ok(At::Time(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<At, E> {
+                #[allow(clippy::cast_precision_loss)]
+                Ok(At::Time(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<At, E> {
+                #[allow(clippy::cast_precision_loss)]
+                Ok(At::Time(v as f64))
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
 }
 
 /// What is compared with the limit.
@@ -193,7 +247,7 @@ impl Requirement {
     #[must_use]
     pub fn label(&self) -> String {
         self.name.clone().unwrap_or_else(|| {
-            let at = if self.at == At::End { "end" } else { "max" };
+            let at = self.at;
             let basis = if self.basis == Basis::Value { "value" } else { "3sigma" };
             format!("{} {at} {basis}", self.quantity.name())
         })
@@ -213,7 +267,7 @@ impl Requirements {
     /// Parses and checks TOML text: parse errors as [`SinsError::Parse`], a bad value as
     /// [`SinsError::Invalid`] naming `requirement[i].field`.
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let r: Self = toml::from_str(text).map_err(|e| SinsError::Parse { message: e.to_string() })?;
+        let r: Self = toml::from_str(text).map_err(|e| SinsError::Parse { message: in_user_words(&e.to_string()) })?;
         r.validate()?;
         Ok(r)
     }
@@ -238,8 +292,16 @@ impl Requirements {
             if !r.limit.is_finite() || r.limit <= 0.0 {
                 return Err(SinsError::Invalid {
                     field: format!("requirement[{i}].limit"),
-                    reason: format!("must be a finite number > 0, found {}", r.limit),
+                    reason: format!("must be a finite number > 0, found {}", short(r.limit)),
                 });
+            }
+            if let At::Time(t) = r.at {
+                if !t.is_finite() {
+                    return Err(SinsError::Invalid {
+                        field: format!("requirement[{i}].at"),
+                        reason: format!("a time must be a finite number of seconds, found {}", short(t)),
+                    });
+                }
             }
         }
         Ok(())
@@ -362,8 +424,10 @@ struct Evaluator<'a> {
     sensitivity: &'a Sensitivity,
     present: ArticleParameters,
     requirements: &'a [Requirement],
-    /// The rows evaluated: every row when some requirement is `max`, else the last.
+    /// The rows evaluated: every row when some requirement is `max`, else the rows of `targets`.
     rows: Vec<usize>,
+    /// Per requirement, its one output row (`end`, a time), or `None` for `max` (every row).
+    targets: Vec<Option<usize>>,
     /// Per evaluated row, the variance of each component by group at the present values.
     variance_by_group: Option<Vec<[[f64; GROUP_COUNT]; COMPONENT_COUNT]>>,
 }
@@ -390,8 +454,8 @@ impl Evaluator<'_> {
                 }
                 var
             });
-            for (r, o) in self.requirements.iter().zip(out.iter_mut()) {
-                if r.at == At::End && row != last {
+            for ((r, o), target) in self.requirements.iter().zip(out.iter_mut()).zip(&self.targets) {
+                if target.is_some_and(|t| t != row) {
                     continue;
                 }
                 let (range, norm) = r.quantity.components();
@@ -483,8 +547,29 @@ pub fn check_with_uncertainty(
         None => ArticleParameters::from_problem(problem),
     };
     let sensitivity = Sensitivity::compute(problem)?;
-    let rows: Vec<usize> =
-        if reqs.iter().any(|r| r.at == At::Max) { (0..sensitivity.len()).collect() } else { vec![sensitivity.last()] };
+    let targets = reqs
+        .iter()
+        .enumerate()
+        .map(|(i, r)| match r.at {
+            At::End => Ok(Some(sensitivity.last())),
+            At::Max => Ok(None),
+            // The output time nearest to it; a time outside the run is refused naming the requirement.
+            At::Time(t) => sensitivity.row_at(Some(t)).map(Some).map_err(|e| match e {
+                SinsError::OutOfRange { value, reason, .. } => {
+                    SinsError::OutOfRange { field: format!("requirement[{i}].at"), value, reason }
+                }
+                other => other,
+            }),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let rows: Vec<usize> = if targets.iter().any(Option::is_none) {
+        (0..sensitivity.len()).collect()
+    } else {
+        let mut rows: Vec<usize> = targets.iter().flatten().copied().collect();
+        rows.sort_unstable();
+        rows.dedup();
+        rows
+    };
     let variance_by_group = match (three_sigma, uncertainty) {
         (true, Some(u)) => {
             let propagation = Propagation::new(&sensitivity, &present, u);
@@ -492,7 +577,8 @@ pub fn check_with_uncertainty(
         }
         _ => None,
     };
-    let evaluator = Evaluator { sensitivity: &sensitivity, present, requirements: reqs, rows, variance_by_group };
+    let evaluator =
+        Evaluator { sensitivity: &sensitivity, present, requirements: reqs, rows, targets, variance_by_group };
     let results = evaluator
         .achieved(&[1.0; GROUP_COUNT])
         .into_iter()

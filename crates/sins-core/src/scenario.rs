@@ -5,7 +5,7 @@
 //! zero; omitted error sections mean zero errors; `attitude_extraction = "article"`.
 //! Unknown keys are errors, so a misspelt key never silently becomes a default.
 use crate::angle_errors::AttitudeExtraction;
-use crate::error::{all_finite, short, Result, SinsError};
+use crate::error::{all_finite, in_user_words, short, Result, SinsError};
 use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
 use crate::gravity::{Gravity, EARTH_RADIUS_M, MU_EARTH_M3_S2};
 use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
@@ -193,12 +193,12 @@ pub struct GyroSpec {
 impl Scenario {
     /// Parses TOML; errors name the key and the line.
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| SinsError::Parse { message: e.to_string() })
+        toml::from_str(text).map_err(|e| SinsError::Parse { message: in_user_words(&e.to_string()) })
     }
 
     /// Parses JSON; errors name the key, line and column.
     pub fn from_json_str(text: &str) -> Result<Self> {
-        serde_json::from_str(text).map_err(|e| SinsError::Parse { message: e.to_string() })
+        serde_json::from_str(text).map_err(|e| SinsError::Parse { message: in_user_words(&e.to_string()) })
     }
 
     /// Reads a TOML (or, by the `.json` extension, JSON) file; a relative CSV path in it is taken

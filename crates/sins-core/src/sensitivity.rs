@@ -50,7 +50,7 @@
 //! [`NavState`] is integrated alongside, so that the gravity gradient is the one `run_linear` uses.
 use crate::angle_errors::{angle_errors, small_rotation, AttitudeExtraction};
 use crate::attitude::{angles_from_dcm, dcm_from_angles, nearest_rotation, rotation_exp, skew, vee};
-use crate::error::{finite, Result, SinsError};
+use crate::error::{finite, short, Result, SinsError};
 use crate::error_model::ErrorState;
 use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
@@ -830,7 +830,7 @@ impl Sensitivity {
             return Err(SinsError::OutOfRange {
                 field: "at_s".into(),
                 value: at_s,
-                reason: format!("outside the run, {first} s to {last} s"),
+                reason: format!("outside the run, {} s to {} s", short(first), short(last)),
             });
         }
         let i = self.t_s.partition_point(|&t| t < at_s);
