@@ -234,6 +234,8 @@ fn parse_errors_show_no_serde_internals() {
 
 // --- item 11: absurd sensor errors refused up front -----------------------------------------------
 
+/// Refused by `TriadErrors::validate`, so a file, a `Problem` and a batch row give the same
+/// message: the parameter's SI name and value, the bound and a hint.
 #[test]
 fn absurd_sensor_errors_are_refused_naming_the_key() {
     for (section, key, unit_key) in [
@@ -242,10 +244,10 @@ fn absurd_sensor_errors_are_refused_naming_the_key() {
         (
             "accelerometer",
             "nonorthogonality_arcmin = [0.0, 0.0, 0.0, 1e300, 0.0, 0.0]",
-            "accelerometer.nonorthogonality_arcmin[3]",
+            "accelerometer.nonorthogonality[3]",
         ),
-        ("accelerometer", "bias_m_s2 = [1e300, 0.0, 0.0]", "accelerometer.bias_m_s2[0]"),
-        ("gyro", "bias_deg_h = [0.0, 1e300, 0.0]", "gyro.bias_deg_h[1]"),
+        ("accelerometer", "bias_m_s2 = [1e300, 0.0, 0.0]", "accelerometer.bias[0]"),
+        ("gyro", "bias_deg_h = [0.0, 1e300, 0.0]", "gyro.bias[1]"),
     ] {
         let s = Scenario::from_toml_str(&format!("{BASE}[{section}]\n{key}\n")).unwrap();
         let e = s.to_problem().unwrap_err();

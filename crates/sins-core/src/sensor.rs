@@ -7,9 +7,19 @@
 //! dz = bz + kz z + (1+kz) phi5 x - (1+kz) phi6 y
 //! ```
 //! i.e. `d = b + M x` with `M = (I + K)(I + N) - I`, evaluated at the true value `x`.
-use crate::error::{all_finite, Result};
+use crate::error::{all_finite, Result, SinsError};
 use crate::units::{ARCMIN, DEG_PER_H, MILLI_G, PPM};
 use nalgebra::{Matrix3, Vector3};
+
+/// The largest |scale-factor error| [`TriadErrors::validate`] accepts: 1e3 (100 000 %). Far above
+/// any sensor; above it the error is a mistyped number or unit, and the run would overflow.
+pub const MAX_SCALE_ERROR: f64 = 1e3;
+/// The largest |non-orthogonality| accepted, rad (1e3 rad; the model is one of small angles).
+pub const MAX_NONORTHOGONALITY_RAD: f64 = 1e3;
+/// The largest |bias| accepted, in the sensor's SI unit: 1e6 m/s^2 (about 100 000 g) for an
+/// accelerometer, 1e6 rad/s (about 2e11 deg/h) for a gyro. Below it a bias times any duration the
+/// grid allows (at most 1e9 steps) stays far from overflow.
+pub const MAX_BIAS_SI: f64 = 1e6;
 
 /// Errors of one sensor triad, in SI: bias in the measured unit (m/s^2 or rad/s), dimensionless
 /// scale-factor errors, non-orthogonality coefficients phi1..phi6 in radians.
@@ -94,11 +104,34 @@ impl TriadErrors {
         (i + Matrix3::from_diagonal(&self.scale)) * (i + self.nonorthogonality_matrix()) - i
     }
 
-    /// Checks that every parameter is finite, naming `field.bias[i]` etc.
+    /// Checks that every parameter is finite and within [`MAX_BIAS_SI`], [`MAX_SCALE_ERROR`] and
+    /// [`MAX_NONORTHOGONALITY_RAD`], naming `field.bias[i]`, `field.scale[i]`,
+    /// `field.nonorthogonality[i]` (SI values), so that an absurd error is refused as such rather
+    /// than overflowing the run later.
     pub fn validate(&self, field: &str) -> Result<()> {
         all_finite(&format!("{field}.bias"), self.bias.as_slice())?;
         all_finite(&format!("{field}.scale"), self.scale.as_slice())?;
-        all_finite(&format!("{field}.nonorthogonality"), &self.nonorthogonality_rad)
+        all_finite(&format!("{field}.nonorthogonality"), &self.nonorthogonality_rad)?;
+        let unit = if field.starts_with("gyro") { "rad/s" } else { "m/s^2" };
+        for (name, values, bound, what) in [
+            ("bias", self.bias.as_slice(), MAX_BIAS_SI, format!("|bias| above 1e6 {unit}")),
+            ("scale", self.scale.as_slice(), MAX_SCALE_ERROR, "|scale-factor error| above 1e3 (100000 %)".to_owned()),
+            (
+                "nonorthogonality",
+                &self.nonorthogonality_rad[..],
+                MAX_NONORTHOGONALITY_RAD,
+                "|non-orthogonality| above 1e3 rad".to_owned(),
+            ),
+        ] {
+            if let Some(i) = values.iter().position(|v| v.abs() > bound) {
+                return Err(SinsError::OutOfRange {
+                    field: format!("{field}.{name}[{i}]"),
+                    value: values[i],
+                    reason: format!("{what} is not a sensor error (check the number and its unit)"),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Precomputes `(b, M)` for the inner loop.
