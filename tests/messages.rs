@@ -278,8 +278,12 @@ fn absurd_spreads_are_refused_naming_the_key() {
         let text = format!("{BASE}[uncertainty]\ndistribution = \"normal\"\n[uncertainty.{section}]\n{key}\n");
         let e = Scenario::from_toml_str(&text).unwrap().uncertainty_si().unwrap_err();
         let m = message(&e);
-        assert!(m.contains(named), "{m}");
+        assert!(m.contains(named) && m.contains("at most"), "{m}");
     }
+    let text =
+        format!("{BASE}[uncertainty]\ndistribution = \"uniform\"\n[uncertainty.gyro]\nscale = [0.0, 0.0, 1e200]\n");
+    let m = message(&Scenario::from_toml_str(&text).unwrap().uncertainty_si().unwrap_err());
+    assert_eq!(m, "uncertainty.gyro.scale[2] = 1e200 is invalid: a spread must be finite, >= 0 and at most 1000.0");
 }
 
 // --- item 17: formats ---------------------------------------------------------------------------

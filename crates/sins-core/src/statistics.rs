@@ -81,17 +81,33 @@ pub struct Uncertainty {
     pub attitude: Option<AttitudeParametrization>,
 }
 
+/// The largest initial position spread [`UncertaintySpec::to_uncertainty`] accepts, m (1e10 m).
+pub const MAX_POSITION_SPREAD_M: f64 = 1e10;
+/// The largest initial velocity spread accepted, m/s (1e8 m/s, a third of the speed of light).
+pub const MAX_VELOCITY_SPREAD_M_S: f64 = 1e8;
+/// The largest initial attitude spread accepted, rad (1e3 rad; the model is one of small angles).
+pub const MAX_ATTITUDE_SPREAD_RAD: f64 = 1e3;
+
 impl UncertaintySpec {
-    /// Converts to SI, checking that every value is finite and not negative.
+    /// Converts to SI, checking that every value is finite, not negative and not absurd: at most
+    /// the bounds of a sensor error ([`crate::sensor::MAX_BIAS_SI`], [`crate::sensor::MAX_SCALE_ERROR`],
+    /// [`crate::sensor::MAX_NONORTHOGONALITY_RAD`]) and [`MAX_POSITION_SPREAD_M`],
+    /// [`MAX_VELOCITY_SPREAD_M_S`], [`MAX_ATTITUDE_SPREAD_RAD`], so that no variance overflows and
+    /// the linear model is not pushed to sizes where it means nothing. Errors name the key
+    /// (`uncertainty.gyro.scale[2]`) and give the bound in the key's unit.
     pub fn to_uncertainty(&self) -> Result<Uncertainty> {
+        use crate::sensor::{MAX_BIAS_SI, MAX_NONORTHOGONALITY_RAD, MAX_SCALE_ERROR};
         let mut spread_si = [0.0; ARTICLE_PARAMETERS];
-        let mut put = |field: &str, offset: usize, values: &[f64], unit: f64| -> Result<()> {
+        let mut put = |field: &str, offset: usize, values: &[f64], unit: f64, bound_si: f64| -> Result<()> {
             for (i, v) in values.iter().enumerate() {
-                if !v.is_finite() || *v < 0.0 {
+                if !v.is_finite() || *v < 0.0 || v * unit > bound_si {
                     return Err(SinsError::OutOfRange {
                         field: format!("uncertainty.{field}[{i}]"),
                         value: *v,
-                        reason: "a spread must be finite and >= 0".into(),
+                        reason: format!(
+                            "a spread must be finite, >= 0 and at most {}",
+                            crate::error::short(bound_si / unit)
+                        ),
                     });
                 }
                 spread_si[offset + i] = v * unit;
@@ -99,14 +115,14 @@ impl UncertaintySpec {
             Ok(())
         };
         let (a, g, e) = (&self.accelerometer, &self.gyro, &self.initial_errors);
-        put("accelerometer.bias_m_s2", 0, &a.bias_m_s2, 1.0)?;
-        put("accelerometer.scale", 3, &a.scale, 1.0)?;
-        put("accelerometer.nonorthogonality_arcmin", 6, &a.nonorthogonality_arcmin, ARCMIN)?;
-        put("gyro.bias_deg_h", 12, &g.bias_deg_h, DEG_PER_H)?;
-        put("gyro.scale", 15, &g.scale, 1.0)?;
-        put("gyro.nonorthogonality_arcmin", 18, &g.nonorthogonality_arcmin, ARCMIN)?;
-        put("initial_errors.position_m", 24, &e.position_m, 1.0)?;
-        put("initial_errors.velocity_m_s", 27, &e.velocity_m_s, 1.0)?;
+        put("accelerometer.bias_m_s2", 0, &a.bias_m_s2, 1.0, MAX_BIAS_SI)?;
+        put("accelerometer.scale", 3, &a.scale, 1.0, MAX_SCALE_ERROR)?;
+        put("accelerometer.nonorthogonality_arcmin", 6, &a.nonorthogonality_arcmin, ARCMIN, MAX_NONORTHOGONALITY_RAD)?;
+        put("gyro.bias_deg_h", 12, &g.bias_deg_h, DEG_PER_H, MAX_BIAS_SI)?;
+        put("gyro.scale", 15, &g.scale, 1.0, MAX_SCALE_ERROR)?;
+        put("gyro.nonorthogonality_arcmin", 18, &g.nonorthogonality_arcmin, ARCMIN, MAX_NONORTHOGONALITY_RAD)?;
+        put("initial_errors.position_m", 24, &e.position_m, 1.0, MAX_POSITION_SPREAD_M)?;
+        put("initial_errors.velocity_m_s", 27, &e.velocity_m_s, 1.0, MAX_VELOCITY_SPREAD_M_S)?;
         let attitude = match (e.attitude_deg, e.rotation_rad) {
             (Some(_), Some(_)) => {
                 return Err(SinsError::Invalid {
@@ -115,11 +131,11 @@ impl UncertaintySpec {
                 })
             }
             (Some(d), None) => {
-                put("initial_errors.attitude_deg", 30, &d, DEG)?;
+                put("initial_errors.attitude_deg", 30, &d, DEG, MAX_ATTITUDE_SPREAD_RAD)?;
                 Some(AttitudeParametrization::Angles)
             }
             (None, Some(r)) => {
-                put("initial_errors.rotation_rad", 30, &r, 1.0)?;
+                put("initial_errors.rotation_rad", 30, &r, 1.0, MAX_ATTITUDE_SPREAD_RAD)?;
                 Some(AttitudeParametrization::Rotation)
             }
             (None, None) => None,
