@@ -193,7 +193,7 @@ fn budget_sums_to_the_total_where_the_model_is_linear() {
     b.write_csv(&mut csv).unwrap();
     let text = String::from_utf8(csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma");
+    assert_eq!(lines[0], "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma,phi_x,phi_y,phi_z");
     assert_eq!(lines.len(), 1 + 33 + 2);
     assert!(lines[1].starts_with("accelerometer.bias.x,"));
     assert!(lines[34].starts_with("sum,") && lines[35].starts_with("total,"));

@@ -210,9 +210,10 @@ fn statistics_csv_has_the_covariance_and_the_monte_carlo_columns() {
     let text = String::from_utf8(csv).unwrap();
     let header = text.lines().next().unwrap();
     assert!(header.starts_with(
-        "t,sigma_dx,sigma_dy,sigma_dz,sigma_dvx,sigma_dvy,sigma_dvz,sigma_dpsi,sigma_dtheta,sigma_dgamma,mean_dx"
+        "t,sigma_dx,sigma_dy,sigma_dz,sigma_dvx,sigma_dvy,sigma_dvz,sigma_dpsi,sigma_dtheta,sigma_dgamma,\
+         sigma_phi_x,sigma_phi_y,sigma_phi_z,mean_dx"
     ));
-    assert!(header.contains(",mc_sigma_dx,") && header.ends_with("mc_sigma_dgamma"));
+    assert!(header.contains(",mc_sigma_dx,") && header.ends_with("mc_sigma_phi_z"));
     assert_eq!(text.lines().count(), 1 + stats.covariance.t_s.len());
     // A Monte Carlo needs two runs.
     let sensitivity = Sensitivity::compute(&problem).unwrap();

@@ -33,8 +33,9 @@ use crate::sensitivity::{
 use std::io::Write;
 use std::path::Path;
 
-/// The columns of the budget CSV after `source`: the components of the run CSV up to `dgamma`.
-pub const BUDGET_CSV_COMPONENTS: usize = 9;
+/// The columns of the budget CSV after `source`: all 12 components, `dx .. dgamma, phi_x .. phi_z`
+/// (the errors of the run CSV, in its order).
+pub const BUDGET_CSV_COMPONENTS: usize = COMPONENT_COUNT;
 
 /// The contributions of every source to every component at one output time.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,8 +102,8 @@ impl Budget {
         out
     }
 
-    /// Writes the budget CSV: header `source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma`, one row per
-    /// source in the order of [`Budget::sources`], then `sum` and `total` (m, m/s, rad).
+    /// Writes the budget CSV: header `source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma,phi_x,phi_y,phi_z`,
+    /// one row per source in the order of [`Budget::sources`], then `sum` and `total` (m, m/s, rad).
     pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
         let rows = self
             .sources

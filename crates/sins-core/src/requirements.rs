@@ -351,7 +351,12 @@ pub struct Allocation {
     /// The largest multiple of the present size that meets every requirement ([`MAX_MULTIPLE`]
     /// when unbounded, 0 when infeasible).
     pub multiple: f64,
-    /// The requirement (index) that fails first above `multiple`.
+    /// The name (label) of the requirement that fails first above `multiple`; `binding` in
+    /// `check.json` (null when none binds).
+    #[serde(rename = "binding")]
+    pub binding_name: Option<String>,
+    /// The 0-based index of that requirement; `binding_index` in `check.json`.
+    #[serde(rename = "binding_index")]
     pub binding: Option<usize>,
 }
 
@@ -494,7 +499,13 @@ impl Evaluator<'_> {
             }
             s
         };
-        let result = |status, multiple, binding| Allocation { group: group.to_owned(), status, multiple, binding };
+        let result = |status, multiple, binding: Option<usize>| Allocation {
+            group: group.to_owned(),
+            status,
+            multiple,
+            binding_name: binding.map(|i| self.requirements[i].label()),
+            binding,
+        };
         if self.failing(&scales(MAX_MULTIPLE)).is_none() {
             return result(AllocationStatus::Unbounded, MAX_MULTIPLE, None);
         }

@@ -123,6 +123,9 @@ pub struct FlightSpec {
     /// Inline samples: body angular rate, rad/s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rate_rad_s: Option<Vec<[f64; 3]>>,
+    /// Inline samples: body angular rate, deg/s (instead of `rate_rad_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_deg_s: Option<Vec<[f64; 3]>>,
 }
 
 /// `[[flight.segment]]`: constant inputs for a duration. Give `rate_deg_s` or `rate_rad_s`.
@@ -220,14 +223,29 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The scenario as TOML.
+    /// The scenario as TOML. A relative `flight.csv` taken from `base_dir` is written resolved
+    /// (absolute), so that the text reads back from anywhere.
     pub fn to_toml_string(&self) -> Result<String> {
-        toml::to_string(self).map_err(|e| SinsError::Parse { message: e.to_string() })
+        toml::to_string(&self.with_resolved_csv()).map_err(|e| SinsError::Parse { message: e.to_string() })
     }
 
-    /// The scenario as JSON.
+    /// The scenario as JSON; a relative `flight.csv` is written resolved, as by
+    /// [`Scenario::to_toml_string`].
     pub fn to_json_string(&self) -> Result<String> {
-        serde_json::to_string_pretty(self).map_err(|e| SinsError::Parse { message: e.to_string() })
+        serde_json::to_string_pretty(&self.with_resolved_csv()).map_err(|e| SinsError::Parse { message: e.to_string() })
+    }
+
+    /// A copy whose relative CSV path, when there is a `base_dir`, is joined to it and made absolute.
+    fn with_resolved_csv(&self) -> std::borrow::Cow<'_, Self> {
+        match (&self.flight.csv, &self.base_dir) {
+            (Some(csv), Some(dir)) if csv.is_relative() => {
+                let joined = dir.join(csv);
+                let mut copy = self.clone();
+                copy.flight.csv = Some(std::path::absolute(&joined).unwrap_or(joined));
+                std::borrow::Cow::Owned(copy)
+            }
+            _ => std::borrow::Cow::Borrowed(self),
+        }
     }
 
     /// Converts to SI, loads the flight, and checks everything a run checks.
@@ -285,7 +303,8 @@ fn both(section: &str, a: &str, b: &str) -> SinsError {
 impl FlightSpec {
     /// Builds the flight: from the CSV (relative paths from `base_dir`), the segments, or the arrays.
     pub fn to_flight(&self, base_dir: Option<&Path>) -> Result<Flight> {
-        let arrays = self.t_s.is_some() || self.accel_m_s2.is_some() || self.rate_rad_s.is_some();
+        let arrays =
+            self.t_s.is_some() || self.accel_m_s2.is_some() || self.rate_rad_s.is_some() || self.rate_deg_s.is_some();
         match (&self.csv, &self.segment, arrays) {
             (Some(csv), None, false) => {
                 let path = match base_dir {
@@ -341,16 +360,35 @@ impl FlightSpec {
             (None, None, true) => {
                 let missing = |name: &str| SinsError::Invalid {
                     field: format!("flight.{name}"),
-                    reason: "inline flight arrays need all of t_s, accel_m_s2, rate_rad_s".into(),
+                    reason: "inline flight arrays need t_s, accel_m_s2 and one of rate_rad_s, rate_deg_s".into(),
                 };
                 let t = self.t_s.as_ref().ok_or_else(|| missing("t_s"))?;
                 let a = self.accel_m_s2.as_ref().ok_or_else(|| missing("accel_m_s2"))?;
-                let w = self.rate_rad_s.as_ref().ok_or_else(|| missing("rate_rad_s"))?;
-                Ok(Flight::Table(FlightTable::new(t, a, w)?))
+                match (&self.rate_rad_s, &self.rate_deg_s) {
+                    (Some(_), Some(_)) => Err(both("flight", "rate_deg_s", "rate_rad_s")),
+                    (None, None) => Err(missing("rate_rad_s")),
+                    (Some(w), None) => Ok(Flight::Table(FlightTable::new(t, a, w)?)),
+                    (None, Some(d)) => {
+                        let w: Vec<[f64; 3]> = d.iter().map(|r| r.map(|v| v * DEG_PER_S)).collect();
+                        // The table names its rad/s array; the user wrote the deg/s one.
+                        let named = |field: String| field.replacen("flight.rate_rad_s", "flight.rate_deg_s", 1);
+                        Ok(Flight::Table(FlightTable::new(t, a, &w).map_err(|e| match e {
+                            SinsError::LengthMismatch { field, expected, found } => {
+                                SinsError::LengthMismatch { field: named(field), expected, found }
+                            }
+                            SinsError::NonFinite { field, value } => {
+                                SinsError::NonFinite { field: named(field), value }
+                            }
+                            other => other,
+                        })?))
+                    }
+                }
             }
             _ => Err(SinsError::Invalid {
                 field: "flight".into(),
-                reason: "give exactly one of: csv, segment, or the arrays t_s + accel_m_s2 + rate_rad_s".into(),
+                reason:
+                    "give exactly one of: csv, segment, or the arrays t_s + accel_m_s2 + rate_rad_s (or rate_deg_s)"
+                        .into(),
             }),
         }
     }

@@ -635,13 +635,14 @@ pub fn scenario_statistics_with_progress(
     statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, progress)
 }
 
-/// The components written to the statistics CSV: `dx .. dgamma`.
-const CSV_COMPONENTS: usize = 9;
+/// The components written to the statistics CSV: all 12, `dx .. dgamma, phi_x .. phi_z`.
+const CSV_COMPONENTS: usize = COMPONENT_COUNT;
 
 impl Statistics {
-    /// Writes the statistics CSV: `t`, `sigma_dx .. sigma_dgamma` (covariance), `mean_dx ..
-    /// mean_dgamma` (the linear model at the mean), then with a Monte Carlo `mc_mean_*`,
-    /// `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*` (m, m/s, rad).
+    /// Writes the statistics CSV: `t`, `sigma_dx .. sigma_phi_z` (covariance), `mean_dx ..
+    /// mean_phi_z` (the linear model at the mean), then with a Monte Carlo `mc_mean_*`,
+    /// `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*` (m, m/s, rad; each block
+    /// `dx .. dgamma` then `phi_x .. phi_z`).
     pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
         let names = &COMPONENTS[..CSV_COMPONENTS];
         let mut header = vec!["t".to_owned()];
