@@ -190,7 +190,10 @@ impl Problem {
             return Err(SinsError::OutOfRange {
                 field: "step_s".into(),
                 value: step_s,
-                reason: format!("gives {ratio:.3e} steps over duration_s = {duration_s} s (at most {MAX_STEPS:.0e})"),
+                reason: format!(
+                    "gives {ratio:.3e} steps over duration_s = {} s (at most {MAX_STEPS:.0e})",
+                    crate::error::short(duration_s)
+                ),
             });
         }
         // A duration that is a whole number of steps to rounding takes exactly that many; otherwise

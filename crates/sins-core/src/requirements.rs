@@ -40,6 +40,9 @@
 //! linear model by a scan over powers of two up to [`MAX_MULTIPLE`] and bisection to 1e-9
 //! relative. For the 3-sigma basis the spread of a scaled group is its linearised spread at the
 //! present values times the multiple (first order).
+//!
+//! In `check.json` ([`Verdict::to_json_string`]) each allocation's `binding` is the name of the
+//! requirement that binds first (null when none does) and `binding_index` its 0-based index.
 use crate::error::{in_user_words, short, Result, SinsError};
 use crate::problem::Problem;
 use crate::scenario::Scenario;
