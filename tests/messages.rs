@@ -120,11 +120,14 @@ fn csv_errors_name_the_files_line_as_an_editor_shows_it() {
         (format!("{HEADER}0,0,0,0,0,0,0\n\n1,0,0\n"), 4, "-"),
         ("t,ax,ay,az,wx,wy,wz\n0,0,0,0,0,0,0\n".to_owned(), 1, "header"),
         (format!("# comment first\n\n{HEADER}0,0,0,0,0,0,0\n1,0,x,0,0,0,0\n"), 5, "ay_m_s2"),
+        // Old Mac line ends (a bare CR) are line ends too.
+        (format!("{HEADER}0,0,0,0,0,0,0\r\r1,0,x,0,0,0,0\r").replace('\n', "\r"), 4, "ay_m_s2"),
     ];
     for (text, line, column) in cases {
         let (l, c, m) = csv_error(&dir, &text);
         assert_eq!((l, c.as_str()), (line, column), "{text:?}: {m}");
         assert!(m.contains(&format!("line {line}")) && !m.contains("row"), "{m}");
+        assert!(!m.contains("record") && !m.contains("byte"), "no csv crate positions: {m}");
     }
     // Samples too close for their change: the two file lines, not 0-based indices.
     let (l, _, m) = csv_error(&dir, &format!("{HEADER}0,0,0,0,0,0,0\n\n1e-320,1,0,0,0,0,0\n1,0,0,0,0,0,0\n"));

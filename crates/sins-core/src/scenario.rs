@@ -400,19 +400,25 @@ const CSV_ACCEL_COLUMNS: [&str; 4] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2"];
 /// The line of `bytes` (1 = the first) on which the record at `position` starts. The csv crate's
 /// own line count leaves out blank and comment lines, and a record's byte offset is where the
 /// reader resumed (before the lines it skipped): skip those, then count the newlines before it
-/// (`newlines`: the offsets of every `\n` of `bytes`, in order).
+/// (`newlines`: the offsets of every line end of `bytes`, in order, from [`line_ends`]).
 fn editor_line(bytes: &[u8], newlines: &[usize], position: Option<&csv::Position>) -> usize {
     position.map_or(1, |p| {
         let mut start = usize::try_from(p.byte()).unwrap_or(usize::MAX).min(bytes.len());
         while start < bytes.len() && matches!(bytes[start], b'\n' | b'\r' | b'#') {
             if bytes[start] == b'#' {
-                start += bytes[start..].iter().position(|b| *b == b'\n').unwrap_or(bytes.len() - start);
+                start += bytes[start..].iter().position(|b| matches!(b, b'\n' | b'\r')).unwrap_or(bytes.len() - start);
             } else {
                 start += 1;
             }
         }
         1 + newlines.partition_point(|&n| n < start)
     })
+}
+
+/// The offsets of the line ends of `bytes`: each `\n`, and each `\r` not followed by `\n` (old Mac
+/// files), as the csv reader and an editor count them.
+fn line_ends(bytes: &[u8]) -> Vec<usize> {
+    (0..bytes.len()).filter(|&i| bytes[i] == b'\n' || (bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))).collect()
 }
 
 /// Reads a flight CSV: header `t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s` (or
@@ -428,7 +434,7 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         reason,
     };
     let bytes = std::fs::read(path).map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
-    let newlines: Vec<usize> = bytes.iter().enumerate().filter(|(_, b)| **b == b'\n').map(|(i, _)| i).collect();
+    let newlines = line_ends(&bytes);
     let line_at = |position: Option<&csv::Position>| editor_line(&bytes, &newlines, position);
     let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(&bytes[..]);
     let header_record = reader.byte_headers().map_err(|e| err(line_at(e.position()), "header", e.to_string()))?;
