@@ -263,6 +263,9 @@ fn absurd_sensor_errors_are_refused_naming_the_key() {
     p.accelerometer.scale.y = 1e300;
     let m = message(&p.run_linear().unwrap_err());
     assert!(m.contains("accelerometer.scale[1]") && m.contains("1e3"), "{m}");
+    // A divergence that does happen names the likely causes, not only the step.
+    let m = message(&SinsError::Diverged { t_s: 1.0 });
+    assert!(m.contains("t = 1.0 s") && m.contains("overflow") && m.contains("sensor errors"), "{m}");
     // Large but meaningful errors still run.
     let s = Scenario::from_toml_str(&format!("{BASE}[gyro]\nscale = [0.5, 0.5, 0.5]\nbias_deg_h = [1e4, 0.0, 0.0]\n"))
         .unwrap();

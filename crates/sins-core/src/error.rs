@@ -55,8 +55,9 @@ pub enum SinsError {
     NotRotation { field: String, orthogonality_error: f64, det: f64 },
 
     /// The run produced a non-finite or overflowing state (a flight through the Earth's centre, a
-    /// step far too large for the dynamics).
-    #[error("the integration became non-finite at t = {} s (step too large for the dynamics, or a pass through the Earth's centre)", short(*.t_s))]
+    /// step far too large for the dynamics, inputs or initial errors that overflow; sensor errors
+    /// too large to be errors are refused before, by [`crate::TriadErrors::validate`]).
+    #[error("the integration became non-finite at t = {} s (a step too large for the dynamics, a pass through the Earth's centre, or flight inputs or initial errors large enough to overflow; absurd sensor errors are refused before the run)", short(*.t_s))]
     Diverged { t_s: f64 },
 
     /// The integrated attitude matrix stopped being a rotation: the step is too large for the body
