@@ -208,7 +208,7 @@ fn a_spread_that_overflows_the_covariance_is_refused_naming_it() {
 #[test]
 fn errors_beyond_the_linear_model_are_warned() {
     let mut p = turning_problem();
-    p.gyro.scale.z = 1e6;
+    p.gyro.scale.z = 0.5;
     let run = p.run_linear().unwrap();
     assert!(run.warnings.iter().any(|w| w.contains("gyro's scale")), "{:?}", run.warnings);
     assert!(run.warnings.iter().any(|w| w.contains("attitude error |phi| reaches")), "{:?}", run.warnings);

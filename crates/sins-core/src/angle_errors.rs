@@ -8,6 +8,7 @@
 //! second-order term (about `tan(theta) delta^2 / 2` in a pitch turn), which
 //! [`AttitudeExtraction::Projected`] removes by first projecting `A + dA` onto the nearest rotation.
 use crate::attitude::{angles_from_dcm, nearest_rotation, vee, wrap_pi};
+use crate::error::short;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -91,9 +92,9 @@ impl PitchSingularityWatch {
             .into_iter()
             .map(|(from_s, to_s)| {
                 let when = if from_s == to_s {
-                    format!("at t = {from_s:?} s")
+                    format!("at t = {} s", short(from_s))
                 } else {
-                    format!("from t = {from_s:?} s to {to_s:?} s")
+                    format!("from t = {} s to {} s", short(from_s), short(to_s))
                 };
                 format!(
                     "the nominal pitch is within 1 deg of +-90 deg {when}: dpsi and dgamma of eq. (9) are ill-defined \

@@ -183,9 +183,9 @@ impl Problem {
             return Err(SinsError::StepLongerThanFlight { step_s, duration_s });
         }
         if self.output_every == 0 {
-            return Err(SinsError::OutOfRange {
+            return Err(SinsError::CountOutOfRange {
                 field: "output_every".into(),
-                value: 0.0,
+                value: 0,
                 reason: "must be >= 1".into(),
             });
         }
@@ -199,7 +199,10 @@ impl Problem {
             return Err(SinsError::OutOfRange {
                 field: "step_s".into(),
                 value: step_s,
-                reason: format!("gives {ratio:.3e} steps over duration_s = {duration_s} s (at most {MAX_STEPS:.0e})"),
+                reason: format!(
+                    "gives {ratio:.3e} steps over duration_s = {} s (at most {MAX_STEPS:.0e})",
+                    crate::error::short(duration_s)
+                ),
             });
         }
         // A duration that is a whole number of steps to rounding takes exactly that many; otherwise
@@ -210,10 +213,9 @@ impl Problem {
         let last_step_s = duration_s - (steps - 1) as f64 * step_s;
         let grid = Grid { start_s, step_s, steps: steps.max(1), last_step_s, output_every: self.output_every };
         if grid.output_rows() > MAX_OUTPUT_ROWS {
-            return Err(SinsError::OutOfRange {
+            return Err(SinsError::CountOutOfRange {
                 field: "output_every".into(),
-                #[allow(clippy::cast_precision_loss)]
-                value: self.output_every as f64,
+                value: self.output_every,
                 reason: format!(
                     "{} output rows would exceed the limit of {MAX_OUTPUT_ROWS}; raise output_every",
                     grid.output_rows()
@@ -435,17 +437,18 @@ impl LinearityWatch {
         let advice = "the linear model (8) drops terms of that relative size; compare with method = \"nonlinear\"";
         if self.phi.0 > LINEARITY_LIMIT {
             out.push(format!(
-                "the attitude error |phi| reaches {:.4} deg at t = {:?} s (more than {LINEARITY_LIMIT} rad = {:.2} deg): {advice}",
+                "the attitude error |phi| reaches {:.4} deg at t = {} s (more than {LINEARITY_LIMIT} rad = {:.2} deg): {advice}",
                 self.phi.0 / DEG,
-                self.phi.1,
+                crate::error::short(self.phi.1),
                 LINEARITY_LIMIT / DEG
             ));
         }
         if self.relative_dr.0 > LINEARITY_LIMIT {
             out.push(format!(
-                "the position error reaches {:.3} of the distance to the Earth's centre at t = {:?} s (more than \
+                "the position error reaches {:.3} of the distance to the Earth's centre at t = {} s (more than \
                  {LINEARITY_LIMIT}): {advice}",
-                self.relative_dr.0, self.relative_dr.1
+                self.relative_dr.0,
+                crate::error::short(self.relative_dr.1)
             ));
         }
         out

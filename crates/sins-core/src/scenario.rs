@@ -5,7 +5,7 @@
 //! zero; omitted error sections mean zero errors; `attitude_extraction = "article"`.
 //! Unknown keys are errors, so a misspelt key never silently becomes a default.
 use crate::angle_errors::AttitudeExtraction;
-use crate::error::{all_finite, Result, SinsError};
+use crate::error::{all_finite, in_user_words, short, Result, SinsError};
 use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
 use crate::gravity::{Gravity, EARTH_RADIUS_M, MU_EARTH_M3_S2};
 use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
@@ -123,6 +123,9 @@ pub struct FlightSpec {
     /// Inline samples: body angular rate, rad/s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rate_rad_s: Option<Vec<[f64; 3]>>,
+    /// Inline samples: body angular rate, deg/s (instead of `rate_rad_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_deg_s: Option<Vec<[f64; 3]>>,
 }
 
 /// `[[flight.segment]]`: constant inputs for a duration. Give `rate_deg_s` or `rate_rad_s`.
@@ -193,12 +196,12 @@ pub struct GyroSpec {
 impl Scenario {
     /// Parses TOML; errors name the key and the line.
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| SinsError::Parse { message: e.to_string() })
+        toml::from_str(text).map_err(|e| SinsError::Parse { message: in_user_words(&e.to_string()) })
     }
 
     /// Parses JSON; errors name the key, line and column.
     pub fn from_json_str(text: &str) -> Result<Self> {
-        serde_json::from_str(text).map_err(|e| SinsError::Parse { message: e.to_string() })
+        serde_json::from_str(text).map_err(|e| SinsError::Parse { message: in_user_words(&e.to_string()) })
     }
 
     /// Reads a TOML (or, by the `.json` extension, JSON) file; a relative CSV path in it is taken
@@ -220,14 +223,29 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The scenario as TOML.
+    /// The scenario as TOML. A relative `flight.csv` taken from `base_dir` is written resolved
+    /// (absolute), so that the text reads back from anywhere.
     pub fn to_toml_string(&self) -> Result<String> {
-        toml::to_string(self).map_err(|e| SinsError::Parse { message: e.to_string() })
+        toml::to_string(&self.with_resolved_csv()).map_err(|e| SinsError::Parse { message: e.to_string() })
     }
 
-    /// The scenario as JSON.
+    /// The scenario as JSON; a relative `flight.csv` is written resolved, as by
+    /// [`Scenario::to_toml_string`].
     pub fn to_json_string(&self) -> Result<String> {
-        serde_json::to_string_pretty(self).map_err(|e| SinsError::Parse { message: e.to_string() })
+        serde_json::to_string_pretty(&self.with_resolved_csv()).map_err(|e| SinsError::Parse { message: e.to_string() })
+    }
+
+    /// A copy whose relative CSV path, when there is a `base_dir`, is joined to it and made absolute.
+    fn with_resolved_csv(&self) -> std::borrow::Cow<'_, Self> {
+        match (&self.flight.csv, &self.base_dir) {
+            (Some(csv), Some(dir)) if csv.is_relative() => {
+                let joined = dir.join(csv);
+                let mut copy = self.clone();
+                copy.flight.csv = Some(std::path::absolute(&joined).unwrap_or(joined));
+                std::borrow::Cow::Owned(copy)
+            }
+            _ => std::borrow::Cow::Borrowed(self),
+        }
     }
 
     /// Converts to SI, loads the flight, and checks everything a run checks.
@@ -285,14 +303,38 @@ fn both(section: &str, a: &str, b: &str) -> SinsError {
 impl FlightSpec {
     /// Builds the flight: from the CSV (relative paths from `base_dir`), the segments, or the arrays.
     pub fn to_flight(&self, base_dir: Option<&Path>) -> Result<Flight> {
-        let arrays = self.t_s.is_some() || self.accel_m_s2.is_some() || self.rate_rad_s.is_some();
+        let arrays =
+            self.t_s.is_some() || self.accel_m_s2.is_some() || self.rate_rad_s.is_some() || self.rate_deg_s.is_some();
         match (&self.csv, &self.segment, arrays) {
             (Some(csv), None, false) => {
                 let path = match base_dir {
                     Some(dir) if csv.is_relative() => dir.join(csv),
                     _ => csv.clone(),
                 };
-                Ok(Flight::Table(read_flight_csv(&path)?))
+                let table = read_flight_csv(&path).map_err(|e| match e {
+                    // A relative path: say it as written and where it was looked for.
+                    SinsError::Io { path: shown, reason } if csv.is_relative() => {
+                        let resolved = if path.is_relative() {
+                            std::env::current_dir().map_or_else(|_| path.clone(), |d| d.join(&path))
+                        } else {
+                            path.clone()
+                        };
+                        let from = match base_dir {
+                            Some(_) => "the scenario file's folder",
+                            None => "the current directory",
+                        };
+                        SinsError::Io {
+                            path: shown,
+                            reason: format!(
+                                "{reason} (flight.csv = {:?} in the scenario, relative to {from}: {})",
+                                csv.display().to_string(),
+                                resolved.display()
+                            ),
+                        }
+                    }
+                    other => other,
+                })?;
+                Ok(Flight::Table(table))
             }
             (None, Some(segments), false) => {
                 let pieces = segments
@@ -318,16 +360,35 @@ impl FlightSpec {
             (None, None, true) => {
                 let missing = |name: &str| SinsError::Invalid {
                     field: format!("flight.{name}"),
-                    reason: "inline flight arrays need all of t_s, accel_m_s2, rate_rad_s".into(),
+                    reason: "inline flight arrays need t_s, accel_m_s2 and one of rate_rad_s, rate_deg_s".into(),
                 };
                 let t = self.t_s.as_ref().ok_or_else(|| missing("t_s"))?;
                 let a = self.accel_m_s2.as_ref().ok_or_else(|| missing("accel_m_s2"))?;
-                let w = self.rate_rad_s.as_ref().ok_or_else(|| missing("rate_rad_s"))?;
-                Ok(Flight::Table(FlightTable::new(t, a, w)?))
+                match (&self.rate_rad_s, &self.rate_deg_s) {
+                    (Some(_), Some(_)) => Err(both("flight", "rate_deg_s", "rate_rad_s")),
+                    (None, None) => Err(missing("rate_rad_s")),
+                    (Some(w), None) => Ok(Flight::Table(FlightTable::new(t, a, w)?)),
+                    (None, Some(d)) => {
+                        let w: Vec<[f64; 3]> = d.iter().map(|r| r.map(|v| v * DEG_PER_S)).collect();
+                        // The table names its rad/s array; the user wrote the deg/s one.
+                        let named = |field: String| field.replacen("flight.rate_rad_s", "flight.rate_deg_s", 1);
+                        Ok(Flight::Table(FlightTable::new(t, a, &w).map_err(|e| match e {
+                            SinsError::LengthMismatch { field, expected, found } => {
+                                SinsError::LengthMismatch { field: named(field), expected, found }
+                            }
+                            SinsError::NonFinite { field, value } => {
+                                SinsError::NonFinite { field: named(field), value }
+                            }
+                            other => other,
+                        })?))
+                    }
+                }
             }
             _ => Err(SinsError::Invalid {
                 field: "flight".into(),
-                reason: "give exactly one of: csv, segment, or the arrays t_s + accel_m_s2 + rate_rad_s".into(),
+                reason:
+                    "give exactly one of: csv, segment, or the arrays t_s + accel_m_s2 + rate_rad_s (or rate_deg_s)"
+                        .into(),
             }),
         }
     }
@@ -336,8 +397,34 @@ impl FlightSpec {
 /// The columns of a flight CSV; the rates may be in rad/s or deg/s, named by the header.
 const CSV_ACCEL_COLUMNS: [&str; 4] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2"];
 
+/// The line of `bytes` (1 = the first) on which the record at `position` starts. The csv crate's
+/// own line count leaves out blank and comment lines, and a record's byte offset is where the
+/// reader resumed (before the lines it skipped): skip those, then count the newlines before it
+/// (`newlines`: the offsets of every line end of `bytes`, in order, from [`line_ends`]).
+fn editor_line(bytes: &[u8], newlines: &[usize], position: Option<&csv::Position>) -> usize {
+    position.map_or(1, |p| {
+        let mut start = usize::try_from(p.byte()).unwrap_or(usize::MAX).min(bytes.len());
+        while start < bytes.len() && matches!(bytes[start], b'\n' | b'\r' | b'#') {
+            if bytes[start] == b'#' {
+                start += bytes[start..].iter().position(|b| matches!(b, b'\n' | b'\r')).unwrap_or(bytes.len() - start);
+            } else {
+                start += 1;
+            }
+        }
+        1 + newlines.partition_point(|&n| n < start)
+    })
+}
+
+/// The offsets of the line ends of `bytes`: each `\n`, and each `\r` not followed by `\n` (old Mac
+/// files), as the csv reader and an editor count them.
+fn line_ends(bytes: &[u8]) -> Vec<usize> {
+    (0..bytes.len()).filter(|&i| bytes[i] == b'\n' || (bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))).collect()
+}
+
 /// Reads a flight CSV: header `t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s` (or
-/// `wx_deg_s,...`); errors name the row (the file's line) and column.
+/// `wx_deg_s,...`); lines starting with `#` and blank lines are skipped. Errors
+/// ([`SinsError::Csv`]) name the file, the line as an editor shows it (blank and comment lines
+/// counted, 1 = the first) and the column.
 pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
     let shown = path.display().to_string();
     let err = |row: usize, column: &str, reason: String| SinsError::Csv {
@@ -346,13 +433,13 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         column: column.into(),
         reason,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_path(path)
-        .map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
-    let header: Vec<String> =
-        reader.headers().map_err(|e| err(1, "header", e.to_string()))?.iter().map(str::to_owned).collect();
+    let bytes = std::fs::read(path).map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
+    let newlines = line_ends(&bytes);
+    let line_at = |position: Option<&csv::Position>| editor_line(&bytes, &newlines, position);
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(&bytes[..]);
+    let header_record = reader.byte_headers().map_err(|e| err(line_at(e.position()), "header", e.to_string()))?;
+    let header_line = line_at(header_record.position());
+    let header: Vec<String> = header_record.iter().map(|c| String::from_utf8_lossy(c).into_owned()).collect();
     let rate_unit = ["_rad_s", "_deg_s"]
         .into_iter()
         .find(|unit| {
@@ -365,7 +452,7 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         })
         .ok_or_else(|| {
             err(
-                1,
+                header_line,
                 "header",
                 format!(
                     "expected t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s (or wx_deg_s,...), found {}",
@@ -374,13 +461,20 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
             )
         })?;
     let rate_scale = if rate_unit == "_deg_s" { DEG_PER_S } else { 1.0 };
-    let (mut t, mut accel, mut rate) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut t, mut accel, mut rate, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for record in reader.records() {
         let record = record.map_err(|e| {
-            let line = e.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
-            err(line, "-", e.to_string())
+            let reason = match e.kind() {
+                // The csv crate's own text names its line count, not the file's line.
+                csv::ErrorKind::UnequalLengths { len, expected_len, .. } => {
+                    format!("{len} fields, expected {expected_len}")
+                }
+                csv::ErrorKind::Utf8 { err, .. } => format!("not valid UTF-8 ({err})"),
+                _ => e.to_string(),
+            };
+            err(line_at(e.position()), "-", reason)
         })?;
-        let line = record.position().map_or(0, |p| usize::try_from(p.line()).unwrap_or(usize::MAX));
+        let line = line_at(record.position());
         let mut values = [0.0; 7];
         for (c, value) in values.iter_mut().enumerate() {
             let cell = &record[c];
@@ -391,14 +485,44 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
         }
         if let Some(&previous_s) = t.last() {
             if values[0] <= previous_s {
-                return Err(err(line, "t_s", format!("time {} s does not increase after {previous_s} s", values[0])));
+                return Err(err(
+                    line,
+                    "t_s",
+                    format!("time {} s does not increase after {} s", short(values[0]), short(previous_s)),
+                ));
             }
         }
         t.push(values[0]);
         accel.push([values[1], values[2], values[3]]);
         rate.push([values[4] * rate_scale, values[5] * rate_scale, values[6] * rate_scale]);
+        lines.push(line);
     }
-    FlightTable::new(&t, &accel, &rate)
+    if t.len() < 2 {
+        return Err(err(
+            lines.last().copied().unwrap_or(header_line),
+            "-",
+            format!("{} data row(s) after the header; a flight needs at least 2 samples", t.len()),
+        ));
+    }
+    // The table's own checks speak of 0-based indices: say the file's lines instead.
+    FlightTable::new(&t, &accel, &rate).map_err(|e| match e {
+        SinsError::SamplesTooClose { index, dt_s } => err(
+            lines[index + 1],
+            "t_s",
+            format!(
+                "the samples on lines {} and {} are {} s apart: too close for the change between them (the slope overflows)",
+                lines[index],
+                lines[index + 1],
+                short(dt_s)
+            ),
+        ),
+        SinsError::TimeNotIncreasing { row, t_s, previous_s } => err(
+            lines[row],
+            "t_s",
+            format!("time {} s does not increase after {} s", short(t_s), short(previous_s)),
+        ),
+        other => other,
+    })
 }
 
 /// The distribution of every uncertain parameter.

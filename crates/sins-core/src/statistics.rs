@@ -48,7 +48,7 @@
 //! not). So sample `i` is the same whatever the number of threads or runs, the nonlinear and the
 //! linear Monte Carlo with one seed see the same samples, and sums are reduced in chunk order:
 //! a seed gives bit-identical results.
-use crate::error::{Result, SinsError};
+use crate::error::{short, Result, SinsError};
 use crate::problem::{Problem, LINEARITY_LIMIT};
 // The file format's types live with the format; re-exported here, where the numbers are.
 use crate::scenario::Scenario;
@@ -82,17 +82,33 @@ pub struct Uncertainty {
     pub attitude: Option<AttitudeParametrization>,
 }
 
+/// The largest initial position spread [`UncertaintySpec::to_uncertainty`] accepts, m (1e10 m).
+pub const MAX_POSITION_SPREAD_M: f64 = 1e10;
+/// The largest initial velocity spread accepted, m/s (1e8 m/s, a third of the speed of light).
+pub const MAX_VELOCITY_SPREAD_M_S: f64 = 1e8;
+/// The largest initial attitude spread accepted, rad (1e3 rad; the model is one of small angles).
+pub const MAX_ATTITUDE_SPREAD_RAD: f64 = 1e3;
+
 impl UncertaintySpec {
-    /// Converts to SI, checking that every value is finite and not negative.
+    /// Converts to SI, checking that every value is finite, not negative and not absurd: at most
+    /// the bounds of a sensor error ([`crate::sensor::MAX_BIAS_SI`], [`crate::sensor::MAX_SCALE_ERROR`],
+    /// [`crate::sensor::MAX_NONORTHOGONALITY_RAD`]) and [`MAX_POSITION_SPREAD_M`],
+    /// [`MAX_VELOCITY_SPREAD_M_S`], [`MAX_ATTITUDE_SPREAD_RAD`], so that no variance overflows and
+    /// the linear model is not pushed to sizes where it means nothing. Errors name the key
+    /// (`uncertainty.gyro.scale[2]`) and give the bound in the key's unit.
     pub fn to_uncertainty(&self) -> Result<Uncertainty> {
+        use crate::sensor::{MAX_BIAS_SI, MAX_NONORTHOGONALITY_RAD, MAX_SCALE_ERROR};
         let mut spread_si = [0.0; ARTICLE_PARAMETERS];
-        let mut put = |field: &str, offset: usize, values: &[f64], unit: f64| -> Result<()> {
+        let mut put = |field: &str, offset: usize, values: &[f64], unit: f64, bound_si: f64| -> Result<()> {
             for (i, v) in values.iter().enumerate() {
-                if !v.is_finite() || *v < 0.0 {
+                if !v.is_finite() || *v < 0.0 || v * unit > bound_si {
                     return Err(SinsError::OutOfRange {
                         field: format!("uncertainty.{field}[{i}]"),
                         value: *v,
-                        reason: "a spread must be finite and >= 0".into(),
+                        reason: format!(
+                            "a spread must be finite, >= 0 and at most {}",
+                            crate::error::short(bound_si / unit)
+                        ),
                     });
                 }
                 spread_si[offset + i] = v * unit;
@@ -100,14 +116,14 @@ impl UncertaintySpec {
             Ok(())
         };
         let (a, g, e) = (&self.accelerometer, &self.gyro, &self.initial_errors);
-        put("accelerometer.bias_m_s2", 0, &a.bias_m_s2, 1.0)?;
-        put("accelerometer.scale", 3, &a.scale, 1.0)?;
-        put("accelerometer.nonorthogonality_arcmin", 6, &a.nonorthogonality_arcmin, ARCMIN)?;
-        put("gyro.bias_deg_h", 12, &g.bias_deg_h, DEG_PER_H)?;
-        put("gyro.scale", 15, &g.scale, 1.0)?;
-        put("gyro.nonorthogonality_arcmin", 18, &g.nonorthogonality_arcmin, ARCMIN)?;
-        put("initial_errors.position_m", 24, &e.position_m, 1.0)?;
-        put("initial_errors.velocity_m_s", 27, &e.velocity_m_s, 1.0)?;
+        put("accelerometer.bias_m_s2", 0, &a.bias_m_s2, 1.0, MAX_BIAS_SI)?;
+        put("accelerometer.scale", 3, &a.scale, 1.0, MAX_SCALE_ERROR)?;
+        put("accelerometer.nonorthogonality_arcmin", 6, &a.nonorthogonality_arcmin, ARCMIN, MAX_NONORTHOGONALITY_RAD)?;
+        put("gyro.bias_deg_h", 12, &g.bias_deg_h, DEG_PER_H, MAX_BIAS_SI)?;
+        put("gyro.scale", 15, &g.scale, 1.0, MAX_SCALE_ERROR)?;
+        put("gyro.nonorthogonality_arcmin", 18, &g.nonorthogonality_arcmin, ARCMIN, MAX_NONORTHOGONALITY_RAD)?;
+        put("initial_errors.position_m", 24, &e.position_m, 1.0, MAX_POSITION_SPREAD_M)?;
+        put("initial_errors.velocity_m_s", 27, &e.velocity_m_s, 1.0, MAX_VELOCITY_SPREAD_M_S)?;
         let attitude = match (e.attitude_deg, e.rotation_rad) {
             (Some(_), Some(_)) => {
                 return Err(SinsError::Invalid {
@@ -116,11 +132,11 @@ impl UncertaintySpec {
                 })
             }
             (Some(d), None) => {
-                put("initial_errors.attitude_deg", 30, &d, DEG)?;
+                put("initial_errors.attitude_deg", 30, &d, DEG, MAX_ATTITUDE_SPREAD_RAD)?;
                 Some(AttitudeParametrization::Angles)
             }
             (None, Some(r)) => {
-                put("initial_errors.rotation_rad", 30, &r, 1.0)?;
+                put("initial_errors.rotation_rad", 30, &r, 1.0, MAX_ATTITUDE_SPREAD_RAD)?;
                 Some(AttitudeParametrization::Rotation)
             }
             (None, None) => None,
@@ -276,10 +292,9 @@ impl Rows {
             Self::Last => Ok(vec![len.saturating_sub(1)]),
             Self::Indices(rows) => {
                 if let Some(bad) = rows.iter().find(|r| **r >= len) {
-                    #[allow(clippy::cast_precision_loss)]
-                    return Err(SinsError::OutOfRange {
+                    return Err(SinsError::CountOutOfRange {
                         field: "rows".into(),
-                        value: *bad as f64,
+                        value: *bad,
                         reason: format!("there are {len} output rows"),
                     });
                 }
@@ -339,11 +354,12 @@ impl MonteCarlo {
         for (i, (mean, sigma)) in self.mean.iter().zip(&self.sigma).enumerate() {
             if let Some(c) = (0..COMPONENT_COUNT).find(|&c| !(mean[c].is_finite() && sigma[c].is_finite())) {
                 return Err(SinsError::Invalid {
-                    field: format!("{what}: {} at t = {:?} s", COMPONENTS[c], self.t_s[i]),
+                    field: format!("{what}: {} at t = {} s", COMPONENTS[c], short(self.t_s[i])),
                     reason: format!(
-                        "its sample mean {:?} or sigma {:?} is not finite: the [uncertainty] spreads are too large for \
+                        "its sample mean {} or sigma {} is not finite: the [uncertainty] spreads are too large for \
                          the numbers to be represented",
-                        mean[c], sigma[c]
+                        short(mean[c]),
+                        short(sigma[c])
                     ),
                 });
             }
@@ -448,10 +464,9 @@ impl Sums {
 
 fn check_runs(runs: usize) -> Result<()> {
     if runs < 2 {
-        #[allow(clippy::cast_precision_loss)]
-        return Err(SinsError::OutOfRange {
+        return Err(SinsError::CountOutOfRange {
             field: "runs".into(),
-            value: runs as f64,
+            value: runs,
             reason: "a Monte Carlo needs at least 2 runs".into(),
         });
     }
@@ -637,9 +652,11 @@ fn check_covariance(
     Err(SinsError::Invalid {
         field: format!("uncertainty ({})", names[j]),
         reason: format!(
-            "its spread makes the covariance of {} at t = {:?} s overflow (sigma {:?}): no finite statistic follows; \
+            "its spread makes the covariance of {} at t = {} s overflow (sigma {}): no finite statistic follows; \
              such a spread is also far beyond the linear model",
-            COMPONENTS[c], covariance.t_s[row], covariance.sigma[row][c]
+            COMPONENTS[c],
+            short(covariance.t_s[row]),
+            short(covariance.sigma[row][c])
         ),
     })
 }
@@ -666,10 +683,10 @@ fn linearity_warnings(covariance: &Covariance, uncertainty: &Uncertainty) -> Vec
     if let Some((row, s)) = covariance.sigma.iter().enumerate().max_by(|a, b| phi(a.1).total_cmp(&phi(b.1))) {
         if phi(s) > LINEARITY_LIMIT {
             out.push(format!(
-                "3 sigma of the attitude error |phi| reaches {:.4} deg at t = {:?} s (more than {LINEARITY_LIMIT} rad = \
+                "3 sigma of the attitude error |phi| reaches {:.4} deg at t = {} s (more than {LINEARITY_LIMIT} rad = \
                  {:.2} deg): the linear model (8) drops terms of that relative size; compare with nonlinear runs",
                 phi(s) / DEG,
-                covariance.t_s[row],
+                short(covariance.t_s[row]),
                 LINEARITY_LIMIT / DEG
             ));
         }
@@ -724,13 +741,14 @@ pub fn scenario_statistics_with_progress(
     statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, progress)
 }
 
-/// The components written to the statistics CSV: `dx .. dgamma`.
-const CSV_COMPONENTS: usize = 9;
+/// The components written to the statistics CSV: all 12, `dx .. dgamma, phi_x .. phi_z`.
+const CSV_COMPONENTS: usize = COMPONENT_COUNT;
 
 impl Statistics {
-    /// Writes the statistics CSV: `t`, `sigma_dx .. sigma_dgamma` (covariance), `mean_dx ..
-    /// mean_dgamma` (the linear model at the mean), then with a Monte Carlo `mc_mean_*`,
-    /// `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*` (m, m/s, rad).
+    /// Writes the statistics CSV: `t`, `sigma_dx .. sigma_phi_z` (covariance), `mean_dx ..
+    /// mean_phi_z` (the linear model at the mean), then with a Monte Carlo `mc_mean_*`,
+    /// `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*` (m, m/s, rad; each block
+    /// `dx .. dgamma` then `phi_x .. phi_z`).
     pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
         let names = &COMPONENTS[..CSV_COMPONENTS];
         let mut header = vec!["t".to_owned()];
