@@ -50,7 +50,7 @@ fn bytes(path: &Path) -> Vec<u8> {
 #[test]
 fn scenario_toml_inputs() {
     let n = replay(&["fuzz/regressions/scenario_toml", "fuzz/seeds/scenario_toml"], None, |p| {
-        harness::scenario_toml(&bytes(p))
+        harness::scenario_toml(&bytes(p));
     });
     assert!(n > 0);
 }
@@ -58,7 +58,7 @@ fn scenario_toml_inputs() {
 #[test]
 fn scenario_json_inputs() {
     let n = replay(&["fuzz/regressions/scenario_json", "fuzz/seeds/scenario_json"], None, |p| {
-        harness::scenario_json(&bytes(p))
+        harness::scenario_json(&bytes(p));
     });
     assert!(n > 0);
 }

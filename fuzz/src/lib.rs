@@ -104,7 +104,7 @@ pub fn check_problem(p: &Problem, max_steps: usize) -> bool {
             );
         }
         (Err(a), Err(b)) => {
-            assert_eq!(a.to_string(), b.to_string(), "run_linear and final_linear_state fail differently")
+            assert_eq!(a.to_string(), b.to_string(), "run_linear and final_linear_state fail differently");
         }
         (a, b) => panic!("run_linear gave {:?} but final_linear_state gave {:?}", a.as_ref().err(), b.err()),
     }
