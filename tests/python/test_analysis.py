@@ -298,7 +298,7 @@ def test_an_exception_in_the_progress_callback_stops_the_monte_carlo() -> None:
 
     with pytest.raises(RuntimeError, match="stop at linear"):
         sins.statistics(sins.Scenario.from_dict(d), runs=50_000, progress=fail)
-    with pytest.raises(sins.SinsError, match="progress"):
+    with pytest.raises(TypeError, match="progress"):  # a wrong type: TypeError, not SinsError
         sins.statistics(sins.Scenario.from_dict(d), runs=10, progress=3)  # type: ignore[arg-type]
 
 
@@ -391,9 +391,11 @@ def test_bad_uncertainty_values_and_a_missing_section_name_the_field() -> None:
     ok = still_dict(uncertainty=bias_uncertainty("normal", 0.01))
     with pytest.raises(sins.SinsError, match="runs"):
         sins.statistics(sins.Scenario.from_dict(ok), runs=1)
-    for kwargs, named in (({"runs": -1}, "runs"), ({"seed": 2**64}, "seed"), ({"nonlinear_runs": 2.5}, "nonlinear_runs")):
+    for kwargs, named in (({"runs": -1}, "runs"), ({"seed": 2**64}, "seed")):
         with pytest.raises(sins.SinsError, match=named):
             sins.statistics(sins.Scenario.from_dict(ok), **kwargs)
+    with pytest.raises(TypeError, match="nonlinear_runs must be an integer, not float"):
+        sins.statistics(sins.Scenario.from_dict(ok), nonlinear_runs=2.5)
 
 
 def test_bad_requirements_name_the_field(tmp_path: Any) -> None:
@@ -405,14 +407,14 @@ def test_bad_requirements_name_the_field(tmp_path: Any) -> None:
         ('[[requirement]]\nquantity = "dx"\nlimit = 1.0\nlimt = 2.0\n', r"requirement\[0\]\.limt"),
         ('[[requirement]]\nquantity = "dx"\n', "limit"),
         ('[[requirement]]\nquantity = "dx"\nlimit = 1.0\nbasis = "3sigma"\n', r"requirement\[0\]\.basis.*uncertainty"),
-        ("requirement = 3 =", "requirements"),
+        ("requirement = 3 =\n", "requirements"),
     ]
     for text, named in cases:
         with pytest.raises(sins.SinsError, match=named):
             sins.check(s, text)
     with pytest.raises(sins.SinsError, match="missing.toml"):
         sins.check(s, tmp_path / "missing.toml")
-    with pytest.raises(sins.SinsError, match="requirements"):
+    with pytest.raises(TypeError, match="requirements must be a path"):
         sins.check(s, 3)  # type: ignore[arg-type]
 
 

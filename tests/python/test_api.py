@@ -345,7 +345,7 @@ def test_bad_flight_arrays_are_named() -> None:
 
 
 def test_scenario_argument_of_the_wrong_type_is_refused() -> None:
-    with pytest.raises(sins.SinsError, match="scenario must be a sins.Scenario or a dict"):
+    with pytest.raises(TypeError, match="scenario must be a sins.Scenario or a dict, not int"):
         sins.run(42)  # type: ignore[arg-type]
 
 

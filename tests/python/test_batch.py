@@ -44,9 +44,10 @@ def test_batch_equals_single_runs(method: Any, flight_scenario: sins.Scenario) -
     assert batch.ok.dtype == np.bool_ and batch.ok.all()
     assert batch.errors == []
     np.testing.assert_array_equal(batch.params, params)
-    # The nominal flight is shared: a read-only view, not N copies.
+    # The nominal flight is shared: a read-only view, not N copies; the errors are read-only too
+    # (the result's record: to_csv and to_pandas read it).
     assert not batch.r.flags.writeable
-    assert batch.dr.flags.writeable
+    assert not batch.dr.flags.writeable
 
 
 def test_batch_rows_differ_and_the_scenario_sensors_are_replaced(flight_scenario: sins.Scenario) -> None:
@@ -125,11 +126,12 @@ def test_bad_arguments_are_named(flight_scenario: sins.Scenario) -> None:
         ({"params": np.full((4, 24), "a")}, r"params must be an array of numbers"),
         ({"params": p, "method": "exact"}, "method"),
         ({"params": p, "on_error": "ignore"}, "on_error"),
-        ({"params": p, "progress": 3}, "progress"),
     ]
     for kwargs, match in cases:
         with pytest.raises(sins.SinsError, match=match):
             sins.run_batch(flight_scenario, **kwargs)
+    with pytest.raises(TypeError, match="progress must be a callable"):
+        sins.run_batch(flight_scenario, p, progress=3)  # type: ignore[arg-type]
     with pytest.raises(sins.SinsError, match="step_s"):
         sins.run_batch(flight_dict(step_s=-1.0), p)
 

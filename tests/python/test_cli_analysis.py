@@ -161,7 +161,8 @@ def test_budget_at_a_time_and_without_the_figure(scenario: Path, tmp_path: Path)
 
 
 def test_budget_bad_input_exits_2(scenario: Path, tmp_path: Path) -> None:
-    assert "at_s" in exits(run_module("budget", scenario, "--out", tmp_path, "--at", "10"), 2).stderr
+    # The flag the user typed, and the time as typed (10, not 10.0).
+    assert "--at = 10 is invalid" in exits(run_module("budget", scenario, "--out", tmp_path, "--at", "10"), 2).stderr
     exits(run_module("budget", tmp_path / "missing.toml", "--out", tmp_path), 2)
     exits(run_module("budget", scenario), 2)  # no --out
     exits(run_module("budget", scenario, "--out", tmp_path, "--at", "soon"), 2)

@@ -149,19 +149,28 @@ def test_a_bytes_path_like_flight_csv_is_refused_naming_it(tmp_path: Any) -> Non
 
 
 def test_a_bytes_path_like_requirements_file_is_refused() -> None:
-    with pytest.raises(sins.SinsError, match="requirements.*bytes"):
+    # An argument of the wrong type (bytes): TypeError; inside a scenario dict it is a value.
+    with pytest.raises(TypeError, match="requirements.*bytes"):
         sins.check(small(), BytesPath(b"/tmp/requirements.toml"))  # type: ignore[arg-type]
 
 
 # --- 4. setters ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("value", [2**64, 2**200, -(2**64), 0, -5, 2.5, "3", None])
+@pytest.mark.parametrize("value", [2**64, 2**200, -(2**64), 0, -5])
 def test_output_every_setter_refuses_with_sins_error(value: Any) -> None:
     s = sins.Scenario.from_dict(small())
     with pytest.raises(sins.SinsError, match="output_every"):
         s.output_every = value
     assert s.output_every == 1  # unchanged
+
+
+@pytest.mark.parametrize("value", [2.5, "3", None])
+def test_output_every_setter_refuses_a_non_integer_with_type_error(value: Any) -> None:
+    s = sins.Scenario.from_dict(small())
+    with pytest.raises(TypeError, match="output_every must be an integer"):
+        s.output_every = value
+    assert s.output_every == 1
 
 
 def test_output_every_setter_takes_large_valid_integers() -> None:
@@ -173,13 +182,20 @@ def test_output_every_setter_takes_large_valid_integers() -> None:
 
 
 @pytest.mark.parametrize("name", ["duration_s", "step_s"])
-@pytest.mark.parametrize("value", ["1.0", None, [1.0], 10**400])
-def test_float_setters_refuse_non_numbers_with_sins_error(name: str, value: Any) -> None:
+@pytest.mark.parametrize("value", ["1.0", None, [1.0]])
+def test_float_setters_refuse_non_numbers_with_type_error(name: str, value: Any) -> None:
     s = sins.Scenario.from_dict(small())
     before = getattr(s, name)
-    with pytest.raises(sins.SinsError, match=name):
+    with pytest.raises(TypeError, match=f"{name} must be a number"):
         setattr(s, name, value)
     assert getattr(s, name) == before
+
+
+@pytest.mark.parametrize("name", ["duration_s", "step_s"])
+def test_float_setters_refuse_an_int_too_large_for_a_float_with_sins_error(name: str) -> None:
+    s = sins.Scenario.from_dict(small())
+    with pytest.raises(sins.SinsError, match=name):
+        setattr(s, name, 10**400)
 
 
 def test_float_setters_take_ints_and_numpy_numbers() -> None:
@@ -189,9 +205,15 @@ def test_float_setters_take_ints_and_numpy_numbers() -> None:
     assert (s.duration_s, s.step_s) == (2.0, 0.25)
 
 
-@pytest.mark.parametrize("kwargs", [{"runs": 2**64}, {"seed": -1}, {"runs": 1.5}, {"nonlinear_runs": "2"}])
+@pytest.mark.parametrize("kwargs", [{"runs": 2**64}, {"seed": -1}])
 def test_statistics_counts_refuse_with_sins_error(kwargs: dict[str, Any]) -> None:
     with pytest.raises(sins.SinsError, match=next(iter(kwargs))):
+        sins.statistics(small(), **kwargs)
+
+
+@pytest.mark.parametrize("kwargs", [{"runs": 1.5}, {"nonlinear_runs": "2"}])
+def test_statistics_counts_of_the_wrong_type_raise_type_error(kwargs: dict[str, Any]) -> None:
+    with pytest.raises(TypeError, match=f"{next(iter(kwargs))} must be an integer"):
         sins.statistics(small(), **kwargs)
 
 

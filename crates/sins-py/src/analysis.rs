@@ -2,12 +2,12 @@
 //! statistics and the requirements verdict of `sins_core::{sensitivity, budget, statistics,
 //! requirements}`, as Python objects holding numpy arrays. Every computation runs with the
 //! interpreter released and behind the panic guard; the numerics are all in the core.
-use crate::convert::{array2, to_toml, vector};
+use crate::convert::{array2, atomic_file, path_arg, readonly, to_toml, type_name, vector};
 use crate::scenario::scenario_arg;
 use crate::{core_error, guarded, interruptible_run, sins_error};
 use numpy::ndarray::{Array3, ArrayD, IxDyn};
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyImportError, PyRuntimeError};
+use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use sins_core::budget::{Budget, InfluenceTable};
@@ -16,7 +16,9 @@ use sins_core::sensitivity::{
     linear_parameters, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT, COMPONENT_UNITS,
     LINEAR_PARAMETERS, LINEAR_PARAMETER_NAMES, STATE_NAMES, STATE_ROWS,
 };
-use sins_core::statistics::{scenario_statistics_with_progress, MonteCarlo, Statistics};
+use sins_core::statistics::{
+    covariance, monte_carlo, nonlinear_monte_carlo, Covariance, MonteCarlo, MonteCarloOptions, Rows, Statistics,
+};
 use sins_core::SinsError;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -36,9 +38,14 @@ fn pandas<'py>(py: Python<'py>, what: &str) -> PyResult<Bound<'py, PyModule>> {
     })
 }
 
-/// Rows of components as an owned `(N, 12)` array.
-fn components_array<'py>(py: Python<'py>, rows: &[Components]) -> PyResult<Bound<'py, PyAny>> {
-    Ok(array2(py, rows.len(), COMPONENT_COUNT, rows.iter().flatten().copied().collect())?.into_any())
+/// Rows of components as an owned, read-only `(N, 12)` array.
+fn components_array(py: Python<'_>, rows: &[Components]) -> PyResult<Py<PyAny>> {
+    readonly(array2(py, rows.len(), COMPONENT_COUNT, rows.iter().flatten().copied().collect())?.into_any())
+}
+
+/// An owned, read-only `(N,)` array.
+fn frozen_vector(py: Python<'_>, values: &[f64]) -> PyResult<Py<PyAny>> {
+    readonly(vector(py, values).into_any())
 }
 
 /// The index of a component name in `COMPONENTS`, or an error naming `component`.
@@ -111,9 +118,9 @@ pub(crate) fn sensitivity(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResu
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
         .into_pyarray(py);
     Ok(PySensitivity {
-        t: vector(py, &t).into_any().unbind(),
-        matrix: matrix.into_any().unbind(),
-        parameters: vector(py, p.as_slice()).into_any().unbind(),
+        t: frozen_vector(py, &t)?,
+        matrix: readonly(matrix.into_any())?,
+        parameters: frozen_vector(py, p.as_slice())?,
         parameter_names: strings(&LINEAR_PARAMETER_NAMES),
         state_names: strings(&STATE_NAMES),
         rows,
@@ -147,10 +154,9 @@ pub struct PyInfluenceTable {
 
 #[pymethods]
 impl PyInfluenceTable {
-    /// Writes `source,unit,dx,..,phi_z`, one row per source.
-    #[allow(clippy::needless_pass_by_value)]
-    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
-        self.table.to_csv_file(&path).map_err(|e| core_error(&e))
+    /// Writes `source,unit,dx,..,phi_z`, one row per source (atomically).
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        atomic_file(&path_arg(path, "path")?, |tmp| self.table.to_csv_file(tmp))
     }
 
     /// A `pandas.DataFrame` indexed by source, with a `unit` column and one column per component.
@@ -236,15 +242,13 @@ impl PyBudget {
 
     /// Writes the budget CSV: `source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma`, one row per source,
     /// then `sum` and `total` (m, m/s, rad).
-    #[allow(clippy::needless_pass_by_value)]
-    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
-        self.budget.to_csv_file(&path).map_err(|e| core_error(&e))
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        atomic_file(&path_arg(path, "path")?, |tmp| self.budget.to_csv_file(tmp))
     }
 
     /// Writes the group CSV: `group,dx,..,phi_z`, one row per group, then `total`.
-    #[allow(clippy::needless_pass_by_value)]
-    fn to_groups_csv(&self, path: PathBuf) -> PyResult<()> {
-        self.budget.to_groups_csv_file(&path).map_err(|e| core_error(&e))
+    fn to_groups_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        atomic_file(&path_arg(path, "path")?, |tmp| self.budget.to_groups_csv_file(tmp))
     }
 
     /// A `pandas.DataFrame` indexed by source (then `sum` and `total`), one column per component.
@@ -257,7 +261,7 @@ impl PyBudget {
         let kwargs = PyDict::new(py);
         kwargs.set_item("columns", &self.components)?;
         kwargs.set_item("index", index(py, &pd, &names, "source")?)?;
-        pd.getattr("DataFrame")?.call((components_array(py, &rows)?,), Some(&kwargs))
+        pd.getattr("DataFrame")?.call((components_array(py, &rows)?.bind(py),), Some(&kwargs))
     }
 
     fn __repr__(&self) -> String {
@@ -286,7 +290,7 @@ pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f
         sources: strings(&influence.sources),
         units: strings(&influence.units),
         components: strings(&COMPONENTS),
-        coefficients: components_array(py, &influence.coefficients)?.unbind(),
+        coefficients: components_array(py, &influence.coefficients)?,
         table: influence,
     };
     let group_rows: Vec<Components> = budget.groups.iter().map(|(_, c)| *c).collect();
@@ -296,12 +300,12 @@ pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f
         sources: strings(&budget.sources),
         components: strings(&COMPONENTS),
         units: strings(&COMPONENT_UNITS),
-        present: vector(py, &budget.present_si).into_any().unbind(),
-        contributions: components_array(py, &budget.contributions)?.unbind(),
-        sum: vector(py, &budget.sum).into_any().unbind(),
-        total: vector(py, &budget.total).into_any().unbind(),
+        present: frozen_vector(py, &budget.present_si)?,
+        contributions: components_array(py, &budget.contributions)?,
+        sum: frozen_vector(py, &budget.sum)?,
+        total: frozen_vector(py, &budget.total)?,
         group_names: budget.groups.iter().map(|(n, _)| (*n).to_owned()).collect(),
-        groups: components_array(py, &group_rows)?.unbind(),
+        groups: components_array(py, &group_rows)?,
         influence: Py::new(py, influence)?,
         budget,
     })
@@ -355,6 +359,10 @@ pub struct PyStatistics {
     /// The seed of the samples.
     #[pyo3(get)]
     seed: u64,
+    /// The output times evaluated: `"all"`, `"end"`, or the time asked for (then `t` holds the
+    /// output time nearest to it).
+    #[pyo3(get)]
+    at: String,
     /// The 12 components.
     #[pyo3(get)]
     components: Vec<String>,
@@ -372,18 +380,17 @@ fn monte_carlo_arrays(py: Python<'_>, mc: Option<&MonteCarlo>) -> PyResult<Monte
         let flat: Vec<f64> = mc.samples.iter().flat_map(|s| s.iter().flatten().copied()).collect();
         let array = ArrayD::from_shape_vec(IxDyn(&[mc.samples.len(), times, COMPONENT_COUNT]), flat)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        Some(array.into_pyarray(py).into_any().unbind())
+        Some(readonly(array.into_pyarray(py).into_any())?)
     };
-    Ok((Some(components_array(py, &mc.mean)?.unbind()), Some(components_array(py, &mc.sigma)?.unbind()), samples))
+    Ok((Some(components_array(py, &mc.mean)?), Some(components_array(py, &mc.sigma)?), samples))
 }
 
 #[pymethods]
 impl PyStatistics {
     /// Writes the statistics CSV: `t`, `sigma_dx .. sigma_dgamma` (covariance), `mean_*`, then with
     /// a Monte Carlo `mc_mean_*`, `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*`.
-    #[allow(clippy::needless_pass_by_value)]
-    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
-        self.statistics.to_csv_file(&path).map_err(|e| core_error(&e))
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        atomic_file(&path_arg(path, "path")?, |tmp| self.statistics.to_csv_file(tmp))
     }
 
     /// A `pandas.DataFrame`: `t`, then `sigma_*`, `mean_*`, `mc_mean_*`, `mc_sigma_*`, `nl_mean_*`,
@@ -428,10 +435,14 @@ impl PyStatistics {
     }
 }
 
-/// A Python integer >= 0 that fits 64 bits, or a `SinsError` naming `name` (not an
-/// `OverflowError` for -1 or 2**64).
+/// A Python integer >= 0 that fits 64 bits (None: 0): another type is a `TypeError`, a negative or
+/// too large integer a `SinsError` (not an `OverflowError` for -1 or 2**64), naming `name`.
 fn whole_number(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<u64> {
-    let Some(obj) = obj else { return Ok(0) };
+    let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(0) };
+    // An int, or anything numpy-like with __index__ (np.int64); 1.5 and "2" are not integers.
+    if !obj.is_instance_of::<pyo3::types::PyInt>() && !obj.hasattr("__index__")? {
+        return Err(PyTypeError::new_err(format!("{name} must be an integer, not {} ({obj})", type_name(obj))));
+    }
     obj.extract::<u64>()
         .map_err(|_| sins_error(format!("{name} = {obj} is invalid: must be an integer from 0 to 2**64 - 1")))
 }
@@ -440,37 +451,158 @@ fn to_usize(value: u64, name: &str) -> PyResult<usize> {
     usize::try_from(value).map_err(|_| sins_error(format!("{name} = {value} is invalid: too large for this platform")))
 }
 
+/// A Monte Carlo needs at least 2 samples; said here with the count as an integer (the core's
+/// message prints it as a float).
+fn check_count(value: usize, name: &str) -> PyResult<()> {
+    if value == 1 {
+        return Err(sins_error(format!("{name} = 1 is invalid: a Monte Carlo needs at least 2 samples (0: none)")));
+    }
+    Ok(())
+}
+
+/// The output times the statistics are evaluated at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum StatsAt {
+    /// Every output time (the default).
+    All,
+    /// The last output time.
+    End,
+    /// The output time nearest to this one, s.
+    Seconds(f64),
+}
+
+impl StatsAt {
+    fn parse(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(Self::All) };
+        if let Ok(text) = obj.cast::<PyString>() {
+            return match crate::convert::text_of(text, "at")?.as_str() {
+                "all" => Ok(Self::All),
+                "end" => Ok(Self::End),
+                other => Err(sins_error(format!(
+                    "at = {other:?} is invalid: expected \"all\", \"end\" or a time in s (a number)"
+                ))),
+            };
+        }
+        if obj.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(PyTypeError::new_err("at must be \"all\", \"end\" or a number of seconds, not bool"));
+        }
+        let t: f64 = obj.extract().map_err(|_| {
+            PyTypeError::new_err(format!("at must be \"all\", \"end\" or a number of seconds, not {}", type_name(obj)))
+        })?;
+        if !t.is_finite() {
+            return Err(sins_error(format!("at = {t} is invalid: must be a finite time in s")));
+        }
+        Ok(Self::Seconds(t))
+    }
+
+    fn name(self) -> String {
+        match self {
+            Self::All => "all".to_owned(),
+            Self::End => "end".to_owned(),
+            Self::Seconds(t) => format!("{t}"),
+        }
+    }
+}
+
+/// `covariance` restricted to output row `row`.
+fn covariance_at(c: &Covariance, row: usize) -> Covariance {
+    Covariance { t_s: vec![c.t_s[row]], mean: vec![c.mean[row]], sigma: vec![c.sigma[row]] }
+}
+
+/// A Monte Carlo over every row restricted to output row `row`.
+fn monte_carlo_at(mc: MonteCarlo, row: usize) -> MonteCarlo {
+    let Some(i) = mc.rows.iter().position(|r| *r == row) else { return mc };
+    MonteCarlo {
+        rows: vec![row],
+        t_s: vec![mc.t_s[i]],
+        mean: vec![mc.mean[i]],
+        sigma: vec![mc.sigma[i]],
+        samples: mc.samples.iter().map(|s| vec![s[i]]).collect(),
+        ..mc
+    }
+}
+
+/// The statistics of a scenario at `at`, through the core's public parts (`statistics::statistics`
+/// evaluates every row): the covariance, and a linear Monte Carlo at the chosen rows only, which is
+/// what makes a million samples at the end take a second instead of minutes.
+fn scenario_statistics_at(
+    scenario: &sins_core::Scenario,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    at: StatsAt,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> sins_core::Result<Statistics> {
+    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
+        field: "uncertainty".into(),
+        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
+    })?;
+    let problem = scenario.to_problem()?;
+    let mean = uncertainty.mean_for(&problem)?;
+    let sensitivity = Sensitivity::compute(&problem)?;
+    let row = match at {
+        StatsAt::All => None,
+        StatsAt::End => Some(sensitivity.row_at(None)?),
+        StatsAt::Seconds(t) => Some(sensitivity.row_at(Some(t)).map_err(|e| match e {
+            SinsError::OutOfRange { value, reason, .. } => SinsError::OutOfRange { field: "at".into(), value, reason },
+            other => other,
+        })?),
+    };
+    let mut cov = covariance(&sensitivity, &mean, &uncertainty);
+    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress };
+    let rows = row.map_or(Rows::All, |r| Rows::Indices(vec![r]));
+    let linear =
+        (runs > 0).then(|| monte_carlo(&sensitivity, &mean, &uncertainty, &rows, &options(runs))).transpose()?;
+    let mut nonlinear = (nonlinear_runs > 0)
+        .then(|| nonlinear_monte_carlo(&problem, &mean, &uncertainty, &options(nonlinear_runs)))
+        .transpose()?;
+    if let Some(r) = row {
+        cov = covariance_at(&cov, r);
+        nonlinear = nonlinear.map(|mc| monte_carlo_at(mc, r));
+    }
+    Ok(Statistics { distribution: uncertainty.distribution, covariance: cov, monte_carlo: linear, nonlinear })
+}
+
 /// The panic payload that stops a computation from its progress callback (Ctrl-C, or an exception
 /// in the callback); the reason is kept beside it and raised instead.
 struct Stopped;
 
-/// The statistics of `scenario` with its `[uncertainty]` section: the covariance at every output
-/// time and, with `runs` (`nonlinear_runs`), a Monte Carlo of the linear model (of the exact
-/// error) with `seed`. `progress(stage, done, total)`, stage `"linear"` or `"nonlinear"`, is called
-/// from the calling thread as each Monte Carlo proceeds; Ctrl-C stops it there.
+/// The statistics of `scenario` with its `[uncertainty]` section: the covariance and, with `runs`
+/// (`nonlinear_runs`), a Monte Carlo of the linear model (of the exact error) with `seed`, at the
+/// output times `at`: `"all"` (default), `"end"`, or the output time nearest a number of seconds.
+/// `progress(stage, done, total)`, stage `"linear"` or `"nonlinear"`, is called from the calling
+/// thread as each Monte Carlo proceeds; Ctrl-C stops it there.
 ///
-/// `runs`, `seed` and `nonlinear_runs` are integers >= 0 (None: 0); others raise `SinsError`
-/// naming the argument (not `OverflowError`).
+/// `runs`, `seed` and `nonlinear_runs` are integers >= 0 (None: 0; a Monte Carlo needs at least
+/// 2): another type raises `TypeError`, a negative or too large one `SinsError`, naming it.
 #[pyfunction]
 #[pyo3(
-    signature = (scenario, runs = None, seed = None, nonlinear_runs = None, *, progress = None),
-    text_signature = "(scenario, runs=0, seed=0, nonlinear_runs=0, *, progress=None)"
+    signature = (scenario, runs = None, seed = None, nonlinear_runs = None, *, at = None, progress = None),
+    text_signature = "(scenario, runs=0, seed=0, nonlinear_runs=0, *, at='all', progress=None)"
 )]
-#[allow(clippy::needless_pass_by_value)]
+#[allow(clippy::needless_pass_by_value, clippy::too_many_arguments)]
 pub(crate) fn statistics(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     runs: Option<&Bound<'_, PyAny>>,
     seed: Option<&Bound<'_, PyAny>>,
     nonlinear_runs: Option<&Bound<'_, PyAny>>,
+    at: Option<&Bound<'_, PyAny>>,
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<PyStatistics> {
     let runs = whole_number(runs, "runs")?;
     let seed = whole_number(seed, "seed")?;
     let nonlinear_runs = whole_number(nonlinear_runs, "nonlinear_runs")?;
     let (runs, nonlinear_runs) = (to_usize(runs, "runs")?, to_usize(nonlinear_runs, "nonlinear_runs")?);
-    if progress.as_ref().is_some_and(|p| !p.is_callable()) {
-        return Err(sins_error("progress must be a callable progress(stage, done, total) or None"));
+    check_count(runs, "runs")?;
+    check_count(nonlinear_runs, "nonlinear_runs")?;
+    let at = StatsAt::parse(at)?;
+    let progress = progress.filter(|p| !p.is_none());
+    if let Some(p) = progress.as_ref().filter(|p| !p.is_callable()) {
+        return Err(PyTypeError::new_err(format!(
+            "progress must be a callable progress(stage, done, total) or None, not {}",
+            type_name(p)
+        )));
     }
     let scenario = scenario_arg(scenario)?;
     let callback = progress.map(Bound::unbind);
@@ -496,8 +628,8 @@ pub(crate) fn statistics(
             std::panic::resume_unwind(Box::new(Stopped));
         }
     };
-    let result = py
-        .detach(|| guarded(|| scenario_statistics_with_progress(&scenario, runs, seed, nonlinear_runs, Some(&report))));
+    let result =
+        py.detach(|| guarded(|| scenario_statistics_at(&scenario, runs, seed, nonlinear_runs, at, Some(&report))));
     let statistics = match result {
         Ok(s) => s,
         Err(failure) => {
@@ -509,9 +641,9 @@ pub(crate) fn statistics(
     let (nl_mean, nl_sigma, nl_samples) = monte_carlo_arrays(py, statistics.nonlinear.as_ref())?;
     let c = &statistics.covariance;
     Ok(PyStatistics {
-        t: vector(py, &c.t_s).into_any().unbind(),
-        sigma: components_array(py, &c.sigma)?.unbind(),
-        mean: components_array(py, &c.mean)?.unbind(),
+        t: frozen_vector(py, &c.t_s)?,
+        sigma: components_array(py, &c.sigma)?,
+        mean: components_array(py, &c.mean)?,
         mc_mean,
         mc_sigma,
         samples,
@@ -525,6 +657,7 @@ pub(crate) fn statistics(
         runs,
         nonlinear_runs,
         seed,
+        at: at.name(),
         components: strings(&COMPONENTS),
         statistics,
     })
@@ -541,12 +674,14 @@ pub struct PyVerdict {
     /// True when every requirement is met.
     #[pyo3(get)]
     all_met: bool,
-    /// One dict per requirement: `label`, `quantity`, `at`, `basis`, `unit`, `achieved`, `limit`,
-    /// `margin` (limit - achieved), `ratio` (achieved / limit), `met`, `t` (s).
+    /// One dict per requirement: `name`, `quantity`, `at`, `basis`, `unit`, `achieved`, `limit`,
+    /// `margin` (limit - achieved), `ratio` (achieved / limit), `met`, `t_s` (s); `label` and `t`
+    /// are the older names of `name` and `t_s`, with the same values.
     #[pyo3(get)]
     results: Py<PyAny>,
     /// One dict per sized error group: `group`, `status` (`limited`, `unbounded`, `infeasible`),
-    /// `multiple`, `binding` (the label of the requirement that fails first above it, or None).
+    /// `multiple`, `binding` (the name of the requirement that fails first above it, or None) and
+    /// `binding_index` (its 0-based index in `results`, or None).
     #[pyo3(get)]
     allocation: Py<PyAny>,
     /// The one multiple for every group at once (a dict as in `allocation`, group `uniform`).
@@ -566,7 +701,9 @@ fn allocation_dict<'py>(py: Python<'py>, a: &Allocation, verdict: &Verdict) -> P
         },
     )?;
     d.set_item("multiple", a.multiple)?;
-    d.set_item("binding", a.binding.and_then(|i| verdict.results.get(i)).map(|r| r.name.clone()))?;
+    let binding = a.binding.filter(|i| *i < verdict.results.len());
+    d.set_item("binding", binding.map(|i| verdict.results[i].name.clone()))?;
+    d.set_item("binding_index", binding)?;
     Ok(d)
 }
 
@@ -588,8 +725,10 @@ impl PyVerdict {
     }
 }
 
-/// A requirements argument: a path (`str` without `=` or a newline, or `os.PathLike`), TOML text,
-/// or a dict `{"requirement": [...]}`. Errors name the key (`requirement[1].quantity`).
+/// A requirements argument: a path (an `os.PathLike`, or a `str` without a newline), TOML text (a
+/// `str` with a newline), or a dict `{"requirement": [...]}`; another type is a `TypeError`. Errors
+/// name the key (`requirement[1].quantity`). Only the newline decides, never the characters of a
+/// path (`/tmp/a=b/req.toml` is a path): a TOML file always has one, a path never does.
 fn requirements_arg(obj: &Bound<'_, PyAny>) -> PyResult<Requirements> {
     let (value, origin) = if obj.cast::<PyDict>().is_ok() {
         (to_toml(obj, "")?.unwrap_or_else(|| toml::Value::Table(toml::Table::new())), String::new())
@@ -597,17 +736,18 @@ fn requirements_arg(obj: &Bound<'_, PyAny>) -> PyResult<Requirements> {
         let (text, origin) = match obj.cast::<PyString>() {
             Ok(s) => {
                 let s = crate::convert::text_of(s, "requirements")?;
-                if s.contains('\n') || s.contains('=') {
+                if s.contains('\n') {
                     (s, String::new())
                 } else {
-                    read_text(&PathBuf::from(s))?
+                    read_requirements_file(&PathBuf::from(s), true)?
                 }
             }
-            Err(_) if obj.hasattr("__fspath__")? => read_text(&crate::convert::fs_path(obj, "requirements")?)?,
+            Err(_) if obj.hasattr("__fspath__")? => read_requirements_file(&path_arg(obj, "requirements")?, false)?,
             Err(_) => {
-                return Err(sins_error(format!(
-                    "requirements must be a path, TOML text or a dict, not {}",
-                    obj.get_type().name()?
+                return Err(PyTypeError::new_err(format!(
+                    "requirements must be a path (str or os.PathLike), TOML text (a str with a newline) or a dict, \
+                     not {}",
+                    type_name(obj)
                 )))
             }
         };
@@ -628,17 +768,23 @@ fn requirements_arg(obj: &Bound<'_, PyAny>) -> PyResult<Requirements> {
     Ok(requirements)
 }
 
-/// A file's text and ` PATH` for messages.
-fn read_text(path: &std::path::Path) -> PyResult<(String, String)> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| core_error(&SinsError::Io { path: path.display().to_string(), reason: e.to_string() }))?;
+/// A requirements file's text and ` PATH` for messages. For a `str` that looks like TOML text
+/// (`from_str` and holding `=`) the message of a missing file says how text is told from a path.
+fn read_requirements_file(path: &std::path::Path, from_str: bool) -> PyResult<(String, String)> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        let mut reason = e.to_string();
+        if from_str && e.kind() == std::io::ErrorKind::NotFound && path.to_string_lossy().contains('=') {
+            reason.push_str(" (a str without a newline is a path; TOML text needs a newline)");
+        }
+        sins_error(format!("requirements: {}: {reason}", path.display()))
+    })?;
     Ok((text, format!(" {}", path.display())))
 }
 
 /// The verdict on `requirements` for `scenario`: its present errors, and for `3sigma`
 /// requirements its `[uncertainty]`, on the linear model (8); with the allocation. `requirements`
-/// is a path (an `os.PathLike`, or a `str` without `=` and newlines), TOML text (a `str` with
-/// them) or a dict `{"requirement": [...]}`.
+/// is a path (an `os.PathLike`, or a `str` without a newline), TOML text (a `str` with a newline)
+/// or a dict `{"requirement": [...]}`.
 #[pyfunction]
 pub(crate) fn check(
     py: Python<'_>,
@@ -651,6 +797,7 @@ pub(crate) fn check(
     let results = PyList::empty(py);
     for r in &verdict.results {
         let d = PyDict::new(py);
+        d.set_item("name", &r.name)?;
         d.set_item("label", &r.name)?;
         d.set_item("quantity", r.requirement.quantity.name())?;
         d.set_item("at", if r.requirement.at == At::End { "end" } else { "max" })?;
@@ -661,6 +808,7 @@ pub(crate) fn check(
         d.set_item("margin", r.margin)?;
         d.set_item("ratio", r.ratio)?;
         d.set_item("met", r.met)?;
+        d.set_item("t_s", r.t_s)?;
         d.set_item("t", r.t_s)?;
         results.append(d)?;
     }

@@ -2,14 +2,17 @@
 //! the interpreter released, driven from a worker thread. Rows run in chunks of about
 //! [`CHUNK_SECONDS`], after each of which the calling thread calls the progress callback; it also
 //! checks for Ctrl-C every 0.05 s and then stops the rows running through their cancel flag.
-use crate::convert::{as_f64, check_shape, expected_text, numeric_array, vector, vectors};
+use crate::convert::{
+    as_f64, atomic_file, check_shape, expected_text, numeric_array, path_arg, readonly, type_name, vector, vectors,
+};
 use crate::scenario::scenario_arg;
 use crate::{guarded, interruptible, parameter_names, sins_error, Method};
 use nalgebra::Vector3;
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::PyRuntimeError;
+use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use rayon::prelude::*;
 use sins_core::angle_errors::{angle_errors, small_rotation};
 use sins_core::problem::SENSOR_PARAMETERS;
@@ -101,8 +104,113 @@ pub struct BatchResult {
     rows: usize,
 }
 
+/// The error columns of a batch table, in the order of `COMPONENTS`.
+const ERROR_COLUMNS: [&str; 12] =
+    ["dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "dgamma", "phi_x", "phi_y", "phi_z"];
+
+/// The values of a float64 array of this result, row-major.
+fn values_of(py: Python<'_>, array: &Py<PyAny>) -> PyResult<Vec<f64>> {
+    let array = array.bind(py).cast::<PyArrayDyn<f64>>()?;
+    let view = array.try_readonly().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok(view.as_array().iter().copied().collect())
+}
+
+/// One line per (row, output time): `row`, `t`, the 24 parameters, the 12 errors, and the error
+/// message of a failed row (empty for a good one).
+struct Table {
+    header: Vec<String>,
+    /// `(row, floats, error)` per line; floats are `t`, the parameters and the errors.
+    lines: Vec<(usize, Vec<f64>, String)>,
+}
+
+impl BatchResult {
+    fn table(&self, py: Python<'_>) -> PyResult<Table> {
+        let t = values_of(py, &self.t)?;
+        let params = values_of(py, &self.params)?;
+        let errors = [&self.dr, &self.dv, &self.dangles, &self.phi].map(|a| values_of(py, a));
+        let [dr, dv, dangles, phi] = errors;
+        let (dr, dv, dangles, phi) = (dr?, dv?, dangles?, phi?);
+        let mut header = vec!["row".to_owned(), "t".to_owned()];
+        header.extend(parameter_names());
+        header.extend(ERROR_COLUMNS.iter().map(|c| (*c).to_owned()));
+        header.push("error".to_owned());
+        let message: std::collections::HashMap<usize, &str> =
+            self.errors.iter().map(|(row, m)| (*row, m.as_str())).collect();
+        let times = t.len();
+        let mut lines = Vec::with_capacity(self.rows * times);
+        for row in 0..self.rows {
+            for (j, tj) in t.iter().enumerate() {
+                let at = 3 * (row * times + j);
+                let mut floats = Vec::with_capacity(1 + SENSOR_PARAMETERS + 12);
+                floats.push(*tj);
+                floats.extend_from_slice(&params[row * SENSOR_PARAMETERS..(row + 1) * SENSOR_PARAMETERS]);
+                for series in [&dr, &dv, &dangles, &phi] {
+                    floats.extend_from_slice(&series[at..at + 3]);
+                }
+                lines.push((row, floats, message.get(&row).copied().unwrap_or("").to_owned()));
+            }
+        }
+        Ok(Table { header, lines })
+    }
+}
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_owned()
+    }
+}
+
 #[pymethods]
 impl BatchResult {
+    /// Writes the batch as CSV (atomically): header `row,t,<PARAMETER_NAMES>,dx,..,phi_z,error`,
+    /// one line per row (with `final_only`) or per row and output time, SI units and radians; a
+    /// failed row has NaN errors and its message in `error` (empty for a good row).
+    fn to_csv(&self, py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = path_arg(path, "path")?;
+        let table = self.table(py)?;
+        let mut text = table.header.join(",");
+        text.push('\n');
+        for (row, floats, error) in &table.lines {
+            text.push_str(&row.to_string());
+            for v in floats {
+                text.push(',');
+                text.push_str(&format!("{v:?}"));
+            }
+            text.push(',');
+            text.push_str(&csv_field(error));
+            text.push('\n');
+        }
+        atomic_file(&path, |tmp| {
+            std::fs::write(tmp, &text)
+                .map_err(|e| SinsError::Io { path: tmp.display().to_string(), reason: e.to_string() })
+        })
+    }
+
+    /// A `pandas.DataFrame` with the columns of `to_csv` (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|e| {
+            PyImportError::new_err(format!(
+                "BatchResult.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install \
+                 pandas` (or `pip install 'sins[pandas]'`)"
+            ))
+        })?;
+        let table = self.table(py)?;
+        let width = table.header.len() - 2;
+        let floats: Vec<f64> = table.lines.iter().flat_map(|(_, f, _)| f.iter().copied()).collect();
+        let data = crate::convert::array2(py, table.lines.len(), width, floats)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", &table.header[1..=width])?;
+        let frame = pandas.getattr("DataFrame")?.call((data,), Some(&kwargs))?;
+        let rows: Vec<usize> = table.lines.iter().map(|(r, _, _)| *r).collect();
+        frame.call_method1("insert", (0, "row", rows))?;
+        let errors: Vec<&str> = table.lines.iter().map(|(_, _, e)| e.as_str()).collect();
+        frame.call_method1("insert", (width + 1, "error", errors))?;
+        Ok(frame)
+    }
+
     /// Number of rows N.
     fn __len__(&self) -> usize {
         self.rows
@@ -383,8 +491,12 @@ pub(crate) fn run_batch(
 ) -> PyResult<BatchResult> {
     let method = Method::parse(method)?;
     let on_error = OnError::parse(on_error)?;
-    if progress.as_ref().is_some_and(|p| !p.is_callable()) {
-        return Err(sins_error("progress must be a callable progress(done, total) or None"));
+    let progress = progress.filter(|p| !p.is_none());
+    if let Some(p) = progress.as_ref().filter(|p| !p.is_callable()) {
+        return Err(PyTypeError::new_err(format!(
+            "progress must be a callable progress(done, total) or None, not {}",
+            type_name(p)
+        )));
     }
     let spec = scenario_arg(scenario)?;
     let (base, grid) = py.detach(|| {
@@ -448,12 +560,14 @@ pub(crate) fn run_batch(
     let shape: Vec<usize> = if final_only { vec![rows, 3] } else { vec![rows, times, 3] };
     let [dr, dv, dangles, phi] = outs.map(|values| {
         ArrayD::from_shape_vec(IxDyn(&shape), values)
-            .map(|a| a.into_pyarray(py).into_any().unbind())
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+            .and_then(|a| readonly(a.into_pyarray(py).into_any()))
     });
     let (t, [r, v, angles, accel, rate]) = nominal_views(py, &nominal, final_only, &shape)?;
+    // A copy: `array` may be the caller's own array, which is theirs to change.
+    let params = readonly(array.call_method0("copy")?)?;
     Ok(BatchResult {
-        t: vector(py, &t).into_any().unbind(),
+        t: readonly(vector(py, &t).into_any())?,
         dr: dr?,
         dv: dv?,
         dangles: dangles?,
@@ -463,8 +577,8 @@ pub(crate) fn run_batch(
         angles,
         accel,
         rate,
-        params: array.into_any().unbind(),
-        ok: PyArray1::from_vec(py, ok).into_any().unbind(),
+        params,
+        ok: readonly(PyArray1::from_vec(py, ok).into_any())?,
         errors,
         warnings,
         method: method.name(),

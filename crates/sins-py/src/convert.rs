@@ -278,3 +278,67 @@ pub(crate) fn vectors<'py>(py: Python<'py>, series: &[Vector3<f64>]) -> PyResult
 pub(crate) fn vector<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyArray1<f64>> {
     Array1::from(values.to_vec()).into_pyarray(py)
 }
+
+/// The type name of `obj`, for messages.
+pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map_or_else(|_| "?".to_owned(), |n| n.to_string())
+}
+
+/// A path argument: a `str` or an `os.PathLike` giving a `str`. Any other type, `bytes` included
+/// (a path sins could not name in messages or in a scenario file), is a `TypeError` naming `name`;
+/// a lone surrogate is a `SinsError`.
+pub(crate) fn path_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<PathBuf> {
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(PathBuf::from(text_of(s, name)?));
+    }
+    let wrong = |kind: String| {
+        PyTypeError::new_err(format!(
+            "{name} must be a str or an os.PathLike path, not {kind}; give a str path (os.fsdecode a bytes path)"
+        ))
+    };
+    if !obj.hasattr("__fspath__")? {
+        return Err(wrong(type_name(obj)));
+    }
+    let path = obj.py().import("os")?.call_method1("fspath", (obj,))?;
+    match path.cast::<PyString>() {
+        Ok(text) => Ok(PathBuf::from(text_of(text, name)?)),
+        Err(_) => Err(wrong(format!("a path-like giving {}", type_name(&path)))),
+    }
+}
+
+/// An optional path argument (`None`: not given).
+pub(crate) fn optional_path_arg(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<PathBuf>> {
+    match obj {
+        Some(o) if !o.is_none() => path_arg(o, name).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// `array` made read-only (`flags.writeable = False`): a result's arrays are its record, and
+/// `to_csv`, `to_pandas`, ... read the core's copy, so an edit through them would be silently
+/// ignored; refusing the edit says so. A copy (`array.copy()`) is writable.
+pub(crate) fn readonly(array: Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
+    let kwargs = PyDict::new(array.py());
+    kwargs.set_item("write", false)?;
+    array.call_method("setflags", (), Some(&kwargs))?;
+    Ok(array.unbind())
+}
+
+/// Writes a file through `write(temporary path)`, then renames it onto `path`: a failed or
+/// interrupted write leaves an earlier file at `path` intact. Errors name `path`, not the
+/// temporary file.
+pub(crate) fn atomic_file(
+    path: &std::path::Path,
+    write: impl FnOnce(&std::path::Path) -> sins_core::Result<()>,
+) -> PyResult<()> {
+    let name = path.file_name().map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let shown = |e: String| e.replace(&tmp.display().to_string(), &path.display().to_string());
+    let outcome = write(&tmp)
+        .map_err(|e| shown(e.to_string()))
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display())));
+    outcome.map_err(|message| {
+        let _ = std::fs::remove_file(&tmp);
+        sins_error(message)
+    })
+}

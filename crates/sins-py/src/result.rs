@@ -1,12 +1,11 @@
 //! `sins.run` and its `sins.Result`: one run's time series as numpy arrays.
-use crate::convert::{array2, vector, vectors};
+use crate::convert::{array2, atomic_file, path_arg, readonly, vector, vectors};
 use crate::scenario::scenario_arg;
 use crate::{guarded, interruptible_run, Method};
 use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sins_core::{ErrorHistory, CSV_HEADER};
-use std::path::PathBuf;
 use std::sync::Arc;
 
 /// The errors ("computed minus true", inertial frame) and the nominal flight at the output times.
@@ -54,9 +53,9 @@ pub struct RunResult {
 impl RunResult {
     pub(crate) fn new(py: Python<'_>, history: ErrorHistory, warnings: Vec<String>, method: Method) -> PyResult<Self> {
         let h = &history;
-        let series = |s: &[nalgebra::Vector3<f64>]| -> PyResult<Py<PyAny>> { Ok(vectors(py, s)?.into_any().unbind()) };
+        let series = |s: &[nalgebra::Vector3<f64>]| -> PyResult<Py<PyAny>> { readonly(vectors(py, s)?.into_any()) };
         Ok(Self {
-            t: vector(py, &h.t_s).into_any().unbind(),
+            t: readonly(vector(py, &h.t_s).into_any())?,
             dr: series(&h.dr_m)?,
             dv: series(&h.dv_m_s)?,
             dangles: series(&h.dangles_rad)?,
@@ -75,10 +74,11 @@ impl RunResult {
 
 #[pymethods]
 impl RunResult {
-    /// Writes the CSV: header `CSV_HEADER`, SI units and radians, one row per output time.
-    #[allow(clippy::needless_pass_by_value)]
-    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
-        self.history.to_csv_file(&path).map_err(|e| crate::core_error(&e))
+    /// Writes the CSV: header `CSV_HEADER`, SI units and radians, one row per output time; through
+    /// a temporary file in the same folder, so a failed write leaves an earlier file intact.
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = path_arg(path, "path")?;
+        atomic_file(&path, |tmp| self.history.to_csv_file(tmp))
     }
 
     /// A `pandas.DataFrame` with the columns of `CSV_HEADER` (needs pandas).

@@ -2,8 +2,12 @@
 //! TOML string, JSON or a dict, and written back to each. Reading checks the structure (unknown
 //! keys, types, array shapes); the values themselves are checked by `run` (and `validate`), which
 //! name the field.
-use crate::convert::{array2, from_toml, rows3_of, str_arg, to_toml, vector, vector_of};
+use crate::convert::{
+    array2, atomic_file, from_toml, optional_path_arg, path_arg, rows3_of, str_arg, to_toml, type_name, vector,
+    vector_of,
+};
 use crate::{core_error, sins_error};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use sins_core::{Scenario, SinsError, TriadErrors};
@@ -60,14 +64,18 @@ pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf
     Ok(scenario)
 }
 
-/// A `scenario` argument: a `Scenario`, or a dict taken as by `Scenario.from_dict`.
+/// A `scenario` argument: a `Scenario`, or a dict taken as by `Scenario.from_dict`; any other type
+/// is a `TypeError`.
 pub(crate) fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     if let Ok(s) = obj.cast::<PyScenario>() {
         Ok(s.try_borrow()?.inner.clone())
     } else if let Ok(d) = obj.cast::<PyDict>() {
         scenario_from_dict(d, None)
     } else {
-        Err(sins_error(format!("scenario must be a sins.Scenario or a dict, not {}", obj.get_type().name()?)))
+        Err(PyTypeError::new_err(format!(
+            "scenario must be a sins.Scenario or a dict, not {} (a file: sins.Scenario.from_toml(path))",
+            type_name(obj)
+        )))
     }
 }
 
@@ -84,13 +92,16 @@ fn csv_path_for(scenario: &Scenario, target: &Path) -> std::io::Result<Option<Pa
     Ok((target_dir != dir).then(|| dir.join(csv)))
 }
 
-/// A number set on a `Scenario` attribute (a float, an int, anything with `__float__`), or a
-/// `SinsError` naming the attribute.
+/// A number set on a `Scenario` attribute (a float, an int, anything with `__float__`): another
+/// type is a `TypeError`, an int too large for a float a `SinsError`, both naming the attribute.
 fn number_arg(value: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     value.extract::<f64>().map_err(|_| {
         let shown = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
-        let kind = value.get_type().name().map_or_else(|_| "?".to_owned(), |n| n.to_string());
-        sins_error(format!("{name} = {shown} is invalid: must be a number (got {kind})"))
+        if value.is_instance_of::<pyo3::types::PyInt>() {
+            sins_error(format!("{name} = {shown} is invalid: too large for a float"))
+        } else {
+            PyTypeError::new_err(format!("{name} must be a number, not {} ({shown})", type_name(value)))
+        }
     })
 }
 
@@ -99,16 +110,17 @@ impl PyScenario {
     /// Reads a TOML file (a `.json` file as JSON); a relative CSV path in it is taken from the
     /// file's folder.
     #[staticmethod]
-    #[allow(clippy::needless_pass_by_value)]
-    fn from_toml(path: PathBuf) -> PyResult<Self> {
+    fn from_toml(path: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let path = path_arg(path, "path")?;
         Ok(Self { inner: Scenario::from_file(&path).map_err(|e| core_error(&e))? })
     }
 
     /// Parses TOML text; a relative CSV path is taken from `base_dir` (default: the working folder).
     #[staticmethod]
     #[pyo3(signature = (text, base_dir = None))]
-    fn from_toml_str(text: &Bound<'_, PyAny>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+    fn from_toml_str(text: &Bound<'_, PyAny>, base_dir: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let text = str_arg(text, "text")?;
+        let base_dir = optional_path_arg(base_dir, "base_dir")?;
         let mut inner = Scenario::from_toml_str(&text).map_err(|e| core_error(&e))?;
         inner.base_dir = base_dir;
         Ok(Self { inner })
@@ -117,8 +129,9 @@ impl PyScenario {
     /// Parses JSON text (the form of `to_json`).
     #[staticmethod]
     #[pyo3(signature = (text, base_dir = None))]
-    fn from_json(text: &Bound<'_, PyAny>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+    fn from_json(text: &Bound<'_, PyAny>, base_dir: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let text = str_arg(text, "text")?;
+        let base_dir = optional_path_arg(base_dir, "base_dir")?;
         let mut inner = Scenario::from_json_str(&text).map_err(|e| core_error(&e))?;
         inner.base_dir = base_dir;
         Ok(Self { inner })
@@ -129,7 +142,11 @@ impl PyScenario {
     /// relative to `base_dir`). Unknown keys are errors; `None` means "not given".
     #[staticmethod]
     #[pyo3(signature = (d, base_dir = None))]
-    fn from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+    fn from_dict(d: &Bound<'_, PyAny>, base_dir: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let d = d.cast::<PyDict>().map_err(|_| {
+            PyTypeError::new_err(format!("d must be a dict with the keys of the TOML file, not {}", type_name(d)))
+        })?;
+        let base_dir = optional_path_arg(base_dir, "base_dir")?;
         Ok(Self { inner: scenario_from_dict(d, base_dir)? })
     }
 
@@ -160,8 +177,10 @@ impl PyScenario {
     /// The scenario as TOML text; with `path`, also written there (a relative CSV path is kept
     /// valid from the new file's folder).
     #[pyo3(signature = (path = None))]
-    fn to_toml(&self, path: Option<PathBuf>) -> PyResult<String> {
-        let Some(path) = path else { return self.inner.to_toml_string().map_err(|e| core_error(&e)) };
+    fn to_toml(&self, path: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
+        let Some(path) = optional_path_arg(path, "path")? else {
+            return self.inner.to_toml_string().map_err(|e| core_error(&e));
+        };
         let io =
             |e: std::io::Error| core_error(&SinsError::Io { path: path.display().to_string(), reason: e.to_string() });
         let mut written = self.inner.clone();
@@ -169,7 +188,10 @@ impl PyScenario {
             written.flight.csv = Some(csv);
         }
         let text = written.to_toml_string().map_err(|e| core_error(&e))?;
-        std::fs::write(&path, &text).map_err(io)?;
+        atomic_file(&path, |tmp| {
+            std::fs::write(tmp, &text)
+                .map_err(|e| SinsError::Io { path: tmp.display().to_string(), reason: e.to_string() })
+        })?;
         Ok(text)
     }
 
@@ -223,13 +245,17 @@ impl PyScenario {
 
     #[setter]
     fn set_output_every(&mut self, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        // Any integer (not a float, which `extract` would refuse with a TypeError), too large or
-        // not: an OverflowError for 2**64 would name nothing.
-        let refuse = || {
-            let shown = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
-            sins_error(format!("output_every = {shown} is invalid: must be an integer >= 1"))
-        };
-        let n = value.extract::<i128>().map_err(|_| refuse())?;
+        // Any integer, too large or not: an OverflowError for 2**64 would name nothing. Not an
+        // integer at all (2.5, "3", None) is a TypeError.
+        let shown = value.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
+        let refuse = || sins_error(format!("output_every = {shown} is invalid: must be an integer >= 1"));
+        let n = value.extract::<i128>().map_err(|_| {
+            if value.is_instance_of::<pyo3::types::PyInt>() {
+                refuse()
+            } else {
+                PyTypeError::new_err(format!("output_every must be an integer, not {} ({shown})", type_name(value)))
+            }
+        })?;
         self.inner.output_every = usize::try_from(n).ok().filter(|n| *n >= 1).ok_or_else(refuse)?;
         Ok(())
     }

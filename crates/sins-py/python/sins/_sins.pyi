@@ -50,7 +50,8 @@ _Method = Literal["linear", "nonlinear"]
 _Path = str | os.PathLike[str]
 
 class SinsError(ValueError):
-    """Every bad input and every failed run: the message names the field, the row or the time."""
+    """Every bad value and every failed run: the message names the field, the row or the time.
+    An argument of the wrong Python type raises ``TypeError`` instead."""
 
 @final
 class Scenario:
@@ -192,6 +193,11 @@ class BatchResult:
     def method(self) -> _Method: ...
     @property
     def final_only(self) -> bool: ...
+    def to_csv(self, path: _Path) -> None:
+        """Writes ``row,t,<PARAMETER_NAMES>,dx,..,phi_z,error``: one line per row (per row and
+        output time without ``final_only``); a failed row has NaN errors and its message."""
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` with the columns of ``to_csv``."""
     def __len__(self) -> int: ...
 
 class _Figure(TypedDict):
@@ -361,6 +367,9 @@ class Statistics:
     @property
     def seed(self) -> int: ...
     @property
+    def at(self) -> str:
+        """The output times evaluated: ``"all"``, ``"end"`` or the time asked for, s."""
+    @property
     def components(self) -> list[str]: ...
     def to_csv(self, path: _Path) -> None:
         """Writes ``t, sigma_dx .. sigma_dgamma, mean_*`` (then ``mc_mean_*, mc_sigma_*``,
@@ -370,6 +379,7 @@ class Statistics:
     def __len__(self) -> int: ...
 
 class _RequirementResult(TypedDict):
+    name: str
     label: str
     quantity: str
     at: Literal["end", "max"]
@@ -380,6 +390,7 @@ class _RequirementResult(TypedDict):
     margin: float
     ratio: float
     met: bool
+    t_s: float
     t: float
 
 class _Allocation(TypedDict):
@@ -387,6 +398,7 @@ class _Allocation(TypedDict):
     status: Literal["limited", "unbounded", "infeasible"]
     multiple: float
     binding: str | None
+    binding_index: int | None
 
 @final
 class Verdict:
@@ -417,11 +429,13 @@ def statistics(
     seed: int = 0,
     nonlinear_runs: int = 0,
     *,
+    at: Literal["all", "end"] | float = "all",
     progress: Callable[[str, int, int], object] | None = None,
 ) -> Statistics:
-    """Covariance and (with runs) Monte Carlo statistics for the scenario's ``[uncertainty]``;
+    """Covariance and (with runs) Monte Carlo statistics for the scenario's ``[uncertainty]`` at
+    the output times ``at`` (every one, the end, or the one nearest a time in s);
     ``progress(stage, done, total)`` with stage ``"linear"`` or ``"nonlinear"``."""
 
 def check(scenario: Scenario | dict[str, Any], requirements: _Path | dict[str, Any]) -> Verdict:
-    """The verdict on ``requirements``: a path (``os.PathLike``, or a ``str`` without ``=`` and
-    newlines), TOML text (a ``str`` with them) or a dict ``{"requirement": [...]}``."""
+    """The verdict on ``requirements``: a path (``os.PathLike``, or a ``str`` without a newline),
+    TOML text (a ``str`` with a newline) or a dict ``{"requirement": [...]}``."""

@@ -2,52 +2,69 @@
 
 Subcommands:
 
-``sins run SCENARIO.toml --out DIR [--method linear|nonlinear|both] [--plots]``
+``sins run SCENARIO.toml --out DIR [--method linear|nonlinear|both]``
     Runs a scenario file and writes ``DIR/errors.csv`` (with ``--method both`` also
     ``DIR/errors_nonlinear.csv``), ``DIR/summary.json`` and, with ``--plots``, the PNG figures.
 
-``sins example --out DIR [--method ...] [--plots]``
+``sins example --out DIR [--method ...]``
     The same for the article's example (the embedded default scenario, ``sins.article_example()``);
     prints the article's published figures beside the computed ones and the sources that make its
     dx, dz and dtheta, and also writes ``DIR/scenario.toml``, the scenario that was run, to edit and
     re-run with ``sins run``, and ``DIR/budget.csv`` (with ``--plots`` also ``DIR/budget.png``).
 
-``sins budget SCENARIO.toml --out DIR [--at SECONDS] [--top N] [--no-plot]``
+``sins budget SCENARIO.toml --out DIR [--at SECONDS] [--top N]``
     The error budget at the end (or the output time nearest ``--at``): ``DIR/budget.csv`` (one row
     per source, ``source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma``, then ``sum`` and ``total``; m,
     m/s, rad), ``DIR/budget_groups.csv``, ``DIR/influence.csv`` (per engineering unit) and
     ``DIR/budget.png``; prints the largest sources of each component.
 
-``sins stats SCENARIO.toml --out DIR [--runs N] [--seed S] [--nonlinear-runs M] [--no-plot]``
+``sins stats SCENARIO.toml --out DIR [--runs N] [--seed S] [--nonlinear-runs M] [--at all|end|SECONDS]``
     The statistics for the scenario's ``[uncertainty]``: ``DIR/stats.csv`` (``t``, ``sigma_*`` of
     the covariance, ``mean_*``, and with runs ``mc_mean_*``, ``mc_sigma_*``, with nonlinear runs
-    ``nl_mean_*``, ``nl_sigma_*``) and ``DIR/stats.png``; a progress line on stderr.
+    ``nl_mean_*``, ``nl_sigma_*``) and ``DIR/stats.png``; progress lines on stderr. A Monte Carlo
+    estimated (by a short calibration) to take more than :data:`STATS_LIMIT_S` is refused without
+    ``--force``.
 
 ``sins check SCENARIO.toml --requirements REQ.toml --out DIR``
-    The verdict on the requirements: ``DIR/check.json`` and a printed table. Exit 0 when every
-    requirement is met, 1 when one is not.
+    The verdict on the requirements: ``DIR/check.json`` and a printed table (``--plots``:
+    ``DIR/check.png``). Exit 0 when every requirement is met, 1 when one is not.
+
+``sins batch SCENARIO.toml --params PARAMS.csv --out DIR [--method linear|nonlinear]``
+    One run per row of sensor errors (a header with the names of ``sins.PARAMETER_NAMES``, SI):
+    ``DIR/batch.csv``, one line per row, ``row,t,<parameters>,dx,..,phi_z,error`` (``--plots``:
+    ``DIR/batch.png``). A bad row (a non-number, a failed run) is kept with NaN errors and its
+    message in ``error``, listed on stderr; the good rows are all written. Exit 0 when every row
+    ran, 1 when one did not.
+
+Every command takes ``--plots`` / ``--no-plot``: ``budget`` and ``stats`` draw their figure by
+default, the others only with ``--plots``. Every command writes into ``--out DIR`` atomically
+(temporary file, then rename), never overwrites a file there that sins did not write or that
+changed since (``--force`` does), and removes the files an earlier command wrote there and this one
+did not (``DIR/.sins-run.json`` records what sins wrote), so a folder holds one run's results.
 
 Exit codes: 0 on success, 2 for a bad scenario, an unreadable or unwritable file, a missing optional
-dependency (matplotlib for ``--plots`` and the figures of ``budget`` and ``stats``) or a bad command
-line; never a traceback for bad input. ``check`` exits 1 when a requirement is not met.
-The parser is a tree of subparsers so that further subcommands slot in beside ``run`` and
-``example``.
+dependency (matplotlib for the figures) or a bad command line; never a traceback for bad input.
+``check`` exits 1 when a requirement is not met, ``batch`` when a row failed.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
+import os
+import re
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Callable, Literal
 
 import numpy as np
 
 import sins
+from sins._output import OutputDir, OutputError
 from sins.plots import PlotsUnavailable
 
 #: The error columns of ``errors.csv`` that ``summary.json`` reports, with their units, in order.
@@ -78,9 +95,53 @@ BUDGET_COMPONENTS = ("dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "d
 #: What ``sins example`` prints of its budget: the article's 350 m, 25 m and 1 deg.
 EXAMPLE_BUDGET_COMPONENTS = ("dx", "dz", "dtheta")
 
+#: ``dx/x`` (``dz/z``) is reported only where ``|x|`` at the end is at least this fraction of the
+#: distance flown: below it the quotient measures how close the end is to the plane x = 0, not the
+#: navigation (a vertical launch ends with |x| ~ 1e-9 m and dx/x ~ 1e13 %).
+RELATIVE_MIN_FRACTION = 0.01
+
+#: ``sins stats`` refuses, without ``--force``, a computation estimated to take longer, s.
+STATS_LIMIT_S = 600.0
+#: Above this many samples ``sins stats`` times a small calibration before the real run.
+CALIBRATE_ABOVE_RUNS = 20_000
+#: On a non-terminal, a progress line at most this often, s (and one per finished stage).
+PROGRESS_INTERVAL_S = 5.0
+
+#: What each command writes besides its figures, and its figures (the defaults of --plots).
+RUN_FIGURES = ("inputs.png", "trajectory.png", "position_errors.png", "velocity_errors.png", "attitude_errors.png")
+
 
 class CliError(Exception):
     """A failure to report on stderr as one line, with exit code 2."""
+
+
+# --------------------------------------------------------------------------------------------
+# Numbers as printed
+
+
+def format_number(value: Any, spec: str = ".4g") -> str:
+    """``value`` formatted with ``spec``, zero (also -0.0 and a value that rounds to it) as ``0``,
+    ``None`` as ``-``."""
+    if value is None:
+        return "-"
+    value = float(value)
+    if not math.isfinite(value):
+        return str(value)
+    text = format(value, spec)
+    if float(text.lstrip("+")) == 0.0:
+        return "0"
+    return text
+
+
+def format_time(t_s: Any) -> str:
+    """A time, s, in its shortest form at 12 significant digits (far below any step's rounding):
+    ``0.09999999999999999`` prints ``0.1``, ``66.0`` prints ``66``."""
+    return format_number(t_s, ".12g")
+
+
+def format_count(value: Any) -> str:
+    """An integer count as an integer (never ``1.0``)."""
+    return str(int(value))
 
 
 # --------------------------------------------------------------------------------------------
@@ -105,17 +166,34 @@ def _number(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def _relative(error: float, nominal: float) -> float | None:
-    """``|error| / |nominal|`` as a fraction, or ``None`` when the nominal value is 0."""
-    if nominal == 0.0 or not math.isfinite(nominal):
-        return None
-    return _number(abs(error) / abs(nominal))
+def distance_flown_m(result: Any) -> float:
+    """The length of the nominal trajectory over the output times, m."""
+    r = np.asarray(result.r, dtype=float)
+    if r.shape[0] < 2:
+        return 0.0
+    return float(np.sum(np.linalg.norm(np.diff(r, axis=0), axis=1)))
+
+
+def relative_error(error: float, nominal: float, distance_m: float, axis: str) -> tuple[float | None, str | None]:
+    """``|error| / |nominal|`` as a fraction and ``None``, or ``None`` and the reason: where
+    ``|nominal|`` is below :data:`RELATIVE_MIN_FRACTION` of the distance flown the quotient means
+    nothing."""
+    if not (math.isfinite(nominal) and math.isfinite(error)):
+        return None, f"{axis} or d{axis} at the end is not finite"
+    floor = RELATIVE_MIN_FRACTION * distance_m
+    if nominal == 0.0 or abs(nominal) < floor:
+        return None, (
+            f"|{axis}| at the end ({format_number(abs(nominal))} m) is below {100 * RELATIVE_MIN_FRACTION:g} % of "
+            f"the distance flown ({format_number(distance_m)} m)"
+        )
+    return _number(abs(error) / abs(nominal)), None
 
 
 def summarize(result: Any) -> dict[str, Any]:
     """The error figures of one run: the final values, the maxima of the absolute values over the
     run (both by column of ``errors.csv``, SI units and radians), and ``|dx|/|x|``, ``|dz|/|z|`` at
-    the end as fractions (``None`` where the nominal coordinate is 0)."""
+    the end as fractions (``None``, with the reason in ``relative_notes``, where ``|x|`` is below
+    :data:`RELATIVE_MIN_FRACTION` of the distance flown)."""
     errors = _error_array(result)
     names = [name for name, _ in ERROR_COLUMNS]
     if errors.shape[0] == 0:
@@ -124,13 +202,16 @@ def summarize(result: Any) -> dict[str, Any]:
     max_abs = np.max(np.abs(errors), axis=0)
     r_end = np.asarray(result.r, dtype=float)[-1]
     dr_end = np.asarray(result.dr, dtype=float)[-1]
+    distance = distance_flown_m(result)
+    dx_over_x, dx_note = relative_error(dr_end[0], r_end[0], distance, "x")
+    dz_over_z, dz_note = relative_error(dr_end[2], r_end[2], distance, "z")
+    notes = {k: v for k, v in (("dx_over_x", dx_note), ("dz_over_z", dz_note)) if v is not None}
     return {
         "final": {n: _number(v) for n, v in zip(names, final)},
         "max_abs": {n: _number(v) for n, v in zip(names, max_abs)},
-        "relative": {
-            "dx_over_x": _relative(dr_end[0], r_end[0]),
-            "dz_over_z": _relative(dr_end[2], r_end[2]),
-        },
+        "relative": {"dx_over_x": dx_over_x, "dz_over_z": dz_over_z},
+        "relative_notes": notes,
+        "distance_flown_m": _number(distance),
         "t_end_s": _number(np.asarray(result.t, dtype=float)[-1]),
         "rows": int(errors.shape[0]),
     }
@@ -194,7 +275,7 @@ def _fmt(value: Any, ratio: bool = False) -> str:
         return str(value)
     if ratio:
         return f"x{value:.2f}"
-    return f"{value:.4g}"
+    return format_number(value)
 
 
 # --------------------------------------------------------------------------------------------
@@ -213,40 +294,59 @@ def _methods(choice: str) -> list[Method]:
     raise CliError(f"--method {choice!r} is invalid: expected one of {', '.join(METHODS)}")
 
 
+def _methods_label(methods: Sequence[str]) -> str:
+    """``linear``, or ``linear and nonlinear`` for ``--method both``."""
+    return " and ".join(methods)
+
+
 def _csv_name(method: str, methods: Sequence[str]) -> str:
     """``errors.csv`` for the first (primary) method, ``errors_nonlinear.csv`` beside a linear one."""
     return "errors.csv" if method == methods[0] else f"errors_{method}.csv"
 
 
-def _check_plots_available() -> None:
+def _require_figures(make_plots: bool, default_on: bool, figure: str) -> None:
+    """Fails before any computation when a figure is asked for and matplotlib is missing."""
+    if not make_plots:
+        return
     from sins.plots import require_matplotlib
 
-    require_matplotlib()
+    if default_on:
+        require_matplotlib(figure, "pass --no-plot to skip it")
+    else:
+        require_matplotlib("--plots", "run without --plots")
+
+
+def _figure_saver(od: OutputDir) -> Callable[[str, Any], Path]:
+    """``save(name, figure)`` writing through the output folder (atomic, recorded)."""
+    from sins import plots
+
+    return lambda name, fig: od.write(name, lambda tmp: plots.save_figure(fig, tmp))
+
+
+def run_names(method: str, make_plots: bool) -> list[str]:
+    """The files ``run`` and ``example`` write (``example`` adds its own)."""
+    methods = _methods(method)
+    names = [_csv_name(m, methods) for m in methods] + ["summary.json"]
+    return names + (list(RUN_FIGURES) if make_plots else [])
 
 
 def execute(
     scenario: Any,
-    out: Path,
+    od: OutputDir,
     method: str,
     make_plots: bool,
     compare_with_article: bool,
     title: str,
-) -> dict[str, Any]:
-    """Runs ``scenario`` with the chosen method(s), writes the files into ``out`` and returns
-    the summary that went into ``summary.json``."""
-    if make_plots:
-        _check_plots_available()  # fail before the run, not after it
+) -> tuple[dict[str, Any], list[Path]]:
+    """Runs ``scenario`` with the chosen method(s), writes the files into the output folder and
+    returns the summary that went into ``summary.json`` and the paths written."""
     methods = _methods(method)
-    out.mkdir(parents=True, exist_ok=True)
-
     results = {m: sins.run(scenario, method=m) for m in methods}
     primary = results[methods[0]]
 
     written: list[Path] = []
     for m, result in results.items():
-        path = out / _csv_name(m, methods)
-        result.to_csv(str(path))
-        written.append(path)
+        written.append(od.write(_csv_name(m, methods), result.to_csv))
 
     summary: dict[str, Any] = {"method": method, "methods": methods}
     summary.update(summarize(primary))
@@ -261,10 +361,7 @@ def execute(
         if compare_with_article:
             summary["nonlinear"]["article_comparison"] = _comparison_rows(nonlinear)
     summary["scenario"] = jsonable(scenario.to_dict())
-
-    summary_path = out / "summary.json"
-    summary_path.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    written.append(summary_path)
+    written.append(od.write_text("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n"))
 
     warnings = list(dict.fromkeys(str(w) for r in results.values() for w in r.warnings))
     for w in warnings:
@@ -272,7 +369,7 @@ def execute(
 
     if compare_with_article:
         nonlinear_rows = summary.get("nonlinear", {}).get("article_comparison")
-        print(f"{title}: the article's figures beside ours (method: {methods[0]})")
+        print(f"{title}: the article's figures beside ours (method: {_methods_label(methods)})")
         print(format_comparison(summary["article_comparison"], nonlinear_rows))
         print()
     else:
@@ -281,19 +378,19 @@ def execute(
     if make_plots:
         from sins import plots
 
-        written += plots.save_all(out, results, title=title)
-
-    print("wrote " + ", ".join(str(p) for p in written))
-    return summary
+        written += plots.save_all(od.out, results, title=title, save=_figure_saver(od))
+    return summary, written
 
 
 def _print_brief(summary: dict[str, Any], title: str) -> None:
     final, max_abs, rel = summary["final"], summary["max_abs"], summary["relative"]
+    notes = summary.get("relative_notes", {})
 
     def f(v: Any, scale: float = 1.0) -> str:
-        return "-" if v is None else f"{v * scale:.4g}"
+        return "-" if v is None else format_number(v * scale)
 
-    print(f"{title} (method: {summary['methods'][0]}, t_end = {f(summary['t_end_s'])} s)")
+    label = _methods_label(summary["methods"])
+    print(f"{title} (method: {label}, t_end = {format_time(summary['t_end_s'])} s)")
     print(f"  final  dx, dy, dz [m]       = {f(final['dx'])}, {f(final['dy'])}, {f(final['dz'])}")
     print(f"  final  dvx, dvy, dvz [m/s]  = {f(final['dvx'])}, {f(final['dvy'])}, {f(final['dvz'])}")
     deg = 180.0 / math.pi
@@ -302,35 +399,57 @@ def _print_brief(summary: dict[str, Any], title: str) -> None:
         f"{f(final['dpsi'], deg)}, {f(final['dtheta'], deg)}, {f(final['dgamma'], deg)}"
     )
     print(f"  max |dx| [m] = {f(max_abs['dx'])}, max |dvx| [m/s] = {f(max_abs['dvx'])}")
-    def pct(v: Any) -> str:
-        return "n/a (nominal coordinate 0)" if v is None else f"{v * 100.0:.4g} %"
 
-    print(f"  dx/x = {pct(rel['dx_over_x'])}, dz/z = {pct(rel['dz_over_z'])}")
+    def pct(key: str) -> str:
+        v = rel[key]
+        return f"n/a ({notes.get(key, 'nominal coordinate 0')})" if v is None else f"{format_number(v * 100.0)} %"
+
+    print(f"  dx/x = {pct('dx_over_x')}, dz/z = {pct('dz_over_z')}")
+
+
+def _wrote(paths: Sequence[Path]) -> None:
+    print("wrote " + ", ".join(str(p) for p in paths))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    _require_figures(args.plots, False, "--plots")
+    od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
+    od.check(run_names(args.method, args.plots))
     scenario = sins.Scenario.from_toml(str(args.scenario))
-    execute(scenario, args.out, args.method, args.plots, compare_with_article=False, title=str(args.scenario))
+    _, written = execute(scenario, od, args.method, args.plots, compare_with_article=False, title=str(args.scenario))
+    _wrote(written)
+    od.finish()
     return EXIT_OK
 
 
 def cmd_example(args: argparse.Namespace) -> int:
+    _require_figures(args.plots, False, "--plots")
     scenario = sins.article_example()
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "scenario.toml").write_text(scenario.to_toml(), encoding="utf-8")
-    execute(scenario, args.out, args.method, args.plots, compare_with_article=True, title="The article's example")
+    toml_text = scenario.to_toml()
+    od = OutputDir(args.out, force=args.force)
+    names = ["scenario.toml", *run_names(args.method, args.plots), "budget.csv"]
+    # scenario.toml is the file the README invites the user to edit: an edited one stays.
+    od.check(names + (["budget.png"] if args.plots else []), contents={"scenario.toml": toml_text})
+    written = [od.write_text("scenario.toml", toml_text)]
+    _, run_written = execute(
+        scenario, od, args.method, args.plots, compare_with_article=True, title="The article's example"
+    )
+    written += run_written
     budget = sins.budget(scenario)
     print(
         "Which sources make these errors: the error budget (linear model (8), each source alone at its present "
         "value, the 3 largest per component)"
     )
     print(format_budget(budget, EXAMPLE_BUDGET_COMPONENTS, top=3))
-    written = [_write_budget_csv(budget, args.out)]
+    written.append(od.write("budget.csv", budget.to_csv))
     if args.plots:
         from sins import plots
 
-        written.append(plots.save_budget(args.out / "budget.png", budget, title="The article's example"))
-    print("wrote " + ", ".join(str(p) for p in written))
+        written.append(
+            od.write("budget.png", lambda tmp: plots.save_budget(tmp, budget, title="The article's example"))
+        )
+    _wrote(written)
+    od.finish()
     return EXIT_OK
 
 
@@ -347,12 +466,15 @@ def format_budget(budget: Any, components: Sequence[str] = BUDGET_COMPONENTS, to
     """The ``top`` largest sources of each component with their signed contributions (m, m/s,
     deg) and their share of the total, then the sum of all contributions beside the total."""
     names = list(budget.components)
-    lines = [f"t = {budget.t:.6g} s"]
+    lines = [f"t = {format_time(budget.t)} s"]
     for name in components:
         k = names.index(name)
         total, unit = _value(float(budget.total[k]), budget.units[k])
         summed, _ = _value(float(budget.sum[k]), budget.units[k])
-        lines.append(f"{name} [{unit}]: total {total:+.4g}, sum of the sources alone {summed:+.4g}")
+        lines.append(
+            f"{name} [{unit}]: total {format_number(total, '+.4g')}, "
+            f"sum of the sources alone {format_number(summed, '+.4g')}"
+        )
         ranked = [(s, v) for s, v in budget.ranked(name) if v != 0.0][:top]
         if not ranked:
             lines.append("    (no source contributes)")
@@ -360,56 +482,60 @@ def format_budget(budget: Any, components: Sequence[str] = BUDGET_COMPONENTS, to
         for i, (source, value) in enumerate(ranked, start=1):
             shown, _ = _value(value, budget.units[k])
             share = f"  {100.0 * value / float(budget.total[k]):6.1f} % of the total" if budget.total[k] != 0 else ""
-            lines.append(f"  {i:2d}. {source:<{width}}  {shown:+12.4g}{share}")
+            lines.append(f"  {i:2d}. {source:<{width}}  {format_number(shown, '+.4g'):>12}{share}")
     return "\n".join(lines)
 
 
-def _write_budget_csv(budget: Any, out: Path) -> Path:
-    path = out / "budget.csv"
-    budget.to_csv(str(path))
-    return path
-
-
-def _require_figures(no_plot: bool, figure: str) -> None:
-    if not no_plot:
-        from sins.plots import require_matplotlib
-
-        require_matplotlib(figure, "pass --no-plot to skip it")
+def _at_message(e: Exception) -> str:
+    """A core message about ``at_s`` (or ``at``) as one about the ``--at`` flag."""
+    text = str(e)
+    for name in ("at_s", "at"):
+        if text.startswith(name + " ") or text.startswith(name + ":"):
+            return "--at" + text[len(name) :]
+    return text
 
 
 def cmd_budget(args: argparse.Namespace) -> int:
-    _require_figures(args.no_plot, "budget.png")
+    _require_figures(args.plots, True, "budget.png")
     if args.top < 1:
         raise CliError(f"--top {args.top} is invalid: must be >= 1")
+    od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
+    od.check(["budget.csv", "budget_groups.csv", "influence.csv"] + (["budget.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
-    budget = sins.budget(scenario, at_s=args.at)
-    args.out.mkdir(parents=True, exist_ok=True)
-    written = [_write_budget_csv(budget, args.out)]
-    groups = args.out / "budget_groups.csv"
-    budget.to_groups_csv(str(groups))
-    influence = args.out / "influence.csv"
-    budget.influence.to_csv(str(influence))
-    written += [groups, influence]
+    try:
+        budget = sins.budget(scenario, at_s=args.at)
+    except sins.SinsError as e:
+        raise CliError(_at_message(e)) from None
+    written = [
+        od.write("budget.csv", budget.to_csv),
+        od.write("budget_groups.csv", budget.to_groups_csv),
+        od.write("influence.csv", budget.influence.to_csv),
+    ]
     print(f"{args.scenario}: error budget (linear model (8), each source alone at its present value)")
     print(format_budget(budget, BUDGET_COMPONENTS, top=args.top))
-    if not args.no_plot:
+    if args.plots:
         from sins import plots
 
-        written.append(plots.save_budget(args.out / "budget.png", budget, title=str(args.scenario)))
-    print("wrote " + ", ".join(str(p) for p in written))
+        written.append(od.write("budget.png", lambda tmp: plots.save_budget(tmp, budget, title=str(args.scenario))))
+    _wrote(written)
+    od.finish()
     return EXIT_OK
 
 
 class Progress:
-    """A progress line on stderr for the Monte Carlo stages: redrawn in place on a terminal (at
-    most ten times a second), one line per finished stage otherwise. A stage's time runs from the
-    end of the previous one (the first from the creation of this object)."""
+    """Progress on stderr for the Monte Carlo stages: a line redrawn in place on a terminal (at
+    most ten times a second); otherwise (a log, a pipe) a line at most every
+    :data:`PROGRESS_INTERVAL_S` with the share done and the time left, and one per finished
+    stage. A stage's time runs from the end of the previous one (the first from the creation of
+    this object)."""
 
-    def __init__(self, stream: Any = None) -> None:
+    def __init__(self, stream: Any = None, interval_s: float | None = None) -> None:
         self.stream = sys.stderr if stream is None else stream
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.interval_s = PROGRESS_INTERVAL_S if interval_s is None else interval_s
         self.mark = time.perf_counter()
         self.last_draw = 0.0
+        self.last_line = self.mark
 
     def __call__(self, stage: str, done: int, total: int) -> None:
         now = time.perf_counter()
@@ -421,10 +547,19 @@ class Progress:
             bar = "#" * filled + "." * (width - filled)
             self.stream.write(f"\rsins: Monte Carlo ({label}) [{bar}] {done}/{total}")
             self.last_draw = now
+        elif not self.tty and not finished and now - self.last_line >= self.interval_s:
+            elapsed = now - self.mark
+            left = elapsed * (total - done) / done if done else float("nan")
+            self.stream.write(
+                f"sins: Monte Carlo ({label}): {done}/{total} samples ({100.0 * done / total:.0f} %), "
+                f"{elapsed:.0f} s so far, about {left:.0f} s left\n"
+            )
+            self.last_line = now
         if finished:
             start, pad = ("\r", " " * 20) if self.tty else ("", "")
             self.stream.write(f"{start}sins: Monte Carlo ({label}): {total} samples in {now - self.mark:.2f} s{pad}\n")
             self.mark = now
+            self.last_line = now
         self.stream.flush()
 
 
@@ -438,90 +573,294 @@ def _count(text: str) -> int:
     return value
 
 
-def cmd_stats(args: argparse.Namespace) -> int:
-    _require_figures(args.no_plot, "stats.png")
-    scenario = sins.Scenario.from_toml(str(args.scenario))
+def _seconds(text: str) -> float:
+    """A finite number of seconds (``nan`` and ``inf`` are refused here, naming the flag)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of seconds")
+    return value
+
+
+def _stats_at(text: str) -> str | float:
+    """``all``, ``end`` or a finite number of seconds."""
+    if text in ("all", "end"):
+        return text
+    try:
+        return _seconds(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: expected all, end or a finite time in s") from None
+
+
+def _human_duration(seconds: float) -> str:
+    for unit, size in (("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
+        if seconds >= 2 * size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
+def estimate_stats_seconds(scenario: Any, runs: int, nonlinear_runs: int, at: str | float, seed: int) -> float:
+    """The wall time ``sins.statistics`` would take, s, from timings on this machine: the
+    covariance alone, a linear Monte Carlo of a few samples (about a million sample-rows at most,
+    so the calibration itself stays short) scaled to ``runs``, and one exact-error run scaled to
+    ``nonlinear_runs`` over the cores. Small computations are not timed (0 is returned for them)."""
+    if runs <= CALIBRATE_ABOVE_RUNS and nonlinear_runs <= 200:
+        return 0.0
     started = time.perf_counter()
-    stats = sins.statistics(
-        scenario, runs=args.runs, seed=args.seed, nonlinear_runs=args.nonlinear_runs, progress=Progress()
-    )
+    base = sins.statistics(scenario, seed=seed, at=at)
+    base_s = time.perf_counter() - started
+    estimate = base_s
+    if runs > CALIBRATE_ABOVE_RUNS:
+        rows = len(base)
+        sample = int(min(4096, max(2, 1_000_000 // max(rows, 1))))
+        started = time.perf_counter()
+        sins.statistics(scenario, runs=sample, seed=seed, at=at)
+        per_sample_s = max(time.perf_counter() - started - base_s, 1e-9) / sample
+        estimate += per_sample_s * runs
+    if nonlinear_runs > 200:
+        started = time.perf_counter()
+        sins.run(scenario, method="nonlinear")
+        estimate += (time.perf_counter() - started) * nonlinear_runs / max(os.cpu_count() or 1, 1)
+    return estimate
+
+
+def cmd_stats(args: argparse.Namespace) -> int:
+    _require_figures(args.plots, True, "stats.png")
+    for flag, value in (("--runs", args.runs), ("--nonlinear-runs", args.nonlinear_runs)):
+        if value == 1:
+            raise CliError(f"{flag} 1 is invalid: a Monte Carlo needs at least 2 samples (0: none)")
+    od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
+    od.check(["stats.csv"] + (["stats.png"] if args.plots else []))
+    scenario = sins.Scenario.from_toml(str(args.scenario))
+    try:
+        estimate = estimate_stats_seconds(scenario, args.runs, args.nonlinear_runs, args.at, args.seed)
+    except sins.SinsError as e:
+        raise CliError(_at_message(e)) from None
+    if estimate > STATS_LIMIT_S and not args.force:
+        raise CliError(
+            f"--runs {format_count(args.runs)} --nonlinear-runs {format_count(args.nonlinear_runs)} would take about "
+            f"{_human_duration(estimate)} on this machine (timed on a few samples), more than the limit of "
+            f"{STATS_LIMIT_S:g} s: pass --force to run it anyway, or fewer samples"
+            + ("" if args.at == "end" else ", or --at end to evaluate the final time only")
+        )
+    if estimate > 10.0:
+        print(f"sins: the statistics will take about {_human_duration(estimate)}", file=sys.stderr)
+    started = time.perf_counter()
+    try:
+        stats = sins.statistics(
+            scenario,
+            runs=args.runs,
+            seed=args.seed,
+            nonlinear_runs=args.nonlinear_runs,
+            at=args.at,
+            progress=Progress(),
+        )
+    except sins.SinsError as e:
+        raise CliError(_at_message(e)) from None
     elapsed = time.perf_counter() - started
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "stats.csv"
-    stats.to_csv(str(path))
-    written = [path]
+    written = [od.write("stats.csv", stats.to_csv)]
     print(f"{args.scenario}: statistics of the errors ({stats.distribution} errors, {elapsed:.2f} s)")
     print(format_statistics(stats))
-    if not args.no_plot:
+    if args.plots:
         from sins import plots
 
-        written.append(plots.save_statistics(args.out / "stats.png", stats, title=str(args.scenario)))
-    print("wrote " + ", ".join(str(p) for p in written))
+        written.append(od.write("stats.png", lambda tmp: plots.save_statistics(tmp, stats, title=str(args.scenario))))
+    _wrote(written)
+    od.finish()
     return EXIT_OK
 
 
 def format_statistics(stats: Any) -> str:
-    """The final 1-sigma of each component: from the covariance and, when run, the Monte Carlo."""
+    """The final (or only) 1-sigma of each component: from the covariance and, when run, the
+    Monte Carlo."""
     units = ("m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad")
     header = ["component", "unit", "mean", "sigma (cov.)"]
     blocks = [np.asarray(stats.mean)[-1], np.asarray(stats.sigma)[-1]]
     if stats.mc_sigma is not None:
-        header.append(f"sigma (MC, {stats.runs})")
+        header.append(f"sigma (MC, {format_count(stats.runs)})")
         blocks.append(np.asarray(stats.mc_sigma)[-1])
     if stats.nl_sigma is not None:
-        header.append(f"sigma (exact, {stats.nonlinear_runs})")
+        header.append(f"sigma (exact, {format_count(stats.nonlinear_runs)})")
         blocks.append(np.asarray(stats.nl_sigma)[-1])
     body = []
     for k, name in enumerate(BUDGET_COMPONENTS):
         _, unit = _value(0.0, units[k])
-        body.append([name, unit] + [f"{_value(float(b[k]), units[k])[0]:.4g}" for b in blocks])
+        body.append([name, unit] + [format_number(_value(float(b[k]), units[k])[0]) for b in blocks])
     widths = [max(len(r[c]) for r in [header, *body]) for c in range(len(header))]
-    lines = [f"at the end, t = {float(np.asarray(stats.t)[-1]):.6g} s"]
+    t_end = format_time(float(np.asarray(stats.t)[-1]))
+    where = f"at the end, t = {t_end} s" if getattr(stats, "at", "all") in ("all", "end") else f"at t = {t_end} s"
+    lines = [where]
     for row in [header, *body]:
         lines.append("  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths))))
     return "\n".join(lines)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    _require_figures(args.plots, False, "--plots")
+    od = OutputDir(args.out, force=args.force, inputs=[args.scenario, args.requirements])
+    od.check(["check.json"] + (["check.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
     verdict = sins.check(scenario, args.requirements)
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "check.json"
-    path.write_text(verdict.to_json() + "\n", encoding="utf-8")
+    written = [od.write_text("check.json", verdict.to_json() + "\n")]
     print(str(verdict).rstrip("\n"))
     met = sum(1 for r in verdict.results if r["met"])
     print(f"{met} of {len(verdict.results)} requirements met" + ("" if verdict.all_met else ": NOT ALL MET"))
-    print(f"wrote {path}")
+    if args.plots:
+        from sins import plots
+
+        written.append(od.write("check.png", lambda tmp: plots.save_check(tmp, verdict, title=str(args.scenario))))
+    _wrote(written)
+    od.finish()
     return EXIT_OK if verdict.all_met else EXIT_NOT_MET
+
+
+# --------------------------------------------------------------------------------------------
+# Batch
+
+
+def read_params_csv(path: Path) -> tuple[np.ndarray, dict[int, str]]:
+    """The (N, 24) rows of a parameters CSV (a header with the names of ``sins.PARAMETER_NAMES``
+    in any order, SI units) and the rows that cannot be read, ``{row: message}`` (those rows are
+    NaN). A bad header (an unknown or missing name) is an error naming it."""
+    names = list(sins.PARAMETER_NAMES)
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            lines = list(csv.reader(f))
+    except UnicodeDecodeError as e:
+        raise CliError(f"{path}: not UTF-8 text ({e.reason})") from None
+    except csv.Error as e:
+        raise CliError(f"{path}: not a CSV file ({e})") from None
+    if not lines:
+        raise CliError(f"{path}: empty; expected a header with the names of sins.PARAMETER_NAMES")
+    header = [h.strip() for h in lines[0]]
+    unknown = [h for h in header if h not in names]
+    if unknown:
+        raise CliError(f"{path}: unknown column {unknown[0]!r}; the columns are sins.PARAMETER_NAMES ({names[0]}, ...)")
+    duplicate = [h for h in set(header) if header.count(h) > 1]
+    if duplicate:
+        raise CliError(f"{path}: column {duplicate[0]!r} appears twice")
+    missing = [n for n in names if n not in header]
+    if missing:
+        raise CliError(f"{path}: missing column {missing[0]!r} ({len(missing)} of {len(names)} missing)")
+    order = [header.index(n) for n in names]
+    rows: list[list[float]] = []
+    bad: dict[int, str] = {}
+    data = [(number, line) for number, line in enumerate(lines[1:], start=2) if any(c.strip() for c in line)]
+    for i, (number, line) in enumerate(data):
+        nan_row = [math.nan] * len(names)
+        if len(line) != len(header):
+            bad[i] = f"line {number}: {len(line)} fields, the header has {len(header)}"
+            rows.append(nan_row)
+            continue
+        values = []
+        for column in order:
+            text = line[column].strip()
+            try:
+                values.append(float(text))
+            except ValueError:
+                bad[i] = f"line {number}: {header[column]} = {text!r} is not a number"
+                break
+        rows.append(values if i not in bad else nan_row)
+    return np.array(rows, dtype=float).reshape(len(rows), len(names)), bad
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    _require_figures(args.plots, False, "--plots")
+    od = OutputDir(args.out, force=args.force, inputs=[args.scenario, args.params])
+    od.check(["batch.csv"] + (["batch.png"] if args.plots else []))
+    scenario = sins.Scenario.from_toml(str(args.scenario))
+    params, unreadable = read_params_csv(args.params)
+    batch = sins.run_batch(scenario, params, method=args.method, on_error="report", final_only=True)
+    failed = {row: message for row, message in batch.errors}
+    failed.update(unreadable)  # the reason a row could not be read, not the NaN it became
+    for w in batch.warnings:
+        print(f"sins: warning: {w}", file=sys.stderr)
+    written = [od.write("batch.csv", lambda tmp: _batch_csv(batch, unreadable, tmp))]
+    for shown, (row, message) in enumerate(sorted(failed.items())):
+        if shown == 10:
+            print(f"sins: ... and {len(failed) - 10} more bad rows (see the error column of batch.csv)", file=sys.stderr)
+            break
+        print(f"sins: params row {row}: {message}", file=sys.stderr)
+    good = len(batch) - len(failed)
+    print(f"{args.scenario}: {len(batch)} rows of {args.params} ({args.method}): {good} ran, {len(failed)} bad")
+    if args.plots:
+        from sins import plots
+
+        written.append(od.write("batch.png", lambda tmp: plots.save_batch(tmp, batch, title=str(args.scenario))))
+    _wrote(written)
+    od.finish()
+    return EXIT_OK if not failed else EXIT_NOT_MET
+
+
+def _batch_csv(batch: Any, unreadable: dict[int, str], path: Path) -> None:
+    """``batch.to_csv``, with the reason a row could not be read in its ``error`` column (the
+    batch itself saw only the NaN the row became)."""
+    batch.to_csv(path)
+    if not unreadable:
+        return
+    with path.open(newline="", encoding="utf-8") as f:
+        lines = list(csv.reader(f))
+    for line in lines[1:]:
+        row = int(line[0])
+        if row in unreadable:
+            line[-1] = unreadable[row]
+    with path.open("w", newline="", encoding="utf-8") as f:
+        csv.writer(f, lineterminator="\n").writerows(lines)
 
 
 # --------------------------------------------------------------------------------------------
 # The parser
 
 
-def _add_output_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for errors.csv, summary.json and the plots (created if missing)")
+def _add_out(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help=f"folder for {what} (created if missing)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite files in DIR that sins did not write or that changed since it wrote them (refused otherwise)",
+    )
+
+
+def _add_plots(p: argparse.ArgumentParser, default: bool, figures: str) -> None:
+    """``--plots`` and ``--no-plot`` (also ``--no-plots``) on every command, with this command's
+    default (the one it always had)."""
+    group = p.add_mutually_exclusive_group()
+    state = "default" if default else "not by default"
+    group.add_argument("--plots", dest="plots", action="store_true", help=f"write {figures} ({state}; needs matplotlib)")
+    group.add_argument("--no-plot", "--no-plots", dest="plots", action="store_false", help=f"do not write {figures}")
+    p.set_defaults(plots=default)
+
+
+def _add_method(p: argparse.ArgumentParser, choices: Sequence[str] = METHODS) -> None:
     p.add_argument(
         "--method",
-        choices=METHODS,
+        choices=choices,
         default="linear",
-        help="linear: the error model (8); nonlinear: the exact error (two navigation runs); both: errors.csv = linear and errors_nonlinear.csv (default: linear)",
+        help="linear: the error model (8); nonlinear: the exact error (two navigation runs)"
+        + ("; both: errors.csv = linear and errors_nonlinear.csv" if "both" in choices else "")
+        + " (default: linear)",
     )
-    p.add_argument("--plots", action="store_true", help="also write PNG figures like the article's Fig. 3-9 (needs matplotlib)")
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="sins",
         description="SINS error estimation in an inertial frame (Ardashov et al. 2018): run a scenario and write its "
-        "errors; its error budget, statistics and the verdict against requirements.",
+        "errors; its error budget, statistics and the verdict against requirements. Every command writes into "
+        "--out DIR atomically, refuses to overwrite files there that sins did not write (--force does) and removes "
+        "the earlier run's files, so a folder holds one run's results.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {getattr(sins, '__version__', 'unknown')}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    figures = "PNG figures like the article's Fig. 3-9"
 
     run = sub.add_parser("run", help="run a scenario file (TOML)", description="Run a scenario file and write errors.csv and summary.json.")
     run.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file; a relative flight CSV path is taken from its folder")
-    _add_output_options(run)
+    _add_out(run, "errors.csv, summary.json and the plots")
+    _add_method(run)
+    _add_plots(run, False, figures)
     run.set_defaults(handler=cmd_run)
 
     example = sub.add_parser(
@@ -529,7 +868,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the article's example and compare with its published figures",
         description="Run the article's example (the embedded default scenario), print its figures beside the article's, and write the files.",
     )
-    _add_output_options(example)
+    _add_out(example, "scenario.toml, errors.csv, summary.json, budget.csv and the plots")
+    _add_method(example)
+    _add_plots(example, False, figures + " and budget.png")
     example.set_defaults(handler=cmd_example)
 
     budget = sub.add_parser(
@@ -540,10 +881,10 @@ def build_parser() -> argparse.ArgumentParser:
         "influence.csv and budget.png.",
     )
     budget.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file")
-    budget.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the files (created if missing)")
-    budget.add_argument("--at", type=float, default=None, metavar="SECONDS", help="the time of the budget: the nearest output time (default: the end)")
+    _add_out(budget, "the files")
+    budget.add_argument("--at", type=_seconds, default=None, metavar="SECONDS", help="the time of the budget: the nearest output time (default: the end)")
     budget.add_argument("--top", type=int, default=3, metavar="N", help="sources printed per component (default: 3)")
-    budget.add_argument("--no-plot", action="store_true", help="do not write budget.png")
+    _add_plots(budget, True, "budget.png")
     budget.set_defaults(handler=cmd_budget)
 
     stats = sub.add_parser(
@@ -551,14 +892,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="the statistics of the errors for the scenario's [uncertainty]",
         description="Standard deviation of every error component against time by linear propagation "
         "(covariance) and, with --runs, by a seeded Monte Carlo of the linear model; with --nonlinear-runs "
-        "also a Monte Carlo of the exact error: stats.csv and stats.png.",
+        "also a Monte Carlo of the exact error: stats.csv and stats.png. A computation estimated to take more "
+        f"than {STATS_LIMIT_S:g} s is refused without --force.",
     )
     stats.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file, with an [uncertainty] section")
-    stats.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the files (created if missing)")
+    _add_out(stats, "the files")
     stats.add_argument("--runs", type=_count, default=0, metavar="N", help="linear Monte Carlo samples (0: none; else >= 2)")
     stats.add_argument("--seed", type=_count, default=0, metavar="S", help="seed of the samples (default: 0)")
     stats.add_argument("--nonlinear-runs", type=_count, default=0, metavar="M", help="Monte Carlo samples of the exact error (0: none; else >= 2)")
-    stats.add_argument("--no-plot", action="store_true", help="do not write stats.png")
+    stats.add_argument(
+        "--at",
+        type=_stats_at,
+        default="all",
+        metavar="all|end|SECONDS",
+        help="the output times evaluated: every one (default), the end, or the one nearest SECONDS",
+    )
+    _add_plots(stats, True, "stats.png")
     stats.set_defaults(handler=cmd_stats)
 
     check = sub.add_parser(
@@ -570,8 +919,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     check.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file")
     check.add_argument("--requirements", type=Path, required=True, metavar="REQ.toml", help="the requirements file")
-    check.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for check.json (created if missing)")
+    _add_out(check, "check.json")
+    _add_plots(check, False, "check.png (achieved / limit per requirement)")
     check.set_defaults(handler=cmd_check)
+
+    batch = sub.add_parser(
+        "batch",
+        help="one run per row of a parameters CSV (exit 1 when a row failed)",
+        description="Run the scenario once per row of PARAMS.csv (a header with the names of sins.PARAMETER_NAMES, "
+        "SI units), each row's sensor errors replacing the scenario's: batch.csv with the row index, the parameters "
+        "and the final errors dx..phi_z; a bad row is kept with NaN errors and its message in the error column. "
+        "Exit 0 when every row ran, 1 when one did not, 2 for bad input.",
+    )
+    batch.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file (its initial errors are kept)")
+    batch.add_argument("--params", type=Path, required=True, metavar="PARAMS.csv", help="the sensor errors, one row per run")
+    _add_out(batch, "batch.csv")
+    _add_method(batch, ("linear", "nonlinear"))
+    _add_plots(batch, False, "batch.png (histograms of the final errors)")
+    batch.set_defaults(handler=cmd_batch)
     return parser
 
 
@@ -581,14 +946,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args))
-    except (sins.SinsError, CliError, PlotsUnavailable) as e:
-        print(f"sins: error: {e}", file=sys.stderr)
+    except (sins.SinsError, CliError, OutputError, PlotsUnavailable) as e:
+        print(f"sins: error: {integers_as_integers(str(e))}", file=sys.stderr)
     except OSError as e:
         print(f"sins: error: {_os_message(e)}", file=sys.stderr)
     except KeyboardInterrupt:
         print("sins: interrupted", file=sys.stderr)
         return 130
     return EXIT_ERROR
+
+
+def integers_as_integers(message: str) -> str:
+    """``runs = 1.0`` as ``runs = 1``: the core prints every value of a message as a float, and a
+    count or a time the user typed as ``10`` should read as typed."""
+    return re.sub(r"(= -?\d+)\.0(?![\d.eE])", r"\1", message)
 
 
 def _os_message(e: OSError) -> str:

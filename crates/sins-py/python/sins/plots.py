@@ -32,7 +32,7 @@ and for the error budget and the statistics (``sins budget``, ``sins stats``):
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -81,10 +81,15 @@ def _new_figure(nrows: int = 1, ncols: int = 1, size: tuple[float, float] = (8.0
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Saves ``fig`` as a PNG at :data:`DPI` and releases it."""
+    """Saves ``fig`` as a PNG at :data:`DPI` and releases it. The PNG goes to a temporary file in
+    the same folder, then is renamed onto ``path``: a failed save leaves an earlier file intact."""
+    from sins._output import atomic_write
+
     path = Path(path)
-    fig.savefig(path, dpi=DPI, format="png")
-    fig.clear()
+    try:
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
+    finally:
+        fig.clear()
     return path
 
 
@@ -238,10 +243,16 @@ FIGURES = (
 )
 
 
-def save_all(out_dir: str | Path, results: Any, title: str = "") -> list[Path]:
+def save_all(
+    out_dir: str | Path,
+    results: Any,
+    title: str = "",
+    save: Callable[[str, Figure], Path] | None = None,
+) -> list[Path]:
     """Writes the five figures into ``out_dir`` and returns their paths. ``results`` is one result
     or a mapping from method name to result (the nominal inputs and trajectory come from the
-    first)."""
+    first). ``save(name, figure)``, if given, writes each figure instead of :func:`save_figure`
+    (the command line records what it wrote)."""
     results = _normalise(results)
     first = next(iter(results.values()))
     out = Path(out_dir)
@@ -253,7 +264,9 @@ def save_all(out_dir: str | Path, results: Any, title: str = "") -> list[Path]:
         "velocity": lambda: plot_velocity_errors(results, title),
         "attitude": lambda: plot_attitude_errors(results, title),
     }
-    return [save_figure(makers[key](), out / name) for name, key in FIGURES]
+    if save is None:
+        return [save_figure(makers[key](), out / name) for name, key in FIGURES]
+    return [save(name, makers[key]()) for name, key in FIGURES]
 
 
 # --------------------------------------------------------------------------------------------
@@ -362,6 +375,9 @@ def plot_statistics(
         k = names.index(name)
         unit, scale = display_unit(COMPONENT_UNITS[name])
         m, s = mean[:, k] * scale, sigma[:, k] * scale
+        if t.size == 1:  # statistics at one time (at="end" or a time): error bars, not curves
+            _one_time_panel(ax, statistics, samples, k, scale, unit, name)
+            continue
         ax.fill_between(t, m - 3 * s, m + 3 * s, color="tab:blue", alpha=0.18, lw=0, label=r"$\pm 3\sigma$, covariance")
         if samples is not None:
             for j in range(min(samples.shape[0], MAX_SAMPLE_LINES)):
@@ -392,6 +408,81 @@ def plot_statistics(
     what = f"{statistics.distribution} errors, Monte Carlo: {runs} samples (seed {statistics.seed})" if statistics.runs or statistics.nonlinear_runs else f"{statistics.distribution} errors, covariance only"
     _suptitle(fig, f"{title}: {what}" if title else what)
     return fig
+
+
+def _one_time_panel(ax: Axes, statistics: Any, samples: Any, k: int, scale: float, unit: str, name: str) -> None:
+    """One component of statistics at a single time: mean +- 3 sigma of the covariance and of
+    each Monte Carlo as error bars side by side, the kept samples as dots."""
+    bars = [("covariance", statistics.mean, statistics.sigma, "tab:blue")]
+    bars += [("linear MC", statistics.mc_mean, statistics.mc_sigma, "k")]
+    bars += [("exact-error MC", statistics.nl_mean, statistics.nl_sigma, "tab:orange")]
+    shown = [(label, m, s, c) for label, m, s, c in bars if m is not None and s is not None]
+    for x, (label, m, s, color) in enumerate(shown):
+        mm, ss = float(np.asarray(m)[0, k]) * scale, float(np.asarray(s)[0, k]) * scale
+        ax.errorbar([x], [mm], yerr=[3 * ss], fmt="o", color=color, capsize=4, label=label)
+    if samples is not None:
+        values = samples[: MAX_SAMPLE_LINES, 0, k] * scale
+        ax.plot(np.full(values.shape, 1.25), values, ".", color="0.4", ms=3, label="linear MC samples")
+    ax.set_xticks(range(len(shown)), [label for label, *_ in shown], fontsize=7)
+    s0 = float(np.asarray(statistics.sigma)[0, k]) * scale
+    ax.set_title(f"{_LABELS.get(name, name)} at t = {float(np.asarray(statistics.t)[0]):.6g} s: $3\\sigma$ = {3 * s0:.4g} {unit}", fontsize=9)
+    ax.set_ylabel(f"{name}, {unit}", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(True, axis="y", alpha=0.3)
+
+
+def plot_check(verdict: Any, title: str = "") -> Figure:
+    """The requirements verdict: one horizontal bar per requirement, its ratio achieved / limit,
+    green where met and red where not, with the limit (ratio 1) as a line."""
+    results = list(verdict.results)
+    fig, axes = _new_figure(1, 1, (8.0, 1.2 + 0.45 * max(len(results), 1)))
+    ax = axes[0, 0]
+    names = [str(r["name"]) for r in results][::-1]
+    ratios = np.array([float(r["ratio"]) for r in results][::-1])
+    colors = ["tab:green" if r["met"] else "tab:red" for r in results][::-1]
+    ax.barh(np.arange(len(ratios)), ratios, color=colors, height=0.6)
+    ax.axvline(1.0, color="k", lw=1.0, ls="--", label="limit")
+    ax.set_yticks(np.arange(len(ratios)), names, fontsize=8)
+    ax.set_xlabel("achieved / limit")
+    ax.grid(True, axis="x", alpha=0.3)
+    met = sum(1 for r in results if r["met"])
+    _suptitle(fig, f"{title}: {met} of {len(results)} requirements met" if title else f"{met} of {len(results)} requirements met")
+    return fig
+
+
+def plot_batch(batch: Any, components: Sequence[str] = ANALYSIS_COMPONENTS, title: str = "") -> Figure:
+    """The final errors of a batch (``final_only``), a histogram per component over the rows that
+    ran, in m, m/s or deg."""
+    rows, cols = _grid(len(components))
+    fig, axes = _new_figure(rows, cols, (5.0 * cols, 3.0 * rows))
+    ok = np.asarray(batch.ok, dtype=bool)
+    finals = np.hstack([np.asarray(a).reshape(len(ok), -1)[:, -3:] for a in (batch.dr, batch.dv, batch.dangles, batch.phi)])
+    order = ("dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "dgamma", "phi_x", "phi_y", "phi_z")
+    for i, ax in enumerate(axes.flat):
+        if i >= len(components):
+            ax.set_visible(False)
+            continue
+        name = components[i]
+        unit, scale = display_unit(COMPONENT_UNITS[name])
+        values = finals[ok, order.index(name)] * scale
+        if values.size:
+            ax.hist(values, bins=min(50, max(5, values.size // 5)), color="tab:blue", alpha=0.8)
+        ax.set_title(f"{_LABELS.get(name, name)} at the end, {unit}", fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+    what = f"final errors of {int(ok.sum())} of {len(ok)} rows"
+    _suptitle(fig, f"{title}: {what}" if title else what)
+    return fig
+
+
+def save_check(path: str | Path, verdict: Any, title: str = "") -> Path:
+    """Writes :func:`plot_check` to ``path``."""
+    return save_figure(plot_check(verdict, title=title), path)
+
+
+def save_batch(path: str | Path, batch: Any, title: str = "") -> Path:
+    """Writes :func:`plot_batch` to ``path``."""
+    return save_figure(plot_batch(batch, title=title), path)
 
 
 def save_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) -> Path:
