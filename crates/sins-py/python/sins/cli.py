@@ -481,7 +481,10 @@ def format_budget(budget: Any, components: Sequence[str] = BUDGET_COMPONENTS, to
         width = max(len(s) for s in budget.sources)
         for i, (source, value) in enumerate(ranked, start=1):
             shown, _ = _value(value, budget.units[k])
-            share = f"  {100.0 * value / float(budget.total[k]):6.1f} % of the total" if budget.total[k] != 0 else ""
+            share = ""
+            if budget.total[k] != 0:
+                percent = 100.0 * value / float(budget.total[k])
+                share = f"  {0.0 if round(percent, 1) == 0 else percent:6.1f} % of the total"  # never -0.0
             lines.append(f"  {i:2d}. {source:<{width}}  {format_number(shown, '+.4g'):>12}{share}")
     return "\n".join(lines)
 
@@ -639,8 +642,11 @@ def cmd_stats(args: argparse.Namespace) -> int:
     except sins.SinsError as e:
         raise CliError(_at_message(e)) from None
     if estimate > STATS_LIMIT_S and not args.force:
+        asked = " ".join(
+            f"{flag} {format_count(n)}" for flag, n in (("--runs", args.runs), ("--nonlinear-runs", args.nonlinear_runs)) if n
+        )
         raise CliError(
-            f"--runs {format_count(args.runs)} --nonlinear-runs {format_count(args.nonlinear_runs)} would take about "
+            f"{asked} would take about "
             f"{_human_duration(estimate)} on this machine (timed on a few samples), more than the limit of "
             f"{STATS_LIMIT_S:g} s: pass --force to run it anyway, or fewer samples"
             + ("" if args.at == "end" else ", or --at end to evaluate the final time only")
@@ -751,7 +757,7 @@ def read_params_csv(path: Path) -> tuple[np.ndarray, dict[int, str]]:
     for i, (number, line) in enumerate(data):
         nan_row = [math.nan] * len(names)
         if len(line) != len(header):
-            bad[i] = f"line {number}: {len(line)} fields, the header has {len(header)}"
+            bad[i] = f"line {number}: {len(line)} fields; the header has {len(header)}"
             rows.append(nan_row)
             continue
         values = []
