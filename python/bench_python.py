@@ -41,10 +41,10 @@ def main(n: int = 10_000) -> None:
 
     rows: list[tuple[str, float, float, float]] = []
     for method in ("linear", "nonlinear"):
-        wall, cpu = timed(lambda: sins.run(scenario, method=method), 20)
+        wall, cpu = timed(lambda method=method: sins.run(scenario, method=method), 20)
         rows.append((f"run, {method} (1 x {steps} steps)", wall, wall / steps * 1e9, cpu / steps * 1e9))
     for final_only in (False, True):
-        wall, cpu = timed(lambda: sins.run_batch(scenario, params, final_only=final_only), 1)
+        wall, cpu = timed(lambda final_only=final_only: sins.run_batch(scenario, params, final_only=final_only), 1)
         what = "final values" if final_only else "full histories"
         rows.append((f"run_batch, linear, {what} ({n} x {steps})", wall, wall / (n * steps) * 1e9,
                      cpu / (n * steps) * 1e9))

@@ -25,11 +25,13 @@ import sins
 def comparison_table(rows: Sequence[Mapping[str, Any]]) -> str:
     lines = [f"{'figure':<18} {'unit':<5} {'article':>8} {'computed':>9} {'ratio':>7}"]
     for row in rows:
-        lines.append(f"{row['name']:<18} {row['unit']:<5} {row['article']:>8.4g} {row['computed']:>9.4g} {row['ratio']:>7.2f}")
+        lines.append(
+            f"{row['name']:<18} {row['unit']:<5} {row['article']:>8.4g} {row['computed']:>9.4g} {row['ratio']:>7.2f}"
+        )
     return "\n".join(lines)
 
 
-def error_figure(linear: "sins.Result", exact: "sins.Result", path: Path) -> None:
+def error_figure(linear: sins.Result, exact: sins.Result, path: Path) -> None:
     """Position, velocity and pitch errors against time, linear (solid) and exact (dashed)."""
     import matplotlib
 
@@ -74,7 +76,10 @@ def main() -> None:
         print(f"warning: {warning}")
 
     print(f"The article's example: {len(linear.t)} output rows, t = {linear.t[0]:g} .. {linear.t[-1]:g} s")
-    print(f"end of flight: x = {linear.r[-1, 0] / 1000:.2f} km, y = {linear.r[-1, 1] / 1000:.2f} km, z = {linear.r[-1, 2]:.0f} m")
+    print(
+        f"end of flight: x = {linear.r[-1, 0] / 1000:.2f} km, y = {linear.r[-1, 1] / 1000:.2f} km, "
+        f"z = {linear.r[-1, 2]:.0f} m"
+    )
     print()
     print("linear error model (8):")
     print(comparison_table(sins.article_comparison(linear)))

@@ -32,12 +32,16 @@ def main(n: int = 2000) -> None:
 
     dx = batch.dr[:, 0]
     x = batch.r[0, 0]
-    print(f"{n} runs of the article's flight ({scenario.duration_s:.0f} s, step {scenario.step_s} s) in {elapsed:.2f} s")
+    print(
+        f"{n} runs of the article's flight ({scenario.duration_s:.0f} s, step {scenario.step_s} s) in {elapsed:.2f} s"
+    )
     print(f"final range x = {x:.0f} m; the article's all-positive errors give dx = {article.dr[-1, 0]:.1f} m")
     print()
     print("final dx over the random sensor sets (m):")
     p = np.percentile(dx, [1, 5, 50, 95, 99])
-    print(f"  mean {dx.mean():8.1f}   std {dx.std():7.1f}   |dx|/x 95th percentile {np.percentile(abs(dx), 95) / x:.2%}")
+    print(
+        f"  mean {dx.mean():8.1f}   std {dx.std():7.1f}   |dx|/x 95th percentile {np.percentile(abs(dx), 95) / x:.2%}"
+    )
     print("  percentiles  1 %: {:8.1f}   5 %: {:8.1f}   50 %: {:8.1f}   95 %: {:8.1f}   99 %: {:8.1f}".format(*p))
     print()
     # Which errors drive dx: the share of its variance each parameter explains (the model is

@@ -65,7 +65,9 @@ def main() -> None:
     j = influence.sources.index("accelerometer.scale.x")
     print(f"  influence: dx per {influence.units[j]} of accelerometer.scale.x = {influence.coefficients[j, 0]:.4g} m")
     j = influence.sources.index("gyro.scale.z")
-    print(f"  influence: dtheta per {influence.units[j]} of gyro.scale.z = {influence.coefficients[j, 7] * DEG:.4g} deg")
+    print(
+        f"  influence: dtheta per {influence.units[j]} of gyro.scale.z = {influence.coefficients[j, 7] * DEG:.4g} deg"
+    )
     print()
 
     # The table as 1-sigma of zero-mean errors: the present values go to zero, the spread to [uncertainty].

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import ARTICLE_SENSORS, counts_during, flight_dict, still_dict
 
 import sins
+from conftest import ARTICLE_SENSORS, counts_during, flight_dict, still_dict
 
 COMPONENTS = ["dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "dgamma", "phi_x", "phi_y", "phi_z"]
 DEG = math.pi / 180.0
@@ -36,7 +36,15 @@ for _i, _angle in enumerate(("psi", "theta", "gamma")):
     SOURCE_KEYS[f"initial.attitude.{_angle}"] = ("initial_errors", "attitude_deg", _i)
 
 INITIAL_ERRORS = {"position_m": [5.0, -3.0, 2.0], "velocity_m_s": [0.1, -0.2, 0.05], "attitude_deg": [0.1, -0.05, 0.2]}
-LENGTHS = {"bias_m_s2": 3, "bias_deg_h": 3, "scale": 3, "nonorthogonality_arcmin": 6, "position_m": 3, "velocity_m_s": 3, "attitude_deg": 3}
+LENGTHS = {
+    "bias_m_s2": 3,
+    "bias_deg_h": 3,
+    "scale": 3,
+    "nonorthogonality_arcmin": 6,
+    "position_m": 3,
+    "velocity_m_s": 3,
+    "attitude_deg": 3,
+}
 
 
 def full_flight() -> dict[str, Any]:
@@ -63,7 +71,12 @@ def final_components(result: sins.Result, row: int = -1) -> np.ndarray:
 
 def assert_components_close(actual: np.ndarray, expected: np.ndarray, rtol: float, what: str) -> None:
     """Per group of like components (m, m/s, rad), relative to the group's largest magnitude."""
-    for name, part in (("position", slice(0, 3)), ("velocity", slice(3, 6)), ("angles", slice(6, 9)), ("phi", slice(9, 12))):
+    for name, part in (
+        ("position", slice(0, 3)),
+        ("velocity", slice(3, 6)),
+        ("angles", slice(6, 9)),
+        ("phi", slice(9, 12)),
+    ):
         scale = max(float(np.max(np.abs(expected[part]))), 1e-300)
         np.testing.assert_allclose(actual[part], expected[part], rtol=0, atol=rtol * scale, err_msg=f"{what}: {name}")
 
@@ -205,7 +218,9 @@ def test_budget_to_pandas_and_csv(tmp_path: Any) -> None:
     assert lines[0] == "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma"
     assert [line.split(",")[0] for line in lines[1:]] == [*b.sources, "sum", "total"]
     # the CSV numbers read back to the same floats
-    np.testing.assert_array_equal(np.array([line.split(",")[1:] for line in lines[1:34]], dtype=float), b.contributions[:, :9])
+    np.testing.assert_array_equal(
+        np.array([line.split(",")[1:] for line in lines[1:34]], dtype=float), b.contributions[:, :9]
+    )
 
 
 # --- statistics -----------------------------------------------------------------------------------
@@ -234,7 +249,9 @@ def test_covariance_of_a_single_bias_is_the_closed_form(distribution: str, sd_pe
 
 
 def test_mean_is_the_present_value_and_the_spread_is_around_it() -> None:
-    d = still_dict(duration_s=2.0, accelerometer={"bias_m_s2": [0.05, 0.0, 0.0]}, uncertainty=bias_uncertainty("normal", 0.01))
+    d = still_dict(
+        duration_s=2.0, accelerometer={"bias_m_s2": [0.05, 0.0, 0.0]}, uncertainty=bias_uncertainty("normal", 0.01)
+    )
     stats = sins.statistics(sins.Scenario.from_dict(d), runs=4000, seed=3)
     t = stats.t
     np.testing.assert_allclose(stats.mean[:, 0], 0.05 * t**2 / 2, rtol=1e-12)
@@ -336,7 +353,7 @@ def test_check_loose_and_tight_requirements() -> None:
     d = full_flight()
     s = sins.Scenario.from_dict(d)
     dx = abs(sins.run(s).dr[-1, 0])
-    loose = sins.check(s, f"[[requirement]]\nquantity = \"dx\"\nlimit = {2 * dx}\n")
+    loose = sins.check(s, f'[[requirement]]\nquantity = "dx"\nlimit = {2 * dx}\n')
     assert loose.all_met
     (r,) = loose.results
     assert r["achieved"] == pytest.approx(dx, rel=1e-9)
@@ -360,7 +377,8 @@ def test_check_reads_a_requirements_file_and_a_3sigma_requirement(tmp_path: Any)
     path = tmp_path / "req.toml"
     three_sigma = 3 * spread * 2.0**2 / 2
     path.write_text(
-        f'[[requirement]]\nquantity = "position_error_norm"\nat = "max"\nbasis = "3sigma"\nlimit = {1.01 * three_sigma}\n',
+        '[[requirement]]\nquantity = "position_error_norm"\nat = "max"\nbasis = "3sigma"\n'
+        f"limit = {1.01 * three_sigma}\n",
         encoding="utf-8",
     )
     v = sins.check(sins.Scenario.from_dict(d), path)
@@ -374,8 +392,13 @@ def test_check_reads_a_requirements_file_and_a_3sigma_requirement(tmp_path: Any)
 
 def test_unknown_key_in_uncertainty_names_it() -> None:
     with pytest.raises(sins.SinsError, match=r"uncertainty\.accelerometer\.bias_ms2"):
-        sins.Scenario.from_dict(still_dict(uncertainty={"distribution": "normal", "accelerometer": {"bias_ms2": [1, 1, 1]}}))
-    text = 'duration_s = 1.0\nstep_s = 0.1\n[flight]\nsegment = [{duration_s = 1.0}]\n[uncertainty]\ndistribution = "normal"\nsigma = 2\n'
+        sins.Scenario.from_dict(
+            still_dict(uncertainty={"distribution": "normal", "accelerometer": {"bias_ms2": [1, 1, 1]}})
+        )
+    text = (
+        "duration_s = 1.0\nstep_s = 0.1\n[flight]\nsegment = [{duration_s = 1.0}]\n"
+        '[uncertainty]\ndistribution = "normal"\nsigma = 2\n'
+    )
     with pytest.raises(sins.SinsError, match="sigma"):
         sins.Scenario.from_toml_str(text)
     with pytest.raises(sins.SinsError, match="distribution"):
@@ -402,7 +425,10 @@ def test_bad_requirements_name_the_field(tmp_path: Any) -> None:
     s = sins.Scenario.from_dict(still_dict(accelerometer={"bias_m_s2": [0.01, 0.0, 0.0]}))
     cases = [
         ('[[requirement]]\nquantity = "dq"\nlimit = 1.0\n', r"requirement\[0\]\.quantity"),
-        ('[[requirement]]\nquantity = "dx"\nlimit = 1.0\n[[requirement]]\nquantity = "dx"\nlimit = -1.0\n', r"requirement\[1\]\.limit"),
+        (
+            '[[requirement]]\nquantity = "dx"\nlimit = 1.0\n[[requirement]]\nquantity = "dx"\nlimit = -1.0\n',
+            r"requirement\[1\]\.limit",
+        ),
         ('[[requirement]]\nquantity = "dx"\nlimit = 1.0\nbasis = "2sigma"\n', r"requirement\[0\]\.basis"),
         ('[[requirement]]\nquantity = "dx"\nlimit = 1.0\nlimt = 2.0\n', r"requirement\[0\]\.limt"),
         ('[[requirement]]\nquantity = "dx"\n', "limit"),

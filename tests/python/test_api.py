@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import ARCMIN, DEG_PER_H, counts_during, flight_dict, still_dict
 
 import sins
+from conftest import ARCMIN, DEG_PER_H, counts_during, flight_dict, still_dict
 
 SERIES = ("dr", "dv", "dangles", "phi", "r", "v", "angles", "accel", "rate")
 

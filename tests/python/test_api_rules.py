@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 import sins
-
 from conftest import ARTICLE_SENSORS, flight_dict
 
 
@@ -37,16 +36,28 @@ WRONG_TYPES: list[tuple[str, Callable[[sins.Scenario, sins.Result], Any], str]] 
     ("from_dict list", lambda s, r: sins.Scenario.from_dict([1, 2]), "d must be a dict"),  # type: ignore[arg-type]
     ("budget at_s str", lambda s, r: sins.budget(s, at_s="10"), "at_s"),  # type: ignore[arg-type]
     ("to_csv int", lambda s, r: r.to_csv(5), "path must be a str or an os.PathLike path, not int"),  # type: ignore[arg-type]
-    ("from_toml bytes", lambda s, r: sins.Scenario.from_toml(b"s.toml"), "path must be a str or an os.PathLike path, not bytes"),  # type: ignore[arg-type]
+    (
+        "from_toml bytes",
+        lambda s, r: sins.Scenario.from_toml(b"s.toml"),
+        "path must be a str or an os.PathLike path, not bytes",
+    ),  # type: ignore[arg-type]
     ("from_toml_str bytes", lambda s, r: sins.Scenario.from_toml_str(b"duration_s = 1.0"), "text must be a str"),  # type: ignore[arg-type]
     ("article_comparison None", lambda s, r: sins.article_comparison(None), "result"),  # type: ignore[arg-type]
     ("check int", lambda s, r: sins.check(s, 5), "requirements must be a path"),  # type: ignore[arg-type]
     ("statistics runs str", lambda s, r: sins.statistics(s, runs="10"), "runs must be an integer"),  # type: ignore[arg-type]
     ("statistics progress int", lambda s, r: sins.statistics(s, progress=3), "progress must be a callable"),  # type: ignore[arg-type]
     ("statistics at list", lambda s, r: sins.statistics(s, at=[1]), "at must be"),  # type: ignore[arg-type]
-    ("batch progress int", lambda s, r: sins.run_batch(s, np.zeros((1, 24)), progress=3), "progress must be a callable"),  # type: ignore[arg-type]
+    (
+        "batch progress int",
+        lambda s, r: sins.run_batch(s, np.zeros((1, 24)), progress=3),
+        "progress must be a callable",
+    ),  # type: ignore[arg-type]
     ("setter str", lambda s, r: setattr(copy.copy(s), "duration_s", "1"), "duration_s must be a number"),
-    ("base_dir int", lambda s, r: sins.Scenario.from_toml_str("", base_dir=5), "base_dir must be a str or an os.PathLike"),  # type: ignore[arg-type]
+    (
+        "base_dir int",
+        lambda s, r: sins.Scenario.from_toml_str("", base_dir=5),
+        "base_dir must be a str or an os.PathLike",
+    ),  # type: ignore[arg-type]
 ]
 
 
@@ -197,7 +208,9 @@ def test_statistics_at_the_end_write_the_monte_carlo_columns(tmp_path: Path) -> 
 # --- 20. BatchResult.to_csv and to_pandas ------------------------------------------------------------
 
 
-def test_batch_to_csv_and_to_pandas_hold_the_parameters_and_final_errors(tmp_path: Path, article: sins.Scenario) -> None:
+def test_batch_to_csv_and_to_pandas_hold_the_parameters_and_final_errors(
+    tmp_path: Path, article: sins.Scenario
+) -> None:
     params = np.tile(article.sensor_parameters(), (3, 1))
     params[1, 0] = np.nan
     batch = sins.run_batch(article, params, on_error="report", final_only=True)

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import counts_during, flight_dict, random_sensor_dicts, still_dict
 
 import sins
+from conftest import counts_during, flight_dict, random_sensor_dicts, still_dict
 
 ERRORS = ("dr", "dv", "dangles", "phi")
 NOMINAL = ("r", "v", "angles", "accel", "rate")

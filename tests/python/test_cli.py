@@ -178,11 +178,20 @@ def test_example_scenario_file_reproduces_the_run(
 ) -> None:
     out, _ = example
     ok(run_module("run", out / "scenario.toml", "--out", tmp_path))
-    np.testing.assert_allclose(check_errors_csv(tmp_path / "errors.csv"), check_errors_csv(out / "errors.csv"), rtol=1e-12, atol=0)
+    again, first = check_errors_csv(tmp_path / "errors.csv"), check_errors_csv(out / "errors.csv")
+    np.testing.assert_allclose(again, first, rtol=1e-12, atol=0)
 
 
 def test_console_script(tmp_path: Path) -> None:
-    proc = ok(subprocess.run([console_script(), "example", "--out", str(tmp_path)], capture_output=True, text=True, timeout=300, check=False))
+    proc = ok(
+        subprocess.run(
+            [console_script(), "example", "--out", str(tmp_path)],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+    )
     assert "article" in proc.stdout and "ratio" in proc.stdout
     check_errors_csv(tmp_path / "errors.csv")
     assert check_summary(tmp_path / "summary.json")["method"] == "linear"
@@ -311,7 +320,9 @@ def test_constant_gyro_bias_gives_the_pitch_error(tmp_path: Path) -> None:
     asin(b t) (relative excess (b t)^2/6); the exact error is b t."""
     rate_deg_h, t = 36.0, 100.0
     expected = rate_deg_h / 3600.0 * t * DEG
-    scenario = write_scenario(tmp_path / "gyro.toml", SEGMENT_SCENARIO.format(duration=t, ax=0.0, bias=0.0, gyro=rate_deg_h))
+    scenario = write_scenario(
+        tmp_path / "gyro.toml", SEGMENT_SCENARIO.format(duration=t, ax=0.0, bias=0.0, gyro=rate_deg_h)
+    )
     ok(run_module("run", scenario, "--out", tmp_path / "out", "--method", "both"))
     summary = check_summary(tmp_path / "out" / "summary.json")
     linear, exact = summary["final"], summary["nonlinear"]["final"]
@@ -340,10 +351,21 @@ GOOD = SEGMENT_SCENARIO.format(duration=10.0, ax=5.0, bias=0.01, gyro=0.0)
         (GOOD.replace("step_s = 0.01", "step_s = 0.0"), "step_s"),
         (GOOD.replace("step_s = 0.01", "step_s = -0.01"), "step_s"),
         (GOOD.replace("output_every = 10", "output_every = 0"), "output_every"),
-        (GOOD.replace("mu_m3_s2 = 0.0", "mu_m3_s2 = \"big\""), "mu_m3_s2"),
+        (GOOD.replace("mu_m3_s2 = 0.0", 'mu_m3_s2 = "big"'), "mu_m3_s2"),
         (GOOD.replace("[[flight.segment]]", "[[flight.segmnt]]"), "segmnt"),
     ],
-    ids=["unknown-key", "unknown-top-key", "nan-duration", "nan-step", "nan-bias", "zero-step", "negative-step", "zero-output-every", "wrong-type", "unknown-table"],
+    ids=[
+        "unknown-key",
+        "unknown-top-key",
+        "nan-duration",
+        "nan-step",
+        "nan-bias",
+        "zero-step",
+        "negative-step",
+        "zero-output-every",
+        "wrong-type",
+        "unknown-table",
+    ],
 )
 def test_bad_scenario_exits_2_naming_the_key(tmp_path: Path, text: str, named: str) -> None:
     scenario = write_scenario(tmp_path / "bad.toml", text)
@@ -390,6 +412,8 @@ def test_plots_without_matplotlib_exit_2_with_a_hint(tmp_path: Path) -> None:
         "from sins.cli import main\n"
         f"sys.exit(main(['example', '--out', {str(tmp_path / 'out')!r}, '--plots']))\n"
     )
-    proc = subprocess.run([sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, timeout=300, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, timeout=300, check=False
+    )
     assert "matplotlib" in failed(proc)
     assert not (tmp_path / "out" / "errors.csv").exists(), "fails before running, not after"

@@ -174,7 +174,9 @@ def test_budget_figure_without_matplotlib_exits_2_with_a_hint(scenario: Path, tm
         "from sins.cli import main\n"
         f"sys.exit(main(['budget', {str(scenario)!r}, '--out', {str(tmp_path / 'out')!r}]))\n"
     )
-    proc = subprocess.run([sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, timeout=300, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, timeout=300, check=False
+    )
     stderr = exits(proc, 2).stderr
     assert "matplotlib" in stderr and "--no-plot" in stderr
     assert not (tmp_path / "out" / "budget.csv").exists(), "fails before computing, not after"
@@ -198,7 +200,9 @@ def test_stats_writes_the_covariance_columns(uncertain: Path, tmp_path: Path) ->
 
 
 def test_stats_with_monte_carlo_runs(uncertain: Path, tmp_path: Path) -> None:
-    proc = exits(run_module("stats", uncertain, "--out", tmp_path, "--runs", "4000", "--seed", "3", "--nonlinear-runs", "8"), 0)
+    proc = exits(
+        run_module("stats", uncertain, "--out", tmp_path, "--runs", "4000", "--seed", "3", "--nonlinear-runs", "8"), 0
+    )
     with (tmp_path / "stats.csv").open(newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
         header = next(reader)
@@ -212,7 +216,22 @@ def test_stats_with_monte_carlo_runs(uncertain: Path, tmp_path: Path) -> None:
     is_png(tmp_path / "stats.png")
     assert "Monte Carlo" in proc.stderr and "4000" in proc.stderr
     # the same seed gives the same file
-    exits(run_module("stats", uncertain, "--out", tmp_path / "again", "--runs", "4000", "--seed", "3", "--nonlinear-runs", "8", "--no-plot"), 0)
+    exits(
+        run_module(
+            "stats",
+            uncertain,
+            "--out",
+            tmp_path / "again",
+            "--runs",
+            "4000",
+            "--seed",
+            "3",
+            "--nonlinear-runs",
+            "8",
+            "--no-plot",
+        ),
+        0,
+    )
     assert (tmp_path / "again" / "stats.csv").read_bytes() == (tmp_path / "stats.csv").read_bytes()
 
 
@@ -260,7 +279,10 @@ def test_check_exits_0_when_met_and_1_when_not(scenario: Path, tmp_path: Path) -
 
 def test_check_bad_input_exits_2(scenario: Path, uncertain: Path, tmp_path: Path) -> None:
     bad = write(tmp_path / "bad.toml", '[[requirement]]\nquantity = "range"\nlimit = 1.0\n')
-    assert "requirement[0].quantity" in exits(run_module("check", scenario, "--requirements", bad, "--out", tmp_path), 2).stderr
+    assert (
+        "requirement[0].quantity"
+        in exits(run_module("check", scenario, "--requirements", bad, "--out", tmp_path), 2).stderr
+    )
     exits(run_module("check", scenario, "--requirements", tmp_path / "missing.toml", "--out", tmp_path), 2)
     sigma = write(tmp_path / "sigma.toml", '[[requirement]]\nquantity = "dx"\nlimit = 1.0\nbasis = "3sigma"\n')
     assert "uncertainty" in exits(run_module("check", scenario, "--requirements", sigma, "--out", tmp_path), 2).stderr
@@ -312,7 +334,9 @@ def test_help_lists_the_analysis_subcommands() -> None:
 
 def test_the_budget_example_script_runs() -> None:
     script = Path(__file__).resolve().parents[2] / "python" / "examples" / "budget_example.py"
-    proc = subprocess.run([sys.executable, "-W", "error", str(script)], capture_output=True, text=True, timeout=300, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-W", "error", str(script)], capture_output=True, text=True, timeout=300, check=False
+    )
     exits(proc, 0)
     assert "accelerometer.scale.x" in proc.stdout and "gyro.scale.z" in proc.stdout
     assert "allocation" in proc.stdout and "all requirements met" in proc.stdout

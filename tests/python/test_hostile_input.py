@@ -712,7 +712,7 @@ def test_a_step_far_too_large_for_the_body_rate_is_an_error_naming_the_time(
         got: tuple[str, Any] = outcome(lambda: sins.run_batch(d, params, method=method, on_error="report"))
         assert got[0] == "ok" or "t = " in got[1], got  # the nominal run itself may fail
         if got[0] == "ok":
-            for row, message in got[1].errors:
+            for _row, message in got[1].errors:
                 assert_names_a_time_of_the_run(message, 1.0)
             for name in BATCH_ERRORS + BATCH_NOMINAL:
                 assert np.isfinite(getattr(got[1], name)[got[1].ok]).all(), name
@@ -1035,7 +1035,9 @@ def test_a_batch_of_long_rows_answers_ctrl_c_within_a_second() -> None:
     scenario = {**still(duration), "output_every": 1000}
     for final_only in (True, False):
         latency, _ = interrupt_during(
-            lambda: sins.run_batch(scenario, np.zeros((2, 24)), final_only=final_only), 0.3, "pthread_kill"
+            lambda final_only=final_only: sins.run_batch(scenario, np.zeros((2, 24)), final_only=final_only),
+            0.3,
+            "pthread_kill",
         )
         assert latency < 1.0, f"KeyboardInterrupt {latency:.2f} s after the interrupt (final_only={final_only})"
 
@@ -1104,10 +1106,12 @@ def test_ctrl_c_while_numpy_reads_an_argument_is_a_keyboard_interrupt(where: str
             return np.zeros(self.shape)
 
     if where == "params":
-        call: Callable[[], Any] = lambda: sins.run_batch(BATCH_SCENARIO, SlowArray((3, 24)))
+        def call() -> Any:
+            return sins.run_batch(BATCH_SCENARIO, SlowArray((3, 24)))
     else:
         flight = {"t_s": SlowArray((3,)), "accel_m_s2": np.zeros((3, 3)), "rate_rad_s": np.zeros((3, 3))}
-        call = lambda: sins.Scenario.from_dict(flight_scenario_dict(flight, 1.0))
+        def call():
+            return sins.Scenario.from_dict(flight_scenario_dict(flight, 1.0))
     latency, _ = interrupt_during(call, 0.3, "pthread_kill")
     assert latency < 1.0
 

@@ -227,7 +227,13 @@ def _with_file_size_limit(code: str, limit_bytes: int, cwd: Path) -> subprocess.
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
 
     return subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd, preexec_fn=limit, timeout=300, check=False
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        preexec_fn=limit,
+        timeout=300,
+        check=False,
     )
 
 
@@ -237,14 +243,16 @@ def test_a_full_disk_leaves_the_earlier_csvs_and_toml_intact(tmp_path: Path) -> 
     assert main("example", "--out", out) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert len(before["errors.csv"]) > 100_000
-    proc = _with_file_size_limit(f"import sys; from sins import cli; sys.exit(cli.main(['example', '--out', {str(out)!r}]))", 50_000, tmp_path)
+    proc = _with_file_size_limit(
+        f"import sys; from sins import cli; sys.exit(cli.main(['example', '--out', {str(out)!r}]))", 50_000, tmp_path
+    )
     assert proc.returncode == 2, proc.stderr
     assert "errors.csv" in proc.stderr and "Traceback" not in proc.stderr
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     # The Python API's writers, the same way.
     code = (
         "import sins, sys\n"
-        f"r = sins.run(sins.article_example())\n"
+        "r = sins.run(sins.article_example())\n"
         "for call in (lambda: r.to_csv('errors.csv'), lambda: sins.article_example().to_toml('scenario.toml')):\n"
         "    try:\n        call()\n    except sins.SinsError as e:\n        print(e)\n"
     )

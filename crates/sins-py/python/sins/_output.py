@@ -111,7 +111,9 @@ class OutputDir:
             if name in contents and text_sha256(contents[name]) == digest:
                 continue
             why = "changed since sins wrote it" if name in self.previous else "not written by sins"
-            raise OutputError(f"{path} exists ({why}); sins will not overwrite it: pass --force, or choose another --out")
+            raise OutputError(
+                f"{path} exists ({why}); sins will not overwrite it: pass --force, or choose another --out"
+            )
 
     def write(self, name: str, write: Callable[[Path], object]) -> Path:
         """``write(temporary path)``, then renamed onto ``out/name``, and recorded."""
@@ -152,7 +154,9 @@ class OutputDir:
             removed.append(path)
         if removed:
             shown = ", ".join(p.name for p in removed)
-            print(f"sins: removed the earlier run's {shown} from {self.out} (one run's results per folder)", file=stream)
+            print(
+                f"sins: removed the earlier run's {shown} from {self.out} (one run's results per folder)", file=stream
+            )
         self._save_manifest(files)
         return removed
 

@@ -643,7 +643,9 @@ def cmd_stats(args: argparse.Namespace) -> int:
         raise CliError(_at_message(e)) from None
     if estimate > STATS_LIMIT_S and not args.force:
         asked = " ".join(
-            f"{flag} {format_count(n)}" for flag, n in (("--runs", args.runs), ("--nonlinear-runs", args.nonlinear_runs)) if n
+            f"{flag} {format_count(n)}"
+            for flag, n in (("--runs", args.runs), ("--nonlinear-runs", args.nonlinear_runs))
+            if n
         )
         raise CliError(
             f"{asked} would take about "
@@ -786,7 +788,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
     written = [od.write("batch.csv", lambda tmp: _batch_csv(batch, unreadable, tmp))]
     for shown, (row, message) in enumerate(sorted(failed.items())):
         if shown == 10:
-            print(f"sins: ... and {len(failed) - 10} more bad rows (see the error column of batch.csv)", file=sys.stderr)
+            print(
+                f"sins: ... and {len(failed) - 10} more bad rows (see the error column of batch.csv)", file=sys.stderr
+            )
             break
         print(f"sins: params row {row}: {message}", file=sys.stderr)
     good = len(batch) - len(failed)
@@ -834,7 +838,9 @@ def _add_plots(p: argparse.ArgumentParser, default: bool, figures: str) -> None:
     default (the one it always had)."""
     group = p.add_mutually_exclusive_group()
     state = "default" if default else "not by default"
-    group.add_argument("--plots", dest="plots", action="store_true", help=f"write {figures} ({state}; needs matplotlib)")
+    group.add_argument(
+        "--plots", dest="plots", action="store_true", help=f"write {figures} ({state}; needs matplotlib)"
+    )
     group.add_argument("--no-plot", "--no-plots", dest="plots", action="store_false", help=f"do not write {figures}")
     p.set_defaults(plots=default)
 
@@ -862,8 +868,17 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     figures = "PNG figures like the article's Fig. 3-9"
 
-    run = sub.add_parser("run", help="run a scenario file (TOML)", description="Run a scenario file and write errors.csv and summary.json.")
-    run.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file; a relative flight CSV path is taken from its folder")
+    run = sub.add_parser(
+        "run",
+        help="run a scenario file (TOML)",
+        description="Run a scenario file and write errors.csv and summary.json.",
+    )
+    run.add_argument(
+        "scenario",
+        type=Path,
+        metavar="SCENARIO.toml",
+        help="the scenario file; a relative flight CSV path is taken from its folder",
+    )
     _add_out(run, "errors.csv, summary.json and the plots")
     _add_method(run)
     _add_plots(run, False, figures)
@@ -872,7 +887,8 @@ def build_parser() -> argparse.ArgumentParser:
     example = sub.add_parser(
         "example",
         help="run the article's example and compare with its published figures",
-        description="Run the article's example (the embedded default scenario), print its figures beside the article's, and write the files.",
+        description="Run the article's example (the embedded default scenario), print its figures beside the "
+        "article's, and write the files.",
     )
     _add_out(example, "scenario.toml, errors.csv, summary.json, budget.csv and the plots")
     _add_method(example)
@@ -888,7 +904,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     budget.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file")
     _add_out(budget, "the files")
-    budget.add_argument("--at", type=_seconds, default=None, metavar="SECONDS", help="the time of the budget: the nearest output time (default: the end)")
+    budget.add_argument(
+        "--at",
+        type=_seconds,
+        default=None,
+        metavar="SECONDS",
+        help="the time of the budget: the nearest output time (default: the end)",
+    )
     budget.add_argument("--top", type=int, default=3, metavar="N", help="sources printed per component (default: 3)")
     _add_plots(budget, True, "budget.png")
     budget.set_defaults(handler=cmd_budget)
@@ -901,11 +923,21 @@ def build_parser() -> argparse.ArgumentParser:
         "also a Monte Carlo of the exact error: stats.csv and stats.png. A computation estimated to take more "
         f"than {STATS_LIMIT_S:g} s is refused without --force.",
     )
-    stats.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file, with an [uncertainty] section")
+    stats.add_argument(
+        "scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file, with an [uncertainty] section"
+    )
     _add_out(stats, "the files")
-    stats.add_argument("--runs", type=_count, default=0, metavar="N", help="linear Monte Carlo samples (0: none; else >= 2)")
+    stats.add_argument(
+        "--runs", type=_count, default=0, metavar="N", help="linear Monte Carlo samples (0: none; else >= 2)"
+    )
     stats.add_argument("--seed", type=_count, default=0, metavar="S", help="seed of the samples (default: 0)")
-    stats.add_argument("--nonlinear-runs", type=_count, default=0, metavar="M", help="Monte Carlo samples of the exact error (0: none; else >= 2)")
+    stats.add_argument(
+        "--nonlinear-runs",
+        type=_count,
+        default=0,
+        metavar="M",
+        help="Monte Carlo samples of the exact error (0: none; else >= 2)",
+    )
     stats.add_argument(
         "--at",
         type=_stats_at,
@@ -937,8 +969,12 @@ def build_parser() -> argparse.ArgumentParser:
         "and the final errors dx..phi_z; a bad row is kept with NaN errors and its message in the error column. "
         "Exit 0 when every row ran, 1 when one did not, 2 for bad input.",
     )
-    batch.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file (its initial errors are kept)")
-    batch.add_argument("--params", type=Path, required=True, metavar="PARAMS.csv", help="the sensor errors, one row per run")
+    batch.add_argument(
+        "scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file (its initial errors are kept)"
+    )
+    batch.add_argument(
+        "--params", type=Path, required=True, metavar="PARAMS.csv", help="the sensor errors, one row per run"
+    )
     _add_out(batch, "batch.csv")
     _add_method(batch, ("linear", "nonlinear"))
     _add_plots(batch, False, "batch.png (histograms of the final errors)")

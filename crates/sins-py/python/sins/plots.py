@@ -381,7 +381,8 @@ def plot_statistics(
         ax.fill_between(t, m - 3 * s, m + 3 * s, color="tab:blue", alpha=0.18, lw=0, label=r"$\pm 3\sigma$, covariance")
         if samples is not None:
             for j in range(min(samples.shape[0], MAX_SAMPLE_LINES)):
-                ax.plot(t, samples[j, :, k] * scale, color="0.4", lw=0.6, alpha=0.7, label="linear MC samples" if j == 0 else None)
+                label = "linear MC samples" if j == 0 else None
+                ax.plot(t, samples[j, :, k] * scale, color="0.4", lw=0.6, alpha=0.7, label=label)
         if nl_samples is not None:  # the same samples (same seed), their exact error dashed over them
             for j in range(min(nl_samples.shape[0], MAX_SAMPLE_LINES)):
                 label = "exact error, same samples" if j == 0 else None
@@ -404,8 +405,14 @@ def plot_statistics(
         ax.grid(True, alpha=0.3)
         if i == 0:
             ax.legend(fontsize=6.5, loc="upper left")
-    runs = f"{statistics.runs} linear" + (f", {statistics.nonlinear_runs} exact-error" if statistics.nonlinear_runs else "")
-    what = f"{statistics.distribution} errors, Monte Carlo: {runs} samples (seed {statistics.seed})" if statistics.runs or statistics.nonlinear_runs else f"{statistics.distribution} errors, covariance only"
+    runs = f"{statistics.runs} linear" + (
+        f", {statistics.nonlinear_runs} exact-error" if statistics.nonlinear_runs else ""
+    )
+    what = (
+        f"{statistics.distribution} errors, Monte Carlo: {runs} samples (seed {statistics.seed})"
+        if statistics.runs or statistics.nonlinear_runs
+        else f"{statistics.distribution} errors, covariance only"
+    )
     _suptitle(fig, f"{title}: {what}" if title else what)
     return fig
 
@@ -421,11 +428,15 @@ def _one_time_panel(ax: Axes, statistics: Any, samples: Any, k: int, scale: floa
         mm, ss = float(np.asarray(m)[0, k]) * scale, float(np.asarray(s)[0, k]) * scale
         ax.errorbar([x], [mm], yerr=[3 * ss], fmt="o", color=color, capsize=4, label=label)
     if samples is not None:
-        values = samples[: MAX_SAMPLE_LINES, 0, k] * scale
+        values = samples[:MAX_SAMPLE_LINES, 0, k] * scale
         ax.plot(np.full(values.shape, 1.25), values, ".", color="0.4", ms=3, label="linear MC samples")
     ax.set_xticks(range(len(shown)), [label for label, *_ in shown], fontsize=7)
     s0 = float(np.asarray(statistics.sigma)[0, k]) * scale
-    ax.set_title(f"{_LABELS.get(name, name)} at t = {float(np.asarray(statistics.t)[0]):.6g} s: $3\\sigma$ = {3 * s0:.4g} {unit}", fontsize=9)
+    ax.set_title(
+        f"{_LABELS.get(name, name)} at t = {float(np.asarray(statistics.t)[0]):.6g} s: "
+        f"$3\\sigma$ = {3 * s0:.4g} {unit}",
+        fontsize=9,
+    )
     ax.set_ylabel(f"{name}, {unit}", fontsize=8)
     ax.tick_params(labelsize=7)
     ax.grid(True, axis="y", alpha=0.3)
@@ -446,7 +457,10 @@ def plot_check(verdict: Any, title: str = "") -> Figure:
     ax.set_xlabel("achieved / limit")
     ax.grid(True, axis="x", alpha=0.3)
     met = sum(1 for r in results if r["met"])
-    _suptitle(fig, f"{title}: {met} of {len(results)} requirements met" if title else f"{met} of {len(results)} requirements met")
+    _suptitle(
+        fig,
+        f"{title}: {met} of {len(results)} requirements met" if title else f"{met} of {len(results)} requirements met",
+    )
     return fig
 
 
@@ -456,7 +470,9 @@ def plot_batch(batch: Any, components: Sequence[str] = ANALYSIS_COMPONENTS, titl
     rows, cols = _grid(len(components))
     fig, axes = _new_figure(rows, cols, (5.0 * cols, 3.0 * rows))
     ok = np.asarray(batch.ok, dtype=bool)
-    finals = np.hstack([np.asarray(a).reshape(len(ok), -1)[:, -3:] for a in (batch.dr, batch.dv, batch.dangles, batch.phi)])
+    finals = np.hstack(
+        [np.asarray(a).reshape(len(ok), -1)[:, -3:] for a in (batch.dr, batch.dv, batch.dangles, batch.phi)]
+    )
     order = ("dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", "dgamma", "phi_x", "phi_y", "phi_z")
     for i, ax in enumerate(axes.flat):
         if i >= len(components):
