@@ -13,7 +13,15 @@ The numerics live in the Rust core (``sins-core``); this package is its Python f
 - :func:`statistics` -- the spread of the errors for the scenario's ``[uncertainty]``: covariance and
   Monte Carlo (a :class:`Statistics`);
 - :func:`check` -- the verdict on a requirements file, with the allocation (a :class:`Verdict`);
-- :exc:`SinsError` (a :class:`ValueError`) -- every bad input, naming the field, row or time.
+- :exc:`SinsError` (a :class:`ValueError`) -- every bad value, naming the field, row or time (also
+  inside a scenario dict, TOML text, a file or an array); an argument of the wrong Python type
+  raises :class:`TypeError` naming the argument instead;
+- :mod:`sins.plots` -- the figures of the command line as matplotlib figures and PNG files
+  (``save_all``, ``plot_budget``, ``plot_statistics``, ``plot_check``, ``plot_batch``, ...).
+
+Result arrays are read-only (the results' ``to_csv`` and ``to_pandas`` read the computed values);
+every file is written to a temporary file in its folder and renamed, so a failed write leaves an
+earlier file intact.
 
 Conventions: SI units and radians; vectors in the inertial frame; angle triples are
 ``(psi, theta, gamma)`` = yaw, pitch, roll of the article's eq. (2); errors are computed minus true.

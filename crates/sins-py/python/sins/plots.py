@@ -26,7 +26,14 @@ and for the error budget and the statistics (``sins budget``, ``sins stats``):
                               of single sources as ranked signed horizontal bars
 ``stats.png``                 :func:`plot_statistics`: per component, the +-3 sigma envelope of
                               the covariance with Monte Carlo sample trajectories over it
+                              (statistics at one time: error bars side by side)
+``check.png``                 :func:`plot_check`: achieved / limit per requirement
+``batch.png``                 :func:`plot_batch`: histograms of a batch's final errors
 ============================  =============================================================
+
+Each ``plot_*`` returns a :class:`matplotlib.figure.Figure`; :func:`save_figure` writes one (to a
+temporary file in the same folder, then renamed, so a failed save leaves an earlier PNG intact) and
+each ``save_*`` plots and saves. Without matplotlib they raise :class:`PlotsUnavailable`.
 """
 
 from __future__ import annotations
