@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use sins_core::angle_errors::{angle_errors, small_rotation};
 use sins_core::problem::SENSOR_PARAMETERS;
 use sins_core::{ErrorHistory, Problem, SinsError, TriadErrors};
+use std::fmt::Write as _;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::Instant;
@@ -176,8 +177,8 @@ impl BatchResult {
         for (row, floats, error) in &table.lines {
             text.push_str(&row.to_string());
             for v in floats {
-                text.push(',');
-                text.push_str(&format!("{v:?}"));
+                // Writing into a String cannot fail.
+                let _ = write!(text, ",{v:?}");
             }
             text.push(',');
             text.push_str(&csv_field(error));

@@ -324,6 +324,9 @@ pub(crate) fn readonly(array: Bound<'_, PyAny>) -> PyResult<Py<PyAny>> {
     Ok(array.unbind())
 }
 
+/// The number of the next temporary file of [`atomic_file`] in this process.
+static TEMPORARY_NUMBER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
 /// Writes a file through `write(temporary path)`, then renames it onto `path`: a failed or
 /// interrupted write leaves an earlier file at `path` intact. Errors name `path`, not the
 /// temporary file.
@@ -332,7 +335,9 @@ pub(crate) fn atomic_file(
     write: impl FnOnce(&std::path::Path) -> sins_core::Result<()>,
 ) -> PyResult<()> {
     let name = path.file_name().map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    // The process id and a counter keep two writers (processes, threads) of one file apart.
+    let number = TEMPORARY_NUMBER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = path.with_file_name(format!(".{name}.{}.r{number}.tmp", std::process::id()));
     let shown = |e: String| e.replace(&tmp.display().to_string(), &path.display().to_string());
     let outcome = write(&tmp)
         .map_err(|e| shown(e.to_string()))

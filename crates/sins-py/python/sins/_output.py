@@ -13,12 +13,15 @@ stderr says so.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import os
 import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
+
+_TEMPORARY_NUMBERS = itertools.count()
 
 #: The manifest of an output folder: ``{"files": {name: sha256}}`` of what sins wrote there.
 MANIFEST = ".sins-run.json"
@@ -32,8 +35,9 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[Path], object]) 
     """Calls ``write(temporary)`` for a temporary path in the folder of ``path``, then renames it
     onto ``path``; on any failure the temporary file is removed and ``path`` is left as it was."""
     path = Path(path)
-    # Same folder: os.replace is then a rename within one file system, which is atomic.
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    # Same folder: os.replace is then a rename within one file system, which is atomic. The
+    # process id and a counter keep two writers (processes, threads) of one file apart.
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{next(_TEMPORARY_NUMBERS)}.tmp")
     try:
         write(tmp)
         os.replace(tmp, path)
