@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import ARCMIN, DEG_PER_H, counts_during, flight_dict, still_dict
 
 import sins
+from conftest import ARCMIN, DEG_PER_H, counts_during, flight_dict, still_dict
 
 SERIES = ("dr", "dv", "dangles", "phi", "r", "v", "angles", "accel", "rate")
 
@@ -345,7 +345,7 @@ def test_bad_flight_arrays_are_named() -> None:
 
 
 def test_scenario_argument_of_the_wrong_type_is_refused() -> None:
-    with pytest.raises(sins.SinsError, match="scenario must be a sins.Scenario or a dict"):
+    with pytest.raises(TypeError, match="scenario must be a sins.Scenario or a dict, not int"):
         sins.run(42)  # type: ignore[arg-type]
 
 
