@@ -215,11 +215,11 @@ def test_budget_to_pandas_and_csv(tmp_path: Any) -> None:
     path = tmp_path / "budget.csv"
     b.to_csv(path)
     lines = path.read_text(encoding="utf-8").splitlines()
-    assert lines[0] == "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma"
+    assert lines[0] == "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma,phi_x,phi_y,phi_z"
     assert [line.split(",")[0] for line in lines[1:]] == [*b.sources, "sum", "total"]
     # the CSV numbers read back to the same floats
     np.testing.assert_array_equal(
-        np.array([line.split(",")[1:] for line in lines[1:34]], dtype=float), b.contributions[:, :9]
+        np.array([line.split(",")[1:] for line in lines[1:34]], dtype=float), b.contributions[:, :12]
     )
 
 
@@ -341,9 +341,8 @@ def test_statistics_csv_columns(tmp_path: Any) -> None:
     path = tmp_path / "stats.csv"
     sins.statistics(sins.Scenario.from_dict(d), runs=100, seed=1).to_csv(path)
     header = path.read_text(encoding="utf-8").splitlines()[0].split(",")
-    nine = COMPONENTS[:9]
-    assert header[:10] == ["t", *[f"sigma_{c}" for c in nine]]
-    assert [f"mc_sigma_{c}" for c in nine] == [h for h in header if h.startswith("mc_sigma_")]
+    assert header[:13] == ["t", *[f"sigma_{c}" for c in COMPONENTS]]
+    assert [f"mc_sigma_{c}" for c in COMPONENTS] == [h for h in header if h.startswith("mc_sigma_")]
 
 
 # --- requirements ---------------------------------------------------------------------------------

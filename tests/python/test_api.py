@@ -89,7 +89,10 @@ def test_run_accepts_a_dict(still: dict[str, Any]) -> None:
 
 def test_a_start_near_vertical_warns() -> None:
     d = still_dict(initial={"attitude_deg": [0.0, 89.5, 0.0]})
-    assert any("90 deg" in w for w in sins.run(d).warnings)
+    with pytest.warns(sins.SinsWarning, match="90 deg") as caught:
+        result = sins.run(d)
+    assert any("90 deg" in w for w in result.warnings)
+    assert [str(w.message) for w in caught] == result.warnings
 
 
 # --- scenarios in and out --------------------------------------------------------------------------
@@ -331,7 +334,7 @@ def test_bad_flight_arrays_are_named() -> None:
     nan = np.zeros((5, 3))
     nan[2, 1] = np.nan
     _bad(flight(accel_m_s2=nan), r"flight\.accel_m_s2\[2\]\[1\] is not finite")
-    _bad(flight(t_s=np.array([0.0, 0.5, 0.5, 1.0, 2.0])), "not strictly increasing at row 2")
+    _bad(flight(t_s=np.array([0.0, 0.5, 0.5, 1.0, 2.0])), "not strictly increasing at index 2")
     with pytest.raises(sins.SinsError, match=r"flight\.accel_m_s2 has shape \(5, 2\); expected \(N, 3\)"):
         sins.Scenario.from_dict(flight(accel_m_s2=np.zeros((5, 2))))
     with pytest.raises(sins.SinsError, match=r"flight\.t_s has shape \(5, 1\); expected \(N,\)"):

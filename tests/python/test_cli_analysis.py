@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-BUDGET_HEADER = "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma"
-NINE = BUDGET_HEADER.split(",")[1:]
+BUDGET_HEADER = "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma,phi_x,phi_y,phi_z"
+COMPONENTS = BUDGET_HEADER.split(",")[1:]
+NINE = COMPONENTS[:9]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 #: A 3 s climbing turn with every sensor error and an initial velocity error (independent of conftest).
@@ -130,7 +131,7 @@ def test_budget_writes_the_csv_files_and_the_figure(scenario: Path, tmp_path: Pa
     with (tmp_path / "run" / "errors.csv").open(newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     final = dict(zip(rows[0], map(float, rows[-1])))
-    np.testing.assert_allclose(values[34], [final[c] for c in NINE], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(values[34], [final[c] for c in COMPONENTS], rtol=1e-9, atol=1e-12)
     assert values[names.index("initial.velocity.x"), NINE.index("dvx")] == pytest.approx(0.1, rel=1e-4)
 
     groups_header, groups, _ = read_table(out / "budget_groups.csv")
@@ -157,7 +158,7 @@ def test_budget_at_a_time_and_without_the_figure(scenario: Path, tmp_path: Path)
     with (tmp_path / "run" / "errors.csv").open(newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     at = next(r for r in rows[1:] if abs(float(r[0]) - 1.5) < 1e-9)
-    np.testing.assert_allclose(values[34], np.array(at[1:10], dtype=float), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(values[34], np.array(at[1:13], dtype=float), rtol=1e-9, atol=1e-12)
 
 
 def test_budget_bad_input_exits_2(scenario: Path, tmp_path: Path) -> None:
@@ -188,7 +189,7 @@ def test_budget_figure_without_matplotlib_exits_2_with_a_hint(scenario: Path, tm
 def test_stats_writes_the_covariance_columns(uncertain: Path, tmp_path: Path) -> None:
     exits(run_module("stats", uncertain, "--out", tmp_path, "--no-plot"), 0)
     header = (tmp_path / "stats.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
-    assert header[:10] == ["t", *[f"sigma_{c}" for c in NINE]]
+    assert header[:13] == ["t", *[f"sigma_{c}" for c in COMPONENTS]]
     assert not any(h.startswith("mc_") for h in header)
     assert not (tmp_path / "stats.png").exists()
     with (tmp_path / "stats.csv").open(newline="", encoding="utf-8") as f:
@@ -207,7 +208,7 @@ def test_stats_with_monte_carlo_runs(uncertain: Path, tmp_path: Path) -> None:
         reader = csv.reader(f)
         header = next(reader)
         data = np.array(list(reader), dtype=float)
-    assert header[:10] == ["t", *[f"sigma_{c}" for c in NINE]]
+    assert header[:13] == ["t", *[f"sigma_{c}" for c in COMPONENTS]]
     mc = [header.index(f"mc_sigma_{c}") for c in NINE]
     sigma = [header.index(f"sigma_{c}") for c in NINE]
     assert all(f"nl_sigma_{c}" in header for c in NINE)

@@ -28,6 +28,7 @@ import sys
 import textwrap
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -64,9 +65,13 @@ def hypothesis_settings(examples: int) -> settings:
 
 
 def outcome(call: Callable[[], Any]) -> tuple[str, Any]:
-    """("ok", value) or ("error", message) of a SinsError; any other exception propagates (a bug)."""
+    """("ok", value) or ("error", message) of a SinsError; any other exception propagates (a bug).
+    A SinsWarning (a pass near pitch 90 deg, errors beyond the linear model) is part of an "ok"
+    outcome: its text is in the result's warnings."""
     try:
-        return "ok", call()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sins.SinsWarning)
+            return "ok", call()
     except sins.SinsError as e:
         return "error", str(e)
 
@@ -740,9 +745,11 @@ def test_a_start_within_1_deg_of_pitch_90_warns_and_points_to_phi(
 ) -> None:
     d = valid_dict()
     d["initial"]["attitude_deg"] = [yaw, sign * 90.0 + offset, roll]
-    for warnings in (sins.run(d, method=method).warnings, sins.run_batch(d, np.zeros((1, 24))).warnings):
-        near = [w for w in warnings if "90" in w]
-        assert near, warnings
+    with pytest.warns(sins.SinsWarning, match="within 1 deg of"):
+        run = sins.run(d, method=method)
+    for found in (run.warnings, sins.run_batch(d, np.zeros((1, 24))).warnings):
+        near = [w for w in found if "90" in w]
+        assert near, found
         assert any("phi" in w and "dpsi" in w and "dgamma" in w for w in near), near
 
 

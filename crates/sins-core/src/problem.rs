@@ -395,6 +395,9 @@ impl Problem {
 /// linear run warns, and the exact error (`method = "nonlinear"`) is the one to trust.
 pub const LINEARITY_LIMIT: f64 = 0.05;
 
+/// What the linearity warnings advise.
+const ADVICE: &str = "the linear model (8) drops terms of that relative size; compare with method = \"nonlinear\"";
+
 /// Watches a linear run for errors beyond [`LINEARITY_LIMIT`].
 struct LinearityWatch {
     sensor_warnings: Vec<String>,
@@ -410,7 +413,7 @@ impl LinearityWatch {
             let size = triad.matrix().amax();
             if size > LINEARITY_LIMIT {
                 sensor_warnings.push(format!(
-                    "the {name}'s scale and non-orthogonality errors reach {size:.3e} (more than {LINEARITY_LIMIT}):                      the linear model (8) drops terms of that relative size; compare with method = \"nonlinear\""
+                    "the {name}'s scale and non-orthogonality errors reach {size:.3e} (more than {LINEARITY_LIMIT}): {ADVICE}"
                 ));
             }
         }
@@ -434,10 +437,9 @@ impl LinearityWatch {
 
     fn warnings(self) -> Vec<String> {
         let mut out = self.sensor_warnings;
-        let advice = "the linear model (8) drops terms of that relative size; compare with method = \"nonlinear\"";
         if self.phi.0 > LINEARITY_LIMIT {
             out.push(format!(
-                "the attitude error |phi| reaches {:.4} deg at t = {} s (more than {LINEARITY_LIMIT} rad = {:.2} deg): {advice}",
+                "the attitude error |phi| reaches {:.4} deg at t = {} s (more than {LINEARITY_LIMIT} rad = {:.2} deg): {ADVICE}",
                 self.phi.0 / DEG,
                 crate::error::short(self.phi.1),
                 LINEARITY_LIMIT / DEG
@@ -446,7 +448,7 @@ impl LinearityWatch {
         if self.relative_dr.0 > LINEARITY_LIMIT {
             out.push(format!(
                 "the position error reaches {:.3} of the distance to the Earth's centre at t = {} s (more than \
-                 {LINEARITY_LIMIT}): {advice}",
+                 {LINEARITY_LIMIT}): {ADVICE}",
                 self.relative_dr.0,
                 crate::error::short(self.relative_dr.1)
             ));

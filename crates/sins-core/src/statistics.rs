@@ -625,12 +625,12 @@ pub struct Statistics {
     pub monte_carlo: Option<MonteCarlo>,
     /// The nonlinear Monte Carlo (nonlinear runs > 0).
     pub nonlinear: Option<MonteCarlo>,
-    /// Spreads beyond the linear model's validity ([`LINEARITY_LIMIT`] on 3 sigma).
+    /// Spreads beyond the linear model's validity ([`STATISTICS_LINEARITY_LIMIT`] on 3 sigma).
     pub warnings: Vec<String>,
 }
 
 /// Refuses a covariance with a non-finite sigma, naming the source whose spread overflows it.
-fn check_covariance(
+pub fn check_covariance(
     covariance: &Covariance,
     sensitivity: &Sensitivity,
     mean: &ArticleParameters,
@@ -661,19 +661,26 @@ fn check_covariance(
     })
 }
 
-/// Warnings where 3 sigma passes [`LINEARITY_LIMIT`]: of a scale or non-orthogonality parameter,
-/// or of the attitude error `|phi|` at some time. The covariance and the linear Monte Carlo then
-/// drop terms of that relative size; the exact-error Monte Carlo does not.
-fn linearity_warnings(covariance: &Covariance, uncertainty: &Uncertainty) -> Vec<String> {
+/// How far 3 sigma may reach before the statistics warn: twice [`LINEARITY_LIMIT`], since a run
+/// warns at the limit and the 3-sigma samples are the tail (the typical sample is a third of it;
+/// the article's sensor table reaches 3.0 deg of `|phi|` at 3 sigma, where the exact-error Monte
+/// Carlo agrees with the linear one to 1 %).
+pub const STATISTICS_LINEARITY_LIMIT: f64 = 2.0 * LINEARITY_LIMIT;
+
+/// Warnings where 3 sigma passes [`STATISTICS_LINEARITY_LIMIT`]: of a scale or non-orthogonality
+/// parameter, or of the attitude error `|phi|` at some time. The covariance and the linear Monte
+/// Carlo then drop terms of that relative size in the tail; the exact-error Monte Carlo does not.
+#[must_use]
+pub fn linearity_warnings(covariance: &Covariance, uncertainty: &Uncertainty) -> Vec<String> {
     let mut out = Vec::new();
     let sd = uncertainty.standard_deviation();
     let names = crate::sensitivity::source_names(uncertainty.attitude.unwrap_or_default());
     let matrix_parameters = (3..12).chain(15..24);
     if let Some(j) =
-        matrix_parameters.filter(|&j| 3.0 * sd[j] > LINEARITY_LIMIT).max_by(|&a, &b| sd[a].total_cmp(&sd[b]))
+        matrix_parameters.filter(|&j| 3.0 * sd[j] > STATISTICS_LINEARITY_LIMIT).max_by(|&a, &b| sd[a].total_cmp(&sd[b]))
     {
         out.push(format!(
-            "3 sigma of {} is {:.3e} (more than {LINEARITY_LIMIT}): the linear model (8) drops terms of that relative \
+            "3 sigma of {} is {:.3e} (more than {STATISTICS_LINEARITY_LIMIT}): the linear model (8) drops terms of that relative \
              size; compare with nonlinear runs",
             names[j],
             3.0 * sd[j]
@@ -681,13 +688,13 @@ fn linearity_warnings(covariance: &Covariance, uncertainty: &Uncertainty) -> Vec
     }
     let phi = |s: &Components| 3.0 * (s[9] * s[9] + s[10] * s[10] + s[11] * s[11]).sqrt();
     if let Some((row, s)) = covariance.sigma.iter().enumerate().max_by(|a, b| phi(a.1).total_cmp(&phi(b.1))) {
-        if phi(s) > LINEARITY_LIMIT {
+        if phi(s) > STATISTICS_LINEARITY_LIMIT {
             out.push(format!(
-                "3 sigma of the attitude error |phi| reaches {:.4} deg at t = {} s (more than {LINEARITY_LIMIT} rad = \
+                "3 sigma of the attitude error |phi| reaches {:.4} deg at t = {} s (more than {STATISTICS_LINEARITY_LIMIT} rad = \
                  {:.2} deg): the linear model (8) drops terms of that relative size; compare with nonlinear runs",
                 phi(s) / DEG,
                 short(covariance.t_s[row]),
-                LINEARITY_LIMIT / DEG
+                STATISTICS_LINEARITY_LIMIT / DEG
             ));
         }
     }

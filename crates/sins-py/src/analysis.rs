@@ -17,7 +17,8 @@ use sins_core::sensitivity::{
     LINEAR_PARAMETERS, LINEAR_PARAMETER_NAMES, STATE_NAMES, STATE_ROWS,
 };
 use sins_core::statistics::{
-    covariance, monte_carlo, nonlinear_monte_carlo, Covariance, MonteCarlo, MonteCarloOptions, Rows, Statistics,
+    check_covariance, covariance, linearity_warnings, monte_carlo, nonlinear_monte_carlo, Covariance, MonteCarlo,
+    MonteCarloOptions, Rows, Statistics,
 };
 use sins_core::SinsError;
 use std::path::PathBuf;
@@ -366,6 +367,10 @@ pub struct PyStatistics {
     /// The 12 components.
     #[pyo3(get)]
     components: Vec<String>,
+    /// Spreads beyond the linear model's validity (3 sigma of a scale or non-orthogonality error,
+    /// or of |phi|, above 0.05), also issued as `SinsWarning`.
+    #[pyo3(get)]
+    warnings: Vec<String>,
 }
 
 /// The mean, sigma and kept samples of a Monte Carlo as numpy arrays.
@@ -549,7 +554,10 @@ fn scenario_statistics_at(
         })?),
     };
     let mut cov = covariance(&sensitivity, &mean, &uncertainty);
-    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress };
+    check_covariance(&cov, &sensitivity, &mean, &uncertainty)?;
+    let warnings = linearity_warnings(&cov, &uncertainty);
+    // Ctrl-C stops the Monte Carlo through `progress` (a Python signal check), not a cancel flag.
+    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress, cancel: None };
     let rows = row.map_or(Rows::All, |r| Rows::Indices(vec![r]));
     let linear =
         (runs > 0).then(|| monte_carlo(&sensitivity, &mean, &uncertainty, &rows, &options(runs))).transpose()?;
@@ -560,7 +568,7 @@ fn scenario_statistics_at(
         cov = covariance_at(&cov, r);
         nonlinear = nonlinear.map(|mc| monte_carlo_at(mc, r));
     }
-    Ok(Statistics { distribution: uncertainty.distribution, covariance: cov, monte_carlo: linear, nonlinear })
+    Ok(Statistics { distribution: uncertainty.distribution, covariance: cov, monte_carlo: linear, nonlinear, warnings })
 }
 
 /// The panic payload that stops a computation from its progress callback (Ctrl-C, or an exception
@@ -637,6 +645,7 @@ pub(crate) fn statistics(
             return Err(reason.unwrap_or_else(|| failure.into()));
         }
     };
+    crate::warn_all(py, &statistics.warnings)?;
     let (mc_mean, mc_sigma, samples) = monte_carlo_arrays(py, statistics.monte_carlo.as_ref())?;
     let (nl_mean, nl_sigma, nl_samples) = monte_carlo_arrays(py, statistics.nonlinear.as_ref())?;
     let c = &statistics.covariance;
@@ -659,6 +668,7 @@ pub(crate) fn statistics(
         seed,
         at: at.name(),
         components: strings(&COMPONENTS),
+        warnings: statistics.warnings.clone(),
         statistics,
     })
 }

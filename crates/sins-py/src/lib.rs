@@ -7,6 +7,7 @@
 //! [`analysis`] (`sins.sensitivity`, `sins.budget`, `sins.statistics`, `sins.check` and their
 //! results).
 use pyo3::create_exception;
+use pyo3::exceptions::PyUserWarning;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -29,6 +30,24 @@ create_exception!(
     "Every bad input and every failed run: the message names the field, the row or the time."
 );
 
+create_exception!(
+    sins,
+    SinsWarning,
+    PyUserWarning,
+    "What a run or a statistic found that the numbers alone do not say (a pass near pitch +-90 deg, errors \
+     beyond the linear model's validity); the same texts are in `Result.warnings`, `Statistics.warnings`."
+);
+
+/// Issues each text as a [`SinsWarning`] from the caller's line.
+pub(crate) fn warn_all(py: Python<'_>, texts: &[String]) -> PyResult<()> {
+    let category = py.get_type::<SinsWarning>();
+    for text in texts {
+        let message = std::ffi::CString::new(text.replace('\0', " ")).unwrap_or_default();
+        PyErr::warn(py, &category, &message, 1)?;
+    }
+    Ok(())
+}
+
 /// A Python [`SinsError`] with this message.
 pub(crate) fn sins_error(message: impl Into<String>) -> PyErr {
     SinsError::new_err(message.into())
@@ -38,7 +57,9 @@ pub(crate) fn sins_error(message: impl Into<String>) -> PyErr {
 /// a run stopped through its cancel flag (after Ctrl-C) is a `KeyboardInterrupt`.
 pub(crate) fn core_error(e: &sins_core::SinsError) -> PyErr {
     match e {
-        sins_core::SinsError::Cancelled { .. } => PyKeyboardInterrupt::new_err(e.to_string()),
+        sins_core::SinsError::Cancelled { .. } | sins_core::SinsError::MonteCarloCancelled { .. } => {
+            PyKeyboardInterrupt::new_err(e.to_string())
+        }
         _ => sins_error(e.to_string()),
     }
 }
@@ -202,6 +223,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("SinsError", py.get_type::<SinsError>())?;
+    m.add("SinsWarning", py.get_type::<SinsWarning>())?;
     m.add("PARAMETER_NAMES", PyTuple::new(py, parameter_names())?)?;
     m.add("CSV_HEADER", PyTuple::new(py, sins_core::CSV_HEADER)?)?;
     m.add("COMPONENTS", PyTuple::new(py, sins_core::sensitivity::COMPONENTS)?)?;

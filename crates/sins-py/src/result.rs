@@ -42,7 +42,15 @@ pub struct RunResult {
     /// Nominal body angular rate omega, rad/s, (T, 3).
     #[pyo3(get)]
     rate: Py<PyAny>,
-    /// Warnings that did not stop the run.
+    /// The largest |value| of each error column of `CSV_HEADER[1:13]` (dx .. phi_z) over every
+    /// RK4 step of the run, whatever `output_every` kept (m, m/s, rad), (12,).
+    #[pyo3(get)]
+    max_abs: Py<PyAny>,
+    /// The time of each maximum (its first occurrence), s, (12,).
+    #[pyo3(get)]
+    max_abs_t: Py<PyAny>,
+    /// Warnings that did not stop the run (also issued as `SinsWarning`): passes near pitch
+    /// +-90 deg with their time span, errors beyond the linear model's validity.
     #[pyo3(get)]
     warnings: Vec<String>,
     /// "linear" or "nonlinear".
@@ -51,7 +59,7 @@ pub struct RunResult {
 }
 
 impl RunResult {
-    pub(crate) fn new(py: Python<'_>, history: ErrorHistory, warnings: Vec<String>, method: Method) -> PyResult<Self> {
+    pub(crate) fn new(py: Python<'_>, history: ErrorHistory, method: Method) -> PyResult<Self> {
         let h = &history;
         let series = |s: &[nalgebra::Vector3<f64>]| -> PyResult<Py<PyAny>> { readonly(vectors(py, s)?.into_any()) };
         Ok(Self {
@@ -65,7 +73,9 @@ impl RunResult {
             angles: series(&h.angles_rad)?,
             accel: series(&h.accel_m_s2)?,
             rate: series(&h.rate_rad_s)?,
-            warnings,
+            max_abs: readonly(vector(py, &h.max_abs).into_any())?,
+            max_abs_t: readonly(vector(py, &h.max_abs_t_s).into_any())?,
+            warnings: h.warnings.clone(),
             method: method.name(),
             history,
         })
@@ -118,14 +128,15 @@ impl RunResult {
 pub(crate) fn run(py: Python<'_>, scenario: &Bound<'_, PyAny>, method: &str) -> PyResult<RunResult> {
     let method = Method::parse(method)?;
     let scenario = scenario_arg(scenario)?;
-    let (history, warnings) = interruptible_run(py, move |cancel| {
+    let history = interruptible_run(py, move |cancel| {
         guarded(|| {
             let mut problem = scenario.to_problem()?;
             problem.cancel = Some(Arc::clone(cancel));
-            Ok((method.run(&problem)?, problem.warnings()))
+            method.run(&problem)
         })
     })??;
-    RunResult::new(py, history, warnings, method)
+    crate::warn_all(py, &history.warnings)?;
+    RunResult::new(py, history, method)
 }
 
 /// The article's published figures beside the same figures of `result`: a list of dicts with keys

@@ -16,6 +16,8 @@ The numerics live in the Rust core (``sins-core``); this package is its Python f
 - :exc:`SinsError` (a :class:`ValueError`) -- every bad value, naming the field, row or time (also
   inside a scenario dict, TOML text, a file or an array); an argument of the wrong Python type
   raises :class:`TypeError` naming the argument instead;
+- :exc:`SinsWarning` (a :class:`UserWarning`) -- what a run or a statistic found that the numbers
+  alone do not say (a pass near pitch +-90 deg, errors beyond the linear model's validity);
 - :mod:`sins.plots` -- the figures of the command line as matplotlib figures and PNG files
   (``save_all``, ``plot_budget``, ``plot_statistics``, ``plot_check``, ``plot_batch``, ...).
 
@@ -38,6 +40,7 @@ from sins._sins import (
     Scenario,
     Sensitivity,
     SinsError,
+    SinsWarning,
     Statistics,
     Verdict,
     __version__,
@@ -62,6 +65,7 @@ __all__ = [
     "Scenario",
     "Sensitivity",
     "SinsError",
+    "SinsWarning",
     "Statistics",
     "Verdict",
     "__version__",

@@ -18,6 +18,7 @@ __all__ = [
     "Scenario",
     "Sensitivity",
     "SinsError",
+    "SinsWarning",
     "Statistics",
     "Verdict",
     "__version__",
@@ -52,6 +53,11 @@ _Path = str | os.PathLike[str]
 class SinsError(ValueError):
     """Every bad value and every failed run: the message names the field, the row or the time.
     An argument of the wrong Python type raises ``TypeError`` instead."""
+
+class SinsWarning(UserWarning):
+    """What a run or a statistic found that the numbers alone do not say (a pass near pitch
+    +-90 deg, errors beyond the linear model's validity); the same texts are in
+    ``Result.warnings`` and ``Statistics.warnings``."""
 
 @final
 class Scenario:
@@ -142,8 +148,15 @@ class Result:
     def rate(self) -> NDArray[np.float64]:
         """Nominal body angular rate omega, rad/s, (T, 3)."""
     @property
+    def max_abs(self) -> NDArray[np.float64]:
+        """The largest |value| of dx .. phi_z over every RK4 step, whatever ``output_every``
+        kept (m, m/s, rad), (12,)."""
+    @property
+    def max_abs_t(self) -> NDArray[np.float64]:
+        """The time of each maximum, s, (12,)."""
+    @property
     def warnings(self) -> list[str]:
-        """Warnings that did not stop the run."""
+        """Warnings that did not stop the run (also issued as ``SinsWarning``)."""
     @property
     def method(self) -> _Method: ...
     def to_csv(self, path: _Path) -> None:
@@ -371,8 +384,11 @@ class Statistics:
         """The output times evaluated: ``"all"``, ``"end"`` or the time asked for, s."""
     @property
     def components(self) -> list[str]: ...
+    @property
+    def warnings(self) -> list[str]:
+        """Spreads beyond the linear model's validity (also issued as ``SinsWarning``)."""
     def to_csv(self, path: _Path) -> None:
-        """Writes ``t, sigma_dx .. sigma_dgamma, mean_*`` (then ``mc_mean_*, mc_sigma_*``,
+        """Writes ``t, sigma_dx .. sigma_phi_z, mean_*`` (then ``mc_mean_*, mc_sigma_*``,
         ``nl_mean_*, nl_sigma_*`` when present)."""
     def to_pandas(self) -> Any:
         """A ``pandas.DataFrame``: ``t`` and every block present, for all 12 components."""

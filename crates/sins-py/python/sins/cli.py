@@ -57,6 +57,7 @@ import os
 import re
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Callable, Literal
@@ -190,16 +191,19 @@ def relative_error(error: float, nominal: float, distance_m: float, axis: str) -
 
 
 def summarize(result: Any) -> dict[str, Any]:
-    """The error figures of one run: the final values, the maxima of the absolute values over the
-    run (both by column of ``errors.csv``, SI units and radians), and ``|dx|/|x|``, ``|dz|/|z|`` at
-    the end as fractions (``None``, with the reason in ``relative_notes``, where ``|x|`` is below
-    :data:`RELATIVE_MIN_FRACTION` of the distance flown)."""
+    """The error figures of one run: the final values, the maxima of the absolute values over
+    every RK4 step of the run and their times (by column of ``errors.csv``, SI units and radians),
+    and ``|dx|/|x|``, ``|dz|/|z|`` at the end as fractions (``None``, with the reason in
+    ``relative_notes``, where ``|x|`` is below :data:`RELATIVE_MIN_FRACTION` of the distance
+    flown)."""
     errors = _error_array(result)
     names = [name for name, _ in ERROR_COLUMNS]
     if errors.shape[0] == 0:
         raise CliError("the run produced no output rows")
     final = errors[-1]
-    max_abs = np.max(np.abs(errors), axis=0)
+    # Over every RK4 step, not the rows output_every kept (a thinned output never lowers a maximum).
+    max_abs = np.asarray(result.max_abs, dtype=float)
+    max_abs_t = np.asarray(result.max_abs_t, dtype=float)
     r_end = np.asarray(result.r, dtype=float)[-1]
     dr_end = np.asarray(result.dr, dtype=float)[-1]
     distance = distance_flown_m(result)
@@ -209,6 +213,7 @@ def summarize(result: Any) -> dict[str, Any]:
     return {
         "final": {n: _number(v) for n, v in zip(names, final)},
         "max_abs": {n: _number(v) for n, v in zip(names, max_abs)},
+        "max_abs_t_s": {n: _number(v) for n, v in zip(names, max_abs_t)},
         "relative": {"dx_over_x": dx_over_x, "dz_over_z": dz_over_z},
         "relative_notes": notes,
         "distance_flown_m": _number(distance),
@@ -363,8 +368,8 @@ def execute(
     summary["scenario"] = jsonable(scenario.to_dict())
     written.append(od.write_text("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n"))
 
-    warnings = list(dict.fromkeys(str(w) for r in results.values() for w in r.warnings))
-    for w in warnings:
+    found = list(dict.fromkeys(str(w) for r in results.values() for w in r.warnings))
+    for w in found:
         print(f"sins: warning: {w}", file=sys.stderr)
 
     if compare_with_article:
@@ -668,6 +673,8 @@ def cmd_stats(args: argparse.Namespace) -> int:
     except sins.SinsError as e:
         raise CliError(_at_message(e)) from None
     elapsed = time.perf_counter() - started
+    for w in stats.warnings:
+        print(f"sins: warning: {w}", file=sys.stderr)
     written = [od.write("stats.csv", stats.to_csv)]
     print(f"{args.scenario}: statistics of the errors ({stats.distribution} errors, {elapsed:.2f} s)")
     print(format_statistics(stats))
@@ -987,7 +994,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.handler(args))
+        # The commands print the warnings of their runs themselves ("sins: warning: ..."), and
+        # write them into summary.json; Python's own report of them would repeat each one.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sins.SinsWarning)
+            return int(args.handler(args))
     except (sins.SinsError, CliError, OutputError, PlotsUnavailable) as e:
         print(f"sins: error: {integers_as_integers(str(e))}", file=sys.stderr)
     except OSError as e:
