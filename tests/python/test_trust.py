@@ -114,3 +114,12 @@ def test_a_spread_that_overflows_is_refused_naming_it() -> None:
     d["uncertainty"] = {"distribution": "normal", "gyro": {"scale": [0.0, 0.0, 1e200]}}
     with pytest.raises(sins.SinsError, match=r"uncertainty\.gyro\.scale\[2\]"):
         sins.statistics(d, runs=100)
+
+
+def test_a_batch_reports_the_nominals_pass_through_pitch_90() -> None:
+    scenario = sins.Scenario.from_toml_str(PITCH_PASS)
+    batch = sins.run_batch(scenario, np.zeros((3, 24)), final_only=True)
+    assert len(batch.warnings) == 1 and "from t = 19" in batch.warnings[0], batch.warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sins.SinsWarning)
+        assert batch.warnings == [w for w in sins.run(scenario).warnings if "pitch" in w]

@@ -93,7 +93,7 @@ pub struct BatchResult {
     /// `(row, message)` of each failed row (only with `on_error="report"`).
     #[pyo3(get)]
     errors: Vec<(usize, String)>,
-    /// Warnings of the scenario that did not stop the runs.
+    /// Warnings of the nominal flight, the same for every row: the spans near pitch +-90 deg.
     #[pyo3(get)]
     warnings: Vec<String>,
     /// "linear" or "nonlinear".
@@ -546,14 +546,18 @@ pub(crate) fn run_batch(
     base.cancel = Some(Arc::clone(&cancel));
     // The nominal flight, the same for every row, from one run without sensor errors.
     let mut nominal_problem = base.clone();
+    nominal_problem.accelerometer = sins_core::TriadErrors::ZERO;
+    nominal_problem.gyro = sins_core::TriadErrors::ZERO;
+    nominal_problem.initial_errors = sins_core::InitialErrors::default();
     if final_only {
         nominal_problem.output_every = usize::MAX;
     }
-    let warnings = base.warnings();
     let job = Job { base, method, final_only, row_len: 3 * times };
     let mut outs: [Vec<f64>; 4] = std::array::from_fn(|_| vec![f64::NAN; rows * job.row_len]);
     let (nominal, failed) =
         run_chunks(py, &job, &nominal_problem, &cancel, values, &mut ok, &mut outs, on_error, progress.as_ref())?;
+    // The nominal's own: the spans near pitch +-90 deg over every step, the same for every row.
+    let warnings = nominal.warnings.clone();
     errors.extend(failed);
     errors.sort_unstable_by_key(|(row, _)| *row);
     drop(view);
