@@ -42,7 +42,7 @@ pub struct RunResult {
     /// Nominal body angular rate omega, rad/s, (T, 3).
     #[pyo3(get)]
     rate: Py<PyAny>,
-    /// The largest |value| of each error column of `CSV_HEADER[1:13]` (dx .. phi_z) over every
+    /// The largest |value| of each error column of `CSV_HEADER[1:13]` (`dx .. phi_z`) over every
     /// RK4 step of the run, whatever `output_every` kept (m, m/s, rad), (12,).
     #[pyo3(get)]
     max_abs: Py<PyAny>,
