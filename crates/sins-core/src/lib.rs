@@ -16,6 +16,8 @@
 //! - [`rk4`]: the fixed-step classic Runge-Kutta step they share;
 //! - [`angle_errors`]: the attitude errors (9) and the small rotation phi;
 //! - [`nonlinear`]: the exact error, two nonlinear runs, for validation;
+//! - [`noise`]: the random processes of the sensors (docs/METHOD.md section 8);
+//!   [`noise_covariance`]: their covariance along the nominal;
 //! - [`problem`]: a validated run and the integration loop; [`scenario`]: the file format;
 //!   [`result`]: the time series and their CSV.
 //!
@@ -31,6 +33,8 @@ pub mod error_model;
 pub mod flight;
 pub mod gravity;
 pub mod navigation;
+pub mod noise;
+pub mod noise_covariance;
 pub mod nonlinear;
 pub mod problem;
 pub mod requirements;

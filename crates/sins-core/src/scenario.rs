@@ -418,14 +418,78 @@ pub enum Distribution {
 pub struct UncertaintySpec {
     /// `"normal"` (values are 1-sigma) or `"uniform"` (values are half-widths).
     pub distribution: Distribution,
-    /// `[uncertainty.accelerometer]`: `bias_m_s2`, `scale`, `nonorthogonality_arcmin`.
+    /// `[uncertainty.accelerometer]`: `bias_m_s2`, `scale`, `nonorthogonality_arcmin`, and the
+    /// noise processes of [`crate::noise`].
     #[serde(default)]
-    pub accelerometer: AccelerometerSpec,
-    /// `[uncertainty.gyro]`: `bias_deg_h`, `scale`, `nonorthogonality_arcmin`.
+    pub accelerometer: UncertaintyAccelerometerSpec,
+    /// `[uncertainty.gyro]`: `bias_deg_h`, `scale`, `nonorthogonality_arcmin`, and the noise
+    /// processes of [`crate::noise`].
     #[serde(default)]
-    pub gyro: GyroSpec,
+    pub gyro: UncertaintyGyroSpec,
     /// `[uncertainty.initial_errors]`: `position_m`, `velocity_m_s`, `attitude_deg` or
     /// `rotation_rad`.
     #[serde(default)]
     pub initial_errors: InitialErrorsSpec,
+}
+
+/// `[uncertainty.accelerometer]`: the spreads of the random constants (the keys of
+/// `[accelerometer]`) and the noise processes (docs/METHOD.md section 8), per axis, default zero.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintyAccelerometerSpec {
+    /// Bias spread, m/s^2.
+    #[serde(default)]
+    pub bias_m_s2: [f64; 3],
+    /// Scale-factor spread (0.01 = 1 %).
+    #[serde(default)]
+    pub scale: [f64; 3],
+    /// phi1..phi6 spread, arc-minutes.
+    #[serde(default)]
+    pub nonorthogonality_arcmin: [f64; 6],
+    /// Velocity random walk (white noise on the specific force), m/s/sqrt(h).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_random_walk_m_s_rt_h: Option<[f64; 3]>,
+    /// The same in ug/sqrt(Hz) (two-sided); give one spelling only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_random_walk_ug_rt_hz: Option<[f64; 3]>,
+    /// Bias instability: the sigma of a first-order Gauss-Markov bias, m/s^2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_instability_m_s2: Option<[f64; 3]>,
+    /// The same in ug; give one spelling only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_instability_ug: Option<[f64; 3]>,
+    /// Correlation time of the Gauss-Markov bias, s (required where its sigma is nonzero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_correlation_s: Option<[f64; 3]>,
+    /// Acceleration random walk, m/s^2/sqrt(h).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration_random_walk_m_s2_rt_h: Option<[f64; 3]>,
+}
+
+/// `[uncertainty.gyro]`: the spreads of the random constants (the keys of `[gyro]`) and the noise
+/// processes (docs/METHOD.md section 8), per axis, default zero.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintyGyroSpec {
+    /// Bias spread, deg/h.
+    #[serde(default)]
+    pub bias_deg_h: [f64; 3],
+    /// Scale-factor spread (0.01 = 1 %).
+    #[serde(default)]
+    pub scale: [f64; 3],
+    /// phi1..phi6 spread, arc-minutes.
+    #[serde(default)]
+    pub nonorthogonality_arcmin: [f64; 6],
+    /// Angle random walk (white noise on the rate), deg/sqrt(h).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_random_walk_deg_rt_h: Option<[f64; 3]>,
+    /// Bias instability: the sigma of a first-order Gauss-Markov bias, deg/h.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_instability_deg_h: Option<[f64; 3]>,
+    /// Correlation time of the Gauss-Markov bias, s (required where its sigma is nonzero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_correlation_s: Option<[f64; 3]>,
+    /// Rate random walk, deg/h/sqrt(h).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_random_walk_deg_h_rt_h: Option<[f64; 3]>,
 }

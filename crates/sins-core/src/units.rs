@@ -16,3 +16,16 @@ pub const STANDARD_GRAVITY_M_S2: f64 = 9.806_65;
 pub const MILLI_G: f64 = STANDARD_GRAVITY_M_S2 * 1e-3;
 /// One part per million (dimensionless).
 pub const PPM: f64 = 1e-6;
+/// One micro-g in m/s^2.
+pub const MICRO_G: f64 = STANDARD_GRAVITY_M_S2 * 1e-6;
+/// Angle random walk: one deg/sqrt(h) in rad/sqrt(s) (docs/METHOD.md section 8).
+pub const DEG_PER_RT_H: f64 = DEG / 60.0;
+/// Velocity random walk: one m/s/sqrt(h) in m/s/sqrt(s).
+pub const M_S_PER_RT_H: f64 = 1.0 / 60.0;
+/// Velocity random walk: one ug/sqrt(Hz) in m/s/sqrt(s) (a two-sided density, the usual datasheet
+/// reading).
+pub const MICRO_G_PER_RT_HZ: f64 = MICRO_G;
+/// Rate random walk: one deg/h/sqrt(h) in rad/s/sqrt(s).
+pub const DEG_PER_H_PER_RT_H: f64 = DEG_PER_H / 60.0;
+/// Acceleration random walk: one m/s^2/sqrt(h) in m/s^2/sqrt(s).
+pub const M_S2_PER_RT_H: f64 = 1.0 / 60.0;

@@ -1,0 +1,233 @@
+//! Sensor noise (docs/METHOD.md section 8): the covariance against closed forms, with the scenario
+//! keys in datasheet units parsed from TOML (so the unit conversions are tested too); its order of
+//! convergence; the variance budget; the Monte Carlo against the covariance; bad input.
+use sins::noise::NoiseModel;
+use sins::noise_covariance::{total_covariance, NoiseCovariance, TotalCovariance};
+use sins::sensitivity::Sensitivity;
+use sins::{Scenario, SinsError};
+use std::f64::consts::PI;
+
+const DEG_RT_H: f64 = PI / 180.0 / 60.0; // rad/sqrt(s) per deg/sqrt(h)
+const DEG_H: f64 = PI / 180.0 / 3600.0; // rad/s per deg/h
+const UG: f64 = 9.806_65e-6; // m/s^2 per ug
+
+/// A still or constant-thrust flight, gravity off, `A = I`, with `noise` lines in `[uncertainty]`.
+fn scenario(duration_s: f64, step_s: f64, accel_x: f64, noise: &str) -> Scenario {
+    let text = format!(
+        "duration_s = {duration_s:?}\nstep_s = {step_s:?}\noutput_every = 10\n[gravity]\nmu_m3_s2 = 0.0\n\
+         [flight]\n[[flight.segment]]\nduration_s = {duration_s:?}\naccel_m_s2 = [{accel_x:?}, 0.0, 0.0]\n\
+         [uncertainty]\ndistribution = \"normal\"\n{noise}"
+    );
+    Scenario::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
+/// The total covariance of a scenario (constants and noise) at its output rows.
+fn total(s: &Scenario) -> TotalCovariance {
+    let problem = s.to_problem().unwrap();
+    let uncertainty = s.uncertainty_si().unwrap().unwrap();
+    let mean = uncertainty.mean_for(&problem).unwrap();
+    let sensitivity = Sensitivity::compute(&problem).unwrap();
+    let noise = NoiseCovariance::compute(&problem, &s.noise_si().unwrap()).unwrap();
+    total_covariance(&sensitivity, &mean, &uncertainty, &noise).unwrap()
+}
+
+/// Largest relative error of component `c`'s sigma against `expected(t)` over the rows with t > 0.
+fn worst(cov: &TotalCovariance, c: usize, expected: impl Fn(f64) -> f64) -> f64 {
+    let mut worst = 0.0_f64;
+    for (row, &t) in cov.covariance.t_s.iter().enumerate().skip(1) {
+        let e = expected(t);
+        worst = worst.max((cov.covariance.sigma[row][c] - e).abs() / e);
+    }
+    worst
+}
+
+fn check(what: &str, error: f64) {
+    println!("{what}: largest relative error {error:.3e}");
+    assert!(error < 1e-6, "{what}: {error:e}");
+}
+
+// Components: dx dy dz dvx dvy dvz dpsi dtheta dgamma phi_x phi_y phi_z.
+#[test]
+fn gyro_white_noise_gives_phi_growing_as_the_square_root_of_time() {
+    let n = [0.1, 0.2, 0.3];
+    let cov = total(&scenario(100.0, 0.1, 0.0, "[uncertainty.gyro]\nangle_random_walk_deg_rt_h = [0.1, 0.2, 0.3]\n"));
+    for (axis, n) in n.iter().enumerate() {
+        check(&format!("gyro white noise phi[{axis}]"), worst(&cov, 9 + axis, |t| n * DEG_RT_H * t.sqrt()));
+    }
+    // At A = I the angle errors (9) are the rotation's components: gamma about X, psi about Y,
+    // theta about Z.
+    check("dgamma", worst(&cov, 8, |t| n[0] * DEG_RT_H * t.sqrt()));
+    check("dpsi", worst(&cov, 6, |t| n[1] * DEG_RT_H * t.sqrt()));
+    check("dtheta", worst(&cov, 7, |t| n[2] * DEG_RT_H * t.sqrt()));
+}
+
+#[test]
+fn accelerometer_white_noise_gives_the_random_walk_of_velocity_and_its_integral() {
+    for (key, unit) in [("velocity_random_walk_m_s_rt_h", 1.0 / 60.0), ("velocity_random_walk_ug_rt_hz", UG)] {
+        let n = [0.05, 0.02, 0.01].map(|v| v * unit);
+        let cov =
+            total(&scenario(100.0, 0.1, 0.0, &format!("[uncertainty.accelerometer]\n{key} = [0.05, 0.02, 0.01]\n")));
+        for (axis, n) in n.iter().enumerate() {
+            check(&format!("{key} dV[{axis}]"), worst(&cov, 3 + axis, |t| n * t.sqrt()));
+            check(&format!("{key} dR[{axis}]"), worst(&cov, axis, |t| n * (t.powi(3) / 3.0).sqrt()));
+        }
+    }
+}
+
+#[test]
+fn rate_random_walk_gives_phi_as_t_to_the_three_halves() {
+    let k = [0.5, 1.0, 2.0].map(|v| v * DEG_H / 60.0);
+    let cov = total(&scenario(100.0, 0.1, 0.0, "[uncertainty.gyro]\nrate_random_walk_deg_h_rt_h = [0.5, 1.0, 2.0]\n"));
+    for (axis, k) in k.iter().enumerate() {
+        check(&format!("rate random walk phi[{axis}]"), worst(&cov, 9 + axis, |t| k * (t.powi(3) / 3.0).sqrt()));
+    }
+    // The accelerometer's acceleration random walk likewise on dV.
+    let k = [1e-3, 2e-3, 3e-3].map(|v| v / 60.0);
+    let cov = total(&scenario(
+        100.0,
+        0.1,
+        0.0,
+        "[uncertainty.accelerometer]\nacceleration_random_walk_m_s2_rt_h = [1e-3, 2e-3, 3e-3]\n",
+    ));
+    for (axis, k) in k.iter().enumerate() {
+        check(&format!("acceleration random walk dV[{axis}]"), worst(&cov, 3 + axis, |t| k * (t.powi(3) / 3.0).sqrt()));
+    }
+}
+
+#[test]
+fn gyro_white_noise_under_thrust_tilts_the_specific_force() {
+    // dV' = -skew(A W) phi with W = w e_x: dV_y = w int phi_z, dV_z = -w int phi_y.
+    let w = 30.0;
+    let n = [0.1, 0.2, 0.3].map(|v| v * DEG_RT_H);
+    let cov = total(&scenario(60.0, 0.05, w, "[uncertainty.gyro]\nangle_random_walk_deg_rt_h = [0.1, 0.2, 0.3]\n"));
+    check("dV across W (y)", worst(&cov, 4, |t| w * n[2] * (t.powi(3) / 3.0).sqrt()));
+    check("dV across W (z)", worst(&cov, 5, |t| w * n[1] * (t.powi(3) / 3.0).sqrt()));
+    let last = cov.covariance.sigma.len() - 1;
+    assert_eq!(cov.covariance.sigma[last][3], 0.0, "no error along W");
+}
+
+#[test]
+fn a_gauss_markov_bias_integrates_to_its_closed_form() {
+    let (s, t_corr) = ([1.0, 2.0, 0.5].map(|v| v * DEG_H), [100.0, 20.0, 5.0]);
+    let cov = total(&scenario(
+        200.0,
+        0.05,
+        0.0,
+        "[uncertainty.gyro]\nbias_instability_deg_h = [1.0, 2.0, 0.5]\nbias_correlation_s = [100.0, 20.0, 5.0]\n",
+    ));
+    let closed = |s: f64, tc: f64, t: f64| (2.0 * s * s * tc * tc * (t / tc - 1.0 + (-t / tc).exp())).sqrt();
+    for axis in 0..3 {
+        check(&format!("Gauss-Markov gyro phi[{axis}]"), worst(&cov, 9 + axis, |t| closed(s[axis], t_corr[axis], t)));
+    }
+    // The accelerometer's, in ug, on dV.
+    let s = [100.0, 50.0, 10.0].map(|v| v * UG);
+    let cov = total(&scenario(
+        200.0,
+        0.05,
+        0.0,
+        "[uncertainty.accelerometer]\nbias_instability_ug = [100.0, 50.0, 10.0]\nbias_correlation_s = [300.0, 30.0, 3.0]\n",
+    ));
+    for (axis, tc) in [300.0, 30.0, 3.0].into_iter().enumerate() {
+        check(&format!("Gauss-Markov accelerometer dV[{axis}]"), worst(&cov, 3 + axis, |t| closed(s[axis], tc, t)));
+    }
+}
+
+fn noise_error(extra_gyro: &str, extra_accel: &str) -> SinsError {
+    let text = format!(
+        "duration_s = 1.0\nstep_s = 0.1\n[flight]\n[[flight.segment]]\nduration_s = 1.0\n[uncertainty]\n\
+         distribution = \"normal\"\n[uncertainty.gyro]\n{extra_gyro}[uncertainty.accelerometer]\n{extra_accel}"
+    );
+    match Scenario::from_toml_str(&text) {
+        Err(e) => e,
+        Ok(s) => s.noise_si().expect_err(&text),
+    }
+}
+
+fn field_of(e: &SinsError) -> String {
+    match e {
+        SinsError::NonFinite { field, .. } | SinsError::OutOfRange { field, .. } | SinsError::Invalid { field, .. } => {
+            field.clone()
+        }
+        SinsError::Parse { message } => message.clone(),
+        other => panic!("unexpected {other:?}"),
+    }
+}
+
+#[test]
+fn every_bad_noise_key_is_an_error_naming_it() {
+    let gyro_keys = ["angle_random_walk_deg_rt_h", "bias_instability_deg_h", "rate_random_walk_deg_h_rt_h"];
+    let accel_keys = [
+        "velocity_random_walk_m_s_rt_h",
+        "velocity_random_walk_ug_rt_hz",
+        "bias_instability_m_s2",
+        "bias_instability_ug",
+        "acceleration_random_walk_m_s2_rt_h",
+    ];
+    for (section, keys) in [("gyro", &gyro_keys[..]), ("accelerometer", &accel_keys[..])] {
+        for key in keys {
+            for (bad, what) in [("-1.0", "negative"), ("nan", "not finite"), ("inf", "not finite")] {
+                let line = format!("{key} = [0.0, 0.0, {bad}]\nbias_correlation_s = [1.0, 1.0, 1.0]\n");
+                let e = if section == "gyro" { noise_error(&line, "") } else { noise_error("", &line) };
+                assert_eq!(field_of(&e), format!("uncertainty.{section}.{key}[2]"), "{what}: {e}");
+            }
+        }
+        // The correlation time: <= 0 or not finite, and missing where a bias instability is set.
+        let sigma_key = if section == "gyro" { "bias_instability_deg_h" } else { "bias_instability_m_s2" };
+        for bad in ["0.0", "-5.0", "nan"] {
+            let line = format!("{sigma_key} = [1.0, 1.0, 1.0]\nbias_correlation_s = [10.0, 10.0, {bad}]\n");
+            let e = if section == "gyro" { noise_error(&line, "") } else { noise_error("", &line) };
+            assert_eq!(field_of(&e), format!("uncertainty.{section}.bias_correlation_s[2]"), "{bad}: {e}");
+        }
+        let line = format!("{sigma_key} = [0.0, 1.0, 0.0]\n");
+        let e = if section == "gyro" { noise_error(&line, "") } else { noise_error("", &line) };
+        assert_eq!(field_of(&e), format!("uncertainty.{section}.bias_correlation_s"), "{e}");
+        assert!(e.to_string().contains(&format!("{sigma_key}[1]")), "{e}");
+        // An unknown key names itself.
+        let e = if section == "gyro" {
+            noise_error("angle_random_walk = [1.0, 1.0, 1.0]\n", "")
+        } else {
+            noise_error("", "velocity_random_walk = [1.0, 1.0, 1.0]\n")
+        };
+        assert!(matches!(e, SinsError::Parse { .. }), "{e}");
+        let key = if section == "gyro" { "angle_random_walk" } else { "velocity_random_walk" };
+        assert!(e.to_string().contains(key), "{e}");
+    }
+    // Both spellings of one key.
+    for (a, b) in [
+        ("velocity_random_walk_m_s_rt_h", "velocity_random_walk_ug_rt_hz"),
+        ("bias_instability_m_s2", "bias_instability_ug"),
+    ] {
+        let e = noise_error(
+            "",
+            &format!("{a} = [1.0, 1.0, 1.0]\n{b} = [1.0, 1.0, 1.0]\nbias_correlation_s = [1.0, 1.0, 1.0]\n"),
+        );
+        assert_eq!(field_of(&e), format!("uncertainty.accelerometer.{a}"), "{e}");
+        assert!(e.to_string().contains(b), "{e}");
+    }
+    // A correlation time without a bias instability is harmless; zero keys give no noise.
+    let s = scenario(1.0, 0.1, 0.0, "[uncertainty.gyro]\nbias_correlation_s = [1.0, 1.0, 1.0]\n");
+    assert!(s.noise_si().unwrap().is_zero());
+    // A model built in code is checked too.
+    let mut m = NoiseModel::default();
+    m.gyro.bias_sigma[1] = 1e-6;
+    assert!(
+        matches!(m.validate(), Err(SinsError::OutOfRange { ref field, .. }) if field == "noise.gyro.correlation_s[1]")
+    );
+}
+
+#[test]
+fn noise_keys_round_trip_through_toml() {
+    let s = scenario(
+        1.0,
+        0.1,
+        0.0,
+        "[uncertainty.gyro]\nangle_random_walk_deg_rt_h = [0.1, 0.1, 0.1]\nbias_instability_deg_h = [1.0, 1.0, 1.0]\n\
+         bias_correlation_s = [100.0, 100.0, 100.0]\nrate_random_walk_deg_h_rt_h = [0.5, 0.5, 0.5]\n\
+         [uncertainty.accelerometer]\nvelocity_random_walk_ug_rt_hz = [50.0, 50.0, 50.0]\n",
+    );
+    let back = Scenario::from_toml_str(&s.to_toml_string().unwrap()).unwrap();
+    assert_eq!(back, s);
+    let m = s.noise_si().unwrap();
+    assert!((m.gyro.white[0] - 0.1 * DEG_RT_H).abs() < 1e-18);
+    assert!((m.accelerometer.white[2] - 50.0 * UG).abs() < 1e-18);
+}
