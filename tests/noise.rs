@@ -231,3 +231,108 @@ fn noise_keys_round_trip_through_toml() {
     assert!((m.gyro.white[0] - 0.1 * DEG_RT_H).abs() < 1e-18);
     assert!((m.accelerometer.white[2] - 50.0 * UG).abs() < 1e-18);
 }
+
+/// A tactical-grade IMU (datasheet units), beside the article's table of constants as 1-sigma.
+const TACTICAL: &str = "[uncertainty.gyro]\nangle_random_walk_deg_rt_h = [0.15, 0.15, 0.15]\n\
+    bias_instability_deg_h = [1.0, 1.0, 1.0]\nbias_correlation_s = [100.0, 100.0, 100.0]\n\
+    rate_random_walk_deg_h_rt_h = [2.0, 2.0, 2.0]\n[uncertainty.accelerometer]\n\
+    velocity_random_walk_ug_rt_hz = [50.0, 50.0, 50.0]\nbias_instability_ug = [100.0, 100.0, 100.0]\n\
+    bias_correlation_s = [300.0, 300.0, 300.0]\nacceleration_random_walk_m_s2_rt_h = [3e-3, 3e-3, 3e-3]\n";
+
+const ARTICLE_CONSTANTS: &str = "bias_m_s2 = [0.01, 0.01, 0.01]\nscale = [0.01, 0.01, 0.01]\n\
+    nonorthogonality_arcmin = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]\n";
+
+/// The article's example with `[uncertainty]` replaced by `text` after `distribution`.
+fn article_with(text: &str) -> Scenario {
+    let mut s = sins::article::article_example();
+    let u: sins::scenario::UncertaintySpec = toml::from_str(&format!("distribution = \"normal\"\n{text}")).unwrap();
+    s.uncertainty = Some(u);
+    s
+}
+
+/// The tactical noise, with the article's constants as 1-sigma when `constants`.
+fn tactical_text(constants: bool) -> String {
+    if constants {
+        TACTICAL
+            .replace(
+                "[uncertainty.gyro]\n",
+                &format!("[gyro]\n{}", ARTICLE_CONSTANTS.replace("bias_m_s2", "bias_deg_h")),
+            )
+            .replace("[uncertainty.accelerometer]\n", &format!("[accelerometer]\n{ARTICLE_CONSTANTS}"))
+    } else {
+        TACTICAL.replace("[uncertainty.", "[")
+    }
+}
+
+#[test]
+fn the_variance_budget_sums_to_the_total() {
+    let s = article_with(&tactical_text(true));
+    let problem = s.to_problem().unwrap();
+    let uncertainty = s.uncertainty_si().unwrap().unwrap();
+    let noise = s.noise_si().unwrap();
+    let budget = sins::variance_budget::VarianceBudget::compute(&problem, &uncertainty, &noise, None).unwrap();
+    assert_eq!(budget.sources.len(), 51);
+    assert_eq!(budget.sources[33], "gyro.angle_random_walk.x");
+    assert_eq!(budget.sources[50], "accelerometer.acceleration_random_walk.z");
+    // The total as the statistics give it, at the last row.
+    let mean = uncertainty.mean_for(&problem).unwrap();
+    let sensitivity = Sensitivity::compute(&problem).unwrap();
+    let covariance = NoiseCovariance::compute(&problem, &noise).unwrap();
+    let stats = total_covariance(&sensitivity, &mean, &uncertainty, &covariance).unwrap();
+    let last = stats.covariance.sigma.len() - 1;
+    let mut worst = (0.0_f64, 0.0_f64);
+    for c in 0..12 {
+        let sum: f64 = budget.variance.iter().map(|v| v[c]).sum();
+        let total = budget.total[c];
+        let noise_sum: f64 = budget.variance[33..].iter().map(|v| v[c]).sum();
+        assert!(noise_sum > 0.0 && noise_sum < total, "{c}: the noise is part of the total");
+        worst.0 = worst.0.max((sum - total).abs() / total);
+        worst.1 = worst.1.max((total - stats.covariance.sigma[last][c].powi(2)).abs() / total);
+    }
+    println!("budget: sum of the sources vs total {:.3e}, total vs the covariance {:.3e}", worst.0, worst.1);
+    assert!(worst.0 < 1e-12 && worst.1 < 1e-12, "{worst:?}");
+    // The CSV: a header, one row per source, the total.
+    let mut csv = Vec::new();
+    budget.write_csv(&mut csv).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma,phi_x,phi_y,phi_z");
+    assert_eq!(lines.len(), 53);
+    assert!(lines[52].starts_with("total,") && lines[34].starts_with("gyro.angle_random_walk.x,"));
+    let dir = std::env::temp_dir().join(format!("sins-noise-budget-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    budget.to_csv_file(dir.join("variance_budget.csv")).unwrap();
+    assert_eq!(std::fs::read_to_string(dir.join("variance_budget.csv")).unwrap(), text);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_noise_covariance_converges_at_fourth_order() {
+    // A tumbling, thrusting flight with gravity on and every kind of source: sigma at the end at
+    // h, h/2, h/4 against h/32.
+    let flight = sins::Flight::from_fn(|t| sins::BodyInputs {
+        accel_m_s2: nalgebra::Vector3::new(25.0 + 3.0 * (0.3 * t).sin(), 2.0 * (0.2 * t).cos(), -1.5),
+        rate_rad_s: nalgebra::Vector3::new(
+            0.2 * (0.5 * t).sin(),
+            0.1 + 0.05 * (0.4 * t).cos(),
+            -0.15 * (0.1 * t).cos(),
+        ),
+    });
+    let s = scenario(1.0, 0.1, 0.0, &TACTICAL.replace("[100.0, 100.0, 100.0]", "[3.0, 5.0, 7.0]"));
+    let noise = s.noise_si().unwrap();
+    let sigma_at = |h: f64| {
+        let mut p = sins::Problem::new(flight.clone(), 40.0, h);
+        p.attitude = sins::InitialAttitude::Angles(nalgebra::Vector3::new(0.2, 0.6, -0.4));
+        p.position_m = nalgebra::Vector3::new(0.0, 1.0e5, 0.0);
+        let c = NoiseCovariance::compute(&p, &noise).unwrap();
+        c.p[c.len() - 1].diagonal().map(f64::sqrt)
+    };
+    let reference = sigma_at(0.4 / 32.0);
+    let errors: Vec<f64> =
+        [0.4, 0.2, 0.1].iter().map(|&h| (sigma_at(h) - reference).component_div(&reference).amax()).collect();
+    let ratios = [errors[0] / errors[1], errors[1] / errors[2]];
+    println!("noise covariance: relative sigma errors {errors:?}, ratios {ratios:.2?} (order 4: 16)");
+    for r in ratios {
+        assert!((12.0..20.0).contains(&r), "{ratios:?} {errors:?}");
+    }
+}

@@ -17,7 +17,8 @@
 //! - [`angle_errors`]: the attitude errors (9) and the small rotation phi;
 //! - [`nonlinear`]: the exact error, two nonlinear runs, for validation;
 //! - [`noise`]: the random processes of the sensors (docs/METHOD.md section 8);
-//!   [`noise_covariance`]: their covariance along the nominal;
+//!   [`noise_covariance`]: their covariance along the nominal; [`variance_budget`]: the variance
+//!   of every component from every independent source;
 //! - [`problem`]: a validated run and the integration loop; [`scenario`]: the file format;
 //!   [`result`]: the time series and their CSV.
 //!
@@ -45,6 +46,7 @@ pub mod sensitivity;
 pub mod sensor;
 pub mod statistics;
 pub mod units;
+pub mod variance_budget;
 
 pub use angle_errors::AttitudeExtraction;
 pub use error::{Result, SinsError};

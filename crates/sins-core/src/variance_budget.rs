@@ -1,0 +1,91 @@
+//! The variance budget (docs/METHOD.md section 8): the variance of each of the 12 components at one
+//! time from every independent source alone, the 33 random constants of [`crate::statistics`]
+//! and the 18 noise processes of [`crate::noise`]. The linear model makes each component a sum of
+//! independent contributions, so the variances add: the sources sum to the total (the same
+//! covariance as [`crate::noise_covariance::total_covariance`]) to rounding. The angle errors (9)
+//! are linearised at the mean for every source, as in the total.
+use crate::error::Result;
+use crate::noise::{NoiseModel, NOISE_SOURCES, NOISE_SOURCE_NAMES};
+use crate::noise_covariance::NoiseCovariance;
+use crate::problem::Problem;
+use crate::sensitivity::{component_rows, source_names, Components, Sensitivity, ARTICLE_PARAMETERS, COMPONENTS};
+use crate::statistics::{Propagation, Uncertainty};
+use std::io::Write;
+use std::path::Path;
+
+/// The variance of each component from each source at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VarianceBudget {
+    /// The sources: the 33 constants (`accelerometer.bias.x` ..), then the 18 noise processes
+    /// (`gyro.angle_random_walk.x` ..).
+    pub sources: Vec<String>,
+    /// The variance of each component from each source alone (m^2, (m/s)^2, rad^2).
+    pub variance: Vec<Components>,
+    /// The variance with every source at once.
+    pub total: Components,
+    /// The time, s.
+    pub t_s: f64,
+}
+
+impl VarianceBudget {
+    /// The budget at the output time nearest `at_s` (`None`: the end).
+    pub fn compute(
+        problem: &Problem,
+        uncertainty: &Uncertainty,
+        noise: &NoiseModel,
+        at_s: Option<f64>,
+    ) -> Result<Self> {
+        noise.validate()?;
+        let mean = uncertainty.mean_for(problem)?;
+        let sensitivity = Sensitivity::compute(problem)?;
+        let row = sensitivity.row_at(at_s)?;
+        let (_, c) = Propagation::new(&sensitivity, &mean, uncertainty).at(&sensitivity, row);
+        let mut sources: Vec<String> = source_names(mean.attitude).iter().map(|s| (*s).to_owned()).collect();
+        let mut variance: Vec<Components> =
+            (0..ARTICLE_PARAMETERS).map(|j| std::array::from_fn(|k| c[(k, j)] * c[(k, j)])).collect();
+        let mut total: Components = std::array::from_fn(|k| c.row(k).norm_squared());
+        let da = sensitivity.error_state(row, &sensitivity.map.exact(&mean)).da;
+        let map = component_rows(&sensitivity.nominal[row].a, &da, sensitivity.attitude_extraction);
+        // A problem that ends at the budget's time: nothing later matters.
+        let mut until = problem.clone();
+        until.duration_s = sensitivity.t_s[row] - sensitivity.t_s[0];
+        let noise_row = |model: &NoiseModel| -> Result<Components> {
+            if until.duration_s <= 0.0 {
+                return Ok([0.0; 12]);
+            }
+            let covariance = NoiseCovariance::compute(&until, model)?;
+            Ok(covariance.component_variance(covariance.len() - 1, &map))
+        };
+        for (j, name) in NOISE_SOURCE_NAMES.iter().enumerate() {
+            sources.push((*name).to_owned());
+            variance.push(if noise.source(j).is_active() { noise_row(&noise.only(j))? } else { [0.0; 12] });
+        }
+        if !noise.is_zero() {
+            let all = noise_row(noise)?;
+            for (t, n) in total.iter_mut().zip(all) {
+                *t += n;
+            }
+        }
+        debug_assert_eq!(variance.len(), ARTICLE_PARAMETERS + NOISE_SOURCES);
+        Ok(Self { sources, variance, total, t_s: sensitivity.t_s[row] })
+    }
+
+    /// Writes `source,dx,..,phi_z` (variances: m^2, (m/s)^2, rad^2), one row per source, then
+    /// `total`.
+    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(std::iter::once("source").chain(COMPONENTS))?;
+        for (name, v) in
+            self.sources.iter().zip(&self.variance).chain(std::iter::once((&"total".to_owned(), &self.total)))
+        {
+            w.write_record(std::iter::once(name.clone()).chain(v.iter().map(|x| format!("{x:?}"))))?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+
+    /// Writes [`Self::write_csv`] to a file, atomically.
+    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
+        crate::result::write_csv_file(path.as_ref(), |f| self.write_csv(f))
+    }
+}
