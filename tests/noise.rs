@@ -336,3 +336,139 @@ fn the_noise_covariance_converges_at_fourth_order() {
         assert!((12.0..20.0).contains(&r), "{ratios:?} {errors:?}");
     }
 }
+
+/// The article's example with the tactical noise alone (zero-mean, no random constants): the
+/// problem, its statistics inputs and the noise covariance at the output rows.
+struct NoiseOnly {
+    sensitivity: Sensitivity,
+    nominal: sins::noise_monte_carlo::NominalSteps,
+    mean: sins::sensitivity::ArticleParameters,
+    uncertainty: sins::statistics::Uncertainty,
+    noise: NoiseModel,
+    covariance: NoiseCovariance,
+}
+
+fn noise_only() -> NoiseOnly {
+    let mut s = article_with(&tactical_text(false));
+    s.accelerometer = sins::scenario::AccelerometerSpec::default();
+    s.gyro = sins::scenario::GyroSpec::default();
+    let problem = s.to_problem().unwrap();
+    let uncertainty = s.uncertainty_si().unwrap().unwrap();
+    let noise = s.noise_si().unwrap();
+    NoiseOnly {
+        sensitivity: Sensitivity::compute(&problem).unwrap(),
+        nominal: sins::noise_monte_carlo::NominalSteps::compute(&problem).unwrap(),
+        mean: uncertainty.mean_for(&problem).unwrap(),
+        uncertainty,
+        covariance: NoiseCovariance::compute(&problem, &noise).unwrap(),
+        noise,
+    }
+}
+
+#[test]
+fn the_noise_monte_carlo_agrees_with_the_covariance() {
+    use sins::statistics::{MonteCarloOptions, Rows};
+    let n = noise_only();
+    let runs = 4000;
+    let options = MonteCarloOptions { runs, seed: 2018, keep: runs, progress: None, cancel: None };
+    let started = std::time::Instant::now();
+    let mc = sins::noise_monte_carlo::noise_monte_carlo(
+        &n.sensitivity,
+        &n.nominal,
+        &n.mean,
+        &n.uncertainty,
+        &n.noise,
+        &Rows::Last,
+        &options,
+    )
+    .unwrap();
+    let elapsed = started.elapsed();
+    let stats = total_covariance(&n.sensitivity, &n.mean, &n.uncertainty, &n.covariance).unwrap();
+    let last = stats.covariance.sigma.len() - 1;
+    let bound = 3.0 / (2.0 * runs as f64).sqrt();
+    let mut ratios = Vec::new();
+    for c in 0..12 {
+        let ratio = mc.sigma[0][c] / stats.covariance.sigma[last][c];
+        ratios.push(format!("{} {ratio:.4}", sins::sensitivity::COMPONENTS[c]));
+        assert!((ratio - 1.0).abs() < bound, "{}: {ratio} outside 1 +- {bound}", sins::sensitivity::COMPONENTS[c]);
+    }
+    // The mean normalised error squared of (phi, dV, dR) is 9, within 3 of its standard errors.
+    let p_inv = n.covariance.p[last].try_inverse().unwrap();
+    let mut nees = 0.0;
+    for sample in &mc.samples {
+        let c = &sample[0];
+        let x = nalgebra::SVector::<f64, 9>::from_column_slice(&[c[9], c[10], c[11], c[3], c[4], c[5], c[0], c[1], c[2]]);
+        nees += (x.transpose() * p_inv * x)[0];
+    }
+    nees /= runs as f64;
+    let nees_bound = 3.0 * (2.0 * 9.0 / runs as f64).sqrt();
+    println!(
+        "noise Monte Carlo, {runs} samples in {elapsed:?}: sigma ratios (bound 1 +- {bound:.4}) {}; mean NEES {nees:.4} (9 +- {nees_bound:.4})",
+        ratios.join(", ")
+    );
+    assert!((nees - 9.0).abs() < nees_bound, "NEES {nees}");
+}
+
+#[test]
+fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
+    use sins::statistics::{MonteCarloOptions, Rows};
+    let n = noise_only();
+    let options = MonteCarloOptions { runs: 300, seed: 7, keep: 3, progress: None, cancel: None };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            sins::noise_monte_carlo::noise_monte_carlo(
+                &n.sensitivity,
+                &n.nominal,
+                &n.mean,
+                &n.uncertainty,
+                &n.noise,
+                &Rows::Indices(vec![10, n.sensitivity.last()]),
+                &options,
+            )
+            .unwrap()
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+    assert_eq!(one.samples.len(), 3);
+}
+
+#[test]
+#[ignore = "a timing, not a check: cargo test --release --test noise -- --ignored --nocapture"]
+fn cost_of_the_noise_covariance_and_monte_carlo() {
+    use sins::statistics::{MonteCarloOptions, Rows};
+    let mut s = article_with(&tactical_text(true));
+    s.output_every = 1;
+    let problem = s.to_problem().unwrap();
+    let noise = s.noise_si().unwrap();
+    let time = |f: &dyn Fn()| {
+        f();
+        let started = std::time::Instant::now();
+        for _ in 0..5 {
+            f();
+        }
+        started.elapsed().as_secs_f64() / 5.0
+    };
+    let run = time(&|| {
+        problem.run_linear().unwrap();
+    });
+    let cov = time(&|| {
+        NoiseCovariance::compute(&problem, &noise).unwrap();
+    });
+    println!("one linear run {:.2} ms, noise covariance at every step {:.2} ms: {:.1} x", run * 1e3, cov * 1e3, cov / run);
+    let n = noise_only();
+    let started = std::time::Instant::now();
+    sins::noise_monte_carlo::noise_monte_carlo(
+        &n.sensitivity,
+        &n.nominal,
+        &n.mean,
+        &n.uncertainty,
+        &n.noise,
+        &Rows::Last,
+        &MonteCarloOptions::new(10_000, 1),
+    )
+    .unwrap();
+    println!("noise Monte Carlo, 10 000 samples, final errors: {:?}", started.elapsed());
+}

@@ -18,7 +18,8 @@
 //! - [`nonlinear`]: the exact error, two nonlinear runs, for validation;
 //! - [`noise`]: the random processes of the sensors (docs/METHOD.md section 8);
 //!   [`noise_covariance`]: their covariance along the nominal; [`variance_budget`]: the variance
-//!   of every component from every independent source;
+//!   of every component from every independent source; [`noise_monte_carlo`]: the Monte Carlo
+//!   with the noise sampled on the RK4 grid;
 //! - [`problem`]: a validated run and the integration loop; [`scenario`]: the file format;
 //!   [`result`]: the time series and their CSV.
 //!
@@ -36,6 +37,7 @@ pub mod gravity;
 pub mod navigation;
 pub mod noise;
 pub mod noise_covariance;
+pub mod noise_monte_carlo;
 pub mod nonlinear;
 pub mod problem;
 pub mod requirements;

@@ -1,0 +1,379 @@
+//! The Monte Carlo of the linear model with sensor noise (docs/METHOD.md section 8): each sample
+//! draws the random constants (as [`crate::statistics::monte_carlo`] does, pushed through the
+//! sensitivities) and a realisation of every noise process on the run's RK4 grid, and integrates
+//! the phi form of (8) driven by it along the nominal, which is integrated once
+//! ([`NominalSteps`]) and shared by every sample.
+//!
+//! # The sampling rule, per RK4 step of length h (split steps included)
+//! - White noise of PSD `N^2`: one draw `N / sqrt(h) z` per step, held over the four stages
+//!   (independent draws per stage would give 10/36 of the variance).
+//! - Gauss-Markov bias `(s, T)`: `b(0) = s z`, stepped exactly between grid times,
+//!   `b+ = e^(-h/T) b + s sqrt(1 - e^(-2h/T)) z`; random walk `K`: `b(0) = 0`, `b+ = b + K sqrt(h) z`
+//!   (exact too). Inside the step a bias is the straight line between its ends (`b` at the first
+//!   stage, the mean at the two middle ones, `b+` at the last), which for the random walk is the
+//!   RK4 state with its driving noise held.
+//!
+//! # Reproducibility
+//! Sample `i`'s noise comes from `ChaCha8` keyed by the seed (and a tag that keeps it apart from the
+//! constants' streams) on stream `i`; its constants are sample `i` of
+//! [`crate::statistics::draw_samples`]. Samples are processed in blocks of [`BLOCK`] and their sums
+//! merged in block order, so a seed gives bit-identical results whatever the number of threads.
+use crate::attitude::skew;
+use crate::error::{Result, SinsError};
+use crate::error_model::ErrorState;
+use crate::navigation::{derivative_with_gravity, NavState};
+use crate::noise::{NoiseModel, Process, SourceModel, Triad, NOISE_SOURCES};
+use crate::problem::{integrate, Problem};
+use crate::sensitivity::{components_of, error_state_from, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT};
+use crate::statistics::{draw_samples, MonteCarlo, MonteCarloOptions, Rows, Uncertainty};
+use nalgebra::{Matrix3, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::sync::atomic::Ordering;
+
+/// Samples per parallel block.
+pub const BLOCK: usize = 64;
+
+/// At most this many bytes of nominal stages are kept (one [`Stage`] per RK4 stage).
+pub const MAX_NOMINAL_BYTES: usize = 1 << 31;
+
+/// What the phi form of (8) needs of the nominal at one RK4 stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stage {
+    /// The nominal attitude `A`.
+    pub a: Matrix3<f64>,
+    /// `skew(A W)`, s^-2 times m.
+    pub specific_force_skew: Matrix3<f64>,
+    /// The gravity gradient `G`, s^-2.
+    pub gradient: Matrix3<f64>,
+}
+
+/// One RK4 step of the run (a split step's two parts are two steps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NominalStep {
+    /// Its length, s.
+    pub h_s: f64,
+    /// Its four stages (the nominal states RK4 evaluates, in order).
+    pub stages: [Stage; 4],
+    /// The index of the output row it ends on, if it ends on one.
+    pub output_row: Option<usize>,
+}
+
+/// The nominal along the run, integrated once: every step's stages and the output rows' times and
+/// attitudes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NominalSteps {
+    /// The steps in order.
+    pub steps: Vec<NominalStep>,
+    /// Output times, s (those of [`Sensitivity::compute`]).
+    pub t_s: Vec<f64>,
+    /// The nominal attitude at each output time.
+    pub a: Vec<Matrix3<f64>>,
+}
+
+impl NominalSteps {
+    /// Integrates the nominal of `problem` by the run's RK4 on its grid, keeping every stage.
+    pub fn compute(problem: &Problem) -> Result<Self> {
+        let grid = problem.validate()?;
+        let bytes = grid.steps.saturating_mul(2 * std::mem::size_of::<NominalStep>());
+        if bytes > MAX_NOMINAL_BYTES {
+            return Err(SinsError::OutOfRange {
+                field: "step_s".into(),
+                value: problem.step_s,
+                reason: format!(
+                    "{} steps of nominal stages need about {bytes} bytes (at most {MAX_NOMINAL_BYTES}) for the noise Monte Carlo",
+                    grid.steps
+                ),
+            });
+        }
+        let gravity = problem.gravity;
+        let stages: RefCell<Vec<Stage>> = RefCell::new(Vec::with_capacity(4));
+        let mut out = Self {
+            steps: Vec::with_capacity(grid.steps + 16),
+            t_s: Vec::with_capacity(grid.output_rows()),
+            a: Vec::with_capacity(grid.output_rows()),
+        };
+        let mut last_s = grid.start_s;
+        integrate(
+            &grid,
+            &problem.flight,
+            problem.initial_state(),
+            |inputs| *inputs,
+            |n: &NavState, inputs| {
+                let (g, gradient) = gravity.acceleration_and_gradient(&n.r_m);
+                stages.borrow_mut().push(Stage {
+                    a: n.a,
+                    specific_force_skew: skew(&(n.a * inputs.accel_m_s2)),
+                    gradient,
+                });
+                derivative_with_gravity(n, inputs, &g)
+            },
+            NavState::is_finite,
+            problem.cancel.as_deref(),
+            |t_s, n, _, output| {
+                gravity.check_distance("the nominal position", t_s, &n.r_m)?;
+                let mut s = stages.borrow_mut();
+                if s.len() == 4 {
+                    out.steps.push(NominalStep {
+                        h_s: t_s - last_s,
+                        stages: [s[0], s[1], s[2], s[3]],
+                        output_row: output.then_some(out.t_s.len()),
+                    });
+                }
+                s.clear();
+                last_s = t_s;
+                if output {
+                    out.t_s.push(t_s);
+                    out.a.push(n.a);
+                }
+                Ok(())
+            },
+        )?;
+        Ok(out)
+    }
+}
+
+/// Per step: the factors of each active source's draw.
+#[derive(Debug, Clone, Copy)]
+struct StepFactors {
+    /// White: `N / sqrt(h)`; Gauss-Markov: `s sqrt(1 - e^(-2h/T))`; random walk: `K sqrt(h)`.
+    scale: [f64; NOISE_SOURCES],
+    /// Gauss-Markov: `e^(-h/T)`.
+    decay: [f64; NOISE_SOURCES],
+}
+
+fn factors(h: f64, sources: &[SourceModel; NOISE_SOURCES]) -> StepFactors {
+    let mut f = StepFactors { scale: [0.0; NOISE_SOURCES], decay: [1.0; NOISE_SOURCES] };
+    for (j, s) in sources.iter().enumerate() {
+        match s.process {
+            Process::White => f.scale[j] = s.psd.sqrt() / h.sqrt(),
+            Process::GaussMarkov => {
+                let e = (-h * s.decay_per_s).exp();
+                f.decay[j] = e;
+                // 1 - e^(-2x) without cancellation for small x.
+                f.scale[j] = s.sigma * (-(-2.0 * h * s.decay_per_s).exp_m1()).sqrt();
+            }
+            Process::RandomWalk => f.scale[j] = s.psd.sqrt() * h.sqrt(),
+        }
+    }
+    f
+}
+
+/// The noise stream of sample `i`.
+fn noise_stream(seed: u64, i: usize) -> ChaCha8Rng {
+    let mut key = [0u8; 32];
+    key[..8].copy_from_slice(&seed.to_le_bytes());
+    key[8..24].copy_from_slice(b"sins-noise-mc-v1");
+    let mut rng = ChaCha8Rng::from_seed(key);
+    rng.set_stream(i as u64);
+    rng
+}
+
+/// The noise part of one sample at every output row it reaches: `(phi, dV, dR)` handed to `at`.
+#[allow(clippy::too_many_lines)]
+fn one_sample(
+    nominal: &NominalSteps,
+    sources: &[SourceModel; NOISE_SOURCES],
+    active: &[usize],
+    step_factors: &[StepFactors],
+    rng: &mut ChaCha8Rng,
+    mut at: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+) {
+    // Bias values per source (white entries unused): their start-of-step values.
+    let mut bias = [0.0; NOISE_SOURCES];
+    for &j in active {
+        if sources[j].process == Process::GaussMarkov {
+            bias[j] = sources[j].sigma * rng.sample::<f64, _>(StandardNormal);
+        }
+    }
+    let (mut phi, mut dv, mut dr) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+    for (step, f) in nominal.steps.iter().zip(step_factors) {
+        // Per triad: the held white noise and the bias at the step's start and end.
+        let (mut white, mut start, mut end) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2], [Vector3::zeros(); 2]);
+        for &j in active {
+            let s = &sources[j];
+            let t = usize::from(s.triad == Triad::Accelerometer);
+            let z: f64 = rng.sample(StandardNormal);
+            match s.process {
+                Process::White => white[t][s.axis] += f.scale[j] * z,
+                Process::GaussMarkov | Process::RandomWalk => {
+                    let b = bias[j];
+                    let next = f.decay[j] * b + f.scale[j] * z;
+                    start[t][s.axis] += b;
+                    end[t][s.axis] += next;
+                    bias[j] = next;
+                }
+            }
+        }
+        let u = |t: usize| [white[t] + start[t], white[t] + 0.5 * (start[t] + end[t]), white[t] + end[t]];
+        let (ug, ua) = (u(0), u(1));
+        let h = step.h_s;
+        let derivative = |k: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>| {
+            let s = &step.stages[k];
+            let input = [0, 1, 1, 2][k];
+            (s.a * ug[input], s.a * ua[input] - s.specific_force_skew * phi + s.gradient * dr, *dv)
+        };
+        let k1 = derivative(0, &phi, &dv, &dr);
+        let k2 = derivative(1, &(phi + 0.5 * h * k1.0), &(dv + 0.5 * h * k1.1), &(dr + 0.5 * h * k1.2));
+        let k3 = derivative(2, &(phi + 0.5 * h * k2.0), &(dv + 0.5 * h * k2.1), &(dr + 0.5 * h * k2.2));
+        let k4 = derivative(3, &(phi + h * k3.0), &(dv + h * k3.1), &(dr + h * k3.2));
+        phi += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+        dv += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+        dr += h / 6.0 * (k1.2 + 2.0 * k2.2 + 2.0 * k3.2 + k4.2);
+        if let Some(row) = step.output_row {
+            at(row, &phi, &dv, &dr);
+        }
+    }
+}
+
+/// Sums of `x - shift` and `(x - shift)^2` per evaluated row, and the kept samples.
+struct Sums {
+    first: Vec<Components>,
+    second: Vec<Components>,
+    kept: Vec<Vec<Components>>,
+}
+
+impl Sums {
+    fn add(&mut self, i: usize, x: &Components, shift: &Components) {
+        for c in 0..COMPONENT_COUNT {
+            let d = x[c] - shift[c];
+            self.first[i][c] += d;
+            self.second[i][c] += d * d;
+        }
+    }
+}
+
+/// The Monte Carlo of the linear model with the random constants of `uncertainty` around `mean`
+/// and the noise of `noise`, at the chosen output rows. `nominal` must be that of the problem
+/// `sensitivity` was computed for. Angles by (9) on `A + dA`, `dA` the constants' plus
+/// `skew(phi) A` of the noise.
+pub fn noise_monte_carlo(
+    sensitivity: &Sensitivity,
+    nominal: &NominalSteps,
+    mean: &ArticleParameters,
+    uncertainty: &Uncertainty,
+    noise: &NoiseModel,
+    rows: &Rows,
+    options: &MonteCarloOptions<'_>,
+) -> Result<MonteCarlo> {
+    noise.validate()?;
+    if options.runs < 2 {
+        return Err(SinsError::OutOfRange {
+            field: "runs".into(),
+            value: options.runs as f64,
+            reason: "a Monte Carlo needs at least 2 runs".into(),
+        });
+    }
+    if nominal.t_s != sensitivity.t_s {
+        return Err(SinsError::Invalid {
+            field: "nominal steps".into(),
+            reason: "not those of the sensitivities' problem: compute both for the same problem".into(),
+        });
+    }
+    let len = sensitivity.len();
+    let rows: Vec<usize> = match rows {
+        Rows::All => (0..len).collect(),
+        Rows::Last => vec![len - 1],
+        Rows::Indices(r) => r.clone(),
+    };
+    if let Some(bad) = rows.iter().find(|r| **r >= len) {
+        return Err(SinsError::OutOfRange {
+            field: "rows".into(),
+            value: *bad as f64,
+            reason: format!("there are {len} output rows"),
+        });
+    }
+    // Where each output row is evaluated (several entries may ask for one row).
+    let mut slots: Vec<Vec<usize>> = vec![Vec::new(); len];
+    for (i, &r) in rows.iter().enumerate() {
+        slots[r].push(i);
+    }
+    let sources = noise.sources();
+    let active: Vec<usize> = (0..NOISE_SOURCES).filter(|&j| sources[j].is_active()).collect();
+    let step_factors: Vec<StepFactors> = nominal.steps.iter().map(|s| factors(s.h_s, &sources)).collect();
+    let mean_p = sensitivity.map.exact(mean);
+    let shift: Vec<Components> = rows.iter().map(|&r| sensitivity.components(r, &mean_p)).collect();
+    let extraction = sensitivity.attitude_extraction;
+    let keep = options.keep.min(options.runs);
+    let blocks = options.runs.div_ceil(BLOCK);
+    let process = |b: usize| -> Result<Sums> {
+        let first = b * BLOCK;
+        let count = BLOCK.min(options.runs - first);
+        let mut sums = Sums {
+            first: vec![[0.0; COMPONENT_COUNT]; rows.len()],
+            second: vec![[0.0; COMPONENT_COUNT]; rows.len()],
+            kept: Vec::new(),
+        };
+        let constants = draw_samples(mean, uncertainty, options.seed, first, count);
+        let mut x = vec![[0.0; COMPONENT_COUNT]; rows.len()];
+        for (k, sample) in constants.iter().enumerate() {
+            let p = sensitivity.map.exact(sample);
+            let evaluate = |row: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>, x: &mut [Components]| {
+                let e = error_state_from(&(sensitivity.matrices[row] * p));
+                let a = &nominal.a[row];
+                let total = ErrorState { dv_m_s: e.dv_m_s + dv, dr_m: e.dr_m + dr, da: e.da + skew(phi) * a };
+                let c = components_of(a, &total, extraction);
+                for &slot in &slots[row] {
+                    x[slot] = c;
+                }
+            };
+            // Row 0 is the start: no noise yet.
+            if !slots[0].is_empty() {
+                evaluate(0, &Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros(), &mut x);
+            }
+            let mut rng = noise_stream(options.seed, first + k);
+            one_sample(nominal, &sources, &active, &step_factors, &mut rng, |row, phi, dv, dr| {
+                if !slots[row].is_empty() {
+                    evaluate(row, phi, dv, dr, &mut x);
+                }
+            });
+            for (i, xi) in x.iter().enumerate() {
+                sums.add(i, xi, &shift[i]);
+            }
+            if first + k < keep {
+                sums.kept.push(x.clone());
+            }
+        }
+        Ok(sums)
+    };
+    // Parallel over batches of blocks, merged in block order.
+    let mut total = Sums {
+        first: vec![[0.0; COMPONENT_COUNT]; rows.len()],
+        second: vec![[0.0; COMPONENT_COUNT]; rows.len()],
+        kept: Vec::new(),
+    };
+    let batch = 4 * rayon::current_num_threads().max(1);
+    let mut start = 0;
+    while start < blocks {
+        if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(SinsError::MonteCarloCancelled { done: (start * BLOCK).min(options.runs), runs: options.runs });
+        }
+        let end = (start + batch).min(blocks);
+        let results: Vec<Result<Sums>> = (start..end).into_par_iter().map(&process).collect();
+        for r in results {
+            let r = r?;
+            for (a, b) in total.first.iter_mut().zip(&r.first).chain(total.second.iter_mut().zip(&r.second)) {
+                for (x, y) in a.iter_mut().zip(b) {
+                    *x += y;
+                }
+            }
+            total.kept.extend(r.kept);
+        }
+        if let Some(progress) = options.progress {
+            progress((end * BLOCK).min(options.runs), options.runs);
+        }
+        start = end;
+    }
+    let n = options.runs as f64;
+    let (mut means, mut sigma) = (Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()));
+    for (i, s) in shift.iter().enumerate() {
+        let (s1, s2) = (&total.first[i], &total.second[i]);
+        means.push(std::array::from_fn(|c| s[c] + s1[c] / n));
+        sigma.push(std::array::from_fn(|c| ((s2[c] - s1[c] * s1[c] / n) / (n - 1.0)).max(0.0).sqrt()));
+    }
+    let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
+    Ok(MonteCarlo { runs: options.runs, seed: options.seed, rows, t_s, mean: means, sigma, samples: total.kept })
+}
