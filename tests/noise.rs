@@ -397,7 +397,8 @@ fn the_noise_monte_carlo_agrees_with_the_covariance() {
     let mut nees = 0.0;
     for sample in &mc.samples {
         let c = &sample[0];
-        let x = nalgebra::SVector::<f64, 9>::from_column_slice(&[c[9], c[10], c[11], c[3], c[4], c[5], c[0], c[1], c[2]]);
+        let x =
+            nalgebra::SVector::<f64, 9>::from_column_slice(&[c[9], c[10], c[11], c[3], c[4], c[5], c[0], c[1], c[2]]);
         nees += (x.transpose() * p_inv * x)[0];
     }
     nees /= runs as f64;
@@ -457,7 +458,12 @@ fn cost_of_the_noise_covariance_and_monte_carlo() {
     let cov = time(&|| {
         NoiseCovariance::compute(&problem, &noise).unwrap();
     });
-    println!("one linear run {:.2} ms, noise covariance at every step {:.2} ms: {:.1} x", run * 1e3, cov * 1e3, cov / run);
+    println!(
+        "one linear run {:.2} ms, noise covariance at every step {:.2} ms: {:.1} x",
+        run * 1e3,
+        cov * 1e3,
+        cov / run
+    );
     let n = noise_only();
     let started = std::time::Instant::now();
     sins::noise_monte_carlo::noise_monte_carlo(
@@ -471,4 +477,34 @@ fn cost_of_the_noise_covariance_and_monte_carlo() {
     )
     .unwrap();
     println!("noise Monte Carlo, 10 000 samples, final errors: {:?}", started.elapsed());
+}
+
+#[test]
+fn the_weighted_and_the_stepped_monte_carlo_see_the_same_samples() {
+    // One row takes the weighted sum, two the samples stepped forward: the same draws.
+    use sins::statistics::{MonteCarloOptions, Rows};
+    let n = noise_only();
+    let options = MonteCarloOptions { runs: 200, seed: 3, keep: 200, progress: None, cancel: None };
+    let mc = |rows: Rows| {
+        sins::noise_monte_carlo::noise_monte_carlo(
+            &n.sensitivity,
+            &n.nominal,
+            &n.mean,
+            &n.uncertainty,
+            &n.noise,
+            &rows,
+            &options,
+        )
+        .unwrap()
+    };
+    let last = n.sensitivity.last();
+    let (weighted, stepped) = (mc(Rows::Last), mc(Rows::Indices(vec![last / 2, last])));
+    let mut worst = 0.0_f64;
+    for (a, b) in weighted.samples.iter().zip(&stepped.samples) {
+        for c in [0, 1, 2, 3, 4, 5, 7, 9, 10, 11] {
+            worst = worst.max((a[0][c] - b[1][c]).abs() / stepped.sigma[1][c]);
+        }
+    }
+    println!("weighted vs stepped samples: largest difference {worst:.3e} sigma");
+    assert!(worst < 1e-9, "{worst:e}");
 }

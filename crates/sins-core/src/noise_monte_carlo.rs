@@ -14,8 +14,8 @@
 //!   RK4 state with its driving noise held.
 //!
 //! # Reproducibility
-//! Sample `i`'s noise comes from `ChaCha8` keyed by the seed (and a tag that keeps it apart from the
-//! constants' streams) on stream `i`; its constants are sample `i` of
+//! Sample `i`'s noise comes from xoshiro256++ whose state is drawn from `ChaCha8` keyed by the seed
+//! (and a tag that keeps it apart from the constants' streams) on stream `i`; its constants are sample `i` of
 //! [`crate::statistics::draw_samples`]. Samples are processed in blocks of [`BLOCK`] and their sums
 //! merged in block order, so a seed gives bit-identical results whatever the number of threads.
 use crate::attitude::skew;
@@ -24,9 +24,11 @@ use crate::error_model::ErrorState;
 use crate::navigation::{derivative_with_gravity, NavState};
 use crate::noise::{NoiseModel, Process, SourceModel, Triad, NOISE_SOURCES};
 use crate::problem::{integrate, Problem};
-use crate::sensitivity::{components_of, error_state_from, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT};
+use crate::sensitivity::{
+    components_of, error_state_from, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT,
+};
 use crate::statistics::{draw_samples, MonteCarlo, MonteCarloOptions, Rows, Uncertainty};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -162,24 +164,93 @@ fn factors(h: f64, sources: &[SourceModel; NOISE_SOURCES]) -> StepFactors {
     f
 }
 
+/// xoshiro256++ (Blackman and Vigna, 2019; passes BigCrush): the noise draws are the Monte
+/// Carlo's largest cost (18 normals per step and sample with every process on), and this
+/// generator gives a `u64` several times faster than `ChaCha8` without SIMD. Each sample's state
+/// is keyed by `ChaCha8` from (seed, sample index), so samples stay independent and reproducible.
+#[derive(Debug, Clone)]
+struct Xoshiro256PlusPlus([u64; 4]);
+
+impl rand::TryRng for Xoshiro256PlusPlus {
+    type Error = std::convert::Infallible;
+
+    #[inline]
+    fn try_next_u32(&mut self) -> std::result::Result<u32, Self::Error> {
+        // The high half: the better bits.
+        Ok((self.try_next_u64()? >> 32) as u32)
+    }
+
+    #[inline]
+    fn try_next_u64(&mut self) -> std::result::Result<u64, Self::Error> {
+        let s = &mut self.0;
+        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        Ok(out)
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> std::result::Result<(), Self::Error> {
+        for chunk in dst.chunks_mut(8) {
+            let bytes = self.try_next_u64()?.to_le_bytes();
+            chunk.copy_from_slice(&bytes[..chunk.len()]);
+        }
+        Ok(())
+    }
+}
+
 /// The noise stream of sample `i`.
-fn noise_stream(seed: u64, i: usize) -> ChaCha8Rng {
+fn noise_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
     let mut key = [0u8; 32];
     key[..8].copy_from_slice(&seed.to_le_bytes());
     key[8..24].copy_from_slice(b"sins-noise-mc-v1");
-    let mut rng = ChaCha8Rng::from_seed(key);
-    rng.set_stream(i as u64);
-    rng
+    let mut keyed = ChaCha8Rng::from_seed(key);
+    keyed.set_stream(i as u64);
+    let mut state: [u64; 4] = std::array::from_fn(|_| keyed.random());
+    if state == [0; 4] {
+        // The one state xoshiro cannot leave (probability 2^-256).
+        state[0] = 1;
+    }
+    Xoshiro256PlusPlus(state)
+}
+
+/// One RK4 step of the phi form of (8) from `(phi, dV, dR)` with the gyro and accelerometer noise
+/// `ug`, `ua` at the step's start, middle (the two middle stages) and end.
+#[inline]
+fn noise_step(
+    step: &NominalStep,
+    (phi, dv, dr): (&Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+    ug: &[Vector3<f64>; 3],
+    ua: &[Vector3<f64>; 3],
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let h = step.h_s;
+    let derivative = |k: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>| {
+        let s = &step.stages[k];
+        let input = [0, 1, 1, 2][k];
+        (s.a * ug[input], s.a * ua[input] - s.specific_force_skew * phi + s.gradient * dr, *dv)
+    };
+    let k1 = derivative(0, phi, dv, dr);
+    let k2 = derivative(1, &(phi + 0.5 * h * k1.0), &(dv + 0.5 * h * k1.1), &(dr + 0.5 * h * k1.2));
+    let k3 = derivative(2, &(phi + 0.5 * h * k2.0), &(dv + 0.5 * h * k2.1), &(dr + 0.5 * h * k2.2));
+    let k4 = derivative(3, &(phi + h * k3.0), &(dv + h * k3.1), &(dr + h * k3.2));
+    (
+        phi + h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0),
+        dv + h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1),
+        dr + h / 6.0 * (k1.2 + 2.0 * k2.2 + 2.0 * k3.2 + k4.2),
+    )
 }
 
 /// The noise part of one sample at every output row it reaches: `(phi, dV, dR)` handed to `at`.
-#[allow(clippy::too_many_lines)]
 fn one_sample(
     nominal: &NominalSteps,
     sources: &[SourceModel; NOISE_SOURCES],
     active: &[usize],
     step_factors: &[StepFactors],
-    rng: &mut ChaCha8Rng,
+    rng: &mut Xoshiro256PlusPlus,
     mut at: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
 ) {
     // Bias values per source (white entries unused): their start-of-step values.
@@ -209,24 +280,134 @@ fn one_sample(
             }
         }
         let u = |t: usize| [white[t] + start[t], white[t] + 0.5 * (start[t] + end[t]), white[t] + end[t]];
-        let (ug, ua) = (u(0), u(1));
-        let h = step.h_s;
-        let derivative = |k: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>| {
-            let s = &step.stages[k];
-            let input = [0, 1, 1, 2][k];
-            (s.a * ug[input], s.a * ua[input] - s.specific_force_skew * phi + s.gradient * dr, *dv)
-        };
-        let k1 = derivative(0, &phi, &dv, &dr);
-        let k2 = derivative(1, &(phi + 0.5 * h * k1.0), &(dv + 0.5 * h * k1.1), &(dr + 0.5 * h * k1.2));
-        let k3 = derivative(2, &(phi + 0.5 * h * k2.0), &(dv + 0.5 * h * k2.1), &(dr + 0.5 * h * k2.2));
-        let k4 = derivative(3, &(phi + h * k3.0), &(dv + h * k3.1), &(dr + h * k3.2));
-        phi += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-        dv += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
-        dr += h / 6.0 * (k1.2 + 2.0 * k2.2 + 2.0 * k3.2 + k4.2);
+        (phi, dv, dr) = noise_step(step, (&phi, &dv, &dr), &u(0), &u(1));
         if let Some(row) = step.output_row {
             at(row, &phi, &dv, &dr);
         }
     }
+}
+
+/// The weights of every step's noise in `(phi, dV, dR)` at one output row: the RK4 steps are
+/// linear, `x+ = Phi x + Gamma u`, so the row's error is a fixed linear combination of the held
+/// white noise and the biases at the grid times (the discrete adjoint, built backwards from the
+/// row with the very steps [`one_sample`] takes: the same sums to rounding, at a third of the
+/// work per sample and step).
+struct RowWeights {
+    /// Per step: on the held white noise (gyro x, y, z, accelerometer x, y, z).
+    white: Vec<SMatrix<f64, 9, 6>>,
+    /// Per step: on the biases (Gauss-Markov plus random walk, per triad and axis) at its start.
+    start: Vec<SMatrix<f64, 9, 6>>,
+    /// On the biases at the end of the last step.
+    end: SMatrix<f64, 9, 6>,
+}
+
+fn pack((p, v, r): (Vector3<f64>, Vector3<f64>, Vector3<f64>)) -> SVector<f64, 9> {
+    SVector::<f64, 9>::from([p.x, p.y, p.z, v.x, v.y, v.z, r.x, r.y, r.z])
+}
+
+fn row_weights(nominal: &NominalSteps, row: usize) -> RowWeights {
+    let steps = nominal.steps.iter().position(|s| s.output_row == Some(row)).map_or(0, |k| k + 1);
+    let mut out = RowWeights {
+        white: vec![SMatrix::zeros(); steps],
+        start: vec![SMatrix::zeros(); steps],
+        end: SMatrix::zeros(),
+    };
+    let mut lambda = SMatrix::<f64, 9, 9>::identity();
+    let (zero, zero3) = (Vector3::zeros(), [Vector3::zeros(); 3]);
+    for k in (0..steps).rev() {
+        let step = &nominal.steps[k];
+        let mut end = SMatrix::<f64, 9, 6>::zeros();
+        for t in 0..2 {
+            for axis in 0..3 {
+                // The step's response from rest to a unit input at its start, middle and end.
+                let g: [SVector<f64, 9>; 3] = std::array::from_fn(|m| {
+                    let mut u = zero3;
+                    u[m][axis] = 1.0;
+                    let (ug, ua) = if t == 0 { (u, zero3) } else { (zero3, u) };
+                    pack(noise_step(step, (&zero, &zero, &zero), &ug, &ua))
+                });
+                let col = 3 * t + axis;
+                out.white[k].set_column(col, &(lambda * (g[0] + g[1] + g[2])));
+                out.start[k].set_column(col, &(lambda * (g[0] + 0.5 * g[1])));
+                end.set_column(col, &(lambda * (0.5 * g[1] + g[2])));
+            }
+        }
+        // The bias at the end of step k is the one at the start of step k + 1.
+        if k + 1 == steps {
+            out.end = end;
+        } else {
+            out.start[k + 1] += end;
+        }
+        let phi_k = SMatrix::<f64, 9, 9>::from_fn(|i, j| {
+            let mut x = SVector::<f64, 9>::zeros();
+            x[j] = 1.0;
+            let (p, v, r) = (x.fixed_rows::<3>(0).into(), x.fixed_rows::<3>(3).into(), x.fixed_rows::<3>(6).into());
+            pack(noise_step(step, (&p, &v, &r), &zero3, &zero3))[i]
+        });
+        lambda *= phi_k;
+    }
+    out
+}
+
+/// One sample's noise state in the weighted sum.
+struct Lane {
+    x: SVector<f64, 9>,
+    bias: [f64; NOISE_SOURCES],
+    rng: Xoshiro256PlusPlus,
+}
+
+/// The noise part `(phi, dV, dR)` at the weights' row of samples `first .. first + count`, the
+/// same draws in the same order as [`one_sample`]; step by step across the samples, so that each
+/// step's weights are read once per block.
+fn weighted_samples(
+    weights: &RowWeights,
+    sources: &[SourceModel; NOISE_SOURCES],
+    active: &[usize],
+    step_factors: &[StepFactors],
+    seed: u64,
+    first: usize,
+    count: usize,
+) -> Vec<SVector<f64, 9>> {
+    let mut lanes: Vec<Lane> = (first..first + count)
+        .map(|i| {
+            let mut rng = noise_stream(seed, i);
+            let mut bias = [0.0; NOISE_SOURCES];
+            for &j in active {
+                if sources[j].process == Process::GaussMarkov {
+                    bias[j] = sources[j].sigma * rng.sample::<f64, _>(StandardNormal);
+                }
+            }
+            Lane { x: SVector::zeros(), bias, rng }
+        })
+        .collect();
+    let sum_biases = |bias: &[f64; NOISE_SOURCES]| {
+        let mut b = SVector::<f64, 6>::zeros();
+        for &j in active {
+            let s = &sources[j];
+            if s.process != Process::White {
+                b[3 * usize::from(s.triad == Triad::Accelerometer) + s.axis] += bias[j];
+            }
+        }
+        b
+    };
+    for ((white, start), f) in weights.white.iter().zip(&weights.start).zip(step_factors) {
+        for lane in &mut lanes {
+            let (mut n, mut b) = (SVector::<f64, 6>::zeros(), SVector::<f64, 6>::zeros());
+            for &j in active {
+                let s = &sources[j];
+                let slot = 3 * usize::from(s.triad == Triad::Accelerometer) + s.axis;
+                let z: f64 = lane.rng.sample(StandardNormal);
+                if s.process == Process::White {
+                    n[slot] += f.scale[j] * z;
+                } else {
+                    b[slot] += lane.bias[j];
+                    lane.bias[j] = f.decay[j] * lane.bias[j] + f.scale[j] * z;
+                }
+            }
+            lane.x += white * n + start * b;
+        }
+    }
+    lanes.iter().map(|lane| lane.x + weights.end * sum_biases(&lane.bias)).collect()
 }
 
 /// Sums of `x - shift` and `(x - shift)^2` per evaluated row, and the kept samples.
@@ -297,6 +478,8 @@ pub fn noise_monte_carlo(
     let mean_p = sensitivity.map.exact(mean);
     let shift: Vec<Components> = rows.iter().map(|&r| sensitivity.components(r, &mean_p)).collect();
     let extraction = sensitivity.attitude_extraction;
+    // One row (the final errors, say): the weighted sum; several: the samples stepped forward.
+    let weights = (rows.len() == 1).then(|| row_weights(nominal, rows[0]));
     let keep = options.keep.min(options.runs);
     let blocks = options.runs.div_ceil(BLOCK);
     let process = |b: usize| -> Result<Sums> {
@@ -308,28 +491,37 @@ pub fn noise_monte_carlo(
             kept: Vec::new(),
         };
         let constants = draw_samples(mean, uncertainty, options.seed, first, count);
+        let weighted =
+            weights.as_ref().map(|w| weighted_samples(w, &sources, &active, &step_factors, options.seed, first, count));
         let mut x = vec![[0.0; COMPONENT_COUNT]; rows.len()];
         for (k, sample) in constants.iter().enumerate() {
             let p = sensitivity.map.exact(sample);
-            let evaluate = |row: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>, x: &mut [Components]| {
-                let e = error_state_from(&(sensitivity.matrices[row] * p));
-                let a = &nominal.a[row];
-                let total = ErrorState { dv_m_s: e.dv_m_s + dv, dr_m: e.dr_m + dr, da: e.da + skew(phi) * a };
-                let c = components_of(a, &total, extraction);
-                for &slot in &slots[row] {
-                    x[slot] = c;
-                }
-            };
+            let evaluate =
+                |row: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>, x: &mut [Components]| {
+                    let e = error_state_from(&(sensitivity.matrices[row] * p));
+                    let a = &nominal.a[row];
+                    let total = ErrorState { dv_m_s: e.dv_m_s + dv, dr_m: e.dr_m + dr, da: e.da + skew(phi) * a };
+                    let c = components_of(a, &total, extraction);
+                    for &slot in &slots[row] {
+                        x[slot] = c;
+                    }
+                };
             // Row 0 is the start: no noise yet.
             if !slots[0].is_empty() {
                 evaluate(0, &Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros(), &mut x);
             }
-            let mut rng = noise_stream(options.seed, first + k);
-            one_sample(nominal, &sources, &active, &step_factors, &mut rng, |row, phi, dv, dr| {
-                if !slots[row].is_empty() {
-                    evaluate(row, phi, dv, dr, &mut x);
-                }
-            });
+            if let Some(w) = &weighted {
+                let x9 = &w[k];
+                let v = |o: usize| Vector3::new(x9[o], x9[o + 1], x9[o + 2]);
+                evaluate(rows[0], &v(0), &v(3), &v(6), &mut x);
+            } else {
+                let mut rng = noise_stream(options.seed, first + k);
+                one_sample(nominal, &sources, &active, &step_factors, &mut rng, |row, phi, dv, dr| {
+                    if !slots[row].is_empty() {
+                        evaluate(row, phi, dv, dr, &mut x);
+                    }
+                });
+            }
             for (i, xi) in x.iter().enumerate() {
                 sums.add(i, xi, &shift[i]);
             }
@@ -339,10 +531,29 @@ pub fn noise_monte_carlo(
         }
         Ok(sums)
     };
-    // Parallel over batches of blocks, merged in block order.
+    let total = reduce_in_order(blocks, rows.len(), options, process)?;
+    let n = options.runs as f64;
+    let (mut means, mut sigma) = (Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()));
+    for (i, s) in shift.iter().enumerate() {
+        let (s1, s2) = (&total.first[i], &total.second[i]);
+        means.push(std::array::from_fn(|c| s[c] + s1[c] / n));
+        sigma.push(std::array::from_fn(|c| ((s2[c] - s1[c] * s1[c] / n) / (n - 1.0)).max(0.0).sqrt()));
+    }
+    let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
+    Ok(MonteCarlo { runs: options.runs, seed: options.seed, rows, t_s, mean: means, sigma, samples: total.kept })
+}
+
+/// Runs `process` over the blocks in parallel batches and merges their sums in block order, so the
+/// result does not depend on the number of threads.
+fn reduce_in_order(
+    blocks: usize,
+    rows: usize,
+    options: &MonteCarloOptions<'_>,
+    process: impl Fn(usize) -> Result<Sums> + Sync,
+) -> Result<Sums> {
     let mut total = Sums {
-        first: vec![[0.0; COMPONENT_COUNT]; rows.len()],
-        second: vec![[0.0; COMPONENT_COUNT]; rows.len()],
+        first: vec![[0.0; COMPONENT_COUNT]; rows],
+        second: vec![[0.0; COMPONENT_COUNT]; rows],
         kept: Vec::new(),
     };
     let batch = 4 * rayon::current_num_threads().max(1);
@@ -367,13 +578,5 @@ pub fn noise_monte_carlo(
         }
         start = end;
     }
-    let n = options.runs as f64;
-    let (mut means, mut sigma) = (Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()));
-    for (i, s) in shift.iter().enumerate() {
-        let (s1, s2) = (&total.first[i], &total.second[i]);
-        means.push(std::array::from_fn(|c| s[c] + s1[c] / n));
-        sigma.push(std::array::from_fn(|c| ((s2[c] - s1[c] * s1[c] / n) / (n - 1.0)).max(0.0).sqrt()));
-    }
-    let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    Ok(MonteCarlo { runs: options.runs, seed: options.seed, rows, t_s, mean: means, sigma, samples: total.kept })
+    Ok(total)
 }
