@@ -327,9 +327,9 @@ fn the_noise_covariance_converges_at_fourth_order() {
         let c = NoiseCovariance::compute(&p, &noise).unwrap();
         c.p[c.len() - 1].diagonal().map(f64::sqrt)
     };
-    let reference = sigma_at(0.4 / 32.0);
+    let reference = sigma_at(0.2 / 32.0);
     let errors: Vec<f64> =
-        [0.4, 0.2, 0.1].iter().map(|&h| (sigma_at(h) - reference).component_div(&reference).amax()).collect();
+        [0.2, 0.1, 0.05].iter().map(|&h| (sigma_at(h) - reference).component_div(&reference).amax()).collect();
     let ratios = [errors[0] / errors[1], errors[1] / errors[2]];
     println!("noise covariance: relative sigma errors {errors:?}, ratios {ratios:.2?} (order 4: 16)");
     for r in ratios {

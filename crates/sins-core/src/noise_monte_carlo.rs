@@ -293,10 +293,9 @@ fn one_sample(
 /// row with the very steps [`one_sample`] takes: the same sums to rounding, at a third of the
 /// work per sample and step).
 struct RowWeights {
-    /// Per step: on the held white noise (gyro x, y, z, accelerometer x, y, z).
-    white: Vec<SMatrix<f64, 9, 6>>,
-    /// Per step: on the biases (Gauss-Markov plus random walk, per triad and axis) at its start.
-    start: Vec<SMatrix<f64, 9, 6>>,
+    /// Per step: columns 0..6 on the held white noise (gyro x, y, z, accelerometer x, y, z),
+    /// 6..12 on the biases (Gauss-Markov plus random walk, per triad and axis) at its start.
+    input: Vec<SMatrix<f64, 9, 12>>,
     /// On the biases at the end of the last step.
     end: SMatrix<f64, 9, 6>,
 }
@@ -307,11 +306,7 @@ fn pack((p, v, r): (Vector3<f64>, Vector3<f64>, Vector3<f64>)) -> SVector<f64, 9
 
 fn row_weights(nominal: &NominalSteps, row: usize) -> RowWeights {
     let steps = nominal.steps.iter().position(|s| s.output_row == Some(row)).map_or(0, |k| k + 1);
-    let mut out = RowWeights {
-        white: vec![SMatrix::zeros(); steps],
-        start: vec![SMatrix::zeros(); steps],
-        end: SMatrix::zeros(),
-    };
+    let mut out = RowWeights { input: vec![SMatrix::zeros(); steps], end: SMatrix::zeros() };
     let mut lambda = SMatrix::<f64, 9, 9>::identity();
     let (zero, zero3) = (Vector3::zeros(), [Vector3::zeros(); 3]);
     for k in (0..steps).rev() {
@@ -327,8 +322,8 @@ fn row_weights(nominal: &NominalSteps, row: usize) -> RowWeights {
                     pack(noise_step(step, (&zero, &zero, &zero), &ug, &ua))
                 });
                 let col = 3 * t + axis;
-                out.white[k].set_column(col, &(lambda * (g[0] + g[1] + g[2])));
-                out.start[k].set_column(col, &(lambda * (g[0] + 0.5 * g[1])));
+                out.input[k].set_column(col, &(lambda * (g[0] + g[1] + g[2])));
+                out.input[k].set_column(6 + col, &(lambda * (g[0] + 0.5 * g[1])));
                 end.set_column(col, &(lambda * (0.5 * g[1] + g[2])));
             }
         }
@@ -336,7 +331,8 @@ fn row_weights(nominal: &NominalSteps, row: usize) -> RowWeights {
         if k + 1 == steps {
             out.end = end;
         } else {
-            out.start[k + 1] += end;
+            let mut next = out.input[k + 1].fixed_columns_mut::<6>(6);
+            next += end;
         }
         let phi_k = SMatrix::<f64, 9, 9>::from_fn(|i, j| {
             let mut x = SVector::<f64, 9>::zeros();
@@ -390,21 +386,31 @@ fn weighted_samples(
         }
         b
     };
-    for ((white, start), f) in weights.white.iter().zip(&weights.start).zip(step_factors) {
+    // Per active source: its slot among the 12 inputs (white 0..6, bias 6..12).
+    let slots: Vec<(usize, usize)> = active
+        .iter()
+        .map(|&j| {
+            let s = &sources[j];
+            let slot = 3 * usize::from(s.triad == Triad::Accelerometer) + s.axis;
+            (j, if s.process == Process::White { slot } else { 6 + slot })
+        })
+        .collect();
+    for (input, f) in weights.input.iter().zip(step_factors) {
         for lane in &mut lanes {
-            let (mut n, mut b) = (SVector::<f64, 6>::zeros(), SVector::<f64, 6>::zeros());
-            for &j in active {
-                let s = &sources[j];
-                let slot = 3 * usize::from(s.triad == Triad::Accelerometer) + s.axis;
-                let z: f64 = lane.rng.sample(StandardNormal);
-                if s.process == Process::White {
-                    n[slot] += f.scale[j] * z;
+            let mut u = SVector::<f64, 12>::zeros();
+            // A local copy keeps the generator's state in registers over the draws.
+            let mut rng = lane.rng.clone();
+            for &(j, slot) in &slots {
+                let z: f64 = rng.sample(StandardNormal);
+                if slot < 6 {
+                    u[slot] += f.scale[j] * z;
                 } else {
-                    b[slot] += lane.bias[j];
+                    u[slot] += lane.bias[j];
                     lane.bias[j] = f.decay[j] * lane.bias[j] + f.scale[j] * z;
                 }
             }
-            lane.x += white * n + start * b;
+            lane.rng = rng;
+            lane.x += input * u;
         }
     }
     lanes.iter().map(|lane| lane.x + weights.end * sum_biases(&lane.bias)).collect()
