@@ -508,3 +508,117 @@ fn the_weighted_and_the_stepped_monte_carlo_see_the_same_samples() {
     println!("weighted vs stepped samples: largest difference {worst:.3e} sigma");
     assert!(worst < 1e-9, "{worst:e}");
 }
+
+/// A turning, thrusting flight of two segments (a boundary inside a step), gravity on.
+fn turning(noise_or_constants: &str) -> Scenario {
+    turning_at(0.1, noise_or_constants)
+}
+
+/// [`turning`] at step `step_s`, output every 0.5 s.
+fn turning_at(step_s: f64, noise_or_constants: &str) -> Scenario {
+    let output_every = (0.5 / step_s).round();
+    let text = format!(
+        "duration_s = 40.0\nstep_s = {step_s:?}\noutput_every = {output_every}\n[initial]\nattitude_deg = [10.0, 60.0, -20.0]\n\
+         [flight]\n[[flight.segment]]\nduration_s = 20.05\naccel_m_s2 = [20.0, 1.0, -2.0]\nrate_deg_s = [3.0, -2.0, 5.0]\n\
+         [[flight.segment]]\nduration_s = 19.95\naccel_m_s2 = [5.0, -3.0, 4.0]\nrate_deg_s = [-4.0, 6.0, 1.0]\n\
+         [uncertainty]\ndistribution = \"normal\"\n{noise_or_constants}"
+    );
+    Scenario::from_toml_str(&text).unwrap()
+}
+
+#[test]
+fn a_gauss_markov_bias_of_endless_correlation_is_a_random_constant() {
+    // The phi form of (8) driven by a bias that never decorrelates must give the covariance of the
+    // random constant bias through the sensitivities of (8) itself (drift over the flight:
+    // t / T = 4e-11). RK4 on the Lyapunov equation is exact only for variances of degree <= 4 in
+    // t, and a constant gyro bias gives dR ~ t^3, a variance ~ t^6: its relative error at the n-th
+    // step is of order n^-4 (8e-3 after 5 steps), the integrator's truncation, so the comparison
+    // starts at 10 s (100 steps).
+    for (triad, sigma_key, constant_key) in
+        [("gyro", "bias_instability_deg_h", "bias_deg_h"), ("accelerometer", "bias_instability_m_s2", "bias_m_s2")]
+    {
+        let values = if triad == "gyro" { "[1.0, 2.0, 3.0]" } else { "[0.01, 0.02, 0.03]" };
+        let difference = |step_s: f64| {
+            let noise = total(&turning_at(
+                step_s,
+                &format!("[uncertainty.{triad}]\n{sigma_key} = {values}\nbias_correlation_s = [1e12, 1e12, 1e12]\n"),
+            ));
+            let constants = total(&turning_at(step_s, &format!("[uncertainty.{triad}]\n{constant_key} = {values}\n")));
+            let mut worst = 0.0_f64;
+            let rows = noise.noise_variance.iter().zip(&constants.constants_variance).zip(&noise.covariance.t_s);
+            for ((n, c), _) in rows.filter(|(_, t)| **t >= 10.0) {
+                for k in 0..12 {
+                    worst = worst.max((n[k] - c[k]).abs() / c[k]);
+                }
+            }
+            worst
+        };
+        let (coarse, fine) = (difference(0.1), difference(0.05));
+        let worst = coarse;
+        println!("{triad}: Gauss-Markov of T = 1e12 s vs the random constant from 10 s on, largest relative variance difference {worst:.3e}");
+        println!("  at h = 0.05 s: {fine:.3e} ({:.1} x smaller)", coarse / fine);
+        assert!(worst < 1e-4, "{triad}: {worst:e}");
+        assert!(fine < 1e-9 || (12.0..20.0).contains(&(coarse / fine)), "{triad}: {coarse:e} then {fine:e}");
+    }
+}
+
+#[test]
+fn sigma_at_every_step_contains_the_output_rows() {
+    let s = turning(&format!("{TACTICAL}[uncertainty.initial_errors]\nposition_m = [1.0, 2.0, 3.0]\n"));
+    let problem = s.to_problem().unwrap();
+    let uncertainty = s.uncertainty_si().unwrap().unwrap();
+    let noise = s.noise_si().unwrap();
+    let dense = sins::noise_covariance::total_covariance_every_step(&problem, &uncertainty, &noise).unwrap();
+    let rows = total(&s);
+    assert_eq!(dense.covariance.t_s.len(), 401);
+    assert_eq!(rows.covariance.t_s.len(), 81);
+    for (i, t) in rows.covariance.t_s.iter().enumerate() {
+        let j = dense.covariance.t_s.iter().position(|x| (x - t).abs() < 1e-9).unwrap();
+        for k in 0..12 {
+            let (a, b) = (rows.covariance.sigma[i][k], dense.covariance.sigma[j][k]);
+            assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-300), "t = {t} component {k}: {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
+    use sins::statistics::{MonteCarloOptions, Rows};
+    let mut s = article_with(&tactical_text(true));
+    s.step_s = 0.1;
+    s.accelerometer = sins::scenario::AccelerometerSpec::default();
+    s.gyro = sins::scenario::GyroSpec::default();
+    let problem = s.to_problem().unwrap();
+    let uncertainty = s.uncertainty_si().unwrap().unwrap();
+    let noise = s.noise_si().unwrap();
+    let mean = uncertainty.mean_for(&problem).unwrap();
+    let sensitivity = Sensitivity::compute(&problem).unwrap();
+    let nominal = sins::noise_monte_carlo::NominalSteps::compute(&problem).unwrap();
+    let stats =
+        total_covariance(&sensitivity, &mean, &uncertainty, &NoiseCovariance::compute(&problem, &noise).unwrap())
+            .unwrap();
+    let runs = 4000;
+    let rows = vec![sensitivity.len() / 2, sensitivity.last()];
+    let mc = sins::noise_monte_carlo::noise_monte_carlo(
+        &sensitivity,
+        &nominal,
+        &mean,
+        &uncertainty,
+        &noise,
+        &Rows::Indices(rows.clone()),
+        &MonteCarloOptions::new(runs, 9),
+    )
+    .unwrap();
+    // 3 standard errors, plus 2e-3 for what the covariance linearises (the (1 + k) phi products
+    // and the angles (9)), as for the constants alone.
+    let bound = 3.0 / (2.0 * runs as f64).sqrt() + 2e-3;
+    let mut worst = 0.0_f64;
+    for (i, &row) in rows.iter().enumerate() {
+        for c in [0, 1, 2, 3, 4, 5, 7, 9, 10, 11] {
+            let ratio = mc.sigma[i][c] / stats.covariance.sigma[row][c];
+            worst = worst.max((ratio - 1.0).abs());
+            assert!((ratio - 1.0).abs() < bound, "t = {} {c}: {ratio}", mc.t_s[i]);
+        }
+    }
+    println!("constants and noise: largest |sigma ratio - 1| {worst:.4} (bound {bound:.4})");
+}
