@@ -444,13 +444,15 @@ fn cost_of_the_noise_covariance_and_monte_carlo() {
     s.output_every = 1;
     let problem = s.to_problem().unwrap();
     let noise = s.noise_si().unwrap();
+    // The fastest of 15 (the least disturbed by other jobs on a shared machine).
     let time = |f: &dyn Fn()| {
-        f();
-        let started = std::time::Instant::now();
-        for _ in 0..5 {
-            f();
-        }
-        started.elapsed().as_secs_f64() / 5.0
+        (0..15)
+            .map(|_| {
+                let started = std::time::Instant::now();
+                f();
+                started.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
     };
     let run = time(&|| {
         problem.run_linear().unwrap();

@@ -396,7 +396,32 @@ fn weighted_samples(
         })
         .collect();
     for (input, f) in weights.input.iter().zip(step_factors) {
-        for lane in &mut lanes {
+        // Two samples at a time: their generators are independent chains, which the processor
+        // overlaps (each sample's draws keep their order, so the results do not change).
+        let mut pairs = lanes.chunks_exact_mut(2);
+        for pair in &mut pairs {
+            let (first, second) = pair.split_at_mut(1);
+            let (a, b) = (&mut first[0], &mut second[0]);
+            let (mut ra, mut rb) = (a.rng.clone(), b.rng.clone());
+            let (mut ua, mut ub) = (SVector::<f64, 12>::zeros(), SVector::<f64, 12>::zeros());
+            for &(j, slot) in &slots {
+                let za: f64 = ra.sample(StandardNormal);
+                let zb: f64 = rb.sample(StandardNormal);
+                if slot < 6 {
+                    ua[slot] += f.scale[j] * za;
+                    ub[slot] += f.scale[j] * zb;
+                } else {
+                    ua[slot] += a.bias[j];
+                    ub[slot] += b.bias[j];
+                    a.bias[j] = f.decay[j] * a.bias[j] + f.scale[j] * za;
+                    b.bias[j] = f.decay[j] * b.bias[j] + f.scale[j] * zb;
+                }
+            }
+            (a.rng, b.rng) = (ra, rb);
+            a.x += input * ua;
+            b.x += input * ub;
+        }
+        for lane in pairs.into_remainder() {
             let mut u = SVector::<f64, 12>::zeros();
             // A local copy keeps the generator's state in registers over the draws.
             let mut rng = lane.rng.clone();
