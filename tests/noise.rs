@@ -624,3 +624,19 @@ fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
     }
     println!("constants and noise: largest |sigma ratio - 1| {worst:.4} (bound {bound:.4})");
 }
+
+#[test]
+fn the_constants_only_statistics_say_that_they_leave_the_noise_out() {
+    let s = turning(TACTICAL);
+    let stats = sins::statistics::scenario_statistics(&s, 0, 0, 0).unwrap();
+    assert!(stats.warnings.iter().any(|w| w.contains("sensor noise")), "{:?}", stats.warnings);
+    let quiet =
+        sins::statistics::scenario_statistics(&turning("[uncertainty.gyro]\nbias_deg_h = [1.0, 1.0, 1.0]\n"), 0, 0, 0);
+    assert!(quiet.unwrap().warnings.iter().all(|w| !w.contains("sensor noise")));
+    // A bad noise key fails the statistics too, naming it.
+    let bad = turning("[uncertainty.gyro]\nbias_instability_deg_h = [1.0, 1.0, 1.0]\n");
+    match sins::statistics::scenario_statistics(&bad, 0, 0, 0) {
+        Err(SinsError::Invalid { field, .. }) => assert_eq!(field, "uncertainty.gyro.bias_correlation_s"),
+        other => panic!("{other:?}"),
+    }
+}

@@ -721,7 +721,16 @@ pub fn scenario_statistics_with_progress(
         field: "uncertainty".into(),
         reason: "the scenario has no [uncertainty] section; statistics need one".into(),
     })?;
-    statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, progress)
+    let mut out = statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, progress)?;
+    // The noise processes are checked here too, and named where they are left out.
+    if !scenario.noise_si()?.is_zero() {
+        out.warnings.push(
+            "the sensor noise of [uncertainty] (random walks, bias instability) is not in these statistics, which \
+             cover the random constants only; crate::noise_covariance gives the total"
+                .to_owned(),
+        );
+    }
+    Ok(out)
 }
 
 /// The components written to the statistics CSV: `dx .. dgamma`.
