@@ -466,6 +466,11 @@ fn cost_of_the_noise_covariance_and_monte_carlo() {
         cov * 1e3,
         cov / run
     );
+    let uncertainty = s.uncertainty_si().unwrap().unwrap();
+    let budget = time(&|| {
+        sins::variance_budget::VarianceBudget::compute(&problem, &uncertainty, &noise, None).unwrap();
+    });
+    println!("variance budget (51 sources) {:.1} ms: {:.1} x one run", budget * 1e3, budget / run);
     let n = noise_only();
     let started = std::time::Instant::now();
     sins::noise_monte_carlo::noise_monte_carlo(

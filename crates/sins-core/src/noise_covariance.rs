@@ -231,7 +231,14 @@ impl NoiseCovariance {
     pub fn compute_every_step(problem: &Problem, noise: &NoiseModel) -> Result<Self> {
         let mut dense = problem.clone();
         dense.output_every = 1;
-        Self::compute(&dense, noise)
+        Self::compute(&dense, noise).map_err(|e| match e {
+            SinsError::OutOfRange { field, reason, .. } if field == "output_every" => SinsError::OutOfRange {
+                field: "step_s".into(),
+                value: problem.step_s,
+                reason: format!("the noise covariance at every step: {reason}"),
+            },
+            other => other,
+        })
     }
 
     /// Number of recorded times.

@@ -49,6 +49,8 @@ impl VarianceBudget {
         // A problem that ends at the budget's time: nothing later matters.
         let mut until = problem.clone();
         until.duration_s = sensitivity.t_s[row] - sensitivity.t_s[0];
+        // Only the last row is wanted (the start and the end are always kept).
+        until.output_every = usize::MAX;
         let noise_row = |model: &NoiseModel| -> Result<Components> {
             if until.duration_s <= 0.0 {
                 return Ok([0.0; 12]);
