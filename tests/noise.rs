@@ -645,3 +645,29 @@ fn the_constants_only_statistics_say_that_they_leave_the_noise_out() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn the_scenario_entry_points_give_the_same_numbers() {
+    let s = turning(TACTICAL);
+    assert_eq!(sins::noise_covariance::scenario_total_covariance(&s, false).unwrap(), total(&s));
+    let dense = sins::noise_covariance::scenario_total_covariance(&s, true).unwrap();
+    assert_eq!(dense.covariance.t_s.len(), 401);
+    let budget = sins::variance_budget::scenario_variance_budget(&s, Some(20.0)).unwrap();
+    assert!((budget.t_s - 20.0).abs() < 1e-9, "{}", budget.t_s);
+    let row = dense.covariance.t_s.iter().position(|t| *t == budget.t_s).unwrap();
+    for c in 0..12 {
+        let v = dense.covariance.sigma[row][c].powi(2);
+        assert!((budget.total[c] - v).abs() <= 1e-12 * v, "{c}");
+    }
+    let mut bare = s.clone();
+    bare.uncertainty = None;
+    assert!(matches!(
+        sins::noise_covariance::scenario_total_covariance(&bare, false),
+        Err(SinsError::Invalid { ref field, .. }) if field == "uncertainty"
+    ));
+    assert!(sins::variance_budget::scenario_variance_budget(&bare, None).is_err());
+    assert!(matches!(
+        sins::variance_budget::scenario_variance_budget(&s, Some(99.0)),
+        Err(SinsError::OutOfRange { ref field, .. }) if field == "at_s"
+    ));
+}

@@ -371,3 +371,19 @@ pub fn total_covariance_every_step(
 pub fn active_sources(noise: &NoiseModel) -> Vec<(usize, SourceModel)> {
     (0..NOISE_SOURCES).map(|j| (j, noise.source(j))).filter(|(_, s)| s.is_active()).collect()
 }
+
+/// [`total_covariance`] of a scenario with its `[uncertainty]` section (an error without one), at
+/// its output rows, or at every RK4 step when `every_step`.
+pub fn scenario_total_covariance(scenario: &crate::Scenario, every_step: bool) -> Result<TotalCovariance> {
+    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
+        field: "uncertainty".into(),
+        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
+    })?;
+    let (problem, noise) = (scenario.to_problem()?, scenario.noise_si()?);
+    if every_step {
+        return total_covariance_every_step(&problem, &uncertainty, &noise);
+    }
+    let mean = uncertainty.mean_for(&problem)?;
+    let sensitivity = Sensitivity::compute(&problem)?;
+    total_covariance(&sensitivity, &mean, &uncertainty, &NoiseCovariance::compute(&problem, &noise)?)
+}

@@ -91,3 +91,13 @@ impl VarianceBudget {
         crate::result::write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
 }
+
+/// [`VarianceBudget::compute`] of a scenario with its `[uncertainty]` section (an error without
+/// one).
+pub fn scenario_variance_budget(scenario: &crate::Scenario, at_s: Option<f64>) -> Result<VarianceBudget> {
+    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| crate::SinsError::Invalid {
+        field: "uncertainty".into(),
+        reason: "the scenario has no [uncertainty] section; a variance budget needs one".into(),
+    })?;
+    VarianceBudget::compute(&scenario.to_problem()?, &uncertainty, &scenario.noise_si()?, at_s)
+}
