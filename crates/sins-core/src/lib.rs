@@ -16,6 +16,10 @@
 //! - [`rk4`]: the fixed-step classic Runge-Kutta step they share;
 //! - [`angle_errors`]: the attitude errors (9) and the small rotation phi;
 //! - [`nonlinear`]: the exact error, two nonlinear runs, for validation;
+//! - [`noise`]: the random processes of the sensors (docs/METHOD.md section 8);
+//!   [`noise_covariance`]: their covariance along the nominal; [`variance_budget`]: the variance
+//!   of every component from every independent source; [`noise_monte_carlo`]: the Monte Carlo
+//!   with the noise sampled on the RK4 grid;
 //! - [`problem`]: a validated run and the integration loop; [`scenario`]: the file format;
 //!   [`result`]: the time series and their CSV.
 //!
@@ -31,6 +35,9 @@ pub mod error_model;
 pub mod flight;
 pub mod gravity;
 pub mod navigation;
+pub mod noise;
+pub mod noise_covariance;
+pub mod noise_monte_carlo;
 pub mod nonlinear;
 pub mod problem;
 pub mod requirements;
@@ -41,6 +48,7 @@ pub mod sensitivity;
 pub mod sensor;
 pub mod statistics;
 pub mod units;
+pub mod variance_budget;
 
 pub use angle_errors::AttitudeExtraction;
 pub use error::{Result, SinsError};

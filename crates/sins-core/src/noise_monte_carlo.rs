@@ -1,0 +1,613 @@
+//! The Monte Carlo of the linear model with sensor noise (docs/METHOD.md section 8): each sample
+//! draws the random constants (as [`crate::statistics::monte_carlo`] does, pushed through the
+//! sensitivities) and a realisation of every noise process on the run's RK4 grid, and integrates
+//! the phi form of (8) driven by it along the nominal, which is integrated once
+//! ([`NominalSteps`]) and shared by every sample.
+//!
+//! # The sampling rule, per RK4 step of length h (split steps included)
+//! - White noise of PSD `N^2`: one draw `N / sqrt(h) z` per step, held over the four stages
+//!   (independent draws per stage would give 10/36 of the variance).
+//! - Gauss-Markov bias `(s, T)`: `b(0) = s z`, stepped exactly between grid times,
+//!   `b+ = e^(-h/T) b + s sqrt(1 - e^(-2h/T)) z`; random walk `K`: `b(0) = 0`, `b+ = b + K sqrt(h) z`
+//!   (exact too). Inside the step a bias is the straight line between its ends (`b` at the first
+//!   stage, the mean at the two middle ones, `b+` at the last), which for the random walk is the
+//!   RK4 state with its driving noise held.
+//!
+//! # Reproducibility
+//! Sample `i`'s noise comes from xoshiro256++ whose state is drawn from `ChaCha8` keyed by the seed
+//! (and a tag that keeps it apart from the constants' streams) on stream `i`; its constants are sample `i` of
+//! [`crate::statistics::draw_samples`]. Samples are processed in blocks of [`BLOCK`] and their sums
+//! merged in block order, so a seed gives bit-identical results whatever the number of threads.
+use crate::attitude::skew;
+use crate::error::{Result, SinsError};
+use crate::error_model::ErrorState;
+use crate::navigation::{derivative_with_gravity, NavState};
+use crate::noise::{NoiseModel, Process, SourceModel, Triad, NOISE_SOURCES};
+use crate::problem::{integrate, Problem};
+use crate::sensitivity::{
+    components_of, error_state_from, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT,
+};
+use crate::statistics::{draw_samples, MonteCarlo, MonteCarloOptions, Rows, Uncertainty};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::sync::atomic::Ordering;
+
+/// Samples per parallel block.
+pub const BLOCK: usize = 64;
+
+/// At most this many bytes of nominal stages are kept (one [`Stage`] per RK4 stage).
+pub const MAX_NOMINAL_BYTES: usize = 1 << 31;
+
+/// What the phi form of (8) needs of the nominal at one RK4 stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stage {
+    /// The nominal attitude `A`.
+    pub a: Matrix3<f64>,
+    /// `skew(A W)`, s^-2 times m.
+    pub specific_force_skew: Matrix3<f64>,
+    /// The gravity gradient `G`, s^-2.
+    pub gradient: Matrix3<f64>,
+}
+
+/// One RK4 step of the run (a split step's two parts are two steps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NominalStep {
+    /// Its length, s.
+    pub h_s: f64,
+    /// Its four stages (the nominal states RK4 evaluates, in order).
+    pub stages: [Stage; 4],
+    /// The index of the output row it ends on, if it ends on one.
+    pub output_row: Option<usize>,
+}
+
+/// The nominal along the run, integrated once: every step's stages and the output rows' times and
+/// attitudes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NominalSteps {
+    /// The steps in order.
+    pub steps: Vec<NominalStep>,
+    /// Output times, s (those of [`Sensitivity::compute`]).
+    pub t_s: Vec<f64>,
+    /// The nominal attitude at each output time.
+    pub a: Vec<Matrix3<f64>>,
+}
+
+impl NominalSteps {
+    /// Integrates the nominal of `problem` by the run's RK4 on its grid, keeping every stage.
+    pub fn compute(problem: &Problem) -> Result<Self> {
+        let grid = problem.validate()?;
+        let bytes = grid.steps.saturating_mul(2 * std::mem::size_of::<NominalStep>());
+        if bytes > MAX_NOMINAL_BYTES {
+            return Err(SinsError::OutOfRange {
+                field: "step_s".into(),
+                value: problem.step_s,
+                reason: format!(
+                    "{} steps of nominal stages need about {bytes} bytes (at most {MAX_NOMINAL_BYTES}) for the noise Monte Carlo",
+                    grid.steps
+                ),
+            });
+        }
+        let gravity = problem.gravity;
+        let stages: RefCell<Vec<Stage>> = RefCell::new(Vec::with_capacity(4));
+        let mut out = Self {
+            steps: Vec::with_capacity(grid.steps + 16),
+            t_s: Vec::with_capacity(grid.output_rows()),
+            a: Vec::with_capacity(grid.output_rows()),
+        };
+        let mut last_s = grid.start_s;
+        integrate(
+            &grid,
+            &problem.flight,
+            problem.initial_state(),
+            |inputs| *inputs,
+            |n: &NavState, inputs| {
+                let (g, gradient) = gravity.acceleration_and_gradient(&n.r_m);
+                stages.borrow_mut().push(Stage {
+                    a: n.a,
+                    specific_force_skew: skew(&(n.a * inputs.accel_m_s2)),
+                    gradient,
+                });
+                derivative_with_gravity(n, inputs, &g)
+            },
+            NavState::is_finite,
+            problem.cancel.as_deref(),
+            |t_s, n, _, output| {
+                gravity.check_distance("the nominal position", t_s, &n.r_m)?;
+                let mut s = stages.borrow_mut();
+                if s.len() == 4 {
+                    out.steps.push(NominalStep {
+                        h_s: t_s - last_s,
+                        stages: [s[0], s[1], s[2], s[3]],
+                        output_row: output.then_some(out.t_s.len()),
+                    });
+                }
+                s.clear();
+                last_s = t_s;
+                if output {
+                    out.t_s.push(t_s);
+                    out.a.push(n.a);
+                }
+                Ok(())
+            },
+        )?;
+        Ok(out)
+    }
+}
+
+/// Per step: the factors of each active source's draw.
+#[derive(Debug, Clone, Copy)]
+struct StepFactors {
+    /// White: `N / sqrt(h)`; Gauss-Markov: `s sqrt(1 - e^(-2h/T))`; random walk: `K sqrt(h)`.
+    scale: [f64; NOISE_SOURCES],
+    /// Gauss-Markov: `e^(-h/T)`.
+    decay: [f64; NOISE_SOURCES],
+}
+
+fn factors(h: f64, sources: &[SourceModel; NOISE_SOURCES]) -> StepFactors {
+    let mut f = StepFactors { scale: [0.0; NOISE_SOURCES], decay: [1.0; NOISE_SOURCES] };
+    for (j, s) in sources.iter().enumerate() {
+        match s.process {
+            Process::White => f.scale[j] = s.psd.sqrt() / h.sqrt(),
+            Process::GaussMarkov => {
+                let e = (-h * s.decay_per_s).exp();
+                f.decay[j] = e;
+                // 1 - e^(-2x) without cancellation for small x.
+                f.scale[j] = s.sigma * (-(-2.0 * h * s.decay_per_s).exp_m1()).sqrt();
+            }
+            Process::RandomWalk => f.scale[j] = s.psd.sqrt() * h.sqrt(),
+        }
+    }
+    f
+}
+
+/// xoshiro256++ (Blackman and Vigna, 2019; passes BigCrush): the noise draws are the Monte
+/// Carlo's largest cost (18 normals per step and sample with every process on), and this
+/// generator gives a `u64` several times faster than `ChaCha8` without SIMD. Each sample's state
+/// is keyed by `ChaCha8` from (seed, sample index), so samples stay independent and reproducible.
+#[derive(Debug, Clone)]
+struct Xoshiro256PlusPlus([u64; 4]);
+
+impl rand::TryRng for Xoshiro256PlusPlus {
+    type Error = std::convert::Infallible;
+
+    #[inline]
+    fn try_next_u32(&mut self) -> std::result::Result<u32, Self::Error> {
+        // The high half: the better bits.
+        Ok((self.try_next_u64()? >> 32) as u32)
+    }
+
+    #[inline]
+    fn try_next_u64(&mut self) -> std::result::Result<u64, Self::Error> {
+        let s = &mut self.0;
+        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        Ok(out)
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> std::result::Result<(), Self::Error> {
+        for chunk in dst.chunks_mut(8) {
+            let bytes = self.try_next_u64()?.to_le_bytes();
+            chunk.copy_from_slice(&bytes[..chunk.len()]);
+        }
+        Ok(())
+    }
+}
+
+/// The noise stream of sample `i`.
+fn noise_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
+    let mut key = [0u8; 32];
+    key[..8].copy_from_slice(&seed.to_le_bytes());
+    key[8..24].copy_from_slice(b"sins-noise-mc-v1");
+    let mut keyed = ChaCha8Rng::from_seed(key);
+    keyed.set_stream(i as u64);
+    let mut state: [u64; 4] = std::array::from_fn(|_| keyed.random());
+    if state == [0; 4] {
+        // The one state xoshiro cannot leave (probability 2^-256).
+        state[0] = 1;
+    }
+    Xoshiro256PlusPlus(state)
+}
+
+/// One RK4 step of the phi form of (8) from `(phi, dV, dR)` with the gyro and accelerometer noise
+/// `ug`, `ua` at the step's start, middle (the two middle stages) and end.
+#[inline]
+fn noise_step(
+    step: &NominalStep,
+    (phi, dv, dr): (&Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+    ug: &[Vector3<f64>; 3],
+    ua: &[Vector3<f64>; 3],
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let h = step.h_s;
+    let derivative = |k: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>| {
+        let s = &step.stages[k];
+        let input = [0, 1, 1, 2][k];
+        (s.a * ug[input], s.a * ua[input] - s.specific_force_skew * phi + s.gradient * dr, *dv)
+    };
+    let k1 = derivative(0, phi, dv, dr);
+    let k2 = derivative(1, &(phi + 0.5 * h * k1.0), &(dv + 0.5 * h * k1.1), &(dr + 0.5 * h * k1.2));
+    let k3 = derivative(2, &(phi + 0.5 * h * k2.0), &(dv + 0.5 * h * k2.1), &(dr + 0.5 * h * k2.2));
+    let k4 = derivative(3, &(phi + h * k3.0), &(dv + h * k3.1), &(dr + h * k3.2));
+    (
+        phi + h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0),
+        dv + h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1),
+        dr + h / 6.0 * (k1.2 + 2.0 * k2.2 + 2.0 * k3.2 + k4.2),
+    )
+}
+
+/// The noise part of one sample at every output row it reaches: `(phi, dV, dR)` handed to `at`.
+fn one_sample(
+    nominal: &NominalSteps,
+    sources: &[SourceModel; NOISE_SOURCES],
+    active: &[usize],
+    step_factors: &[StepFactors],
+    rng: &mut Xoshiro256PlusPlus,
+    mut at: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+) {
+    // Bias values per source (white entries unused): their start-of-step values.
+    let mut bias = [0.0; NOISE_SOURCES];
+    for &j in active {
+        if sources[j].process == Process::GaussMarkov {
+            bias[j] = sources[j].sigma * rng.sample::<f64, _>(StandardNormal);
+        }
+    }
+    let (mut phi, mut dv, mut dr) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+    for (step, f) in nominal.steps.iter().zip(step_factors) {
+        // Per triad: the held white noise and the bias at the step's start and end.
+        let (mut white, mut start, mut end) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2], [Vector3::zeros(); 2]);
+        for &j in active {
+            let s = &sources[j];
+            let t = usize::from(s.triad == Triad::Accelerometer);
+            let z: f64 = rng.sample(StandardNormal);
+            match s.process {
+                Process::White => white[t][s.axis] += f.scale[j] * z,
+                Process::GaussMarkov | Process::RandomWalk => {
+                    let b = bias[j];
+                    let next = f.decay[j] * b + f.scale[j] * z;
+                    start[t][s.axis] += b;
+                    end[t][s.axis] += next;
+                    bias[j] = next;
+                }
+            }
+        }
+        let u = |t: usize| [white[t] + start[t], white[t] + 0.5 * (start[t] + end[t]), white[t] + end[t]];
+        (phi, dv, dr) = noise_step(step, (&phi, &dv, &dr), &u(0), &u(1));
+        if let Some(row) = step.output_row {
+            at(row, &phi, &dv, &dr);
+        }
+    }
+}
+
+/// The weights of every step's noise in `(phi, dV, dR)` at one output row: the RK4 steps are
+/// linear, `x+ = Phi x + Gamma u`, so the row's error is a fixed linear combination of the held
+/// white noise and the biases at the grid times (the discrete adjoint, built backwards from the
+/// row with the very steps [`one_sample`] takes: the same sums to rounding, at a third of the
+/// work per sample and step).
+struct RowWeights {
+    /// Per step: columns 0..6 on the held white noise (gyro x, y, z, accelerometer x, y, z),
+    /// 6..12 on the biases (Gauss-Markov plus random walk, per triad and axis) at its start.
+    input: Vec<SMatrix<f64, 9, 12>>,
+    /// On the biases at the end of the last step.
+    end: SMatrix<f64, 9, 6>,
+}
+
+fn pack((p, v, r): (Vector3<f64>, Vector3<f64>, Vector3<f64>)) -> SVector<f64, 9> {
+    SVector::<f64, 9>::from([p.x, p.y, p.z, v.x, v.y, v.z, r.x, r.y, r.z])
+}
+
+fn row_weights(nominal: &NominalSteps, row: usize) -> RowWeights {
+    let steps = nominal.steps.iter().position(|s| s.output_row == Some(row)).map_or(0, |k| k + 1);
+    let mut out = RowWeights { input: vec![SMatrix::zeros(); steps], end: SMatrix::zeros() };
+    let mut lambda = SMatrix::<f64, 9, 9>::identity();
+    let (zero, zero3) = (Vector3::zeros(), [Vector3::zeros(); 3]);
+    for k in (0..steps).rev() {
+        let step = &nominal.steps[k];
+        let mut end = SMatrix::<f64, 9, 6>::zeros();
+        for t in 0..2 {
+            for axis in 0..3 {
+                // The step's response from rest to a unit input at its start, middle and end.
+                let g: [SVector<f64, 9>; 3] = std::array::from_fn(|m| {
+                    let mut u = zero3;
+                    u[m][axis] = 1.0;
+                    let (ug, ua) = if t == 0 { (u, zero3) } else { (zero3, u) };
+                    pack(noise_step(step, (&zero, &zero, &zero), &ug, &ua))
+                });
+                let col = 3 * t + axis;
+                out.input[k].set_column(col, &(lambda * (g[0] + g[1] + g[2])));
+                out.input[k].set_column(6 + col, &(lambda * (g[0] + 0.5 * g[1])));
+                end.set_column(col, &(lambda * (0.5 * g[1] + g[2])));
+            }
+        }
+        // The bias at the end of step k is the one at the start of step k + 1.
+        if k + 1 == steps {
+            out.end = end;
+        } else {
+            let mut next = out.input[k + 1].fixed_columns_mut::<6>(6);
+            next += end;
+        }
+        let phi_k = SMatrix::<f64, 9, 9>::from_fn(|i, j| {
+            let mut x = SVector::<f64, 9>::zeros();
+            x[j] = 1.0;
+            let (p, v, r) = (x.fixed_rows::<3>(0).into(), x.fixed_rows::<3>(3).into(), x.fixed_rows::<3>(6).into());
+            pack(noise_step(step, (&p, &v, &r), &zero3, &zero3))[i]
+        });
+        lambda *= phi_k;
+    }
+    out
+}
+
+/// One sample's noise state in the weighted sum.
+struct Lane {
+    x: SVector<f64, 9>,
+    bias: [f64; NOISE_SOURCES],
+    rng: Xoshiro256PlusPlus,
+}
+
+/// The noise part `(phi, dV, dR)` at the weights' row of samples `first .. first + count`, the
+/// same draws in the same order as [`one_sample`]; step by step across the samples, so that each
+/// step's weights are read once per block.
+fn weighted_samples(
+    weights: &RowWeights,
+    sources: &[SourceModel; NOISE_SOURCES],
+    active: &[usize],
+    step_factors: &[StepFactors],
+    seed: u64,
+    first: usize,
+    count: usize,
+) -> Vec<SVector<f64, 9>> {
+    let mut lanes: Vec<Lane> = (first..first + count)
+        .map(|i| {
+            let mut rng = noise_stream(seed, i);
+            let mut bias = [0.0; NOISE_SOURCES];
+            for &j in active {
+                if sources[j].process == Process::GaussMarkov {
+                    bias[j] = sources[j].sigma * rng.sample::<f64, _>(StandardNormal);
+                }
+            }
+            Lane { x: SVector::zeros(), bias, rng }
+        })
+        .collect();
+    let sum_biases = |bias: &[f64; NOISE_SOURCES]| {
+        let mut b = SVector::<f64, 6>::zeros();
+        for &j in active {
+            let s = &sources[j];
+            if s.process != Process::White {
+                b[3 * usize::from(s.triad == Triad::Accelerometer) + s.axis] += bias[j];
+            }
+        }
+        b
+    };
+    // Per active source: its slot among the 12 inputs (white 0..6, bias 6..12).
+    let slots: Vec<(usize, usize)> = active
+        .iter()
+        .map(|&j| {
+            let s = &sources[j];
+            let slot = 3 * usize::from(s.triad == Triad::Accelerometer) + s.axis;
+            (j, if s.process == Process::White { slot } else { 6 + slot })
+        })
+        .collect();
+    for (input, f) in weights.input.iter().zip(step_factors) {
+        // Two samples at a time: their generators are independent chains, which the processor
+        // overlaps (each sample's draws keep their order, so the results do not change).
+        let mut pairs = lanes.chunks_exact_mut(2);
+        for pair in &mut pairs {
+            let (first, second) = pair.split_at_mut(1);
+            let (a, b) = (&mut first[0], &mut second[0]);
+            let (mut ra, mut rb) = (a.rng.clone(), b.rng.clone());
+            let (mut ua, mut ub) = (SVector::<f64, 12>::zeros(), SVector::<f64, 12>::zeros());
+            for &(j, slot) in &slots {
+                let za: f64 = ra.sample(StandardNormal);
+                let zb: f64 = rb.sample(StandardNormal);
+                if slot < 6 {
+                    ua[slot] += f.scale[j] * za;
+                    ub[slot] += f.scale[j] * zb;
+                } else {
+                    ua[slot] += a.bias[j];
+                    ub[slot] += b.bias[j];
+                    a.bias[j] = f.decay[j] * a.bias[j] + f.scale[j] * za;
+                    b.bias[j] = f.decay[j] * b.bias[j] + f.scale[j] * zb;
+                }
+            }
+            (a.rng, b.rng) = (ra, rb);
+            a.x += input * ua;
+            b.x += input * ub;
+        }
+        for lane in pairs.into_remainder() {
+            let mut u = SVector::<f64, 12>::zeros();
+            // A local copy keeps the generator's state in registers over the draws.
+            let mut rng = lane.rng.clone();
+            for &(j, slot) in &slots {
+                let z: f64 = rng.sample(StandardNormal);
+                if slot < 6 {
+                    u[slot] += f.scale[j] * z;
+                } else {
+                    u[slot] += lane.bias[j];
+                    lane.bias[j] = f.decay[j] * lane.bias[j] + f.scale[j] * z;
+                }
+            }
+            lane.rng = rng;
+            lane.x += input * u;
+        }
+    }
+    lanes.iter().map(|lane| lane.x + weights.end * sum_biases(&lane.bias)).collect()
+}
+
+/// Sums of `x - shift` and `(x - shift)^2` per evaluated row, and the kept samples.
+struct Sums {
+    first: Vec<Components>,
+    second: Vec<Components>,
+    kept: Vec<Vec<Components>>,
+}
+
+impl Sums {
+    fn add(&mut self, i: usize, x: &Components, shift: &Components) {
+        for c in 0..COMPONENT_COUNT {
+            let d = x[c] - shift[c];
+            self.first[i][c] += d;
+            self.second[i][c] += d * d;
+        }
+    }
+}
+
+/// The Monte Carlo of the linear model with the random constants of `uncertainty` around `mean`
+/// and the noise of `noise`, at the chosen output rows. `nominal` must be that of the problem
+/// `sensitivity` was computed for. Angles by (9) on `A + dA`, `dA` the constants' plus
+/// `skew(phi) A` of the noise.
+pub fn noise_monte_carlo(
+    sensitivity: &Sensitivity,
+    nominal: &NominalSteps,
+    mean: &ArticleParameters,
+    uncertainty: &Uncertainty,
+    noise: &NoiseModel,
+    rows: &Rows,
+    options: &MonteCarloOptions<'_>,
+) -> Result<MonteCarlo> {
+    noise.validate()?;
+    if options.runs < 2 {
+        return Err(SinsError::OutOfRange {
+            field: "runs".into(),
+            value: options.runs as f64,
+            reason: "a Monte Carlo needs at least 2 runs".into(),
+        });
+    }
+    if nominal.t_s != sensitivity.t_s {
+        return Err(SinsError::Invalid {
+            field: "nominal steps".into(),
+            reason: "not those of the sensitivities' problem: compute both for the same problem".into(),
+        });
+    }
+    let len = sensitivity.len();
+    let rows: Vec<usize> = match rows {
+        Rows::All => (0..len).collect(),
+        Rows::Last => vec![len - 1],
+        Rows::Indices(r) => r.clone(),
+    };
+    if let Some(bad) = rows.iter().find(|r| **r >= len) {
+        return Err(SinsError::OutOfRange {
+            field: "rows".into(),
+            value: *bad as f64,
+            reason: format!("there are {len} output rows"),
+        });
+    }
+    // Where each output row is evaluated (several entries may ask for one row).
+    let mut slots: Vec<Vec<usize>> = vec![Vec::new(); len];
+    for (i, &r) in rows.iter().enumerate() {
+        slots[r].push(i);
+    }
+    let sources = noise.sources();
+    let active: Vec<usize> = (0..NOISE_SOURCES).filter(|&j| sources[j].is_active()).collect();
+    let step_factors: Vec<StepFactors> = nominal.steps.iter().map(|s| factors(s.h_s, &sources)).collect();
+    let mean_p = sensitivity.map.exact(mean);
+    let shift: Vec<Components> = rows.iter().map(|&r| sensitivity.components(r, &mean_p)).collect();
+    let extraction = sensitivity.attitude_extraction;
+    // One row (the final errors, say): the weighted sum; several: the samples stepped forward.
+    let weights = (rows.len() == 1).then(|| row_weights(nominal, rows[0]));
+    let keep = options.keep.min(options.runs);
+    let blocks = options.runs.div_ceil(BLOCK);
+    let process = |b: usize| -> Result<Sums> {
+        let first = b * BLOCK;
+        let count = BLOCK.min(options.runs - first);
+        let mut sums = Sums {
+            first: vec![[0.0; COMPONENT_COUNT]; rows.len()],
+            second: vec![[0.0; COMPONENT_COUNT]; rows.len()],
+            kept: Vec::new(),
+        };
+        let constants = draw_samples(mean, uncertainty, options.seed, first, count);
+        let weighted =
+            weights.as_ref().map(|w| weighted_samples(w, &sources, &active, &step_factors, options.seed, first, count));
+        let mut x = vec![[0.0; COMPONENT_COUNT]; rows.len()];
+        for (k, sample) in constants.iter().enumerate() {
+            let p = sensitivity.map.exact(sample);
+            let evaluate =
+                |row: usize, phi: &Vector3<f64>, dv: &Vector3<f64>, dr: &Vector3<f64>, x: &mut [Components]| {
+                    let e = error_state_from(&(sensitivity.matrices[row] * p));
+                    let a = &nominal.a[row];
+                    let total = ErrorState { dv_m_s: e.dv_m_s + dv, dr_m: e.dr_m + dr, da: e.da + skew(phi) * a };
+                    let c = components_of(a, &total, extraction);
+                    for &slot in &slots[row] {
+                        x[slot] = c;
+                    }
+                };
+            // Row 0 is the start: no noise yet.
+            if !slots[0].is_empty() {
+                evaluate(0, &Vector3::zeros(), &Vector3::zeros(), &Vector3::zeros(), &mut x);
+            }
+            if let Some(w) = &weighted {
+                let x9 = &w[k];
+                let v = |o: usize| Vector3::new(x9[o], x9[o + 1], x9[o + 2]);
+                evaluate(rows[0], &v(0), &v(3), &v(6), &mut x);
+            } else {
+                let mut rng = noise_stream(options.seed, first + k);
+                one_sample(nominal, &sources, &active, &step_factors, &mut rng, |row, phi, dv, dr| {
+                    if !slots[row].is_empty() {
+                        evaluate(row, phi, dv, dr, &mut x);
+                    }
+                });
+            }
+            for (i, xi) in x.iter().enumerate() {
+                sums.add(i, xi, &shift[i]);
+            }
+            if first + k < keep {
+                sums.kept.push(x.clone());
+            }
+        }
+        Ok(sums)
+    };
+    let total = reduce_in_order(blocks, rows.len(), options, process)?;
+    let n = options.runs as f64;
+    let (mut means, mut sigma) = (Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()));
+    for (i, s) in shift.iter().enumerate() {
+        let (s1, s2) = (&total.first[i], &total.second[i]);
+        means.push(std::array::from_fn(|c| s[c] + s1[c] / n));
+        sigma.push(std::array::from_fn(|c| ((s2[c] - s1[c] * s1[c] / n) / (n - 1.0)).max(0.0).sqrt()));
+    }
+    let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
+    Ok(MonteCarlo { runs: options.runs, seed: options.seed, rows, t_s, mean: means, sigma, samples: total.kept })
+}
+
+/// Runs `process` over the blocks in parallel batches and merges their sums in block order, so the
+/// result does not depend on the number of threads.
+fn reduce_in_order(
+    blocks: usize,
+    rows: usize,
+    options: &MonteCarloOptions<'_>,
+    process: impl Fn(usize) -> Result<Sums> + Sync,
+) -> Result<Sums> {
+    let mut total = Sums {
+        first: vec![[0.0; COMPONENT_COUNT]; rows],
+        second: vec![[0.0; COMPONENT_COUNT]; rows],
+        kept: Vec::new(),
+    };
+    let batch = 4 * rayon::current_num_threads().max(1);
+    let mut start = 0;
+    while start < blocks {
+        if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(SinsError::MonteCarloCancelled { done: (start * BLOCK).min(options.runs), runs: options.runs });
+        }
+        let end = (start + batch).min(blocks);
+        let results: Vec<Result<Sums>> = (start..end).into_par_iter().map(&process).collect();
+        for r in results {
+            let r = r?;
+            for (a, b) in total.first.iter_mut().zip(&r.first).chain(total.second.iter_mut().zip(&r.second)) {
+                for (x, y) in a.iter_mut().zip(b) {
+                    *x += y;
+                }
+            }
+            total.kept.extend(r.kept);
+        }
+        if let Some(progress) = options.progress {
+            progress((end * BLOCK).min(options.runs), options.runs);
+        }
+        start = end;
+    }
+    Ok(total)
+}
