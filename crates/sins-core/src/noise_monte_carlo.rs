@@ -32,6 +32,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use std::cell::RefCell;
 use std::sync::atomic::Ordering;
@@ -164,58 +165,22 @@ fn factors(h: f64, sources: &[SourceModel; NOISE_SOURCES]) -> StepFactors {
     f
 }
 
-/// xoshiro256++ (Blackman and Vigna, 2019; passes BigCrush): the noise draws are the Monte
-/// Carlo's largest cost (18 normals per step and sample with every process on), and this
-/// generator gives a `u64` several times faster than `ChaCha8` without SIMD. Each sample's state
-/// is keyed by `ChaCha8` from (seed, sample index), so samples stay independent and reproducible.
-#[derive(Debug, Clone)]
-struct Xoshiro256PlusPlus([u64; 4]);
-
-impl rand::TryRng for Xoshiro256PlusPlus {
-    type Error = std::convert::Infallible;
-
-    #[inline]
-    fn try_next_u32(&mut self) -> std::result::Result<u32, Self::Error> {
-        // The high half: the better bits.
-        Ok((self.try_next_u64()? >> 32) as u32)
-    }
-
-    #[inline]
-    fn try_next_u64(&mut self) -> std::result::Result<u64, Self::Error> {
-        let s = &mut self.0;
-        let out = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        Ok(out)
-    }
-
-    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> std::result::Result<(), Self::Error> {
-        for chunk in dst.chunks_mut(8) {
-            let bytes = self.try_next_u64()?.to_le_bytes();
-            chunk.copy_from_slice(&bytes[..chunk.len()]);
-        }
-        Ok(())
-    }
-}
-
-/// The noise stream of sample `i`.
+/// The noise stream of sample `i`: xoshiro256++ (Blackman and Vigna, 2019; passes BigCrush), whose
+/// `u64` is several times cheaper than `ChaCha8`'s without SIMD (the 18 normals per step and
+/// sample are the Monte Carlo's largest cost), its state keyed by `ChaCha8` from (seed, sample
+/// index), so samples stay independent and reproducible.
 fn noise_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
     let mut key = [0u8; 32];
     key[..8].copy_from_slice(&seed.to_le_bytes());
     key[8..24].copy_from_slice(b"sins-noise-mc-v1");
     let mut keyed = ChaCha8Rng::from_seed(key);
     keyed.set_stream(i as u64);
-    let mut state: [u64; 4] = std::array::from_fn(|_| keyed.random());
-    if state == [0; 4] {
-        // The one state xoshiro cannot leave (probability 2^-256).
-        state[0] = 1;
+    let mut state = [0u8; 32];
+    for (chunk, word) in state.chunks_exact_mut(8).zip(std::iter::repeat_with(|| keyed.random::<u64>())) {
+        chunk.copy_from_slice(&word.to_le_bytes());
     }
-    Xoshiro256PlusPlus(state)
+    // An all-zero state (probability 2^-256) is replaced by the crate's own fixed seed.
+    Xoshiro256PlusPlus::from_seed(state)
 }
 
 /// One RK4 step of the phi form of (8) from `(phi, dV, dR)` with the gyro and accelerometer noise
