@@ -165,7 +165,7 @@ fn factors(h: f64, sources: &[SourceModel; NOISE_SOURCES]) -> StepFactors {
     f
 }
 
-/// The noise stream of sample `i`: xoshiro256++ (Blackman and Vigna, 2019; passes BigCrush), whose
+/// The noise stream of sample `i`: xoshiro256++ (Blackman and Vigna, 2019; passes `BigCrush`), whose
 /// `u64` is several times cheaper than `ChaCha8`'s without SIMD (the 18 normals per step and
 /// sample are the Monte Carlo's largest cost), its state keyed by `ChaCha8` from (seed, sample
 /// index), so samples stay independent and reproducible.
