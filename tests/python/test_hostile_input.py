@@ -754,7 +754,9 @@ def test_a_start_within_1_deg_of_pitch_90_warns_and_points_to_phi(
 
 
 @hypothesis_settings(40)
-@given(pitch=st.floats(-88.9, 88.9), yaw=st.floats(-180, 180), roll=st.floats(-180, 180))
+# The flight of valid_dict turns the pitch by up to about 4 deg in its 1 s, and a pass near
+# pitch 90 deg anywhere warns: starts within 85 deg of level never come within 1 deg of it.
+@given(pitch=st.floats(-85.0, 85.0), yaw=st.floats(-180, 180), roll=st.floats(-180, 180))
 def test_a_start_away_from_pitch_90_does_not_warn(pitch: float, yaw: float, roll: float) -> None:
     d = valid_dict()
     d["initial"]["attitude_deg"] = [yaw, pitch, roll]

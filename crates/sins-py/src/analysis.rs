@@ -20,6 +20,7 @@ use sins_core::statistics::{
     check_covariance, covariance, linearity_warnings, monte_carlo, nonlinear_monte_carlo, Covariance, MonteCarlo,
     MonteCarloOptions, Rows, Statistics,
 };
+use sins_core::variance_budget::VarianceBudget;
 use sins_core::SinsError;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -308,6 +309,111 @@ pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f
         group_names: budget.groups.iter().map(|(n, _)| (*n).to_owned()).collect(),
         groups: components_array(py, &group_rows)?,
         influence: Py::new(py, influence)?,
+        budget,
+    })
+}
+
+// --------------------------------------------------------------------------------------------
+// Variance budget
+
+/// The variance budget at one output time: the variance of each of the 12 components from every
+/// independent source alone, the 33 random constants of `[uncertainty]` and the 18 noise processes
+/// (`gyro.angle_random_walk.x` ..); the sources sum to the total. m^2, (m/s)^2, rad^2.
+#[pyclass(name = "VarianceBudget", module = "sins._sins", frozen)]
+pub struct PyVarianceBudget {
+    budget: VarianceBudget,
+    /// The output time used, s (the output row nearest to the one asked for).
+    #[pyo3(get)]
+    t: f64,
+    /// The 51 sources: the 33 constants, then the 18 noise processes.
+    #[pyo3(get)]
+    sources: Vec<String>,
+    /// The 12 components `dx .. phi_z`.
+    #[pyo3(get)]
+    components: Vec<String>,
+    /// The unit of each component's variance: m^2, (m/s)^2, rad^2.
+    #[pyo3(get)]
+    units: Vec<String>,
+    /// (S, 12): each source's variance of each component.
+    #[pyo3(get)]
+    variance: Py<PyAny>,
+    /// (12,): the variance with every source at once (the sum of `variance`).
+    #[pyo3(get)]
+    total: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyVarianceBudget {
+    /// `(source, share of the total variance)` of `component`, largest first (sources with a
+    /// zero share left out).
+    fn ranked(&self, component: &str) -> PyResult<Vec<(String, f64)>> {
+        let k = component_index(component)?;
+        let total = self.budget.total[k];
+        let mut ranked: Vec<(String, f64)> = self
+            .budget
+            .sources
+            .iter()
+            .zip(&self.budget.variance)
+            .filter(|(_, v)| v[k] > 0.0)
+            .map(|(name, v)| (name.clone(), if total > 0.0 { v[k] / total } else { 0.0 }))
+            .collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        Ok(ranked)
+    }
+
+    /// Writes `variance_budget.csv`: `source,dx,..,phi_z`, one row per source, then `total`.
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        atomic_file(&path_arg(path, "path")?, |tmp| self.budget.to_csv_file(tmp))
+    }
+
+    /// A `pandas.DataFrame` indexed by source (then `total`), one column per component.
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pd = pandas(py, "VarianceBudget")?;
+        let b = &self.budget;
+        let rows: Vec<Components> = b.variance.iter().copied().chain([b.total]).collect();
+        let mut names = self.sources.clone();
+        names.push("total".to_owned());
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", &self.components)?;
+        kwargs.set_item("index", index(py, &pd, &names, "source")?)?;
+        pd.getattr("DataFrame")?.call((components_array(py, &rows)?.bind(py),), Some(&kwargs))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("VarianceBudget(t = {:?} s, {} sources)", self.t, self.sources.len())
+    }
+}
+
+/// The variance budget of `scenario` (which needs an `[uncertainty]` section) at `at_s` (the
+/// nearest output time; `None`: the end): every random constant and every noise process alone.
+#[pyfunction]
+#[pyo3(signature = (scenario, at_s = None))]
+pub(crate) fn variance_budget(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    at_s: Option<f64>,
+) -> PyResult<PyVarianceBudget> {
+    let scenario = scenario_arg(scenario)?;
+    let budget = interruptible_run(py, move |cancel| {
+        guarded(|| {
+            let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
+                field: "uncertainty".into(),
+                reason: "the scenario has no [uncertainty] section; a variance budget needs one".into(),
+            })?;
+            let noise = scenario.noise_si()?;
+            let mut problem = scenario.to_problem()?;
+            problem.cancel = Some(Arc::clone(cancel));
+            VarianceBudget::compute(&problem, &uncertainty, &noise, at_s)
+        })
+    })??;
+    let units = COMPONENT_UNITS.iter().map(|u| if *u == "m/s" { "(m/s)^2".to_owned() } else { format!("{u}^2") });
+    Ok(PyVarianceBudget {
+        t: budget.t_s,
+        sources: budget.sources.clone(),
+        components: strings(&COMPONENTS),
+        units: units.collect(),
+        variance: components_array(py, &budget.variance)?,
+        total: frozen_vector(py, &budget.total)?,
         budget,
     })
 }

@@ -234,12 +234,14 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<analysis::PyBudget>()?;
     m.add_class::<analysis::PyInfluenceTable>()?;
     m.add_class::<analysis::PyStatistics>()?;
+    m.add_class::<analysis::PyVarianceBudget>()?;
     m.add_class::<analysis::PyVerdict>()?;
     m.add_function(wrap_pyfunction!(result::run, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::budget, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::statistics, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::variance_budget, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::check, m)?)?;
     m.add_function(wrap_pyfunction!(article_example, m)?)?;
     m.add_function(wrap_pyfunction!(result::article_comparison, m)?)?;

@@ -12,6 +12,8 @@ The numerics live in the Rust core (``sins-core``); this package is its Python f
   coefficients);
 - :func:`statistics` -- the spread of the errors for the scenario's ``[uncertainty]``: covariance and
   Monte Carlo (a :class:`Statistics`);
+- :func:`variance_budget` -- the variance of each error from each random constant and each noise
+  process alone (a :class:`VarianceBudget`);
 - :func:`check` -- the verdict on a requirements file, with the allocation (a :class:`Verdict`);
 - :exc:`SinsError` (a :class:`ValueError`) -- every bad value, naming the field, row or time (also
   inside a scenario dict, TOML text, a file or an array); an argument of the wrong Python type
@@ -42,6 +44,7 @@ from sins._sins import (
     SinsError,
     SinsWarning,
     Statistics,
+    VarianceBudget,
     Verdict,
     __version__,
     article_comparison,
@@ -52,6 +55,7 @@ from sins._sins import (
     run_batch,
     sensitivity,
     statistics,
+    variance_budget,
 )
 
 __all__ = [
@@ -67,6 +71,7 @@ __all__ = [
     "SinsError",
     "SinsWarning",
     "Statistics",
+    "VarianceBudget",
     "Verdict",
     "__version__",
     "article_comparison",
@@ -77,4 +82,5 @@ __all__ = [
     "run_batch",
     "sensitivity",
     "statistics",
+    "variance_budget",
 ]

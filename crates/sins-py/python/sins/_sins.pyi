@@ -20,6 +20,7 @@ __all__ = [
     "SinsError",
     "SinsWarning",
     "Statistics",
+    "VarianceBudget",
     "Verdict",
     "__version__",
     "article_comparison",
@@ -30,6 +31,7 @@ __all__ = [
     "run_batch",
     "sensitivity",
     "statistics",
+    "variance_budget",
 ]
 
 __version__: Final[str]
@@ -340,6 +342,37 @@ class Budget:
         """Writes ``group,dx,..,phi_z``: one row per group, then ``total``."""
     def to_pandas(self) -> Any:
         """A ``pandas.DataFrame`` indexed by source (then ``sum``, ``total``), 12 columns."""
+
+@final
+class VarianceBudget:
+    """The variance of each of the 12 components at one time from every independent source alone:
+    the 33 random constants of ``[uncertainty]``, then the 18 noise processes
+    (``gyro.angle_random_walk.x`` ..); the sources sum to the total. m^2, (m/s)^2, rad^2."""
+
+    @property
+    def t(self) -> float:
+        """The output time used, s."""
+    @property
+    def sources(self) -> list[str]: ...
+    @property
+    def components(self) -> list[str]: ...
+    @property
+    def units(self) -> list[str]: ...
+    @property
+    def variance(self) -> NDArray[np.float64]:
+        """(S, 12): each source's variance of each component."""
+    @property
+    def total(self) -> NDArray[np.float64]:
+        """(12,): every source at once."""
+    def ranked(self, component: str) -> list[tuple[str, float]]:
+        """``(source, share of the total variance)``, largest first."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes ``source,dx,..,phi_z``, one row per source, then ``total``."""
+    def to_pandas(self) -> Any: ...
+
+def variance_budget(scenario: Scenario | dict[str, Any], at_s: float | None = None) -> VarianceBudget:
+    """The variance budget of ``scenario`` (with ``[uncertainty]``) at ``at_s`` (the nearest output
+    time; None: the end)."""
 
 @final
 class Statistics:

@@ -640,7 +640,7 @@ def cmd_stats(args: argparse.Namespace) -> int:
         if value == 1:
             raise CliError(f"{flag} 1 is invalid: a Monte Carlo needs at least 2 samples (0: none)")
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
-    od.check(["stats.csv"] + (["stats.png"] if args.plots else []))
+    od.check(["stats.csv", "variance_budget.csv"] + (["stats.png", "variance_budget.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
     try:
         estimate = estimate_stats_seconds(scenario, args.runs, args.nonlinear_runs, args.at, args.seed)
@@ -675,16 +675,45 @@ def cmd_stats(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - started
     for w in stats.warnings:
         print(f"sins: warning: {w}", file=sys.stderr)
-    written = [od.write("stats.csv", stats.to_csv)]
+    # Every independent source alone at the end (or at the time asked for): which one to improve.
+    try:
+        variance = sins.variance_budget(scenario, at_s=args.at if isinstance(args.at, float) else None)
+    except sins.SinsError as e:
+        raise CliError(_at_message(e)) from None
+    written = [od.write("stats.csv", stats.to_csv), od.write("variance_budget.csv", variance.to_csv)]
     print(f"{args.scenario}: statistics of the errors ({stats.distribution} errors, {elapsed:.2f} s)")
     print(format_statistics(stats))
+    print(format_variance_budget(variance, BUDGET_COMPONENTS, top=3))
     if args.plots:
         from sins import plots
 
-        written.append(od.write("stats.png", lambda tmp: plots.save_statistics(tmp, stats, title=str(args.scenario))))
+        title = str(args.scenario)
+        written.append(od.write("stats.png", lambda tmp: plots.save_statistics(tmp, stats, title=title)))
+        written.append(
+            od.write("variance_budget.png", lambda tmp: plots.save_variance_budget(tmp, variance, title=title))
+        )
     _wrote(written)
     od.finish()
     return EXIT_OK
+
+
+def format_variance_budget(budget: Any, components: Sequence[str] = BUDGET_COMPONENTS, top: int = 3) -> str:
+    """The ``top`` largest shares of each component's variance at ``budget.t`` by independent
+    source (random constants and noise processes), with the total 1-sigma."""
+    lines = [f"variance budget at t = {format_time(budget.t)} s: the largest shares of each variance"]
+    names = list(budget.components)
+    width = max(len(s) for s in budget.sources)
+    for name in components:
+        k = names.index(name)
+        unit = budget.units[k].removesuffix("^2").strip("()")
+        sigma, shown_unit = _value(math.sqrt(max(float(budget.total[k]), 0.0)), unit)
+        lines.append(f"{name}: 1-sigma {sigma:.4g} {shown_unit}")
+        ranked = budget.ranked(name)[:top]
+        if not ranked:
+            lines.append("    (no source contributes)")
+        for i, (source, share) in enumerate(ranked, start=1):
+            lines.append(f"  {i:2d}. {source:<{width}}  {100.0 * share:6.1f} %")
+    return "\n".join(lines)
 
 
 def format_statistics(stats: Any) -> str:

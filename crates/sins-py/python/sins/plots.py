@@ -358,6 +358,58 @@ def plot_budget(
     return fig
 
 
+def plot_variance_budget(
+    budget: Any,
+    components: Sequence[str] = ANALYSIS_COMPONENTS,
+    top: int = 8,
+    title: str = "",
+) -> Figure:
+    """Per component (a panel each), the ``top`` largest shares of the total variance at
+    ``budget.t`` from single independent sources (random constants and noise processes), ranked
+    (largest at the top), coloured by triad; the noise processes hatched. The panel's title gives
+    the total 1-sigma (m, m/s or deg)."""
+    rows, cols = _grid(len(components))
+    fig, axes = _new_figure(rows, cols, (5.2 * cols, 3.1 * rows))
+    from matplotlib.patches import Patch
+
+    names = list(budget.components)
+    noise_kinds = ("random_walk", "bias_instability")
+    for i, ax in enumerate(axes.flat):
+        if i >= len(components):
+            ax.set_visible(False)
+            continue
+        name = components[i]
+        k = names.index(name)
+        unit, scale = display_unit(budget.units[k].removesuffix("^2").strip("()"))
+        ranked = budget.ranked(name)[:top]
+        sigma = math.sqrt(max(float(budget.total[k]), 0.0)) * scale
+        ax.set_title(f"{_LABELS.get(name, name)}: 1-sigma {sigma:.4g} {unit}", fontsize=9)
+        ax.set_xlabel("share of the variance, %", fontsize=8)
+        ax.grid(True, axis="x", alpha=0.3)
+        if not ranked:
+            ax.text(0.5, 0.5, "no source contributes", ha="center", va="center", transform=ax.transAxes, fontsize=8)
+            ax.set_yticks([])
+            continue
+        labels = [s for s, _ in ranked][::-1]
+        values = 100.0 * np.array([v for _, v in ranked][::-1])
+        colors = [SOURCE_COLORS.get(s.split(".")[0], "0.5") for s in labels]
+        hatches = ["//" if any(n in s for n in noise_kinds) else "" for s in labels]
+        bars = ax.barh(np.arange(len(values)), values, color=colors, height=0.7)
+        for bar, hatch in zip(bars, hatches):
+            bar.set_hatch(hatch)
+        ax.set_ylim(len(values) - max(top, len(values)) - 0.5, len(values) - 0.5)
+        ax.set_yticks(np.arange(len(values)), [s.replace("nonorthogonality", "nonorth") for s in labels], fontsize=7)
+        ax.tick_params(axis="x", labelsize=7)
+        ax.set_xlim(0.0, max(100.0, float(values.max())) * 1.05)
+    handles = [Patch(color=c, label=f"{g} errors") for g, c in SOURCE_COLORS.items()]
+    handles.append(Patch(facecolor="white", edgecolor="0.3", hatch="//", label="noise processes"))
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
+    suffix = f"at t = {budget.t:.4g} s: each independent source alone (linear model (8))"
+    _suptitle(fig, f"{title}: variance budget {suffix}" if title else f"Variance budget {suffix}")
+    fig.set_layout_engine("tight", rect=(0.0, 0.04, 1.0, 1.0))
+    return fig
+
+
 def plot_statistics(
     statistics: Any,
     components: Sequence[str] = ANALYSIS_COMPONENTS,
@@ -516,3 +568,8 @@ def save_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) ->
 def save_statistics(path: str | Path, statistics: Any, title: str = "") -> Path:
     """Writes :func:`plot_statistics` to ``path``."""
     return save_figure(plot_statistics(statistics, title=title), path)
+
+
+def save_variance_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) -> Path:
+    """Writes :func:`plot_variance_budget` to ``path``."""
+    return save_figure(plot_variance_budget(budget, top=top, title=title), path)
