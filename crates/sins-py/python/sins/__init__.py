@@ -15,6 +15,10 @@ The numerics live in the Rust core (``sins-core``); this package is its Python f
 - :func:`variance_budget` -- the variance of each error from each random constant and each noise
   process alone (a :class:`VarianceBudget`);
 - :func:`check` -- the verdict on a requirements file, with the allocation (a :class:`Verdict`);
+- :func:`allan` -- sensor noise from a static record: the overlapping Allan deviation per axis and
+  its fitted white noise, Gauss-Markov bias and random walk (an :class:`AllanResult`, with the
+  ``[uncertainty.*]`` block to paste into a scenario); needs the extra ``sins[allan]`` (the module
+  is ``importlib.import_module("sins.allan")``: the function shadows its name here);
 - :exc:`SinsError` (a :class:`ValueError`) -- every bad value, naming the field, row or time (also
   inside a scenario dict, TOML text, a file or an array); an argument of the wrong Python type
   raises :class:`TypeError` naming the argument instead;
@@ -57,8 +61,11 @@ from sins._sins import (
     statistics,
     variance_budget,
 )
+from sins.allan import AllanResult, AllanUnavailable, allan
 
 __all__ = [
+    "AllanResult",
+    "AllanUnavailable",
     "COMPONENTS",
     "CSV_HEADER",
     "PARAMETER_NAMES",
@@ -74,6 +81,7 @@ __all__ = [
     "VarianceBudget",
     "Verdict",
     "__version__",
+    "allan",
     "article_comparison",
     "article_example",
     "budget",

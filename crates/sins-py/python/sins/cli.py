@@ -36,8 +36,15 @@ Subcommands:
     message in ``error``, listed on stderr; the good rows are all written. Exit 0 when every row
     ran, 1 when one did not.
 
-Every command takes ``--plots`` / ``--no-plot``: ``budget`` and ``stats`` draw their figure by
-default, the others only with ``--plots``. Every command writes into ``--out DIR`` atomically
+``sins allan LOG.csv --out DIR``
+    The overlapping Allan deviation of a static record (the flight CSV columns, any uniform rate)
+    per axis and its fitted noise (white, Gauss-Markov bias, random walk; :mod:`sins.allan`):
+    ``DIR/allan.csv`` and ``DIR/allan.png``; prints the fitted parameters and the
+    ``[uncertainty.gyro]`` / ``[uncertainty.accelerometer]`` block to paste into a scenario. Needs
+    the extra ``sins[allan]`` (allantools, scipy).
+
+Every command takes ``--plots`` / ``--no-plot``: ``budget``, ``stats`` and ``allan`` draw their
+figure by default, the others only with ``--plots``. Every command writes into ``--out DIR`` atomically
 (temporary file, then rename), never overwrites a file there that sins did not write or that
 changed since (``--force`` does), and removes the files an earlier command wrote there and this one
 did not (``DIR/.sins-run.json`` records what sins wrote), so a folder holds one run's results.
@@ -51,6 +58,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib
 import json
 import math
 import os
@@ -857,6 +865,42 @@ def _batch_csv(batch: Any, unreadable: dict[int, str], path: Path) -> None:
 
 
 # --------------------------------------------------------------------------------------------
+# Allan deviation
+
+
+def cmd_allan(args: argparse.Namespace) -> int:
+    # The module, not the function sins.allan that shadows its name in the package.
+    allan_module = importlib.import_module("sins.allan")
+
+    _require_figures(args.plots, True, "allan.png")
+    try:
+        allan_module._require()
+    except allan_module.AllanUnavailable as e:
+        raise CliError(str(e).replace("sins.allan needs", "sins allan needs")) from None
+    od = OutputDir(args.out, force=args.force, inputs=[args.log])
+    od.check(["allan.csv"] + (["allan.png"] if args.plots else []))
+    result = allan_module.allan(args.log)
+    written = [od.write("allan.csv", result.to_csv)]
+    print(
+        f"{args.log}: overlapping Allan deviation, {result.samples} samples at {result.rate_hz:.6g} Hz "
+        f"({format_time(result.duration_s)} s), {len(result.tau_s)} averaging times "
+        f"{format_number(result.tau_s[0])}..{format_number(result.tau_s[-1])} s"
+    )
+    print("Fitted noise (+- 1-sigma standard error; 0 (<= bound): not resolved by this record)")
+    print(result.table())
+    print()
+    print(result.uncertainty_toml().rstrip("\n"))
+    print()
+    if args.plots:
+        from sins import plots
+
+        written.append(od.write("allan.png", lambda tmp: plots.save_allan(tmp, result, title=str(args.log))))
+    _wrote(written)
+    od.finish()
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
 # The parser
 
 
@@ -1015,6 +1059,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_method(batch, ("linear", "nonlinear"))
     _add_plots(batch, False, "batch.png (histograms of the final errors)")
     batch.set_defaults(handler=cmd_batch)
+
+    allan = sub.add_parser(
+        "allan",
+        help="sensor noise from a static record: Allan deviation and its fitted noise model",
+        description="The overlapping Allan deviation of each axis of a static IMU record (the flight CSV columns "
+        "t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s or wx_deg_s,..; a uniform rate) and the fit of "
+        "white noise, a first-order Gauss-Markov bias and a random walk: allan.csv and allan.png; prints the "
+        "[uncertainty.*] block to paste into a scenario. Needs allantools and scipy (pip install 'sins[allan]').",
+    )
+    allan.add_argument("log", type=Path, metavar="LOG.csv", help="the static record")
+    _add_out(allan, "allan.csv and allan.png")
+    _add_plots(allan, True, "allan.png")
+    allan.set_defaults(handler=cmd_allan)
     return parser
 
 

@@ -29,6 +29,8 @@ and for the error budget and the statistics (``sins budget``, ``sins stats``):
                               (statistics at one time: error bars side by side)
 ``check.png``                 :func:`plot_check`: achieved / limit per requirement
 ``batch.png``                 :func:`plot_batch`: histograms of a batch's final errors
+``allan.png``                 :func:`plot_allan`: the Allan deviation per axis, log-log, with
+                              each fitted process and their sum (``sins allan``)
 ============================  =============================================================
 
 Each ``plot_*`` returns a :class:`matplotlib.figure.Figure`; :func:`save_figure` writes one (to a
@@ -573,3 +575,62 @@ def save_statistics(path: str | Path, statistics: Any, title: str = "") -> Path:
 def save_variance_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) -> Path:
     """Writes :func:`plot_variance_budget` to ``path``."""
     return save_figure(plot_variance_budget(budget, top=top, title=title), path)
+
+
+def plot_allan(result: Any, title: str = "") -> Figure:
+    """The overlapping Allan deviation of a :class:`sins.AllanResult`, log-log, accelerometers
+    (m/s^2) and gyros (deg/h) in two panels: the measured points with their 68 % confidence as
+    error bars, the fitted sum solid, and each resolved process alone (white noise dashed,
+    Gauss-Markov dash-dotted, random walk dotted), one colour per axis."""
+    fig, axes = _new_figure(1, 2, (12.0, 4.8))
+    tau = np.asarray(result.tau_s, dtype=float)
+    adev = np.asarray(result.adev, dtype=float)
+    low = np.asarray(result.adev_low, dtype=float)
+    high = np.asarray(result.adev_high, dtype=float)
+    fit = np.asarray(result.fit_adev(), dtype=float)
+    parts = np.asarray(result.fit_parts(), dtype=float)
+    resolved = np.asarray(result.resolved, dtype=bool)
+    styles = (("--", "white noise"), ("-.", "Gauss-Markov"), (":", "random walk"))
+    deg_h = 180.0 / math.pi * 3600.0
+    panels = (
+        (0, "accelerometers", "Allan deviation, m/s^2", 1.0, ("ax", "ay", "az")),
+        (3, "gyros", "Allan deviation, deg/h", deg_h, ("wx", "wy", "wz")),
+    )
+    for ax, (offset, name, ylabel, scale, labels) in zip(axes[0], panels):
+        for i in range(3):
+            a = offset + i
+            color = COLORS[i]
+            y = adev[:, a] * scale
+            err = np.vstack([y - low[:, a] * scale, high[:, a] * scale - y])
+            ax.errorbar(tau, y, yerr=err, fmt="o", ms=3, color=color, lw=0.8, capsize=2, label=labels[i])
+            if np.any(fit[:, a] > 0):
+                ax.plot(tau, fit[:, a] * scale, "-", color=color, lw=1.2)
+            for p, (style, _) in enumerate(styles):
+                if resolved[a, p]:
+                    ax.plot(tau, parts[p, :, a] * scale, style, color=color, lw=0.9, alpha=0.8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        shown = low[:, offset : offset + 3] * scale
+        shown = shown[shown > 0]
+        if shown.size:  # the processes' lines run far below the data at the other end: not shown
+            ax.set_ylim(0.3 * float(shown.min()), 2.0 * float(np.max(high[:, offset : offset + 3] * scale)))
+        handles, names = ax.get_legend_handles_labels()
+        from matplotlib.lines import Line2D
+
+        handles += [Line2D([], [], color="black", ls="-", lw=1.2)] + [
+            Line2D([], [], color="black", ls=s, lw=0.9) for s, _ in styles
+        ]
+        names += ["fitted sum"] + [label for _, label in styles]
+        ax.legend(handles, names, fontsize=7, ncol=2)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_xlabel("averaging time tau, s")
+        ax.set_ylabel(ylabel)
+        ax.set_title(name, fontsize=10)
+    what = "overlapping Allan deviation and the fitted noise"
+    _suptitle(fig, f"{title}: {what}" if title else what)
+    return fig
+
+
+def save_allan(path: str | Path, result: Any, title: str = "") -> Path:
+    """Writes :func:`plot_allan` to ``path``."""
+    return save_figure(plot_allan(result, title=title), path)
