@@ -404,3 +404,14 @@ def test_the_command_exits_2_on_a_bad_log(tmp_path: Path, capsys: pytest.Capture
     assert "sins: error: flight CSV" in err and "line 101, column wx_rad_s: 'inf' is not finite" in err
     assert "Traceback" not in err
     assert not (tmp_path / "out" / "allan.csv").exists()
+
+
+def test_without_allantools_the_command_exits_2_saying_how_to_install_it(
+    tmp_path: Path, log_csv: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "allantools", None)  # import allantools raises ImportError
+    assert cli.main(["allan", str(log_csv), "--out", str(tmp_path / "out"), "--no-plot"]) == 2
+    err = capsys.readouterr().err
+    assert "sins: error: sins allan needs allantools and scipy" in err and "sins[allan]" in err
+    with pytest.raises(sins.AllanUnavailable, match="pip install 'sins\\[allan\\]'"):
+        sins.allan(white_log(n=2000))

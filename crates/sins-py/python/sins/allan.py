@@ -28,7 +28,9 @@ once with the EDF of the fitted curve's slope. N and K are the fitted lines' val
 **What the data cannot see.** A process is *resolved* on an axis when its fitted curve reaches
 at least :data:`VISIBLE_FRACTION` of the fitted total at some measured tau and the fit determines
 it to a relative standard error of at most :data:`RESOLVED_REL_ERROR` (for the Gauss-Markov
-process: s and T both). An unresolved process is reported as **0** (``T = 0`` with ``s = 0``), and
+process: s and T both). An unresolved process is dropped and the others are fitted again without it
+(a Gauss-Markov process with T below the shortest tau would otherwise take a share of the white
+noise); it is reported as **0** (``T = 0`` with ``s = 0``), and
 :attr:`AllanResult.upper_bound` gives the largest value the measured curve allows (variances add,
 so no process's curve can rise above the upper 68 % confidence of any cluster; for the
 Gauss-Markov sigma this holds for a correlation time whose hump, at ``1.89 T``, lies in the
@@ -543,8 +545,7 @@ class AllanResult:
             keys = list(u[triad])
             for key in keys:
                 lines.append(f"{key} = [{', '.join(_toml_float(v) for v in u[triad][key])}]")
-            for p, (label, key) in enumerate(((0, keys[0]), (1, keys[1]), (2, keys[3]))):
-                del label
+            for p, key in enumerate((keys[0], keys[1], keys[3])):
                 missing = [i for i in range(3) if not self.resolved[offset + i, p]]
                 if not missing:
                     continue
