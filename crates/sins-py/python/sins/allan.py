@@ -25,16 +25,18 @@ last, and a Gauss-Markov hump at every second measured tau (the best fit is kept
 once with the EDF of the fitted curve's slope. N and K are the fitted lines' values at
 ``tau = 1 s`` and ``tau = 3 s``, never the measured curve there.
 
-**What the data cannot see.** A process is *resolved* on an axis when its fitted curve reaches
-at least :data:`VISIBLE_FRACTION` of the fitted total at some measured tau and the fit determines
-it to a relative standard error of at most :data:`RESOLVED_REL_ERROR` (for the Gauss-Markov
-process: s and T both). An unresolved process is dropped and the others are fitted again without it
-(a Gauss-Markov process with T below the shortest tau would otherwise take a share of the white
-noise); it is reported as **0** (``T = 0`` with ``s = 0``), and
-:attr:`AllanResult.upper_bound` gives the largest value the measured curve allows (variances add,
-so no process's curve can rise above the upper 68 % confidence of any cluster; for the
-Gauss-Markov sigma this holds for a correlation time whose hump, at ``1.89 T``, lies in the
-measured range); the printed block names them in comments.
+**What the data cannot see.** The three processes are fitted together, then dropped one at a
+time (backward elimination): a process can go when its fitted curve never reaches
+:data:`VISIBLE_FRACTION` of the fitted total, or when the fit gives it to no better than
+:data:`RESOLVED_REL_ERROR` relative standard error (for the Gauss-Markov process: s or T) *and* the
+others, fitted again without it, fit the clusters less than :data:`DROP_CHI2` worse (chi-square in
+the fit's own scale); the one whose removal costs least goes first. The processes left are
+*resolved* (:attr:`AllanResult.resolved`); a dropped one is reported as **0** (``T = 0`` with
+``s = 0``), and :attr:`AllanResult.upper_bound` gives the largest value the measured curve allows
+(variances add, so no process's curve can rise above the upper 68 % confidence of any cluster; for
+the Gauss-Markov sigma this holds for a correlation time whose hump, at ``1.89 T``, lies in the
+measured range); the printed block names them in comments. A process kept because the fit needs
+it may still be poorly determined: its standard error says how well.
 
 **Accuracy.** Every fitted parameter comes with a standard error (:attr:`AllanResult.stderr`,
 1-sigma): the covariance of the weighted fit, ``(J^T J)^-1`` in the log parameters, scaled by the
@@ -94,10 +96,13 @@ STATIC_RATE_DEG_S = 1.0
 MEAN_RATE_DEG_S = 5.0
 #: The longest averaging time is at most this fraction of the record (Stable32's stop ratio for oadev).
 MAX_TAU_FRACTION = 0.25
-#: A process counts as seen when its variance reaches this share of the fitted total at some tau.
+#: A process is kept only where its variance reaches this share of the fitted total at some tau ...
 VISIBLE_FRACTION = 0.05
-#: ... and the fit gives it to at most this relative standard error.
+#: ... and either the fit gives it to at most this relative standard error ...
 RESOLVED_REL_ERROR = 0.5
+#: ... or the fit without it is worse by at least this chi-square (in the fit's scale: the reduced
+#: chi-square when above 1, times CORRELATION_INFLATION^2): 3 sigma for one parameter.
+DROP_CHI2 = 9.0
 #: The fit's covariance scaled by this (squared) for the correlation of the overlapping octave
 #: clusters: on 120 axis-fits of synthetic 4 h records at 10 Hz (white + Gauss-Markov T = 100 s +
 #: random walk), the 68th percentile of |fitted - true| / stderr was 1.3 (N, K) to 1.5 (s, T).
@@ -708,11 +713,14 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 def _fit(
     tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, optimize: Any, special: Any
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
-    """(N, s, T, K), their standard errors, which processes are resolved, and the fitted Allan
-    variance at every tau (None when the axis has too few usable clusters). All three processes
-    are fitted; when one is not resolved, the others are fitted again without it (a process the
-    data cannot see must not take a share of what it does see: a Gauss-Markov process with T below
-    the shortest tau is white noise to these clusters), until every process left is resolved."""
+    """(N, s, T, K), their standard errors, which processes the record resolves, and the fitted
+    Allan variance at every tau (None when the axis has too few usable clusters).
+
+    All three processes are fitted, then dropped one at a time by backward elimination: a process
+    can go when its curve never reaches :data:`VISIBLE_FRACTION` of the total, or when the fit
+    determines it to no better than :data:`RESOLVED_REL_ERROR` and the others, fitted again
+    without it, fit the clusters less than :data:`DROP_CHI2` worse (chi-square, in the fit's own
+    scale); the one whose removal costs least goes first. The processes left are the resolved ones."""
     use = np.isfinite(dev) & (dev > 0.0) & np.isfinite(edf) & (edf > 0.0)
     none = (np.zeros(4), np.full(4, np.inf), np.zeros(3, dtype=bool), None)
     if np.count_nonzero(use) < 5:
@@ -731,59 +739,77 @@ def _fit(
         ]
     )
     lo = np.array([hi[0] * 1e-6, hi[1] * 1e-6, t[0], hi[3] * 1e-6])
-    owner = np.array([0, 1, 1, 2])  # the process of each parameter
-    active = np.ones(3, dtype=bool)
-    while True:
+    owner = np.array([0, 1, 1, 2])  # the process of each parameter: N; s and T; K
+
+    def first_guess(k: int) -> np.ndarray:
+        return np.array(
+            [0.9 * sd[0] * math.sqrt(t[0]), 0.5 * sd[k] / 0.617, t[k] / 1.89, 0.5 * sd[-1] * math.sqrt(3.0 / t[-1])]
+        )
+
+    def solve(active: np.ndarray, guesses: list[np.ndarray]) -> tuple[Any, np.ndarray]:
+        """The best least-squares fit of the active processes over the starting points."""
         free = active[owner]
         lb, ub = np.log(lo[free]), np.log(hi[free])
 
-        def full_p(x: np.ndarray, free: np.ndarray = free) -> np.ndarray:
+        def residuals(x: np.ndarray) -> np.ndarray:
             p = np.zeros(4)
             p[free] = np.exp(x)
-            return p
-
-        def residuals(x: np.ndarray, full_p: Any = full_p) -> np.ndarray:
-            model = np.sum(_parts(t, full_p(x)), axis=0)
+            model = np.sum(_parts(t, p), axis=0)
             return (np.log(np.maximum(model, np.finfo(float).tiny)) + bias - ly) * weight
 
         best = None
-        starts = range(0, len(t), 2) if active[1] else range(1)
-        for k in starts:
-            p0 = np.array(
-                [0.9 * sd[0] * math.sqrt(t[0]), 0.5 * sd[k] / 0.617, t[k] / 1.89, 0.5 * sd[-1] * math.sqrt(3.0 / t[-1])]
-            )
-            x0 = np.clip(np.log(p0[free]), lb + 1e-9, ub - 1e-9)
+        for guess in guesses:
+            x0 = np.clip(np.log(np.maximum(guess[free], lo[free])), lb + 1e-9, ub - 1e-9)
             r = optimize.least_squares(residuals, x0, bounds=(lb, ub), method="trf")
             if best is None or r.cost < best.cost:
                 best = r
         assert best is not None
-        p = full_p(best.x)
-        parts = _parts(t, p)
-        total = np.sum(parts, axis=0)
-        visible = (np.max(parts / total, axis=1) >= VISIBLE_FRACTION) & active
-        at_bound = np.zeros(4, dtype=bool)
-        at_bound[free] = np.isclose(best.x, lb, atol=1e-3) | np.isclose(best.x, ub, atol=1e-3)
+        p = np.zeros(4)
+        p[free] = np.exp(best.x)
+        return best, p
+
+    def scale_of(fit: Any, active: np.ndarray) -> float:
+        dof = max(len(t) - int(np.count_nonzero(active[owner])), 1)
+        return max(1.0, 2.0 * fit.cost / dof) * CORRELATION_INFLATION**2
+
+    def relative_errors(fit: Any, active: np.ndarray) -> np.ndarray:
+        """The standard errors of ln p of the active parameters (inf elsewhere, or undetermined)."""
+        free = active[owner]
         rel = np.full(4, np.inf)
-        seen = visible[owner]  # the parameters of the processes seen: N; s and T; K
-        dof = len(t) - int(np.count_nonzero(seen))
-        if seen.any() and dof > 0:
-            jac = best.jac[:, seen[free]]
+        if len(t) > np.count_nonzero(free):
             try:
-                cov = np.linalg.inv(jac.T @ jac)
+                cov = np.linalg.inv(fit.jac.T @ fit.jac) * scale_of(fit, active)
             except np.linalg.LinAlgError:
-                cov = None
-            if cov is not None and np.all(np.isfinite(cov)):
-                chi2 = 2.0 * best.cost / dof
-                cov *= max(1.0, chi2) * CORRELATION_INFLATION**2
-                rel[seen] = np.sqrt(np.maximum(np.diag(cov), 0.0))
-        ok = (rel <= RESOLVED_REL_ERROR) & ~at_bound
-        resolved = np.array([visible[0] and ok[0], visible[1] and ok[1] and ok[2], visible[2] and ok[3]])
-        if np.array_equal(resolved, active) or not resolved.any():
+                return rel
+            if np.all(np.isfinite(cov)):
+                rel[free] = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        return rel
+
+    active = np.ones(3, dtype=bool)
+    best, p = solve(active, [first_guess(k) for k in range(0, len(t), 2)])
+    rel = relative_errors(best, active)
+    while np.count_nonzero(active) > 1:
+        parts = _parts(t, p)
+        share = np.max(parts / np.sum(parts, axis=0), axis=1)
+        loose = np.array([rel[0], max(rel[1], rel[2]), rel[3]]) > RESOLVED_REL_ERROR
+        scale = scale_of(best, active)
+        trials = []
+        for proc in np.flatnonzero(active & (loose | (share < VISIBLE_FRACTION))):
+            fewer = active.copy()
+            fewer[proc] = False
+            fit, q = solve(fewer, [p.copy(), first_guess(0)])  # from the fit with it, and afresh
+            worse = 2.0 * (fit.cost - best.cost) / scale
+            if share[proc] < VISIBLE_FRACTION or worse < DROP_CHI2:
+                trials.append((share[proc] >= VISIBLE_FRACTION, worse, int(proc), fit, q))
+        if not trials:
             break
-        active = resolved
+        trials.sort(key=lambda trial: (trial[0], trial[1]))
+        _, _, proc, best, p = trials[0]
+        active[proc] = False
+        rel = relative_errors(best, active)
     # delta method: the standard error of p from that of ln p (small relative errors)
     finite = np.isfinite(rel)
     err = np.full(4, np.inf)
     err[finite] = p[finite] * rel[finite]
     model = np.sum(_parts(tau, p), axis=0)
-    return p, err, resolved, model
+    return p, err, active.copy(), model
