@@ -86,3 +86,18 @@ def test_sins_stats_writes_the_variance_budget(tmp_path: Path) -> None:
     assert rows[0] == ["source", *sins.COMPONENTS]
     assert [r[0] for r in rows[1:]] == [*sins.variance_budget(sins.Scenario.from_toml_str(STILL)).sources, "total"]
     assert (tmp_path / "out" / "variance_budget.png").stat().st_size > 10_000
+
+
+def test_the_noise_example_script_runs(tmp_path: Path) -> None:
+    script = Path(__file__).resolve().parents[2] / "python" / "examples" / "noise_example.py"
+    proc = subprocess.run(
+        [sys.executable, "-W", "error", str(script), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "largest shares" in proc.stdout and "gyro.angle_random_walk.z" in proc.stdout
+    for name in ("stats.png", "variance_budget.png", "variance_budget.csv"):
+        assert (tmp_path / name).stat().st_size > 0
