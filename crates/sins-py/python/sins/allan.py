@@ -3,7 +3,7 @@
 :func:`allan` reads a static IMU record (the flight CSV format, ``t_s,ax_m_s2,ay_m_s2,az_m_s2,
 wx_rad_s,wy_rad_s,wz_rad_s`` or ``wx_deg_s,..``, or a dict of numpy arrays), computes the
 overlapping Allan deviation of each of the six axes at octave averaging times with ``allantools``
-(``oadev``), and fits per axis the sum of three processes (METHOD.md section 8, IEEE Std 952):
+(``oadev``), and fits per axis the sum of three processes (docs/METHOD.md section 8, IEEE Std 952):
 
 =====================  ==========================================================  ===============
 process                Allan variance                                              parameters (SI)
@@ -111,7 +111,7 @@ CORRELATION_INFLATION = 1.5
 CONFIDENCE = 0.6826894921370859
 
 _DEG = math.pi / 180.0
-#: SI per scenario-key unit (METHOD.md section 8).
+#: SI per scenario-key unit (docs/METHOD.md section 8).
 RAD_PER_S_RT_S_PER_DEG_RT_H = _DEG / 60.0
 RAD_PER_S_PER_DEG_H = _DEG / 3600.0
 RAD_PER_S_RT_S_PER_DEG_H_RT_H = _DEG / 3600.0 / 60.0
