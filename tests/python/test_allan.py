@@ -1,5 +1,5 @@
 """``sins.allan`` and ``sins allan``: the overlapping Allan deviation of a static record and the
-fit of white noise, a first-order Gauss-Markov bias and a random walk (METHOD.md section 8).
+fit of white noise, a first-order Gauss-Markov bias and a random walk (docs/METHOD.md section 8).
 
 The synthetic records are made here with numpy (seeded): white noise of density N (samples of
 variance N^2 f at rate f), an exact AR(1) Gauss-Markov bias (``b+ = e^(-h/T) b + s sqrt(1 -
@@ -193,7 +193,7 @@ def test_the_uncertainty_block_parses_and_converts_back_to_the_si_fit(full: Any)
         "bias_correlation_s",
         "acceleration_random_walk_m_s2_rt_h",
     ]
-    # the conversions of METHOD.md section 8, written out here
+    # the conversions of docs/METHOD.md section 8, written out here
     si = {
         "angle_random_walk_deg_rt_h": (DEG / 60.0, full.white[3:]),
         "bias_instability_deg_h": (DEG / 3600.0, full.gm_sigma[3:]),
