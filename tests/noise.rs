@@ -437,56 +437,6 @@ fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
 }
 
 #[test]
-#[ignore = "a timing, not a check: cargo test --release --test noise -- --ignored --nocapture"]
-fn cost_of_the_noise_covariance_and_monte_carlo() {
-    use sins::statistics::{MonteCarloOptions, Rows};
-    let mut s = article_with(&tactical_text(true));
-    s.output_every = 1;
-    let problem = s.to_problem().unwrap();
-    let noise = s.noise_si().unwrap();
-    // The fastest of 15 (the least disturbed by other jobs on a shared machine).
-    let time = |f: &dyn Fn()| {
-        (0..15)
-            .map(|_| {
-                let started = std::time::Instant::now();
-                f();
-                started.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min)
-    };
-    let run = time(&|| {
-        problem.run_linear().unwrap();
-    });
-    let cov = time(&|| {
-        NoiseCovariance::compute(&problem, &noise).unwrap();
-    });
-    println!(
-        "one linear run {:.2} ms, noise covariance at every step {:.2} ms: {:.1} x",
-        run * 1e3,
-        cov * 1e3,
-        cov / run
-    );
-    let uncertainty = s.uncertainty_si().unwrap().unwrap();
-    let budget = time(&|| {
-        sins::variance_budget::VarianceBudget::compute(&problem, &uncertainty, &noise, None).unwrap();
-    });
-    println!("variance budget (51 sources) {:.1} ms: {:.1} x one run", budget * 1e3, budget / run);
-    let n = noise_only();
-    let started = std::time::Instant::now();
-    sins::noise_monte_carlo::noise_monte_carlo(
-        &n.sensitivity,
-        &n.nominal,
-        &n.mean,
-        &n.uncertainty,
-        &n.noise,
-        &Rows::Last,
-        &MonteCarloOptions::new(10_000, 1),
-    )
-    .unwrap();
-    println!("noise Monte Carlo, 10 000 samples, final errors: {:?}", started.elapsed());
-}
-
-#[test]
 fn the_weighted_and_the_stepped_monte_carlo_see_the_same_samples() {
     // One row takes the weighted sum, two the samples stepped forward: the same draws.
     use sins::statistics::{MonteCarloOptions, Rows};
