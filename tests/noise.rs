@@ -631,13 +631,11 @@ fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
 }
 
 #[test]
-fn the_constants_only_statistics_say_that_they_leave_the_noise_out() {
+fn the_statistics_include_the_noise_and_no_longer_warn_that_they_leave_it_out() {
     let s = turning(TACTICAL);
     let stats = sins::statistics::scenario_statistics(&s, 0, 0, 0).unwrap();
-    assert!(stats.warnings.iter().any(|w| w.contains("sensor noise")), "{:?}", stats.warnings);
-    let quiet =
-        sins::statistics::scenario_statistics(&turning("[uncertainty.gyro]\nbias_deg_h = [1.0, 1.0, 1.0]\n"), 0, 0, 0);
-    assert!(quiet.unwrap().warnings.iter().all(|w| !w.contains("sensor noise")));
+    assert!(stats.warnings.iter().all(|w| !w.contains("sensor noise")), "{:?}", stats.warnings);
+    assert_eq!(stats.covariance, total(&s).covariance);
     // A bad noise key fails the statistics too, naming it.
     let bad = turning("[uncertainty.gyro]\nbias_instability_deg_h = [1.0, 1.0, 1.0]\n");
     match sins::statistics::scenario_statistics(&bad, 0, 0, 0) {

@@ -19,7 +19,8 @@
 //! - [`noise`]: the random processes of the sensors (docs/METHOD.md section 8);
 //!   [`noise_covariance`]: their covariance along the nominal; [`variance_budget`]: the variance
 //!   of every component from every independent source; [`noise_monte_carlo`]: the Monte Carlo
-//!   with the noise sampled on the RK4 grid;
+//!   with the noise sampled on the RK4 grid; [`noise_nonlinear`]: the exact error with one
+//!   realisation of the noise;
 //! - [`problem`]: a validated run and the integration loop; [`scenario`]: the file format;
 //!   [`result`]: the time series and their CSV.
 //!
@@ -38,6 +39,7 @@ pub mod navigation;
 pub mod noise;
 pub mod noise_covariance;
 pub mod noise_monte_carlo;
+pub mod noise_nonlinear;
 pub mod nonlinear;
 pub mod problem;
 pub mod requirements;

@@ -141,7 +141,7 @@ impl NominalSteps {
 
 /// Per step: the factors of each active source's draw.
 #[derive(Debug, Clone, Copy)]
-struct StepFactors {
+pub(crate) struct StepFactors {
     /// White: `N / sqrt(h)`; Gauss-Markov: `s sqrt(1 - e^(-2h/T))`; random walk: `K sqrt(h)`.
     scale: [f64; NOISE_SOURCES],
     /// Gauss-Markov: `e^(-h/T)`.
@@ -209,43 +209,78 @@ fn noise_step(
     )
 }
 
-/// The noise part of one sample at every output row it reaches: `(phi, dV, dR)` handed to `at`.
-fn one_sample(
-    nominal: &NominalSteps,
-    sources: &[SourceModel; NOISE_SOURCES],
-    active: &[usize],
-    step_factors: &[StepFactors],
-    rng: &mut Xoshiro256PlusPlus,
-    mut at: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
-) {
-    // Bias values per source (white entries unused): their start-of-step values.
-    let mut bias = [0.0; NOISE_SOURCES];
-    for &j in active {
-        if sources[j].process == Process::GaussMarkov {
-            bias[j] = sources[j].sigma * rng.sample::<f64, _>(StandardNormal);
+/// The noise of one sample, step by step: the draws of the sampling rule (module doc) in the
+/// order every Monte Carlo of this crate takes them, so that the linear and the exact-error Monte
+/// Carlo with one seed see the same realisation.
+pub(crate) struct NoiseSampler<'a> {
+    sources: &'a [SourceModel; NOISE_SOURCES],
+    active: &'a [usize],
+    /// Bias values per source (white entries unused): their start-of-step values.
+    bias: [f64; NOISE_SOURCES],
+    rng: Xoshiro256PlusPlus,
+}
+
+impl<'a> NoiseSampler<'a> {
+    /// Sample `i` of `seed`: its stream, and the Gauss-Markov biases drawn at the start.
+    pub(crate) fn new(sources: &'a [SourceModel; NOISE_SOURCES], active: &'a [usize], seed: u64, i: usize) -> Self {
+        let mut rng = noise_stream(seed, i);
+        let mut bias = [0.0; NOISE_SOURCES];
+        for &j in active {
+            if sources[j].process == Process::GaussMarkov {
+                bias[j] = sources[j].sigma * rng.sample::<f64, _>(StandardNormal);
+            }
         }
+        Self { sources, active, bias, rng }
     }
-    let (mut phi, mut dv, mut dr) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-    for (step, f) in nominal.steps.iter().zip(step_factors) {
+
+    /// The next step's noise: gyro and accelerometer noise (body axes) at the step's start,
+    /// middle (the two middle stages) and end.
+    #[inline]
+    pub(crate) fn step(&mut self, f: &StepFactors) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
         // Per triad: the held white noise and the bias at the step's start and end.
         let (mut white, mut start, mut end) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2], [Vector3::zeros(); 2]);
-        for &j in active {
-            let s = &sources[j];
+        for &j in self.active {
+            let s = &self.sources[j];
             let t = usize::from(s.triad == Triad::Accelerometer);
-            let z: f64 = rng.sample(StandardNormal);
+            let z: f64 = self.rng.sample(StandardNormal);
             match s.process {
                 Process::White => white[t][s.axis] += f.scale[j] * z,
                 Process::GaussMarkov | Process::RandomWalk => {
-                    let b = bias[j];
+                    let b = self.bias[j];
                     let next = f.decay[j] * b + f.scale[j] * z;
                     start[t][s.axis] += b;
                     end[t][s.axis] += next;
-                    bias[j] = next;
+                    self.bias[j] = next;
                 }
             }
         }
         let u = |t: usize| [white[t] + start[t], white[t] + 0.5 * (start[t] + end[t]), white[t] + end[t]];
-        (phi, dv, dr) = noise_step(step, (&phi, &dv, &dr), &u(0), &u(1));
+        (u(0), u(1))
+    }
+}
+
+/// The sources, the active ones and every step's factors of `noise` on `nominal`'s steps.
+pub(crate) fn sampling_plan(
+    noise: &NoiseModel,
+    nominal: &NominalSteps,
+) -> ([SourceModel; NOISE_SOURCES], Vec<usize>, Vec<StepFactors>) {
+    let sources = noise.sources();
+    let active: Vec<usize> = (0..NOISE_SOURCES).filter(|&j| sources[j].is_active()).collect();
+    let step_factors: Vec<StepFactors> = nominal.steps.iter().map(|s| factors(s.h_s, &sources)).collect();
+    (sources, active, step_factors)
+}
+
+/// The noise part of one sample at every output row it reaches: `(phi, dV, dR)` handed to `at`.
+fn one_sample(
+    nominal: &NominalSteps,
+    sampler: &mut NoiseSampler<'_>,
+    step_factors: &[StepFactors],
+    mut at: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
+) {
+    let (mut phi, mut dv, mut dr) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+    for (step, f) in nominal.steps.iter().zip(step_factors) {
+        let (ug, ua) = sampler.step(f);
+        (phi, dv, dr) = noise_step(step, (&phi, &dv, &dr), &ug, &ua);
         if let Some(row) = step.output_row {
             at(row, &phi, &dv, &dr);
         }
@@ -468,9 +503,7 @@ pub fn noise_monte_carlo(
     for (i, &r) in rows.iter().enumerate() {
         slots[r].push(i);
     }
-    let sources = noise.sources();
-    let active: Vec<usize> = (0..NOISE_SOURCES).filter(|&j| sources[j].is_active()).collect();
-    let step_factors: Vec<StepFactors> = nominal.steps.iter().map(|s| factors(s.h_s, &sources)).collect();
+    let (sources, active, step_factors) = sampling_plan(noise, nominal);
     let mean_p = sensitivity.map.exact(mean);
     let shift: Vec<Components> = rows.iter().map(|&r| sensitivity.components(r, &mean_p)).collect();
     let extraction = sensitivity.attitude_extraction;
@@ -511,8 +544,8 @@ pub fn noise_monte_carlo(
                 let v = |o: usize| Vector3::new(x9[o], x9[o + 1], x9[o + 2]);
                 evaluate(rows[0], &v(0), &v(3), &v(6), &mut x);
             } else {
-                let mut rng = noise_stream(options.seed, first + k);
-                one_sample(nominal, &sources, &active, &step_factors, &mut rng, |row, phi, dv, dr| {
+                let mut sampler = NoiseSampler::new(&sources, &active, options.seed, first + k);
+                one_sample(nominal, &mut sampler, &step_factors, |row, phi, dv, dr| {
                     if !slots[row].is_empty() {
                         evaluate(row, phi, dv, dr, &mut x);
                     }

@@ -1,7 +1,10 @@
 //! Statistics of the errors for uncertain sensors: linear propagation of the covariance through
 //! the sensitivities of [`crate::sensitivity`], a Monte Carlo of the linear model pushed through the
 //! same sensitivities, and an optional Monte Carlo of the exact nonlinear error (docs/METHOD.md
-//! section 6) to show where linearity ends.
+//! section 6) to show where linearity ends. With sensor noise ([`statistics_with`], the scenario
+//! entry points) the covariance is the total of [`crate::noise_covariance`], the linear Monte
+//! Carlo that of [`crate::noise_monte_carlo`], and the exact error is driven by the same noise
+//! realisations (docs/METHOD.md section 8).
 //!
 //! # The `[uncertainty]` section of a scenario
 //! ```toml
@@ -49,6 +52,7 @@
 //! linear Monte Carlo with one seed see the same samples, and sums are reduced in chunk order:
 //! a seed gives bit-identical results.
 use crate::error::{short, Result, SinsError};
+use crate::noise::NoiseModel;
 use crate::problem::{Problem, LINEARITY_LIMIT};
 // The file format's types live with the format; re-exported here, where the numbers are.
 use crate::scenario::Scenario;
@@ -350,7 +354,7 @@ pub struct MonteCarlo {
 impl MonteCarlo {
     /// The statistics themselves, refused when one is not finite (the samples' spread overflows
     /// f64), naming the component and the time.
-    fn checked(self, what: &str) -> Result<Self> {
+    pub(crate) fn checked(self, what: &str) -> Result<Self> {
         for (i, (mean, sigma)) in self.mean.iter().zip(&self.sigma).enumerate() {
             if let Some(c) = (0..COMPONENT_COUNT).find(|&c| !(mean[c].is_finite() && sigma[c].is_finite())) {
                 return Err(SinsError::Invalid {
@@ -571,25 +575,47 @@ pub fn nonlinear_monte_carlo(
     uncertainty: &Uncertainty,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
+    exact_monte_carlo(problem, mean, uncertainty, &NoiseModel::default(), &Rows::All, options)
+}
+
+/// The Monte Carlo of the exact error with the random constants and the noise, at the chosen
+/// rows: sample `i` is sample `i` of [`draw_samples`] (as in [`monte_carlo`]) and, when `noise` is
+/// not zero, the noise realisation `i` of [`crate::noise_monte_carlo::noise_monte_carlo`] with
+/// the same seed ([`Problem::run_nonlinear_with_noise`]); without noise each sample is
+/// [`Problem::run_nonlinear`]. Samples run in blocks merged in order: bit-identical whatever the
+/// number of threads.
+pub fn exact_monte_carlo(
+    problem: &Problem,
+    mean: &ArticleParameters,
+    uncertainty: &Uncertainty,
+    noise: &NoiseModel,
+    rows: &Rows,
+    options: &MonteCarloOptions<'_>,
+) -> Result<MonteCarlo> {
     const BLOCK: usize = 16;
     check_runs(options.runs)?;
     let grid = problem.validate()?;
-    let rows = grid.output_rows();
+    let rows = rows.resolve(grid.output_rows())?;
+    let plan = if noise.is_zero() { None } else { Some(crate::noise_nonlinear::NoisePlan::new(problem, noise)?) };
     // The shift only steadies the sums: the linear model at the mean.
     let mean_run = mean.apply(problem)?.run_linear()?;
-    let shift: Vec<Components> = (0..mean_run.len()).map(|i| row_components(&mean_run, i)).collect();
+    let shift: Vec<Components> = rows.iter().map(|&r| row_components(&mean_run, r)).collect();
     let keep = options.keep.min(options.runs);
     let blocks = options.runs.div_ceil(BLOCK);
     let process = |b: usize| -> Result<Sums> {
         let first = b * BLOCK;
         let count = BLOCK.min(options.runs - first);
-        let mut sums = Sums::zeros(rows);
+        let mut sums = Sums::zeros(rows.len());
         for (k, x) in draw_samples(mean, uncertainty, options.seed, first, count).iter().enumerate() {
-            let h = x.apply(problem)?.run_nonlinear()?;
+            let sample = x.apply(problem)?;
+            let h = match &plan {
+                None => sample.run_nonlinear()?,
+                Some(plan) => sample.run_nonlinear_with_noise(plan, options.seed, first + k)?,
+            };
             let kept = first + k < keep;
-            let mut trajectory = Vec::with_capacity(if kept { rows } else { 0 });
-            for (i, s) in shift.iter().enumerate() {
-                let c = row_components(&h, i);
+            let mut trajectory = Vec::with_capacity(if kept { rows.len() } else { 0 });
+            for (i, (s, &r)) in shift.iter().zip(&rows).enumerate() {
+                let c = row_components(&h, r);
                 sums.add_sample(i, &c, s);
                 if kept {
                     trajectory.push(c);
@@ -601,10 +627,9 @@ pub fn nonlinear_monte_carlo(
         }
         Ok(sums)
     };
-    let total = reduce_in_order(blocks, rows, options, process, |b| BLOCK.min(options.runs - b * BLOCK))?;
-    total
-        .finish(options.runs, options.seed, (0..rows).collect(), mean_run.t_s.clone(), &shift)
-        .checked("the exact-error Monte Carlo")
+    let total = reduce_in_order(blocks, rows.len(), options, process, |b| BLOCK.min(options.runs - b * BLOCK))?;
+    let t_s = rows.iter().map(|&r| mean_run.t_s[r]).collect();
+    total.finish(options.runs, options.seed, rows, t_s, &shift).checked("the exact-error Monte Carlo")
 }
 
 fn row_components(h: &crate::ErrorHistory, i: usize) -> Components {
@@ -614,7 +639,9 @@ fn row_components(h: &crate::ErrorHistory, i: usize) -> Components {
 }
 
 /// Everything the statistics of one scenario give: the covariance against time and, if asked,
-/// the Monte Carlo of the linear model and of the exact error (every output row).
+/// the Monte Carlo of the linear model and of the exact error, at the chosen output rows
+/// ([`statistics_with`]; every row from [`statistics`]), the sensor noise included when there is
+/// some.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Statistics {
     /// The distribution of the parameters.
@@ -701,8 +728,21 @@ pub fn linearity_warnings(covariance: &Covariance, uncertainty: &Uncertainty) ->
     out
 }
 
-/// The statistics of a problem with `uncertainty` around its present errors: the covariance, and
-/// `runs` linear and `nonlinear_runs` nonlinear Monte Carlo samples with `seed` (0: none).
+/// The variance of every component split into the random constants' part and the noise's, at
+/// the rows of a [`Statistics`] (for plots: which part is noise). Their sum is the square of
+/// `Statistics::covariance.sigma`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VarianceParts {
+    /// The rows' times, s.
+    pub t_s: Vec<f64>,
+    /// The constants' variance (`S Sigma S^T`).
+    pub constants: Vec<Components>,
+    /// The noise's variance ([`crate::noise_covariance`]); zero without noise.
+    pub noise: Vec<Components>,
+}
+
+/// The statistics of a problem with `uncertainty` around its present errors and no sensor noise:
+/// [`statistics_with`] with a zero [`NoiseModel`] at every row.
 pub fn statistics(
     problem: &Problem,
     uncertainty: &Uncertainty,
@@ -711,22 +751,93 @@ pub fn statistics(
     nonlinear_runs: usize,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> Result<Statistics> {
-    let mean = uncertainty.mean_for(problem)?;
-    let sensitivity = Sensitivity::compute(problem)?;
-    let covariance = covariance(&sensitivity, &mean, uncertainty);
-    check_covariance(&covariance, &sensitivity, &mean, uncertainty)?;
-    let warnings = linearity_warnings(&covariance, uncertainty);
-    let cancel = problem.cancel.as_deref();
-    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress, cancel };
-    let monte_carlo =
-        (runs > 0).then(|| monte_carlo(&sensitivity, &mean, uncertainty, &Rows::All, &options(runs))).transpose()?;
-    let nonlinear = (nonlinear_runs > 0)
-        .then(|| nonlinear_monte_carlo(problem, &mean, uncertainty, &options(nonlinear_runs)))
-        .transpose()?;
-    Ok(Statistics { distribution: uncertainty.distribution, covariance, monte_carlo, nonlinear, warnings })
+    statistics_with(problem, uncertainty, &NoiseModel::default(), runs, seed, nonlinear_runs, &Rows::All, progress)
 }
 
-/// [`statistics`] of a scenario with its `[uncertainty]` section (an error if it has none).
+/// The statistics of a problem with the random constants of `uncertainty` around its present
+/// errors and the sensor noise `noise`, at the chosen output rows: the covariance (constants plus
+/// noise, [`crate::noise_covariance::total_covariance`]), `runs` samples of the linear model
+/// ([`monte_carlo`] without noise, [`crate::noise_monte_carlo::noise_monte_carlo`] with it) and
+/// `nonlinear_runs` of the exact error ([`exact_monte_carlo`]) with `seed` (0 runs: none), and
+/// the linearity warnings of the total covariance over every row. Without noise the numbers are
+/// those of the constants alone, bit for bit.
+#[allow(clippy::too_many_arguments)]
+pub fn statistics_with(
+    problem: &Problem,
+    uncertainty: &Uncertainty,
+    noise: &NoiseModel,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    rows: &Rows,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<Statistics> {
+    statistics_with_parts(problem, uncertainty, noise, runs, seed, nonlinear_runs, rows, progress).map(|(s, _)| s)
+}
+
+/// [`statistics_with`] and the split of its variance into constants and noise at the same rows.
+#[allow(clippy::too_many_arguments)]
+pub fn statistics_with_parts(
+    problem: &Problem,
+    uncertainty: &Uncertainty,
+    noise: &NoiseModel,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    rows: &Rows,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<(Statistics, VarianceParts)> {
+    noise.validate()?;
+    let mean = uncertainty.mean_for(problem)?;
+    let sensitivity = Sensitivity::compute(problem)?;
+    let selected = rows.resolve(sensitivity.len())?;
+    let constants = covariance(&sensitivity, &mean, uncertainty);
+    // The constants' overflow is named by its source.
+    check_covariance(&constants, &sensitivity, &mean, uncertainty)?;
+    let (full, constants_variance, noise_variance) = if noise.is_zero() {
+        let variance: Vec<Components> = constants.sigma.iter().map(|s| s.map(|v| v * v)).collect();
+        let zeros = vec![[0.0; COMPONENT_COUNT]; variance.len()];
+        (constants, variance, zeros)
+    } else {
+        let noise_covariance = crate::noise_covariance::NoiseCovariance::compute(problem, noise)?;
+        let total = crate::noise_covariance::total_covariance(&sensitivity, &mean, uncertainty, &noise_covariance)?;
+        check_covariance(&total.covariance, &sensitivity, &mean, uncertainty)?;
+        (total.covariance, total.constants_variance, total.noise_variance)
+    };
+    let warnings = linearity_warnings(&full, uncertainty);
+    let cancel = problem.cancel.as_deref();
+    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress, cancel };
+    let monte_carlo = (runs > 0)
+        .then(|| {
+            if noise.is_zero() {
+                monte_carlo(&sensitivity, &mean, uncertainty, rows, &options(runs))
+            } else {
+                let nominal = crate::noise_monte_carlo::NominalSteps::compute(problem)?;
+                crate::noise_monte_carlo::noise_monte_carlo(
+                    &sensitivity,
+                    &nominal,
+                    &mean,
+                    uncertainty,
+                    noise,
+                    rows,
+                    &options(runs),
+                )?
+                .checked("the linear-model Monte Carlo")
+            }
+        })
+        .transpose()?;
+    let nonlinear = (nonlinear_runs > 0)
+        .then(|| exact_monte_carlo(problem, &mean, uncertainty, noise, rows, &options(nonlinear_runs)))
+        .transpose()?;
+    let pick = |v: &[Components]| -> Vec<Components> { selected.iter().map(|&r| v[r]).collect() };
+    let t_s: Vec<f64> = selected.iter().map(|&r| full.t_s[r]).collect();
+    let covariance = Covariance { t_s: t_s.clone(), mean: pick(&full.mean), sigma: pick(&full.sigma) };
+    let parts = VarianceParts { t_s, constants: pick(&constants_variance), noise: pick(&noise_variance) };
+    Ok((Statistics { distribution: uncertainty.distribution, covariance, monte_carlo, nonlinear, warnings }, parts))
+}
+
+/// [`statistics`] of a scenario with its `[uncertainty]` section (an error if it has none),
+/// its sensor noise included.
 pub fn scenario_statistics(scenario: &Scenario, runs: usize, seed: u64, nonlinear_runs: usize) -> Result<Statistics> {
     scenario_statistics_with_progress(scenario, runs, seed, nonlinear_runs, None)
 }
@@ -741,20 +852,24 @@ pub fn scenario_statistics_with_progress(
     nonlinear_runs: usize,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> Result<Statistics> {
+    scenario_statistics_at(scenario, runs, seed, nonlinear_runs, &Rows::All, progress).map(|(s, _)| s)
+}
+
+/// [`statistics_with_parts`] of a scenario: its `[uncertainty]` constants and noise, at `rows`.
+pub fn scenario_statistics_at(
+    scenario: &Scenario,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    rows: &Rows,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Result<(Statistics, VarianceParts)> {
     let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
         field: "uncertainty".into(),
         reason: "the scenario has no [uncertainty] section; statistics need one".into(),
     })?;
-    let mut out = statistics(&scenario.to_problem()?, &uncertainty, runs, seed, nonlinear_runs, progress)?;
-    // The noise processes are checked here too, and named where they are left out.
-    if !scenario.noise_si()?.is_zero() {
-        out.warnings.push(
-            "the sensor noise of [uncertainty] (random walks, bias instability) is not in these statistics, which \
-             cover the random constants only; crate::noise_covariance gives the total"
-                .to_owned(),
-        );
-    }
-    Ok(out)
+    let noise = scenario.noise_si()?;
+    statistics_with_parts(&scenario.to_problem()?, &uncertainty, &noise, runs, seed, nonlinear_runs, rows, progress)
 }
 
 /// The components written to the statistics CSV: all 12, `dx .. dgamma, phi_x .. phi_z`.
