@@ -252,3 +252,21 @@ fn the_exact_error_monte_carlo_with_noise_does_not_depend_on_the_threads() {
             .unwrap();
     assert_ne!(one.sigma, other.sigma);
 }
+
+#[test]
+fn bad_rows_and_runs_are_refused_with_noise_too() {
+    let s = turning(&with_constants(TACTICAL));
+    let rows = s.to_problem().unwrap().validate().unwrap().output_rows();
+    match scenario_statistics_at(&s, 10, 1, 0, &Rows::Indices(vec![0, rows]), None) {
+        Err(sins::SinsError::CountOutOfRange { field, value, .. }) => {
+            assert_eq!((field.as_str(), value), ("rows", rows));
+        }
+        other => panic!("{other:?}"),
+    }
+    for (runs, nonlinear_runs) in [(1, 0), (0, 1)] {
+        match scenario_statistics_at(&s, runs, 1, nonlinear_runs, &Rows::Last, None) {
+            Err(sins::SinsError::CountOutOfRange { field, value: 1, .. }) => assert_eq!(field, "runs"),
+            other => panic!("{other:?}"),
+        }
+    }
+}

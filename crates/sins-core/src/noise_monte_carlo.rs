@@ -472,13 +472,7 @@ pub fn noise_monte_carlo(
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
     noise.validate()?;
-    if options.runs < 2 {
-        return Err(SinsError::OutOfRange {
-            field: "runs".into(),
-            value: options.runs as f64,
-            reason: "a Monte Carlo needs at least 2 runs".into(),
-        });
-    }
+    crate::statistics::check_runs(options.runs)?;
     if nominal.t_s != sensitivity.t_s {
         return Err(SinsError::Invalid {
             field: "nominal steps".into(),
@@ -486,18 +480,7 @@ pub fn noise_monte_carlo(
         });
     }
     let len = sensitivity.len();
-    let rows: Vec<usize> = match rows {
-        Rows::All => (0..len).collect(),
-        Rows::Last => vec![len - 1],
-        Rows::Indices(r) => r.clone(),
-    };
-    if let Some(bad) = rows.iter().find(|r| **r >= len) {
-        return Err(SinsError::OutOfRange {
-            field: "rows".into(),
-            value: *bad as f64,
-            reason: format!("there are {len} output rows"),
-        });
-    }
+    let rows = rows.resolve(len)?;
     // Where each output row is evaluated (several entries may ask for one row).
     let mut slots: Vec<Vec<usize>> = vec![Vec::new(); len];
     for (i, &r) in rows.iter().enumerate() {

@@ -290,7 +290,7 @@ pub enum Rows {
 }
 
 impl Rows {
-    fn resolve(&self, len: usize) -> Result<Vec<usize>> {
+    pub(crate) fn resolve(&self, len: usize) -> Result<Vec<usize>> {
         match self {
             Self::All => Ok((0..len).collect()),
             Self::Last => Ok(vec![len.saturating_sub(1)]),
@@ -466,7 +466,7 @@ impl Sums {
     }
 }
 
-fn check_runs(runs: usize) -> Result<()> {
+pub(crate) fn check_runs(runs: usize) -> Result<()> {
     if runs < 2 {
         return Err(SinsError::CountOutOfRange {
             field: "runs".into(),
