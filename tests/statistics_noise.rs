@@ -224,6 +224,11 @@ fn the_exact_error_with_noise_agrees_with_the_covariance_and_the_linear_samples(
             ratios.join(", "),
             components.iter().map(|&c| format!("{} {:.2e}", COMPONENTS[c], worst[c])).collect::<Vec<_>>().join(", ")
         );
+        let sigma_difference: Vec<String> = components
+            .iter()
+            .map(|&c| format!("{} {:.1e}", COMPONENTS[c], exact.sigma[0][c] / linear.sigma[0][c] - 1.0))
+            .collect();
+        println!("noise x{scale}: exact / linear sample sigma - 1, same samples: {}", sigma_difference.join(", "));
         largest.push(worst);
     }
     // Second order: twice the noise, twice the relative difference (four times the absolute).
