@@ -16,10 +16,7 @@ use sins_core::sensitivity::{
     linear_parameters, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT, COMPONENT_UNITS,
     LINEAR_PARAMETERS, LINEAR_PARAMETER_NAMES, STATE_NAMES, STATE_ROWS,
 };
-use sins_core::statistics::{
-    check_covariance, covariance, linearity_warnings, monte_carlo, nonlinear_monte_carlo, Covariance, MonteCarlo,
-    MonteCarloOptions, Rows, Statistics,
-};
+use sins_core::statistics::{MonteCarlo, Rows, Statistics};
 use sins_core::variance_budget::VarianceBudget;
 use sins_core::SinsError;
 use std::path::PathBuf;
@@ -615,27 +612,39 @@ impl StatsAt {
     }
 }
 
-/// `covariance` restricted to output row `row`.
-fn covariance_at(c: &Covariance, row: usize) -> Covariance {
-    Covariance { t_s: vec![c.t_s[row]], mean: vec![c.mean[row]], sigma: vec![c.sigma[row]] }
-}
-
-/// A Monte Carlo over every row restricted to output row `row`.
-fn monte_carlo_at(mc: MonteCarlo, row: usize) -> MonteCarlo {
-    let Some(i) = mc.rows.iter().position(|r| *r == row) else { return mc };
-    MonteCarlo {
-        rows: vec![row],
-        t_s: vec![mc.t_s[i]],
-        mean: vec![mc.mean[i]],
-        sigma: vec![mc.sigma[i]],
-        samples: mc.samples.iter().map(|s| vec![s[i]]).collect(),
-        ..mc
+/// The output row nearest `at_s` on the problem's grid (the start, every `output_every`-th step,
+/// the end), refused outside the run naming `at`.
+fn output_row_nearest(problem: &sins_core::Problem, at_s: f64) -> sins_core::Result<usize> {
+    let grid = problem.validate()?;
+    let end_s = grid.time_s(grid.steps - 1) + grid.last_step_s;
+    let time_of = |row: usize| {
+        let step = row * grid.output_every;
+        if step >= grid.steps {
+            end_s
+        } else {
+            grid.time_s(step)
+        }
+    };
+    let tolerance = 1e-9 * (end_s - grid.start_s).abs().max(1.0);
+    if !(at_s >= grid.start_s - tolerance && at_s <= end_s + tolerance) {
+        return Err(SinsError::OutOfRange {
+            field: "at".into(),
+            value: at_s,
+            reason: format!(
+                "outside the run, {} s to {} s",
+                sins_core::error::short(grid.start_s),
+                sins_core::error::short(end_s)
+            ),
+        });
     }
+    let rows = grid.output_rows();
+    Ok((0..rows).min_by(|&i, &j| (time_of(i) - at_s).abs().total_cmp(&(time_of(j) - at_s).abs())).unwrap_or(0))
 }
 
-/// The statistics of a scenario at `at`, through the core's public parts (`statistics::statistics`
-/// evaluates every row): the covariance, and a linear Monte Carlo at the chosen rows only, which is
-/// what makes a million samples at the end take a second instead of minutes.
+/// The statistics of a scenario at `at` (every output row, the end, or the row nearest a time),
+/// by the core's `scenario_statistics_at`: the covariance of the constants and the noise, and the
+/// Monte Carlos at the chosen rows only, which is what makes a million samples at the end take a
+/// second instead of minutes.
 fn scenario_statistics_at(
     scenario: &sins_core::Scenario,
     runs: usize,
@@ -644,37 +653,14 @@ fn scenario_statistics_at(
     at: StatsAt,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> sins_core::Result<Statistics> {
-    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
-        field: "uncertainty".into(),
-        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
-    })?;
-    let problem = scenario.to_problem()?;
-    let mean = uncertainty.mean_for(&problem)?;
-    let sensitivity = Sensitivity::compute(&problem)?;
-    let row = match at {
-        StatsAt::All => None,
-        StatsAt::End => Some(sensitivity.row_at(None)?),
-        StatsAt::Seconds(t) => Some(sensitivity.row_at(Some(t)).map_err(|e| match e {
-            SinsError::OutOfRange { value, reason, .. } => SinsError::OutOfRange { field: "at".into(), value, reason },
-            other => other,
-        })?),
+    let rows = match at {
+        StatsAt::All => Rows::All,
+        StatsAt::End => Rows::Last,
+        StatsAt::Seconds(t) => Rows::Indices(vec![output_row_nearest(&scenario.to_problem()?, t)?]),
     };
-    let mut cov = covariance(&sensitivity, &mean, &uncertainty);
-    check_covariance(&cov, &sensitivity, &mean, &uncertainty)?;
-    let warnings = linearity_warnings(&cov, &uncertainty);
-    // Ctrl-C stops the Monte Carlo through `progress` (a Python signal check), not a cancel flag.
-    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress, cancel: None };
-    let rows = row.map_or(Rows::All, |r| Rows::Indices(vec![r]));
-    let linear =
-        (runs > 0).then(|| monte_carlo(&sensitivity, &mean, &uncertainty, &rows, &options(runs))).transpose()?;
-    let mut nonlinear = (nonlinear_runs > 0)
-        .then(|| nonlinear_monte_carlo(&problem, &mean, &uncertainty, &options(nonlinear_runs)))
-        .transpose()?;
-    if let Some(r) = row {
-        cov = covariance_at(&cov, r);
-        nonlinear = nonlinear.map(|mc| monte_carlo_at(mc, r));
-    }
-    Ok(Statistics { distribution: uncertainty.distribution, covariance: cov, monte_carlo: linear, nonlinear, warnings })
+    let (statistics, _parts) =
+        sins_core::statistics::scenario_statistics_at(scenario, runs, seed, nonlinear_runs, &rows, progress)?;
+    Ok(statistics)
 }
 
 /// The panic payload that stops a computation from its progress callback (Ctrl-C, or an exception
