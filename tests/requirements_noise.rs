@@ -23,14 +23,14 @@ const CONSTANTS: &str = "distribution = \"normal\"\n[gyro]\nscale = [0.001, 0.00
 
 /// Requirements of every kind: each quantity class, `end`, `max`, a time, both bases.
 const MIXED: &str = "[[requirement]]\nquantity = \"position_error_norm\"\nlimit = 500.0\n\
-     [[requirement]]\nquantity = \"dy\"\nat = \"max\"\nlimit = 100.0\nbasis = \"3sigma\"\n\
-     [[requirement]]\nquantity = \"dtheta\"\nat = 30.0\nlimit = 0.5\nbasis = \"3sigma\"\n\
-     [[requirement]]\nquantity = \"velocity_error_norm\"\nat = \"max\"\nlimit = 5.0\nbasis = \"3sigma\"\n\
-     [[requirement]]\nquantity = \"attitude_error_norm\"\nlimit = 1.0\nbasis = \"3sigma\"\n\
-     [[requirement]]\nquantity = \"phi_z\"\nat = \"max\"\nlimit = 0.2\n";
+     [[requirement]]\nquantity = \"dy\"\nat = \"max\"\nlimit = 300.0\nbasis = \"3sigma\"\n\
+     [[requirement]]\nquantity = \"dtheta\"\nat = 30.0\nlimit = 2.0\nbasis = \"3sigma\"\n\
+     [[requirement]]\nquantity = \"velocity_error_norm\"\nat = \"max\"\nlimit = 50.0\nbasis = \"3sigma\"\n\
+     [[requirement]]\nquantity = \"attitude_error_norm\"\nlimit = 3.0\nbasis = \"3sigma\"\n\
+     [[requirement]]\nquantity = \"phi_z\"\nat = \"max\"\nlimit = 2.0\n";
 
 const VALUE_ONLY: &str = "[[requirement]]\nquantity = \"position_error_norm\"\nlimit = 500.0\n\
-     [[requirement]]\nquantity = \"dvy\"\nat = \"max\"\nlimit = 2.0\n\
+     [[requirement]]\nquantity = \"dvy\"\nat = \"max\"\nlimit = 15.0\n\
      [[requirement]]\nquantity = \"dpsi\"\nat = 40.0\nlimit = 0.1\n";
 
 /// The cases whose verdicts were recorded before the noise entered the requirements.
