@@ -45,9 +45,13 @@
 //! In `check.json` ([`Verdict::to_json_string`]) each allocation's `binding` is the name of the
 //! requirement that binds first (null when none does) and `binding_index` its 0-based index.
 use crate::error::{in_user_words, short, Result, SinsError};
+use crate::noise::{NoiseModel, NOISE_SOURCES};
+use crate::noise_covariance::NoiseCovariance;
 use crate::problem::Problem;
 use crate::scenario::Scenario;
-use crate::sensitivity::{ArticleParameters, Sensitivity, COMPONENT_COUNT, GROUPS, GROUP_COUNT};
+use crate::sensitivity::{
+    component_rows, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT, GROUPS, GROUP_COUNT,
+};
 use crate::statistics::{Propagation, Uncertainty};
 use crate::units::DEG;
 use serde::{Deserialize, Serialize};
@@ -56,6 +60,42 @@ use std::path::Path;
 
 /// The largest multiple the allocation looks for; above it a group is reported unbounded.
 pub const MAX_MULTIPLE: f64 = 1_048_576.0;
+
+/// Number of noise groups of the allocation: one per process kind and triad.
+pub const NOISE_GROUP_COUNT: usize = 6;
+
+/// The noise groups of the allocation, after the nine groups of [`GROUPS`]: group `k` is the three
+/// axes of sources `3k..3k + 3` of [`crate::noise::NOISE_SOURCE_NAMES`] (one datasheet line, one
+/// scenario key). Scaling a group by `m` scales its density or sigma by `m` (a Gauss-Markov
+/// bias keeps its correlation time), so its variance by `m^2`.
+pub const NOISE_GROUPS: [&str; NOISE_GROUP_COUNT] = [
+    "gyro.angle_random_walk",
+    "gyro.bias_instability",
+    "gyro.rate_random_walk",
+    "accelerometer.velocity_random_walk",
+    "accelerometer.bias_instability",
+    "accelerometer.acceleration_random_walk",
+];
+
+/// Every group the allocation scales: [`GROUPS`], then [`NOISE_GROUPS`].
+const ALL_GROUPS: usize = GROUP_COUNT + NOISE_GROUP_COUNT;
+
+/// The noise of `model` in noise group `k` of [`NOISE_GROUPS`] alone (the others zero).
+#[must_use]
+pub fn noise_group(model: &NoiseModel, k: usize) -> NoiseModel {
+    let mut out = NoiseModel::default();
+    let (from, to) = if k < 3 { (&model.gyro, &mut out.gyro) } else { (&model.accelerometer, &mut out.accelerometer) };
+    match k % 3 {
+        0 => to.white = from.white,
+        1 => {
+            to.bias_sigma = from.bias_sigma;
+            to.correlation_s = from.correlation_s;
+        }
+        _ => to.random_walk = from.random_walk,
+    }
+    debug_assert!((0..NOISE_SOURCES).all(|j| out.source(j).is_active() == (j / 3 == k && model.source(j).is_active())));
+    out
+}
 
 /// What a requirement limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -439,12 +479,16 @@ struct Evaluator<'a> {
     targets: Vec<Option<usize>>,
     /// Per evaluated row, the variance of each component by group at the present values.
     variance_by_group: Option<Vec<[[f64; GROUP_COUNT]; COMPONENT_COUNT]>>,
+    /// Per noise group with any noise (its index into [`NOISE_GROUPS`]), per evaluated row, the
+    /// variance of each component that the group's noise causes at its present size (empty
+    /// without noise or without a 3-sigma requirement).
+    noise_variance_by_group: Vec<(usize, Vec<Components>)>,
 }
 
 impl Evaluator<'_> {
     /// `(achieved in the quantity's unit, time)` per requirement, with group `g` scaled by
-    /// `scales[g]`.
-    fn achieved(&self, scales: &[f64; GROUP_COUNT]) -> Vec<(f64, f64)> {
+    /// `scales[g]` (the groups of [`GROUPS`], then those of [`NOISE_GROUPS`]).
+    fn achieved(&self, scales: &[f64; ALL_GROUPS]) -> Vec<(f64, f64)> {
         let mut x = self.present;
         for (g, (_, range)) in GROUPS.iter().enumerate() {
             for j in range.clone() {
@@ -460,6 +504,14 @@ impl Evaluator<'_> {
                 let mut var = [0.0; COMPONENT_COUNT];
                 for (c, by_group) in var.iter_mut().zip(&v[ri]) {
                     *c = by_group.iter().zip(scales).map(|(v, s)| v * s * s).sum();
+                }
+                // The noise: independent of the constants, its variance adds; linear in each
+                // source's PSD (and initial variance), so a group scaled by m has m^2 times it.
+                for (k, rows) in &self.noise_variance_by_group {
+                    let s = scales[GROUP_COUNT + k];
+                    for (c, n) in var.iter_mut().zip(&rows[ri]) {
+                        *c += n * s * s;
+                    }
                 }
                 var
             });
@@ -483,7 +535,7 @@ impl Evaluator<'_> {
     }
 
     /// The requirement failing worst (largest ratio) when any fails.
-    fn failing(&self, scales: &[f64; GROUP_COUNT]) -> Option<usize> {
+    fn failing(&self, scales: &[f64; ALL_GROUPS]) -> Option<usize> {
         let achieved = self.achieved(scales);
         let worst = achieved
             .iter()
@@ -497,7 +549,7 @@ impl Evaluator<'_> {
     /// The largest multiple of the groups in `which` (the others at 1).
     fn allocate(&self, group: &str, which: &[usize]) -> Allocation {
         let scales = |m: f64| {
-            let mut s = [1.0; GROUP_COUNT];
+            let mut s = [1.0; ALL_GROUPS];
             for &g in which {
                 s[g] = m;
             }
@@ -541,13 +593,28 @@ pub fn check(problem: &Problem, requirements: &Requirements) -> Result<Verdict> 
     check_with_uncertainty(problem, None, requirements)
 }
 
-/// The verdict on `requirements`, with the spread of `uncertainty` for `3sigma` requirements.
+/// The verdict on `requirements`, with the spread of `uncertainty` for `3sigma` requirements (no
+/// sensor noise; see [`check_with_noise`]).
 pub fn check_with_uncertainty(
     problem: &Problem,
     uncertainty: Option<&Uncertainty>,
     requirements: &Requirements,
 ) -> Result<Verdict> {
+    check_with_noise(problem, uncertainty, &NoiseModel::default(), requirements)
+}
+
+/// The verdict on `requirements`, the sigma of a `3sigma` requirement being that of the random
+/// constants of `uncertainty` and of the sensor `noise` together (the noise plays no part in a
+/// `value` requirement: its mean is zero). A noise group with any noise is allocated when some
+/// requirement is `3sigma`.
+pub fn check_with_noise(
+    problem: &Problem,
+    uncertainty: Option<&Uncertainty>,
+    noise: &NoiseModel,
+    requirements: &Requirements,
+) -> Result<Verdict> {
     requirements.validate()?;
+    noise.validate()?;
     let reqs = &requirements.requirement;
     let three_sigma = reqs.iter().any(|r| r.basis == Basis::ThreeSigma);
     if let (true, None) = (three_sigma, uncertainty) {
@@ -563,11 +630,9 @@ pub fn check_with_uncertainty(
     };
     // A maximum is over every RK4 step, not only the output rows that `output_every` keeps; a
     // time is the step nearest it.
-    let sensitivity = if reqs.iter().any(|r| r.at != At::End) {
-        Sensitivity::compute_every_step(problem)?
-    } else {
-        Sensitivity::compute(problem)?
-    };
+    let every_step = reqs.iter().any(|r| r.at != At::End);
+    let sensitivity =
+        if every_step { Sensitivity::compute_every_step(problem)? } else { Sensitivity::compute(problem)? };
     let targets = reqs
         .iter()
         .enumerate()
@@ -598,10 +663,24 @@ pub fn check_with_uncertainty(
         }
         _ => None,
     };
-    let evaluator =
-        Evaluator { sensitivity: &sensitivity, present, requirements: reqs, rows, targets, variance_by_group };
+    let noise_groups: Vec<usize> = if three_sigma && uncertainty.is_some() {
+        (0..NOISE_GROUP_COUNT).filter(|&k| !noise_group(noise, k).is_zero()).collect()
+    } else {
+        Vec::new()
+    };
+    let noise_variance_by_group =
+        noise_variance_by_group(problem, &sensitivity, &present, noise, &noise_groups, &rows, every_step)?;
+    let evaluator = Evaluator {
+        sensitivity: &sensitivity,
+        present,
+        requirements: reqs,
+        rows,
+        targets,
+        variance_by_group,
+        noise_variance_by_group,
+    };
     let results = evaluator
-        .achieved(&[1.0; GROUP_COUNT])
+        .achieved(&[1.0; ALL_GROUPS])
         .into_iter()
         .zip(reqs)
         .map(|((achieved, t_s), r)| RequirementResult {
@@ -621,15 +700,67 @@ pub fn check_with_uncertainty(
                 || (three_sigma && uncertainty.is_some_and(|u| u.group_is_uncertain(g)))
         })
         .collect();
-    let allocation = sized.iter().map(|&g| evaluator.allocate(GROUPS[g].0, &[g])).collect();
-    let uniform = evaluator.allocate("uniform", &sized);
+    let mut allocation: Vec<Allocation> = sized.iter().map(|&g| evaluator.allocate(GROUPS[g].0, &[g])).collect();
+    allocation.extend(noise_groups.iter().map(|&k| evaluator.allocate(NOISE_GROUPS[k], &[GROUP_COUNT + k])));
+    let all: Vec<usize> = sized.iter().copied().chain(noise_groups.iter().map(|k| GROUP_COUNT + k)).collect();
+    let uniform = evaluator.allocate("uniform", &all);
     Ok(Verdict { results, allocation, uniform })
 }
 
-/// [`check_with_uncertainty`] of a scenario with its own `[uncertainty]` section, if any.
+/// Per noise group of `groups`, per row of `rows`, the variance of each component from that
+/// group's noise alone, through the component map linearised at the mean of the constants (as
+/// [`crate::noise_covariance::total_covariance`] does). The covariance is recorded at the
+/// sensitivities' times (`every_step` as they were computed), checked to agree.
+fn noise_variance_by_group(
+    problem: &Problem,
+    sensitivity: &Sensitivity,
+    mean: &ArticleParameters,
+    noise: &NoiseModel,
+    groups: &[usize],
+    rows: &[usize],
+    every_step: bool,
+) -> Result<Vec<(usize, Vec<Components>)>> {
+    if groups.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mean_p = sensitivity.map.exact(mean);
+    let maps: Vec<_> = rows
+        .iter()
+        .map(|&row| {
+            let da = sensitivity.error_state(row, &mean_p).da;
+            component_rows(&sensitivity.nominal[row].a, &da, sensitivity.attitude_extraction)
+        })
+        .collect();
+    groups
+        .iter()
+        .map(|&k| {
+            let model = noise_group(noise, k);
+            let covariance = if every_step {
+                NoiseCovariance::compute_every_step(problem, &model)?
+            } else {
+                NoiseCovariance::compute(problem, &model)?
+            };
+            if covariance.t_s != sensitivity.t_s {
+                return Err(SinsError::Invalid {
+                    field: "noise covariance".into(),
+                    reason: format!(
+                        "recorded at {} times, the sensitivities at {}: the rows do not align",
+                        covariance.len(),
+                        sensitivity.len()
+                    ),
+                });
+            }
+            let variance = rows.iter().zip(&maps).map(|(&row, map)| covariance.component_variance(row, map)).collect();
+            Ok((k, variance))
+        })
+        .collect()
+}
+
+/// [`check_with_noise`] of a scenario with its own `[uncertainty]` section, if any: the random
+/// constants' spread and the noise of `[uncertainty.gyro]` / `[uncertainty.accelerometer]`.
 pub fn check_scenario(scenario: &Scenario, requirements: &Requirements) -> Result<Verdict> {
     let uncertainty = scenario.uncertainty_si()?;
-    check_with_uncertainty(&scenario.to_problem()?, uncertainty.as_ref(), requirements)
+    check_with_noise(&scenario.to_problem()?, uncertainty.as_ref(), &scenario.noise_si()?, requirements)
 }
 
 #[cfg(test)]
