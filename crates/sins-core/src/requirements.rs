@@ -24,8 +24,15 @@
 //! # What is achieved
 //! - `basis = "value"`: the linear model with the scenario's present errors, `|q(t)|`.
 //! - `basis = "3sigma"`: `|mean(t)| + 3 sigma(t)`, the mean being the linear model at the present
-//!   values and sigma the linear propagation of [`crate::statistics`] (for a norm,
-//!   `|mean vector| + 3 sqrt(trace of its covariance)`).
+//!   values and sigma that of the random constants (the linear propagation of
+//!   [`crate::statistics`]) and of the sensor noise ([`crate::noise_covariance`], the scenario's
+//!   `[uncertainty.gyro]` / `[uncertainty.accelerometer]` processes) together: the sources are
+//!   independent, so the variances add, `sigma^2 = var_constants + var_noise` per component. For a
+//!   norm, `|mean vector| + 3 sqrt(trace of its covariance)`: the trace needs only the variances
+//!   of its components, so the noise's variances are added there too. The noise has no mean: a
+//!   `value` requirement does not see it. The noise covariance is recorded on the sensitivities'
+//!   grid (every RK4 step when a requirement is `max` or at a time, else the output rows), the
+//!   times checked to agree.
 //!
 //! `at = "end"` takes the end of the flight, `at = "max"` the largest value over every RK4 step
 //! (whatever `output_every` keeps), `at = 30.0` (seconds of flight time) the RK4 step nearest to
@@ -35,9 +42,19 @@
 //!
 //! # Allocation
 //! For each of the nine error groups of [`GROUPS`] whose present size is not zero (values, or
-//! spread for a 3-sigma requirement), the largest multiple of its present size (its present
-//! values and its spread scaled together) for which every requirement is still met with the other
-//! groups held; and the one uniform multiple of every group at once. The multiple is found on the
+//! spread for a 3-sigma requirement), and, when some requirement is `3sigma`, each of the six
+//! noise groups of [`NOISE_GROUPS`] with any noise, the largest multiple of its present size (a
+//! constants' group: its present values and its spread scaled together; a noise group: its
+//! densities and sigmas, so its variance by the multiple squared) for which every requirement is
+//! still met with the other groups held; and the one uniform multiple of every group at once,
+//! the noise groups included. A noise group is one process kind of one triad, all three axes
+//! (`gyro.angle_random_walk`, `gyro.bias_instability`, `gyro.rate_random_walk`,
+//! `accelerometer.velocity_random_walk`, `accelerometer.bias_instability`,
+//! `accelerometer.acceleration_random_walk`): one datasheet line and one scenario key each, as the
+//! constants' groups are one key each; a Gauss-Markov bias keeps its correlation time. Each noise
+//! group's variance is propagated once at its present size and scaled (the covariance is linear
+//! in each source's PSD and initial variance), so a check with every noise group costs up to six
+//! noise covariances beside the sensitivities. The multiple is found on the
 //! linear model by a scan over powers of two up to [`MAX_MULTIPLE`] and bisection to 1e-9
 //! relative. For the 3-sigma basis the spread of a scaled group is its linearised spread at the
 //! present values times the multiple (first order).
@@ -388,7 +405,7 @@ pub enum AllocationStatus {
 /// The allocation of one group (or of all at once).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Allocation {
-    /// The group name (`accelerometer.bias` ..), or `uniform`.
+    /// The group name (`accelerometer.bias` .., `gyro.angle_random_walk` ..), or `uniform`.
     pub group: String,
     /// Limited, unbounded or infeasible.
     pub status: AllocationStatus,
@@ -409,7 +426,8 @@ pub struct Allocation {
 pub struct Verdict {
     /// One result per requirement, in the file's order.
     pub results: Vec<RequirementResult>,
-    /// One allocation per group with a nonzero present size, in the order of [`GROUPS`].
+    /// One allocation per group with a nonzero present size, in the order of [`GROUPS`], then the
+    /// noise groups of [`NOISE_GROUPS`] (only with a `3sigma` requirement).
     pub allocation: Vec<Allocation>,
     /// The one multiple for every group at once.
     pub uniform: Allocation,
