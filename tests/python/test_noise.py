@@ -101,3 +101,19 @@ def test_the_noise_example_script_runs(tmp_path: Path) -> None:
     assert "largest shares" in proc.stdout and "gyro.angle_random_walk.z" in proc.stdout
     for name in ("stats.png", "variance_budget.png", "variance_budget.csv"):
         assert (tmp_path / name).stat().st_size > 0
+
+
+def test_statistics_and_check_include_the_noise() -> None:
+    scenario = sins.Scenario.from_toml_str(STILL)
+    stats = sins.statistics(scenario, runs=4000, seed=3, at="end")
+    k = {c: i for i, c in enumerate(stats.components)}
+    n_gyro = ARW_DEG_RT_H * math.pi / 180.0 / 60.0
+    # Gyro white noise N alone drives phi_x: sigma = N sqrt(t) (closed form), and the variance
+    # budget's total is the same covariance.
+    assert stats.sigma[-1, k["phi_x"]] == pytest.approx(n_gyro * math.sqrt(T_S), rel=1e-6)
+    np.testing.assert_allclose(stats.sigma[-1] ** 2, sins.variance_budget(scenario).total, rtol=1e-9, atol=1e-300)
+    # The Monte Carlo samples the noise: its sigma within 5 standard errors of the covariance's.
+    assert stats.mc_sigma[-1, k["phi_x"]] == pytest.approx(stats.sigma[-1, k["phi_x"]], rel=5 / math.sqrt(2 * 4000))
+    requirement = '[[requirement]]\nquantity = "phi_x"\nbasis = "3sigma"\nlimit = 1.0\n'
+    achieved = sins.check(scenario, requirement).results[0]["achieved"]
+    assert achieved == pytest.approx(3.0 * n_gyro * math.sqrt(T_S) * 180.0 / math.pi, rel=1e-6)
