@@ -4,15 +4,12 @@
 //! sampling rule of [`crate::noise_monte_carlo`] (white noise held over the four RK4 stages,
 //! biases stepped exactly, each bias the straight line inside a step) from the same stream as that
 //! Monte Carlo's sample of the same seed and index. The truth is driven by the true inputs.
-use crate::angle_errors::{angle_differences, PitchSingularityWatch};
-use crate::attitude::{angles_from_dcm, rotation_log};
 use crate::error::{Result, SinsError};
 use crate::flight::BodyInputs;
-use crate::navigation::derivative;
 use crate::noise::{NoiseModel, SourceModel, NOISE_SOURCES};
 use crate::noise_monte_carlo::{sampling_plan, NoiseSampler, NominalSteps, StepFactors};
-use crate::problem::{check_attitude, integrate, Problem};
-use crate::result::{ErrorHistory, Sample};
+use crate::problem::Problem;
+use crate::result::ErrorHistory;
 use nalgebra::Vector3;
 use std::cell::RefCell;
 
@@ -47,9 +44,7 @@ impl Problem {
     /// problem): computed minus true solutions, the computed one driven by the measured inputs
     /// with their errors and the noise. `dangles`, `phi` as in [`Problem::run_nonlinear`].
     pub fn run_nonlinear_with_noise(&self, plan: &NoisePlan, seed: u64, sample: usize) -> Result<ErrorHistory> {
-        let grid = self.validate()?;
         let sensors = self.sensor_errors();
-        let gravity = self.gravity;
         let cursor = RefCell::new(Cursor {
             sampler: NoiseSampler::new(&plan.sources, &plan.active, seed, sample),
             step: 0,
@@ -75,40 +70,7 @@ impl Problem {
                 rate_rad_s: inputs.rate_rad_s + sensors.gyro.error(&inputs.rate_rad_s) + ug[m],
             }
         };
-        let mut history = ErrorHistory::with_capacity(grid.output_rows());
-        let mut pitch = PitchSingularityWatch::default();
-        integrate(
-            &grid,
-            &self.flight,
-            (self.initial_state(), self.erroneous_initial_state()),
-            |inputs| (*inputs, measured(inputs)),
-            |(truth, sins), (inputs, measured)| {
-                (derivative(truth, inputs, &gravity), derivative(sins, measured, &gravity))
-            },
-            |(truth, sins)| truth.is_finite() && sins.is_finite(),
-            self.cancel.as_deref(),
-            |t_s, (truth, sins), inputs, output| {
-                check_attitude(t_s, &truth.a)?;
-                check_attitude(t_s, &sins.a)?;
-                gravity.check_distance("the nominal position", t_s, &truth.r_m)?;
-                gravity.check_distance("the SINS's computed position", t_s, &sins.r_m)?;
-                pitch.observe(t_s, &truth.a);
-                let angles = angles_from_dcm(&truth.a);
-                let sample = Sample {
-                    t_s,
-                    dr_m: sins.r_m - truth.r_m,
-                    dv_m_s: sins.v_m_s - truth.v_m_s,
-                    dangles_rad: angle_differences(&angles_from_dcm(&sins.a), &angles),
-                    phi_rad: rotation_log(&(sins.a * truth.a.transpose())),
-                    r_m: truth.r_m,
-                    v_m_s: truth.v_m_s,
-                    angles_rad: angles,
-                    accel_m_s2: inputs.accel_m_s2,
-                    rate_rad_s: inputs.rate_rad_s,
-                };
-                history.take(&sample, output)
-            },
-        )?;
+        let history = self.run_exact(measured)?;
         if cursor.borrow().step != plan.step_factors.len() {
             return Err(SinsError::Invalid {
                 field: "noise plan".into(),
@@ -119,7 +81,6 @@ impl Problem {
                 ),
             });
         }
-        history.warnings = pitch.warnings();
         Ok(history)
     }
 }

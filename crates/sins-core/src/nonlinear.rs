@@ -25,13 +25,19 @@ impl Problem {
     /// The exact error: computed minus true solutions of the navigation equations. `dangles` are
     /// differences of the two solutions' angles, `phi` the rotation vector of `A' A^T`.
     pub fn run_nonlinear(&self) -> Result<ErrorHistory> {
-        let grid = self.validate()?;
         let sensors = self.sensor_errors();
-        let gravity = self.gravity;
-        let measured = |inputs: &BodyInputs| BodyInputs {
+        self.run_exact(|inputs| BodyInputs {
             accel_m_s2: inputs.accel_m_s2 + sensors.accelerometer.error(&inputs.accel_m_s2),
             rate_rad_s: inputs.rate_rad_s + sensors.gyro.error(&inputs.rate_rad_s),
-        };
+        })
+    }
+
+    /// The exact error with the SINS's navigation driven by `measured(true inputs)`, called once
+    /// per RK4 time in order (start, middle, end of each step): the sensor errors, and the noise of
+    /// [`Problem::run_nonlinear_with_noise`].
+    pub(crate) fn run_exact(&self, measured: impl Fn(&BodyInputs) -> BodyInputs) -> Result<ErrorHistory> {
+        let grid = self.validate()?;
+        let gravity = self.gravity;
         let mut history = ErrorHistory::with_capacity(grid.output_rows());
         let mut pitch = PitchSingularityWatch::default();
         integrate(
