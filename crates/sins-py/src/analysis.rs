@@ -181,6 +181,21 @@ fn index<'py>(py: Python<'py>, pd: &Bound<'py, PyModule>, names: &[String], name
     pd.getattr("Index")?.call((names,), Some(&kwargs))
 }
 
+/// A `pandas.DataFrame` of one row of the 12 components per name, indexed by `source`: the table
+/// of a budget (`owner` names the class in the message when pandas is missing).
+fn source_frame<'py>(
+    py: Python<'py>,
+    owner: &str,
+    names: &[String],
+    rows: &[Components],
+) -> PyResult<Bound<'py, PyAny>> {
+    let pd = pandas(py, owner)?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("columns", strings(&COMPONENTS))?;
+    kwargs.set_item("index", index(py, &pd, names, "source")?)?;
+    pd.getattr("DataFrame")?.call((components_array(py, rows)?.bind(py),), Some(&kwargs))
+}
+
 /// The error budget at one output time: the contribution of each of the 33 sources alone (the
 /// linear model with only that source at its present value), their sum beside the total (every
 /// source at once), the nine groups, and the influence coefficients. m, m/s, rad.
@@ -252,15 +267,11 @@ impl PyBudget {
 
     /// A `pandas.DataFrame` indexed by source (then `sum` and `total`), one column per component.
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pd = pandas(py, "Budget")?;
         let b = &self.budget;
         let rows: Vec<Components> = b.contributions.iter().copied().chain([b.sum, b.total]).collect();
         let mut names = self.sources.clone();
         names.extend(["sum".to_owned(), "total".to_owned()]);
-        let kwargs = PyDict::new(py);
-        kwargs.set_item("columns", &self.components)?;
-        kwargs.set_item("index", index(py, &pd, &names, "source")?)?;
-        pd.getattr("DataFrame")?.call((components_array(py, &rows)?.bind(py),), Some(&kwargs))
+        source_frame(py, "Budget", &names, &rows)
     }
 
     fn __repr__(&self) -> String {
@@ -365,15 +376,11 @@ impl PyVarianceBudget {
 
     /// A `pandas.DataFrame` indexed by source (then `total`), one column per component.
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pd = pandas(py, "VarianceBudget")?;
         let b = &self.budget;
         let rows: Vec<Components> = b.variance.iter().copied().chain([b.total]).collect();
         let mut names = self.sources.clone();
         names.push("total".to_owned());
-        let kwargs = PyDict::new(py);
-        kwargs.set_item("columns", &self.components)?;
-        kwargs.set_item("index", index(py, &pd, &names, "source")?)?;
-        pd.getattr("DataFrame")?.call((components_array(py, &rows)?.bind(py),), Some(&kwargs))
+        source_frame(py, "VarianceBudget", &names, &rows)
     }
 
     fn __repr__(&self) -> String {
