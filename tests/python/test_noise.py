@@ -60,6 +60,9 @@ def test_the_variance_budget_meets_the_closed_forms_and_sums_to_the_total() -> N
     ranked = vb.ranked("dy")
     assert ranked[0][0] == "accelerometer.velocity_random_walk.y" and ranked[0][1] == pytest.approx(1.0)
     assert not np.asarray(vb.variance).flags.writeable
+    frame = vb.to_pandas()
+    assert list(frame.index) == [*sources, "total"] and list(frame.columns) == list(sins.COMPONENTS)
+    np.testing.assert_array_equal(frame.to_numpy()[:-1], variance)
 
 
 def test_variance_budget_needs_an_uncertainty_section_and_names_bad_keys() -> None:
