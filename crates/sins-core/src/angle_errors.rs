@@ -26,11 +26,23 @@ pub enum AttitudeExtraction {
 /// `[dpsi, dtheta, dgamma]` in radians by eq. (9), each wrapped to (-pi, pi].
 #[must_use]
 pub fn angle_errors(a: &Matrix3<f64>, da: &Matrix3<f64>, extraction: AttitudeExtraction) -> Vector3<f64> {
+    angle_errors_with(a, &angles_from_dcm(a), da, extraction)
+}
+
+/// [`angle_errors`] with the nominal's angles `angles_from_dcm(a)` already computed (a batch
+/// shares them between its rows).
+#[must_use]
+pub fn angle_errors_with(
+    a: &Matrix3<f64>,
+    angles_rad: &Vector3<f64>,
+    da: &Matrix3<f64>,
+    extraction: AttitudeExtraction,
+) -> Vector3<f64> {
     let computed = match extraction {
         AttitudeExtraction::Article => a + da,
         AttitudeExtraction::Projected => nearest_rotation(&(a + da)),
     };
-    angle_differences(&angles_from_dcm(&computed), &angles_from_dcm(a))
+    angle_differences(&angles_from_dcm(&computed), angles_rad)
 }
 
 /// `computed - true`, component by component, wrapped to (-pi, pi].

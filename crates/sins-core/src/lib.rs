@@ -21,6 +21,7 @@
 //!   of every component from every independent source; [`noise_monte_carlo`]: the Monte Carlo
 //!   with the noise sampled on the RK4 grid; [`noise_nonlinear`]: the exact error with one
 //!   realisation of the noise;
+//! - [`batch`]: many runs at once, the shared nominal computed once and the runs in SIMD lanes;
 //! - [`problem`]: a validated run and the integration loop; [`scenario`]: the file format;
 //!   [`result`]: the time series and their CSV.
 //!
@@ -30,6 +31,7 @@
 pub mod angle_errors;
 pub mod article;
 pub mod attitude;
+pub mod batch;
 pub mod budget;
 pub mod error;
 pub mod error_model;

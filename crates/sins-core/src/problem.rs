@@ -457,15 +457,59 @@ impl LinearityWatch {
     }
 }
 
-/// The fixed-step loop shared by every run: RK4 steps on the grid, a finiteness check after each
-/// (an error naming the time, never NaN in the output), and `record` after every step with the
-/// inputs there and whether the time is an output time (it may refuse a sample, with the time):
-/// maxima and checks see every step, whatever `output_every` keeps. A grid step that straddles a
-/// discontinuity of the inputs (a segment boundary) is split there into two RK4 steps, since RK4
-/// across a jump is only first order; the split point is recorded too, as a non-output time.
-/// `prepare` turns the flight's inputs at each of a step's three times into what `f` needs (the
-/// sensor errors, say), once per time. `cancel`, when set, stops the run within
-/// [`CANCEL_CHECK_STEPS`] steps.
+/// One RK4 step of a run's schedule: from `from_s` over `h_s` to `end_s`, with the inputs at its
+/// start, middle and end, and whether `end_s` is an output time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Step {
+    /// Length, s (exactly the one the step is taken with).
+    pub h_s: f64,
+    /// Its end, s.
+    pub end_s: f64,
+    /// The flight's inputs at `from`, `from + h/2`, `from + h`.
+    pub inputs: [BodyInputs; 3],
+    /// True when `end_s` is an output time.
+    pub output: bool,
+}
+
+/// The steps of a run in order: the grid's steps, each split at a discontinuity of the inputs (a
+/// segment boundary) inside it, since RK4 across a jump is only first order; a split point is not
+/// an output time. `each` may refuse a step (with the time). `cancel`, when set, stops the run
+/// within [`CANCEL_CHECK_STEPS`] steps. Every run, single or batch, takes exactly these steps.
+pub(crate) fn for_each_step(
+    grid: &Grid,
+    flight: &Flight,
+    cancel: Option<&AtomicBool>,
+    mut each: impl FnMut(&Step) -> Result<()>,
+) -> Result<()> {
+    let (mut cursor, mut boundary_cursor) = (0, 0);
+    for k in 0..grid.steps {
+        if k % CANCEL_CHECK_STEPS == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(SinsError::Cancelled { t_s: grid.time_s(k) });
+        }
+        let t_s = grid.time_s(k);
+        let mut h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
+        let end_s = t_s + h;
+        let mut from_s = t_s;
+        while let Some(boundary_s) = flight.discontinuity_within(&mut boundary_cursor, from_s, end_s) {
+            let h_s = boundary_s - from_s;
+            let inputs = flight.step_inputs(&mut cursor, from_s, h_s);
+            each(&Step { h_s, end_s: boundary_s, inputs, output: false })?;
+            from_s = boundary_s;
+            // Only a split step's remainder is recomputed: `(t + h) - t` need not equal `h`.
+            h = end_s - from_s;
+        }
+        let inputs = flight.step_inputs(&mut cursor, from_s, h);
+        each(&Step { h_s: h, end_s, inputs, output: (k + 1) % grid.output_every == 0 || k + 1 == grid.steps })?;
+    }
+    Ok(())
+}
+
+/// The fixed-step loop shared by every run: RK4 over the steps of [`for_each_step`], a finiteness
+/// check after each (an error naming the time, never NaN in the output), and `record` after every
+/// step with the inputs there and whether the time is an output time (it may refuse a sample, with
+/// the time): maxima and checks see every step, whatever `output_every` keeps, split points
+/// included. `prepare` turns the flight's inputs at each of a step's three times into what `f`
+/// needs (the sensor errors, say), once per time and in time order.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn integrate<S: OdeState, I>(
     grid: &Grid,
@@ -478,34 +522,15 @@ pub(crate) fn integrate<S: OdeState, I>(
     mut record: impl FnMut(f64, &S, &BodyInputs, bool) -> Result<()>,
 ) -> Result<S> {
     let mut x = x0;
-    let (mut cursor, mut boundary_cursor) = (0, 0);
     record(grid.start_s, &x, &flight.sample(grid.start_s), true)?;
-    for k in 0..grid.steps {
-        if k % CANCEL_CHECK_STEPS == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            return Err(SinsError::Cancelled { t_s: grid.time_s(k) });
-        }
-        let t_s = grid.time_s(k);
-        let mut h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
-        let end_s = t_s + h;
-        let mut from_s = t_s;
-        while let Some(boundary_s) = flight.discontinuity_within(&mut boundary_cursor, from_s, end_s) {
-            let inputs = flight.step_inputs(&mut cursor, from_s, boundary_s - from_s);
-            x = rk4_step(&x, boundary_s - from_s, &[prepare(&inputs[0]), prepare(&inputs[1]), prepare(&inputs[2])], &f);
-            if !is_finite(&x) {
-                return Err(SinsError::Diverged { t_s: boundary_s });
-            }
-            record(boundary_s, &x, &inputs[2], false)?;
-            from_s = boundary_s;
-            // Only a split step's remainder is recomputed: `(t + h) - t` need not equal `h`.
-            h = end_s - from_s;
-        }
-        let inputs = flight.step_inputs(&mut cursor, from_s, h);
-        x = rk4_step(&x, h, &[prepare(&inputs[0]), prepare(&inputs[1]), prepare(&inputs[2])], &f);
+    for_each_step(grid, flight, cancel, |step| {
+        let [i0, i1, i2] = &step.inputs;
+        x = rk4_step(&x, step.h_s, &[prepare(i0), prepare(i1), prepare(i2)], &f);
         if !is_finite(&x) {
-            return Err(SinsError::Diverged { t_s: end_s });
+            return Err(SinsError::Diverged { t_s: step.end_s });
         }
-        record(end_s, &x, &inputs[2], (k + 1) % grid.output_every == 0 || k + 1 == grid.steps)?;
-    }
+        record(step.end_s, &x, &step.inputs[2], step.output)
+    })?;
     Ok(x)
 }
 

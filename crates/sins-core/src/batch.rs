@@ -1,0 +1,956 @@
+//! The batch engine: many runs of one scenario that differ only in their sensor errors (one row of
+//! [`SENSOR_PARAMETERS`] SI numbers each), computed together (docs/METHOD.md section 7).
+//!
+//! What every row shares is computed once: the flight's inputs on the step schedule, the nominal
+//! (true) solution and its checks. What differs is laid out structure-of-arrays, one run per SIMD
+//! lane, so that one instruction advances `L` runs: [`SimdPath`] picks `L` and the instruction set
+//! at run time (8 lanes with AVX-512, 4 with AVX2, 2 with the SSE2 every x86-64 has), from one
+//! portable build. The kernels are written once, generic over `L`, and compiled once per path
+//! inside a `#[target_feature]` function; each lane does the very operations of the scalar
+//! reference in the same order and without fused multiply-adds, so every path gives the same bits.
+//!
+//! - [`LinearBatch`], the linear model (8): the nominal's four stages of every step computed once,
+//!   the error state of each row in the lanes, the same operations as [`Problem::run_linear`].
+//! - [`SuperposedBatch`], the linear model's final errors: (8) is exactly linear in the sensor
+//!   errors, so a row's error is `S(t) p` ([`crate::sensitivity`]), the sensitivities integrated
+//!   once and superposed with the row's 24 linear parameters `p` (the bias and `M` entries of both
+//!   triads): 252 products per row instead of an integration. Its rounding differs from a run's
+//!   (the columns are integrated apart): it agrees with [`Problem::run_linear`] to about 5e-13 of
+//!   the row's largest value, not to the bit.
+//! - [`ExactBatch`], the exact error (docs/METHOD.md section 6): the true solution integrated once,
+//!   the SINS's navigation equations (7) with each row's measured inputs in the lanes, with the
+//!   checks of [`Problem::run_nonlinear`] at every step.
+//!
+//! A lane that fails a check, or whose result is not finite, is not an answer: the row is left
+//! to the scalar reference ([`Problem::run_linear`], [`Problem::run_nonlinear`]), which gives
+//! the result or the error naming the time, exactly as a single run does.
+// The lane operations must be inlined into the `#[target_feature]` functions to be compiled with
+// those features; `inline` is only a hint.
+#![allow(clippy::inline_always)]
+
+use crate::angle_errors::{angle_differences, angle_errors_with, small_rotation, AttitudeExtraction};
+use crate::attitude::{angles_from_dcm, rotation_log};
+use crate::error::{Result, SinsError};
+use crate::flight::BodyInputs;
+use crate::gravity::Gravity;
+use crate::navigation::{derivative, NavState};
+use crate::problem::{
+    check_attitude, for_each_step, Problem, ATTITUDE_DRIFT_LIMIT, CANCEL_CHECK_STEPS, SENSOR_PARAMETERS,
+};
+use crate::rk4::rk4_step;
+use crate::sensitivity::{linear_parameters, Sensitivity, STATE_ROWS};
+use crate::sensor::{AffineError, TriadErrors};
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+use std::ops::{Add, Mul, Sub};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The instruction set a batch kernel runs with, chosen at run time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimdPath {
+    /// AVX-512F: 8 runs per instruction.
+    Avx512,
+    /// AVX2 (with FMA, unused: fusing would change the rounding): 4 runs per instruction.
+    Avx2,
+    /// What the build target guarantees (SSE2 on x86-64): 2 runs per instruction.
+    Baseline,
+}
+
+impl SimdPath {
+    /// The widest path this processor supports.
+    #[must_use]
+    pub fn detected() -> Self {
+        Self::supported()[0]
+    }
+
+    /// Every path this processor supports, widest first.
+    #[must_use]
+    pub fn supported() -> Vec<Self> {
+        [Self::Avx512, Self::Avx2, Self::Baseline].into_iter().filter(|p| p.is_supported()).collect()
+    }
+
+    /// True when this processor can run the path.
+    #[must_use]
+    pub fn is_supported(self) -> bool {
+        match self {
+            Self::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
+            #[cfg(not(target_arch = "x86_64"))]
+            Self::Avx512 | Self::Avx2 => false,
+        }
+    }
+
+    /// Runs per block: the lanes of one register.
+    #[must_use]
+    pub fn lanes(self) -> usize {
+        match self {
+            Self::Avx512 => 8,
+            Self::Avx2 => 4,
+            Self::Baseline => 2,
+        }
+    }
+
+    /// Its name, as the benchmarks and `sins.simd_path()` print it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Avx512 => "avx512",
+            Self::Avx2 => "avx2",
+            Self::Baseline => "baseline",
+        }
+    }
+
+    fn check(self) -> Result<()> {
+        if self.is_supported() {
+            Ok(())
+        } else {
+            Err(SinsError::Invalid {
+                field: "simd path".into(),
+                reason: format!("{} is not supported by this processor", self.name()),
+            })
+        }
+    }
+}
+
+/// `L` runs' values of one quantity, one per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(transparent)]
+struct V<const L: usize>([f64; L]);
+
+impl<const L: usize> V<L> {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Self([x; L])
+    }
+
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        Self(self.0.map(f))
+    }
+}
+
+impl<const L: usize> Add for V<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, rhs: Self) -> Self {
+        Self(std::array::from_fn(|l| self.0[l] + rhs.0[l]))
+    }
+}
+
+impl<const L: usize> Sub for V<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, rhs: Self) -> Self {
+        Self(std::array::from_fn(|l| self.0[l] - rhs.0[l]))
+    }
+}
+
+impl<const L: usize> Mul for V<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, rhs: Self) -> Self {
+        Self(std::array::from_fn(|l| self.0[l] * rhs.0[l]))
+    }
+}
+
+/// `h * k` lane by lane, `h` shared.
+impl<const L: usize> Mul<V<L>> for f64 {
+    type Output = V<L>;
+    #[inline(always)]
+    fn mul(self, rhs: V<L>) -> V<L> {
+        V(rhs.0.map(|x| self * x))
+    }
+}
+
+/// One block's rows of the four outputs (row-major, `3 T` numbers per row).
+pub struct BatchOut<'a> {
+    /// `dR`, m.
+    pub dr: &'a mut [f64],
+    /// `dV`, m/s.
+    pub dv: &'a mut [f64],
+    /// Angle errors (9), rad.
+    pub dangles: &'a mut [f64],
+    /// `phi`, rad.
+    pub phi: &'a mut [f64],
+}
+
+impl BatchOut<'_> {
+    /// Writes the four vectors of row `row` at output slot `slot` (of `slots` per row); false when
+    /// one of them is not finite.
+    #[inline]
+    fn put(&mut self, row: usize, slots: usize, slot: usize, values: [Vector3<f64>; 4]) -> bool {
+        let at = 3 * (row * slots + slot);
+        for (out, v) in [&mut *self.dr, &mut *self.dv, &mut *self.dangles, &mut *self.phi].into_iter().zip(values) {
+            out[at..at + 3].copy_from_slice(v.as_slice());
+        }
+        values.iter().all(|v| v.iter().all(|x| x.is_finite()))
+    }
+}
+
+/// A row's sensor errors as the affine maps of both triads, or `None` for a row the scalar
+/// reference must judge (it names what is wrong).
+fn row_errors(row: &[f64]) -> Option<(AffineError, AffineError)> {
+    let triad = |field: &str, values: &[f64]| -> Option<AffineError> {
+        let values: &[f64; 12] = values.try_into().ok()?;
+        let t = TriadErrors::from_array(field, values).ok()?;
+        t.validate(field).ok()?;
+        Some(t.affine())
+    };
+    Some((triad("accelerometer", &row[..12])?, triad("gyro", &row[12..SENSOR_PARAMETERS])?))
+}
+
+/// A kernel that answers one block of at most `L` rows.
+trait BlockKernel: Sync {
+    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()>;
+}
+
+/// `kernel.block::<L>` compiled once per [`SimdPath`], with `L` its lanes; the path asked for.
+fn run_block<K: BlockKernel>(
+    path: SimdPath,
+    kernel: &K,
+    params: &[f64],
+    out: &mut BatchOut<'_>,
+    computed: &mut [bool],
+) -> Result<()> {
+    match path {
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx512 => {
+            #[target_feature(enable = "avx512f")]
+            fn avx512<K: BlockKernel>(k: &K, p: &[f64], o: &mut BatchOut<'_>, c: &mut [bool]) -> Result<()> {
+                k.block::<8>(p, o, c)
+            }
+            // SAFETY: `run` checked `SimdPath::is_supported`: this processor has AVX-512F.
+            unsafe { avx512(kernel, params, out, computed) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        SimdPath::Avx2 => {
+            #[target_feature(enable = "avx2,fma")]
+            fn avx2<K: BlockKernel>(k: &K, p: &[f64], o: &mut BatchOut<'_>, c: &mut [bool]) -> Result<()> {
+                k.block::<4>(p, o, c)
+            }
+            // SAFETY: `run` checked `SimdPath::is_supported`: this processor has AVX2 and FMA.
+            unsafe { avx2(kernel, params, out, computed) }
+        }
+        _ => kernel.block::<2>(params, out, computed),
+    }
+}
+
+/// Runs `kernel` over blocks of `path.lanes()` rows in parallel; each block gets its rows'
+/// parameters, outputs (rows of `width` numbers) and `computed` flags.
+fn run_blocks<K: BlockKernel>(
+    path: SimdPath,
+    kernel: &K,
+    width: usize,
+    params: &[f64],
+    out: BatchOut<'_>,
+    computed: &mut [bool],
+) -> Result<()> {
+    path.check()?;
+    let rows = computed.len();
+    if params.len() != rows * SENSOR_PARAMETERS
+        || [&out.dr, &out.dv, &out.dangles, &out.phi].iter().any(|o| o.len() != rows * width)
+    {
+        return Err(SinsError::Invalid {
+            field: "batch".into(),
+            reason: format!("{rows} rows need {rows} x {SENSOR_PARAMETERS} parameters and {rows} x {width} outputs"),
+        });
+    }
+    let (lanes, BatchOut { dr, dv, dangles, phi }) = (path.lanes(), out);
+    let w = lanes * width;
+    (dr.par_chunks_mut(w), dv.par_chunks_mut(w), dangles.par_chunks_mut(w), phi.par_chunks_mut(w))
+        .into_par_iter()
+        .zip(params.par_chunks(lanes * SENSOR_PARAMETERS).zip(computed.par_chunks_mut(lanes)))
+        .try_for_each(|((dr, dv, dangles, phi), (p, c))| {
+            run_block(path, kernel, p, &mut BatchOut { dr, dv, dangles, phi }, c)
+        })
+}
+
+/// The sensor parameters of a block as lanes, `p` in [`crate::sensitivity::linear_index`] order
+/// (bias and `M` row-major, accelerometer then gyro); a row that cannot be run is left `false`
+/// in `usable` and its lane computes with zeros.
+#[inline(always)]
+fn lane_parameters<const L: usize>(params: &[f64], usable: &mut [bool; L]) -> [V<L>; 24] {
+    let mut p = [V::splat(0.0); 24];
+    for (l, row) in params.chunks_exact(SENSOR_PARAMETERS).enumerate().take(L) {
+        if let Some((accel, gyro)) = row_errors(row) {
+            usable[l] = true;
+            for (offset, e) in [(0, &accel), (12, &gyro)] {
+                for i in 0..3 {
+                    p[offset + i].0[l] = e.bias[i];
+                    for j in 0..3 {
+                        p[offset + 3 + 3 * i + j].0[l] = e.matrix[(i, j)];
+                    }
+                }
+            }
+        }
+    }
+    p
+}
+
+// ---------------------------------------------------------------------------------------------
+// The linear model: superposed sensitivities.
+
+/// What the linear batch keeps of one output time.
+#[derive(Debug, Clone)]
+struct LinearTime {
+    /// The nominal attitude and its angles (9).
+    a: Matrix3<f64>,
+    angles_rad: Vector3<f64>,
+    /// `(dV, dR, dA)` of the scenario's initial errors: `S p0`.
+    initial: [f64; STATE_ROWS],
+    /// `S`'s columns of the 24 sensor parameters, by state row.
+    sensor: [[f64; 24]; STATE_ROWS],
+}
+
+/// Most bytes of per-time or per-step tables a batch keeps; a longer run takes the scalar path.
+pub const MAX_TABLE_BYTES: usize = 1 << 30;
+
+/// The linear model (8) for many rows of sensor errors: `S(t) p`, the sensitivities of the
+/// scenario's nominal integrated once (module doc).
+#[derive(Debug, Clone)]
+pub struct SuperposedBatch {
+    // (the superposition of the module doc)
+    times: Vec<LinearTime>,
+    extraction: AttitudeExtraction,
+}
+
+impl SuperposedBatch {
+    /// The batch of `base` (its own sensor errors play no part; its initial errors are every
+    /// row's): all output times, or with `final_only` the last alone.
+    pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
+        let mut p = base.clone();
+        p.accelerometer = TriadErrors::ZERO;
+        p.gyro = TriadErrors::ZERO;
+        if final_only {
+            p.output_every = usize::MAX;
+        }
+        let rows = p.validate()?.output_rows();
+        let kept = if final_only { 1 } else { rows };
+        if kept.saturating_mul(std::mem::size_of::<LinearTime>()) > MAX_TABLE_BYTES {
+            return Err(SinsError::CountOutOfRange {
+                field: "output_every".into(),
+                value: p.output_every,
+                reason: format!("{kept} output times exceed the batch engine's table"),
+            });
+        }
+        let s = Sensitivity::compute(&p)?;
+        let p0 = linear_parameters(&p);
+        let times = (s.len() - kept..s.len())
+            .map(|k| {
+                let m = &s.matrices[k];
+                let initial = m * p0;
+                LinearTime {
+                    a: s.nominal[k].a,
+                    angles_rad: angles_from_dcm(&s.nominal[k].a),
+                    initial: std::array::from_fn(|i| initial[i]),
+                    sensor: std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])),
+                }
+            })
+            .collect();
+        Ok(Self { times, extraction: p.attitude_extraction })
+    }
+
+    /// Output times per row.
+    #[must_use]
+    pub fn times(&self) -> usize {
+        self.times.len()
+    }
+
+    /// The errors of every row of `params` (rows of [`SENSOR_PARAMETERS`]) into `out` (rows of
+    /// `3 times()`); `computed[i]` is set true for each row answered, false for a row left to
+    /// [`Problem::run_linear`] (which names what is wrong with it).
+    pub fn run(&self, path: SimdPath, params: &[f64], out: BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
+        run_blocks(path, self, 3 * self.times(), params, out, computed)
+    }
+}
+
+impl BlockKernel for SuperposedBatch {
+    #[inline(always)]
+    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
+        let used = computed.len();
+        let mut usable = [false; L];
+        let p = lane_parameters::<L>(params, &mut usable);
+        let slots = self.times();
+        for (slot, t) in self.times.iter().enumerate() {
+            let mut x = [V::<L>::splat(0.0); STATE_ROWS];
+            // dV and dR (rows 0..6) depend on all 24; dA (rows 6..15) on the gyro's 12 alone (the
+            // accelerometer's columns of S are exactly zero there).
+            for (i, xi) in x.iter_mut().enumerate() {
+                let first = if i < 6 { 0 } else { 12 };
+                let mut acc = V::splat(t.initial[i]);
+                for (coefficient, pj) in t.sensor[i].iter().zip(&p).skip(first) {
+                    acc = acc + *coefficient * *pj;
+                }
+                *xi = acc;
+            }
+            for (l, ok) in usable.iter_mut().enumerate().take(used) {
+                if *ok {
+                    let e = |i: usize| x[i].0[l];
+                    let da = Matrix3::new(e(6), e(7), e(8), e(9), e(10), e(11), e(12), e(13), e(14));
+                    *ok = out.put(
+                        l,
+                        slots,
+                        slot,
+                        [
+                            Vector3::new(e(3), e(4), e(5)),
+                            Vector3::new(e(0), e(1), e(2)),
+                            angle_errors_with(&t.a, &t.angles_rad, &da, self.extraction),
+                            small_rotation(&t.a, &da),
+                        ],
+                    );
+                }
+            }
+        }
+        computed.copy_from_slice(&usable[..used]);
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The exact error: the SINS's navigation in lanes along a shared true solution.
+
+/// One RK4 step as every row takes it.
+#[derive(Debug, Clone, Copy)]
+struct ExactStep {
+    h_s: f64,
+    /// The true `W`, `omega` at the step's start, middle and end.
+    inputs: [BodyInputs; 3],
+    end_s: f64,
+    /// The output slot the step ends on, if any.
+    slot: Option<usize>,
+}
+
+/// The exact error (docs/METHOD.md section 6) for many rows of sensor errors, along one true
+/// solution integrated once.
+#[derive(Debug, Clone)]
+pub struct ExactBatch {
+    steps: Vec<ExactStep>,
+    /// The true state and its angles at each output slot.
+    truth: Vec<(NavState, Vector3<f64>)>,
+    /// Slot 0 is the start (not with `final_only`).
+    start_kept: bool,
+    /// The SINS's initial state, every row's.
+    sins0: NavState,
+    gravity: Gravity,
+}
+
+impl ExactBatch {
+    /// The batch of `base` (its sensor errors play no part; its initial errors are every row's):
+    /// the step schedule and the true solution, with the checks a run makes of it.
+    pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
+        let grid = base.validate()?;
+        if grid.steps.saturating_mul(std::mem::size_of::<ExactStep>()) > MAX_TABLE_BYTES {
+            return Err(SinsError::OutOfRange {
+                field: "step_s".into(),
+                value: base.step_s,
+                reason: format!("{} steps exceed the batch engine's table", grid.steps),
+            });
+        }
+        let gravity = base.gravity;
+        let check = |t_s: f64, n: &NavState| -> Result<()> {
+            check_attitude(t_s, &n.a)?;
+            gravity.check_distance("the nominal position", t_s, &n.r_m)
+        };
+        let mut x = base.initial_state();
+        check(grid.start_s, &x)?;
+        let mut truth = vec![(x, angles_from_dcm(&x.a))];
+        let mut steps = Vec::with_capacity(grid.steps + 16);
+        for_each_step(&grid, &base.flight, base.cancel.as_deref(), |step| {
+            x = rk4_step(&x, step.h_s, &step.inputs, |x, i| derivative(x, i, &gravity));
+            if !x.is_finite() {
+                return Err(SinsError::Diverged { t_s: step.end_s });
+            }
+            check(step.end_s, &x)?;
+            let slot = step.output.then(|| {
+                truth.push((x, angles_from_dcm(&x.a)));
+                truth.len() - 1
+            });
+            steps.push(ExactStep { h_s: step.h_s, inputs: step.inputs, end_s: step.end_s, slot });
+            Ok(())
+        })?;
+        if final_only {
+            // The last step ends the run and is always an output: keep it alone.
+            truth = vec![truth[truth.len() - 1]];
+            let last = steps.len() - 1;
+            for (k, s) in steps.iter_mut().enumerate() {
+                s.slot = (k == last).then_some(0);
+            }
+        }
+        Ok(Self { steps, truth, start_kept: !final_only, sins0: base.erroneous_initial_state(), gravity })
+    }
+
+    /// Output times per row.
+    #[must_use]
+    pub fn times(&self) -> usize {
+        self.truth.len()
+    }
+
+    /// The exact errors of every row of `params` into `out`, as [`SuperposedBatch::run`] does; a row
+    /// left `false` in `computed` is for [`Problem::run_nonlinear`]. `cancel` stops the batch
+    /// within [`CANCEL_CHECK_STEPS`] steps ([`SinsError::Cancelled`]).
+    pub fn run(
+        &self,
+        path: SimdPath,
+        params: &[f64],
+        out: BatchOut<'_>,
+        computed: &mut [bool],
+        cancel: Option<&AtomicBool>,
+    ) -> Result<()> {
+        run_blocks(path, &ExactKernel { batch: self, cancel }, 3 * self.times(), params, out, computed)
+    }
+}
+
+struct ExactKernel<'a> {
+    batch: &'a ExactBatch,
+    cancel: Option<&'a AtomicBool>,
+}
+
+/// `L` runs' navigation states (7): position, velocity, DCM (row-major).
+#[derive(Clone, Copy)]
+struct NavLanes<const L: usize> {
+    r: [V<L>; 3],
+    v: [V<L>; 3],
+    a: [V<L>; 9],
+}
+
+impl<const L: usize> NavLanes<L> {
+    #[inline(always)]
+    fn splat(n: &NavState) -> Self {
+        Self {
+            r: std::array::from_fn(|i| V::splat(n.r_m[i])),
+            v: std::array::from_fn(|i| V::splat(n.v_m_s[i])),
+            a: std::array::from_fn(|k| V::splat(n.a[(k / 3, k % 3)])),
+        }
+    }
+
+    /// Lane `l` as a state.
+    #[inline(always)]
+    fn lane(&self, l: usize) -> NavState {
+        let a = |k: usize| self.a[k].0[l];
+        NavState {
+            r_m: Vector3::new(self.r[0].0[l], self.r[1].0[l], self.r[2].0[l]),
+            v_m_s: Vector3::new(self.v[0].0[l], self.v[1].0[l], self.v[2].0[l]),
+            a: Matrix3::new(a(0), a(1), a(2), a(3), a(4), a(5), a(6), a(7), a(8)),
+        }
+    }
+
+    /// `self + h k`, as [`crate::rk4::OdeState`] for [`NavState`].
+    #[inline(always)]
+    fn add_scaled(&self, k: &Self, h: f64) -> Self {
+        Self {
+            r: std::array::from_fn(|i| self.r[i] + h * k.r[i]),
+            v: std::array::from_fn(|i| self.v[i] + h * k.v[i]),
+            a: std::array::from_fn(|i| self.a[i] + h * k.a[i]),
+        }
+    }
+
+    /// The right-hand side of (7) with measured `W`, `omega`, as [`derivative`] computes it.
+    #[inline(always)]
+    fn derivative(&self, accel: &[V<L>; 3], rate: &[V<L>; 3], gravity: &Gravity) -> Self {
+        let a = &self.a;
+        let g = if gravity.mu_m3_s2 == 0.0 {
+            [V::splat(0.0); 3]
+        } else {
+            let c = &gravity.earth_center_m;
+            let rho: [V<L>; 3] = std::array::from_fn(|i| self.r[i] - V::splat(c[i]));
+            let r2 = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
+            let k = V::splat(-gravity.mu_m3_s2).div(r2 * r2.map(f64::sqrt));
+            std::array::from_fn(|i| k * rho[i])
+        };
+        let (wx, wy, wz) = (rate[0], rate[1], rate[2]);
+        Self {
+            r: self.v,
+            v: std::array::from_fn(|i| a[3 * i] * accel[0] + a[3 * i + 1] * accel[1] + a[3 * i + 2] * accel[2] + g[i]),
+            // mul_skew: column j of A skew(w) is A (w x e_j).
+            a: std::array::from_fn(|k| {
+                let (i, j) = (k / 3, k % 3);
+                let (c0, c1, c2) = (a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+                match j {
+                    0 => c1 * wz - c2 * wy,
+                    1 => c2 * wx - c0 * wz,
+                    _ => c0 * wy - c1 * wx,
+                }
+            }),
+        }
+    }
+
+    /// Lanes whose DCM has drifted towards [`ATTITUDE_DRIFT_LIMIT`] (half of it, so that every
+    /// lane the scalar check would refuse is caught) or whose position is near the Earth's centre
+    /// ([`Gravity::min_distance_m`]); NaN is flagged too.
+    #[inline(always)]
+    fn suspect(&self, gravity: &Gravity) -> [bool; L] {
+        let a = &self.a;
+        let mut drift2 = V::splat(0.0);
+        for j in 0..3 {
+            for k in 0..3 {
+                let ata = a[j] * a[k] + a[3 + j] * a[3 + k] + a[6 + j] * a[6 + k];
+                let d = if j == k { ata - V::splat(1.0) } else { ata };
+                drift2 = drift2 + d * d;
+            }
+        }
+        let limit2 = 0.25 * ATTITUDE_DRIFT_LIMIT * ATTITUDE_DRIFT_LIMIT;
+        let mut out: [bool; L] = std::array::from_fn(|l| drift2.0[l].is_nan() || drift2.0[l] > limit2);
+        if gravity.mu_m3_s2 > 0.0 {
+            let c = &gravity.earth_center_m;
+            let rho: [V<L>; 3] = std::array::from_fn(|i| self.r[i] - V::splat(c[i]));
+            let r2 = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
+            let min2 = gravity.min_distance_m().powi(2) * (1.0 + 1e-9);
+            for (o, r2) in out.iter_mut().zip(r2.0) {
+                *o |= r2.is_nan() || r2 <= min2;
+            }
+        }
+        out
+    }
+}
+
+impl<const L: usize> V<L> {
+    #[inline(always)]
+    fn div(self, rhs: Self) -> Self {
+        Self(std::array::from_fn(|l| self.0[l] / rhs.0[l]))
+    }
+}
+
+/// The measured `x + (b + M x)` of one triad in lanes, as [`AffineError::error`] and
+/// [`Problem::run_nonlinear`] compute it.
+#[inline(always)]
+fn measured<const L: usize>(x: &Vector3<f64>, bias: &[V<L>], matrix: &[V<L>]) -> [V<L>; 3] {
+    std::array::from_fn(|i| {
+        let mx =
+            matrix[3 * i] * V::splat(x[0]) + matrix[3 * i + 1] * V::splat(x[1]) + matrix[3 * i + 2] * V::splat(x[2]);
+        V::splat(x[i]) + (bias[i] + mx)
+    })
+}
+
+impl BlockKernel for ExactKernel<'_> {
+    #[inline(always)]
+    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
+        let b = self.batch;
+        let used = computed.len();
+        let mut usable = [false; L];
+        let p = lane_parameters::<L>(params, &mut usable);
+        let (slots, gravity) = (b.times(), &b.gravity);
+        let mut x = NavLanes::<L>::splat(&b.sins0);
+        let mut output = |x: &NavLanes<L>, slot: usize, usable: &mut [bool; L]| {
+            let (truth, truth_angles) = &b.truth[slot];
+            for (l, ok) in usable.iter_mut().enumerate().take(used) {
+                if *ok {
+                    let sins = x.lane(l);
+                    *ok = out.put(
+                        l,
+                        slots,
+                        slot,
+                        [
+                            sins.r_m - truth.r_m,
+                            sins.v_m_s - truth.v_m_s,
+                            angle_differences(&angles_from_dcm(&sins.a), truth_angles),
+                            rotation_log(&(sins.a * truth.a.transpose())),
+                        ],
+                    );
+                }
+            }
+        };
+        if b.start_kept {
+            output(&x, 0, &mut usable);
+        }
+        for (n, step) in b.steps.iter().enumerate() {
+            if n % CANCEL_CHECK_STEPS == 0 && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return Err(SinsError::Cancelled { t_s: step.end_s - step.h_s });
+            }
+            let inputs: [([V<L>; 3], [V<L>; 3]); 3] = std::array::from_fn(|m| {
+                let i = &step.inputs[m];
+                (measured(&i.accel_m_s2, &p[0..3], &p[3..12]), measured(&i.rate_rad_s, &p[12..15], &p[15..24]))
+            });
+            let h = step.h_s;
+            let f = |x: &NavLanes<L>, m: usize| x.derivative(&inputs[m].0, &inputs[m].1, gravity);
+            let k1 = f(&x, 0);
+            let k2 = f(&x.add_scaled(&k1, 0.5 * h), 1);
+            let k3 = f(&x.add_scaled(&k2, 0.5 * h), 1);
+            let k4 = f(&x.add_scaled(&k3, h), 2);
+            x = x.add_scaled(&k1, h / 6.0).add_scaled(&k2, h / 3.0).add_scaled(&k3, h / 3.0).add_scaled(&k4, h / 6.0);
+            for (ok, suspect) in usable.iter_mut().zip(x.suspect(gravity)) {
+                *ok &= !suspect;
+            }
+            if let Some(slot) = step.slot {
+                output(&x, slot, &mut usable);
+            }
+        }
+        for (l, ok) in usable.iter_mut().enumerate() {
+            *ok &= x.lane(l).is_finite();
+        }
+        computed.copy_from_slice(&usable[..used]);
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The linear model integrated in lanes along the shared nominal.
+
+/// The nominal at one RK4 stage, as the error model (8) uses it.
+#[derive(Debug, Clone, Copy)]
+struct NominalStage {
+    a: Matrix3<f64>,
+    /// `rho = R - c`, `|rho|^2` and `mu / |rho|^3` of [`Gravity::acceleration_and_error`].
+    rho: Vector3<f64>,
+    r2: f64,
+    mu_r3: f64,
+}
+
+/// One RK4 step of the linear model as every row takes it.
+#[derive(Debug, Clone, Copy)]
+struct LinearStep {
+    h_s: f64,
+    end_s: f64,
+    /// The true `W`, `omega` at the step's start, middle and end.
+    inputs: [BodyInputs; 3],
+    /// The nominal at the four stages RK4 evaluates.
+    stages: [NominalStage; 4],
+    slot: Option<usize>,
+}
+
+/// The linear model (8) for many rows of sensor errors, integrated in lanes: the nominal's stages
+/// of every step computed once, each row's error state advanced by the operations of
+/// [`Problem::run_linear`] in its order, so that a row equals its single run bit for bit.
+#[derive(Debug, Clone)]
+pub struct LinearBatch {
+    steps: Vec<LinearStep>,
+    /// The nominal attitude and its angles at each output slot.
+    outputs: Vec<(Matrix3<f64>, Vector3<f64>)>,
+    start_kept: bool,
+    /// The initial error state `(dV0, dR0, dA0)`, every row's.
+    error0: crate::error_model::ErrorState,
+    gravity_on: bool,
+    extraction: AttitudeExtraction,
+}
+
+impl LinearBatch {
+    /// The batch of `base` (its sensor errors play no part; its initial errors are every row's):
+    /// the nominal along the step schedule with the checks a run makes of it, every stage kept.
+    pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
+        let grid = base.validate()?;
+        if grid.steps.saturating_mul(std::mem::size_of::<LinearStep>()) > MAX_TABLE_BYTES {
+            return Err(SinsError::OutOfRange {
+                field: "step_s".into(),
+                value: base.step_s,
+                reason: format!("{} steps exceed the batch engine's table", grid.steps),
+            });
+        }
+        let gravity = base.gravity;
+        let check = |t_s: f64, n: &NavState| -> Result<()> {
+            check_attitude(t_s, &n.a)?;
+            gravity.check_distance("the nominal position", t_s, &n.r_m)
+        };
+        let stage = |n: &NavState| {
+            let rho = n.r_m - gravity.earth_center_m;
+            let r2 = rho.norm_squared();
+            NominalStage { a: n.a, rho, r2, mu_r3: gravity.mu_m3_s2 / (r2 * r2.sqrt()) }
+        };
+        let mut x = base.initial_state();
+        check(grid.start_s, &x)?;
+        let mut outputs = vec![(x.a, angles_from_dcm(&x.a))];
+        let mut steps = Vec::with_capacity(grid.steps + 16);
+        for_each_step(&grid, &base.flight, base.cancel.as_deref(), |step| {
+            // The stages of `rk4_step`, kept.
+            let (h, i) = (step.h_s, &step.inputs);
+            let f = |x: &NavState, i: &BodyInputs| derivative(x, i, &gravity);
+            let k1 = f(&x, &i[0]);
+            let x2 = crate::rk4::OdeState::add_scaled(&x, &k1, 0.5 * h);
+            let k2 = f(&x2, &i[1]);
+            let x3 = crate::rk4::OdeState::add_scaled(&x, &k2, 0.5 * h);
+            let k3 = f(&x3, &i[1]);
+            let x4 = crate::rk4::OdeState::add_scaled(&x, &k3, h);
+            let stages = [stage(&x), stage(&x2), stage(&x3), stage(&x4)];
+            x = rk4_step(&x, h, i, f);
+            if !x.is_finite() {
+                return Err(SinsError::Diverged { t_s: step.end_s });
+            }
+            check(step.end_s, &x)?;
+            let slot = step.output.then(|| {
+                outputs.push((x.a, angles_from_dcm(&x.a)));
+                outputs.len() - 1
+            });
+            steps.push(LinearStep { h_s: h, end_s: step.end_s, inputs: step.inputs, stages, slot });
+            Ok(())
+        })?;
+        if final_only {
+            // The last step ends the run and is always an output: keep it alone.
+            outputs = vec![outputs[outputs.len() - 1]];
+            let last = steps.len() - 1;
+            for (k, s) in steps.iter_mut().enumerate() {
+                s.slot = (k == last).then_some(0);
+            }
+        }
+        Ok(Self {
+            steps,
+            outputs,
+            start_kept: !final_only,
+            error0: base.initial_error_state(),
+            gravity_on: gravity.mu_m3_s2 != 0.0,
+            extraction: base.attitude_extraction,
+        })
+    }
+
+    /// Output times per row.
+    #[must_use]
+    pub fn times(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// The linear errors of every row of `params` into `out`, as [`SuperposedBatch::run`] does; a
+    /// row left `false` in `computed` is for [`Problem::run_linear`]. `cancel` stops the batch
+    /// within [`CANCEL_CHECK_STEPS`] steps ([`SinsError::Cancelled`]).
+    pub fn run(
+        &self,
+        path: SimdPath,
+        params: &[f64],
+        out: BatchOut<'_>,
+        computed: &mut [bool],
+        cancel: Option<&AtomicBool>,
+    ) -> Result<()> {
+        run_blocks(path, &LinearKernel { batch: self, cancel }, 3 * self.times(), params, out, computed)
+    }
+}
+
+struct LinearKernel<'a> {
+    batch: &'a LinearBatch,
+    cancel: Option<&'a AtomicBool>,
+}
+
+/// `L` runs' error states of (8): `dV`, `dR`, `dA` (row-major).
+#[derive(Clone, Copy)]
+struct ErrorLanes<const L: usize> {
+    dv: [V<L>; 3],
+    dr: [V<L>; 3],
+    da: [V<L>; 9],
+}
+
+impl<const L: usize> ErrorLanes<L> {
+    #[inline(always)]
+    fn add_scaled(&self, k: &Self, h: f64) -> Self {
+        Self {
+            dv: std::array::from_fn(|i| self.dv[i] + h * k.dv[i]),
+            dr: std::array::from_fn(|i| self.dr[i] + h * k.dr[i]),
+            da: std::array::from_fn(|i| self.da[i] + h * k.da[i]),
+        }
+    }
+
+    /// The right-hand side of (8) at one stage, as [`crate::error_model::derivative`] computes it:
+    /// `A dW + dA W + G dR`, `dV`, `A skew(d omega) + dA skew(omega)`.
+    #[inline(always)]
+    fn derivative(&self, s: &NominalStage, truth: &BodyInputs, de: &([V<L>; 3], [V<L>; 3]), gravity_on: bool) -> Self {
+        let (a, da, (accel_error, rate_error)) = (&s.a, &self.da, de);
+        let (w, omega) = (&truth.accel_m_s2, &truth.rate_rad_s);
+        let dg: [V<L>; 3] = if gravity_on {
+            let dot = s.rho[0] * self.dr[0] + s.rho[1] * self.dr[1] + s.rho[2] * self.dr[2];
+            let k = V::splat(3.0) * dot;
+            let k = k.div(V::splat(s.r2));
+            std::array::from_fn(|i| s.mu_r3 * (s.rho[i] * k - self.dr[i]))
+        } else {
+            [V::splat(0.0); 3]
+        };
+        Self {
+            dv: std::array::from_fn(|i| {
+                let a_de = a[(i, 0)] * accel_error[0] + a[(i, 1)] * accel_error[1] + a[(i, 2)] * accel_error[2];
+                let da_w = da[3 * i] * V::splat(w[0]) + da[3 * i + 1] * V::splat(w[1]) + da[3 * i + 2] * V::splat(w[2]);
+                a_de + da_w + dg[i]
+            }),
+            dr: self.dv,
+            da: std::array::from_fn(|k| {
+                let (i, j) = (k / 3, k % 3);
+                let (d0, d1, d2) = (da[3 * i], da[3 * i + 1], da[3 * i + 2]);
+                let (a0, a1, a2) = (a[(i, 0)], a[(i, 1)], a[(i, 2)]);
+                let (ex, ey, ez) = (rate_error[0], rate_error[1], rate_error[2]);
+                // mul_skew(A, d omega) + mul_skew(dA, omega), column j.
+                match j {
+                    0 => (a1 * ez - a2 * ey) + (d1 * V::splat(omega[2]) - d2 * V::splat(omega[1])),
+                    1 => (a2 * ex - a0 * ez) + (d2 * V::splat(omega[0]) - d0 * V::splat(omega[2])),
+                    _ => (a0 * ey - a1 * ex) + (d0 * V::splat(omega[1]) - d1 * V::splat(omega[0])),
+                }
+            }),
+        }
+    }
+}
+
+/// The error `b + M x` of one triad in lanes, as [`AffineError::error`] computes it.
+#[inline(always)]
+fn sensor_error<const L: usize>(x: &Vector3<f64>, bias: &[V<L>], matrix: &[V<L>]) -> [V<L>; 3] {
+    std::array::from_fn(|i| {
+        bias[i]
+            + (matrix[3 * i] * V::splat(x[0]) + matrix[3 * i + 1] * V::splat(x[1]) + matrix[3 * i + 2] * V::splat(x[2]))
+    })
+}
+
+impl BlockKernel for LinearKernel<'_> {
+    #[inline(always)]
+    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
+        let b = self.batch;
+        let used = computed.len();
+        let mut usable = [false; L];
+        let p = lane_parameters::<L>(params, &mut usable);
+        let slots = b.times();
+        let e0 = &b.error0;
+        let mut x = ErrorLanes::<L> {
+            dv: std::array::from_fn(|i| V::splat(e0.dv_m_s[i])),
+            dr: std::array::from_fn(|i| V::splat(e0.dr_m[i])),
+            da: std::array::from_fn(|k| V::splat(e0.da[(k / 3, k % 3)])),
+        };
+        let mut output = |x: &ErrorLanes<L>, slot: usize, usable: &mut [bool; L]| {
+            let (a, angles) = &b.outputs[slot];
+            for (l, ok) in usable.iter_mut().enumerate().take(used) {
+                if *ok {
+                    let d = |k: usize| x.da[k].0[l];
+                    let da = Matrix3::new(d(0), d(1), d(2), d(3), d(4), d(5), d(6), d(7), d(8));
+                    *ok = out.put(
+                        l,
+                        slots,
+                        slot,
+                        [
+                            Vector3::new(x.dr[0].0[l], x.dr[1].0[l], x.dr[2].0[l]),
+                            Vector3::new(x.dv[0].0[l], x.dv[1].0[l], x.dv[2].0[l]),
+                            angle_errors_with(a, angles, &da, b.extraction),
+                            small_rotation(a, &da),
+                        ],
+                    );
+                }
+            }
+        };
+        if b.start_kept {
+            output(&x, 0, &mut usable);
+        }
+        for (n, step) in b.steps.iter().enumerate() {
+            if n % CANCEL_CHECK_STEPS == 0 && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return Err(SinsError::Cancelled { t_s: step.end_s - step.h_s });
+            }
+            let errors: [([V<L>; 3], [V<L>; 3]); 3] = std::array::from_fn(|m| {
+                let i = &step.inputs[m];
+                (sensor_error(&i.accel_m_s2, &p[0..3], &p[3..12]), sensor_error(&i.rate_rad_s, &p[12..15], &p[15..24]))
+            });
+            let (h, st, i, on) = (step.h_s, &step.stages, &step.inputs, b.gravity_on);
+            let k1 = x.derivative(&st[0], &i[0], &errors[0], on);
+            let k2 = x.add_scaled(&k1, 0.5 * h).derivative(&st[1], &i[1], &errors[1], on);
+            let k3 = x.add_scaled(&k2, 0.5 * h).derivative(&st[2], &i[1], &errors[1], on);
+            let k4 = x.add_scaled(&k3, h).derivative(&st[3], &i[2], &errors[2], on);
+            x = x.add_scaled(&k1, h / 6.0).add_scaled(&k2, h / 3.0).add_scaled(&k3, h / 3.0).add_scaled(&k4, h / 6.0);
+            if let Some(slot) = step.slot {
+                output(&x, slot, &mut usable);
+            }
+        }
+        // A row that diverged is not finite at the end (inf and NaN persist through (8)).
+        for (l, ok) in usable.iter_mut().enumerate() {
+            *ok &= [&x.dv[..], &x.dr[..], &x.da[..]].iter().all(|v| v.iter().all(|c| c.0[l].is_finite()));
+        }
+        computed.copy_from_slice(&usable[..used]);
+        Ok(())
+    }
+}
+
+/// `x * lanes` with `x` shared (products in the order of the scalar code: shared entry first).
+impl<const L: usize> Mul<V<L>> for &f64 {
+    type Output = V<L>;
+    #[inline(always)]
+    fn mul(self, rhs: V<L>) -> V<L> {
+        *self * rhs
+    }
+}
