@@ -105,7 +105,8 @@ fn run_batch(method: Method, base: &Problem, final_only: bool, path: SimdPath, p
             (o, batch.times())
         }
         Method::Superposed => {
-            let batch = SuperposedBatch::new(base, final_only).expect("a valid base");
+            assert!(final_only, "superposition gives final values");
+            let batch = SuperposedBatch::new(base).expect("a valid base");
             let mut o = Outputs::new(rows, batch.times());
             let mut computed = vec![false; rows];
             batch.run(path, params, o.out(), &mut computed).expect("runs");
@@ -200,12 +201,20 @@ fn linear_batch_equals_run_linear_on_every_path() {
 fn superposed_sensitivities_equal_run_linear_to_rounding() {
     // S p sums 24 columns integrated apart: the rounding is not a run's, the bound is looser.
     for (name, base) in [("article", article()), ("tumbling", tumbling()), ("no gravity", without_gravity())] {
-        for final_only in [false, true] {
-            let worst = compare(Method::Superposed, &base, final_only, 13, 7);
-            eprintln!("superposed, {name}, final_only = {final_only}: worst relative difference {worst:.2e}");
-            assert!(worst < 2e-12, "{name}: {worst:e}");
-        }
+        let worst = compare(Method::Superposed, &base, true, 13, 7);
+        eprintln!("superposed, {name}: worst relative difference {worst:.2e}");
+        assert!(worst < 2e-12, "{name}: {worst:e}");
     }
+    // Without sensor errors a row is the run itself, to the bit.
+    let base = tumbling();
+    let (o, _) = run_batch(Method::Superposed, &base, true, SimdPath::detected(), &[0.0; SENSOR_PARAMETERS]);
+    let h = base.run_linear().expect("runs");
+    let last = h.len() - 1;
+    assert_eq!([o.dr[0], o.dr[1], o.dr[2]], [h.dr_m[last].x, h.dr_m[last].y, h.dr_m[last].z]);
+    assert_eq!(
+        [o.dangles[0], o.dangles[1], o.dangles[2]],
+        [h.dangles_rad[last].x, h.dangles_rad[last].y, h.dangles_rad[last].z]
+    );
 }
 
 #[test]
@@ -260,7 +269,7 @@ fn an_exact_batch_stops_when_cancelled() {
 
 #[test]
 fn mismatched_outputs_are_refused() {
-    let batch = SuperposedBatch::new(&article(), true).expect("valid");
+    let batch = SuperposedBatch::new(&article()).expect("valid");
     let params = random_rows(3, 1);
     let mut o = Outputs::new(2, 1);
     let mut computed = vec![false; 3];

@@ -222,13 +222,14 @@ def test_batch_to_csv_and_to_pandas_hold_the_parameters_and_final_errors(
     assert [r["row"] for r in rows] == ["0", "1", "2"]
     assert rows[1]["error"].startswith("accelerometer.bias.x") and rows[0]["error"] == ""
     single = sins.run(article)
-    assert float(rows[2]["dx"]) == single.dr[-1, 0]
-    assert float(rows[2]["phi_z"]) == single.phi[-1, 2]
+    # Linear final values come from the sensitivities: equal to rounding (README, batch engine).
+    assert float(rows[2]["dx"]) == pytest.approx(single.dr[-1, 0], rel=1e-12)
+    assert float(rows[2]["phi_z"]) == pytest.approx(single.phi[-1, 2], abs=1e-12 * np.abs(single.phi).max())
     assert float(rows[0]["t"]) == single.t[-1]
     pytest.importorskip("pandas")
     df = batch.to_pandas()
     assert list(df.columns) == header
-    assert df["dx"].iloc[2] == single.dr[-1, 0] and np.isnan(df["dx"].iloc[1])
+    assert df["dx"].iloc[2] == pytest.approx(single.dr[-1, 0], rel=1e-12) and np.isnan(df["dx"].iloc[1])
 
 
 def test_batch_with_full_histories_has_one_line_per_row_and_time(tmp_path: Path) -> None:

@@ -65,9 +65,17 @@ def test_final_only_matches_the_last_row_of_full_runs(method: Any, flight_scenar
     final = sins.run_batch(flight_scenario, params, method=method, final_only=True)
     assert final.final_only
     np.testing.assert_array_equal(final.t, full.t[-1:])
+    assert full.engine.startswith("lanes/")
+    # Linear final values are superposed from the sensitivities: equal to rounding, not to the bit.
+    assert final.engine.startswith("sensitivities/" if method == "linear" else "lanes/")
     for name in ERRORS + NOMINAL:
         assert getattr(final, name).shape == (5, 3), name
-        np.testing.assert_array_equal(getattr(final, name), getattr(full, name)[:, -1], err_msg=name)
+        expected = getattr(full, name)[:, -1]
+        if method == "linear" and name in ERRORS:
+            scale = np.abs(getattr(full, name)).max(axis=(1, 2), keepdims=True)[:, 0]
+            assert (np.abs(getattr(final, name) - expected) <= 2e-12 * scale).all(), name
+        else:
+            np.testing.assert_array_equal(getattr(final, name), expected, err_msg=name)
 
 
 def test_params_of_other_dtypes_and_layouts_are_accepted(flight_scenario: sins.Scenario) -> None:
@@ -172,14 +180,14 @@ def test_the_interpreter_is_released_during_a_batch() -> None:
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT") or os.name != "posix", reason="needs POSIX signals")
 def test_ctrl_c_interrupts_a_batch_promptly() -> None:
-    scenario = sins.Scenario.from_dict(still_dict(duration_s=10.0, accel_m_s2=(1.0, 0.0, 0.0)))
-    params = np.zeros((200_000, 24))  # tens of seconds of work
+    scenario = sins.Scenario.from_dict(still_dict(duration_s=1000.0, accel_m_s2=(1.0, 0.0, 0.0)))
+    params = np.zeros((200_000, 24))  # a minute of work (each row integrated: nonlinear)
     timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
     started = time.perf_counter()
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            sins.run_batch(scenario, params, final_only=True)
+            sins.run_batch(scenario, params, method="nonlinear", final_only=True)
     finally:
         timer.cancel()
     assert time.perf_counter() - started < 3.0

@@ -229,7 +229,9 @@ def test_batch_writes_one_row_of_final_errors_per_parameter_row(scenario: Path, 
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == ["row", "t", *sins.PARAMETER_NAMES, *sins.COMPONENTS, "error"]
     single = sins.run(s)
-    assert float(rows[0]["dx"]) == single.dr[-1, 0] and float(rows[0]["dgamma"]) == single.dangles[-1, 2]
+    # Linear final values come from the sensitivities: equal to rounding (README, batch engine).
+    assert float(rows[0]["dx"]) == pytest.approx(single.dr[-1, 0], rel=1e-12)
+    assert float(rows[0]["dgamma"]) == pytest.approx(single.dangles[-1, 2], abs=1e-12 * abs(single.dangles).max())
     assert float(rows[1]["accelerometer.bias.y"]) == 2 * p[1]
     assert [r["error"] for r in rows] == ["", ""]
     assert "2 ran, 0 bad" in capsys.readouterr().out

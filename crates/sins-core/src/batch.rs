@@ -16,7 +16,7 @@
 //!   once and superposed with the row's 24 linear parameters `p` (the bias and `M` entries of both
 //!   triads): 252 products per row instead of an integration. Its rounding differs from a run's
 //!   (the columns are integrated apart): it agrees with [`Problem::run_linear`] to about 5e-13 of
-//!   the row's largest value, not to the bit.
+//!   the row's largest value, not to the bit (a row without sensor errors: to the bit).
 //! - [`ExactBatch`], the exact error (docs/METHOD.md section 6): the true solution integrated once,
 //!   the SINS's navigation equations (7) with each row's measured inputs in the lanes, with the
 //!   checks of [`Problem::run_nonlinear`] at every step.
@@ -38,7 +38,7 @@ use crate::problem::{
     check_attitude, for_each_step, Problem, ATTITUDE_DRIFT_LIMIT, CANCEL_CHECK_STEPS, SENSOR_PARAMETERS,
 };
 use crate::rk4::rk4_step;
-use crate::sensitivity::{linear_parameters, Sensitivity, STATE_ROWS};
+use crate::sensitivity::{Sensitivity, STATE_ROWS};
 use crate::sensor::{AffineError, TriadErrors};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -299,7 +299,7 @@ struct LinearTime {
     /// The nominal attitude and its angles (9).
     a: Matrix3<f64>,
     angles_rad: Vector3<f64>,
-    /// `(dV, dR, dA)` of the scenario's initial errors: `S p0`.
+    /// `(dV, dR, dA)` of the scenario's initial errors alone.
     initial: [f64; STATE_ROWS],
     /// `S`'s columns of the 24 sensor parameters, by state row.
     sensor: [[f64; 24]; STATE_ROWS],
@@ -308,8 +308,8 @@ struct LinearTime {
 /// Most bytes of per-time or per-step tables a batch keeps; a longer run takes the scalar path.
 pub const MAX_TABLE_BYTES: usize = 1 << 30;
 
-/// The linear model (8) for many rows of sensor errors: `S(t) p`, the sensitivities of the
-/// scenario's nominal integrated once (module doc).
+/// The final errors of the linear model (8) for many rows of sensor errors: `S p`, the
+/// sensitivities of the scenario's nominal integrated once (module doc).
 #[derive(Debug, Clone)]
 pub struct SuperposedBatch {
     // (the superposition of the module doc)
@@ -318,38 +318,24 @@ pub struct SuperposedBatch {
 }
 
 impl SuperposedBatch {
-    /// The batch of `base` (its own sensor errors play no part; its initial errors are every
-    /// row's): all output times, or with `final_only` the last alone.
-    pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
+    /// The final errors of `base` (its own sensor errors play no part; its initial errors are every
+    /// row's). The initial errors' part is the run of `base` without sensor errors itself, so a
+    /// row without sensor errors is that run to the bit.
+    pub fn new(base: &Problem) -> Result<Self> {
         let mut p = base.clone();
         p.accelerometer = TriadErrors::ZERO;
         p.gyro = TriadErrors::ZERO;
-        if final_only {
-            p.output_every = usize::MAX;
-        }
-        let rows = p.validate()?.output_rows();
-        let kept = if final_only { 1 } else { rows };
-        if kept.saturating_mul(std::mem::size_of::<LinearTime>()) > MAX_TABLE_BYTES {
-            return Err(SinsError::CountOutOfRange {
-                field: "output_every".into(),
-                value: p.output_every,
-                reason: format!("{kept} output times exceed the batch engine's table"),
-            });
-        }
+        p.output_every = usize::MAX;
         let s = Sensitivity::compute(&p)?;
-        let p0 = linear_parameters(&p);
-        let times = (s.len() - kept..s.len())
-            .map(|k| {
-                let m = &s.matrices[k];
-                let initial = m * p0;
-                LinearTime {
-                    a: s.nominal[k].a,
-                    angles_rad: angles_from_dcm(&s.nominal[k].a),
-                    initial: std::array::from_fn(|i| initial[i]),
-                    sensor: std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])),
-                }
-            })
-            .collect();
+        let (nominal, e) = p.final_linear_state()?;
+        let m = &s.matrices[s.last()];
+        let initial = [e.dv_m_s.x, e.dv_m_s.y, e.dv_m_s.z, e.dr_m.x, e.dr_m.y, e.dr_m.z];
+        let times = vec![LinearTime {
+            a: nominal.a,
+            angles_rad: angles_from_dcm(&nominal.a),
+            initial: std::array::from_fn(|i| if i < 6 { initial[i] } else { e.da[((i - 6) / 3, (i - 6) % 3)] }),
+            sensor: std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])),
+        }];
         Ok(Self { times, extraction: p.attitude_extraction })
     }
 

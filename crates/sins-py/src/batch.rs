@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 use sins_core::angle_errors::{angle_errors, small_rotation};
+use sins_core::batch::{BatchOut, ExactBatch, LinearBatch, SimdPath, SuperposedBatch};
 use sins_core::problem::SENSOR_PARAMETERS;
 use sins_core::{ErrorHistory, Problem, SinsError, TriadErrors};
 use std::fmt::Write as _;
@@ -102,6 +103,11 @@ pub struct BatchResult {
     /// True when only the final values were kept.
     #[pyo3(get)]
     final_only: bool,
+    /// How the rows were computed: "lanes/<simd>" (each row integrated in SIMD lanes along the
+    /// shared nominal), "sensitivities/<simd>" (linear final values superposed from the
+    /// sensitivities) or "scalar" (one run per row).
+    #[pyo3(get)]
+    engine: String,
     rows: usize,
 }
 
@@ -234,8 +240,61 @@ struct Job {
     base: Problem,
     method: Method,
     final_only: bool,
+    /// The SIMD path of the engine (the widest this processor has).
+    path: SimdPath,
     /// Numbers per row in each output: 3 T, or 3 with `final_only`.
     row_len: usize,
+}
+
+/// The batch engine a call uses (`sins_core::batch`): the rows in SIMD lanes along a nominal
+/// computed once. Linear full histories and exact errors equal one run per row bit for bit; linear
+/// final values are superposed from the sensitivities (to rounding: about 5e-13 of the row's
+/// largest value), 252 products per row instead of an integration.
+enum Engine {
+    Linear(LinearBatch),
+    Superposed(SuperposedBatch),
+    Exact(ExactBatch),
+}
+
+impl Engine {
+    /// The engine for `job`, or `None` where the scalar path must run every row (a table beyond
+    /// the engine's size, or a nominal it refuses: the scalar path then says why per row).
+    fn new(job: &Job) -> Option<Self> {
+        let engine = match (job.method, job.final_only) {
+            (Method::Linear, true) => Self::Superposed(SuperposedBatch::new(&job.base).ok()?),
+            (Method::Linear, false) => Self::Linear(LinearBatch::new(&job.base, false).ok()?),
+            (Method::Nonlinear, final_only) => Self::Exact(ExactBatch::new(&job.base, final_only).ok()?),
+        };
+        (3 * engine.times() == job.row_len).then_some(engine)
+    }
+
+    fn times(&self) -> usize {
+        match self {
+            Self::Linear(b) => b.times(),
+            Self::Superposed(b) => b.times(),
+            Self::Exact(b) => b.times(),
+        }
+    }
+
+    fn name(&self, path: SimdPath) -> String {
+        let kind = if matches!(self, Self::Superposed(_)) { "sensitivities" } else { "lanes" };
+        format!("{kind}/{}", path.name())
+    }
+
+    fn run(
+        &self,
+        path: SimdPath,
+        params: &[f64],
+        out: BatchOut<'_>,
+        computed: &mut [bool],
+        cancel: Option<&AtomicBool>,
+    ) -> sins_core::Result<()> {
+        match self {
+            Self::Linear(b) => b.run(path, params, out, computed, cancel),
+            Self::Superposed(b) => b.run(path, params, out, computed),
+            Self::Exact(b) => b.run(path, params, out, computed, cancel),
+        }
+    }
 }
 
 /// One row's slices of the four error outputs.
@@ -303,8 +362,76 @@ impl Job {
     }
 
     /// Runs rows `first..` (as many as `ok` holds) in parallel, skipping rows already marked
-    /// failed; returns the rows that failed, in order.
-    fn run_rows(&self, params: &[f64], first: usize, outs: [&mut [f64]; 4], ok: &mut [bool]) -> Vec<(usize, String)> {
+    /// failed; returns the rows that failed, in order. With an engine, the rows run in its lanes
+    /// and only those it leaves (a check failed, or a bad row) run one by one, which names the
+    /// failure as a single run does.
+    fn run_rows(
+        &self,
+        engine: Option<&Engine>,
+        params: &[f64],
+        first: usize,
+        outs: [&mut [f64]; 4],
+        ok: &mut [bool],
+    ) -> Vec<(usize, String)> {
+        let Some(engine) = engine else { return self.run_rows_one_by_one(params, first, outs, ok) };
+        let [dr, dv, dangles, phi] = outs;
+        let mut computed = vec![false; ok.len()];
+        let cancel = self.base.cancel.as_deref();
+        let out = BatchOut { dr: &mut *dr, dv: &mut *dv, dangles: &mut *dangles, phi: &mut *phi };
+        if let Err(failure) = guarded(|| engine.run(self.path, params, out, &mut computed, cancel)) {
+            // Cancelled (Ctrl-C), or a failure of the whole block: every row of it reports it.
+            let message = failure.to_string();
+            return ok
+                .iter_mut()
+                .enumerate()
+                .filter(|(_, ok)| **ok)
+                .map(|(i, ok)| {
+                    *ok = false;
+                    (first + i, message.clone())
+                })
+                .collect();
+        }
+        let w = self.row_len;
+        let mut failed = Vec::new();
+        for (i, row) in params.chunks_exact(SENSOR_PARAMETERS).enumerate() {
+            if ok[i] && !computed[i] {
+                let span = i * w..(i + 1) * w;
+                let mut out = RowOut {
+                    dr: &mut dr[span.clone()],
+                    dv: &mut dv[span.clone()],
+                    dangles: &mut dangles[span.clone()],
+                    phi: &mut phi[span],
+                };
+                failed.extend(self.run_one(first + i, row, &mut out, &mut ok[i]));
+            }
+        }
+        failed
+    }
+
+    /// One row on the scalar path: its errors into `out`, or `(row, message)` with `ok` false and
+    /// the row NaN.
+    fn run_one(&self, index: usize, row: &[f64], out: &mut RowOut<'_>, ok: &mut bool) -> Option<(usize, String)> {
+        let result = guarded(|| {
+            let row: &[f64; SENSOR_PARAMETERS] = row
+                .try_into()
+                .map_err(|_| SinsError::Invalid { field: "params".into(), reason: "row of the wrong length".into() })?;
+            self.run_row(row, out)
+        });
+        result.err().map(|failure| {
+            *ok = false;
+            out.fill(f64::NAN);
+            (index, failure.to_string())
+        })
+    }
+
+    /// [`Self::run_rows`] without an engine: every row a single run, in parallel.
+    fn run_rows_one_by_one(
+        &self,
+        params: &[f64],
+        first: usize,
+        outs: [&mut [f64]; 4],
+        ok: &mut [bool],
+    ) -> Vec<(usize, String)> {
         let w = self.row_len;
         let [dr, dv, dangles, phi] = outs;
         (
@@ -321,19 +448,7 @@ impl Job {
                 if !*ok {
                     return None;
                 }
-                let mut out = RowOut { dr, dv, dangles, phi };
-                let result = guarded(|| {
-                    let row: &[f64; SENSOR_PARAMETERS] = row.try_into().map_err(|_| SinsError::Invalid {
-                        field: "params".into(),
-                        reason: "row of the wrong length".into(),
-                    })?;
-                    self.run_row(row, &mut out)
-                });
-                result.err().map(|failure| {
-                    *ok = false;
-                    out.fill(f64::NAN);
-                    (first + i, failure.to_string())
-                })
+                self.run_one(first + i, row, &mut RowOut { dr, dv, dangles, phi }, ok)
             })
             .collect()
     }
@@ -386,12 +501,15 @@ fn broadcast<'py>(py: Python<'py>, array: &Bound<'py, PyAny>, shape: &[usize]) -
     Ok(py.import("numpy")?.call_method1("broadcast_to", (array, shape.to_vec()))?.unbind())
 }
 
+/// What a batch's worker hands back: the nominal history, the failed rows, the engine's name.
+type Finished = (ErrorHistory, Vec<(usize, String)>, String);
+
 /// The nominal run (`nominal`, the scenario without sensor errors), then every row still `ok`, in
 /// chunks of about [`CHUNK_SECONDS`], on a worker thread with the interpreter released. The calling
 /// thread calls `progress(done, total)` after each chunk and checks for Ctrl-C every 0.05 s: then
 /// it sets `cancel`, which every row's problem watches (a run stops within 1024 steps), and raises
-/// `KeyboardInterrupt`. Returns the nominal history and the failed rows (with `OnError::Raise`,
-/// raises at the first).
+/// `KeyboardInterrupt`. Returns the nominal history, the failed rows (with `OnError::Raise`,
+/// raises at the first) and the engine's name.
 #[allow(clippy::too_many_arguments)]
 fn run_chunks(
     py: Python<'_>,
@@ -403,13 +521,17 @@ fn run_chunks(
     outs: &mut [Vec<f64>; 4],
     on_error: OnError,
     progress: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(ErrorHistory, Vec<(usize, String)>)> {
+) -> PyResult<Finished> {
     let (rows, width) = (ok.len(), job.row_len);
-    let work = |tx: &mpsc::Sender<usize>| -> PyResult<(ErrorHistory, Vec<(usize, String)>)> {
+    let work = |tx: &mpsc::Sender<usize>| -> PyResult<Finished> {
         let history = guarded(|| job.method.run(nominal))?;
+        let engine = if rows == 0 { None } else { Engine::new(job) };
+        let engine_name = engine.as_ref().map_or_else(|| "scalar".to_owned(), |e| e.name(job.path));
         let threads = rayon::current_num_threads().max(1);
         let mut errors = Vec::new();
-        let (mut done, mut chunk) = (0, threads);
+        // Whole blocks of lanes per thread.
+        let block = threads * job.path.lanes();
+        let (mut done, mut chunk) = (0, block);
         while done < rows && !cancel.load(Ordering::Relaxed) {
             let end = (done + chunk).min(rows);
             let started = Instant::now();
@@ -417,7 +539,7 @@ fn run_chunks(
             let span = done * width..end * width;
             let slices = [&mut dr[span.clone()], &mut dv[span.clone()], &mut dangles[span.clone()], &mut phi[span]];
             let chunk_params = &params[done * SENSOR_PARAMETERS..end * SENSOR_PARAMETERS];
-            let failed = job.run_rows(chunk_params, done, slices, &mut ok[done..end]);
+            let failed = job.run_rows(engine.as_ref(), chunk_params, done, slices, &mut ok[done..end]);
             if let (Some((row, message)), OnError::Raise) = (failed.first(), on_error) {
                 return Err(sins_error(format!("params row {row}: {message}")));
             }
@@ -430,12 +552,12 @@ fn run_chunks(
             // The next chunk: about CHUNK_SECONDS of work, a whole number of rows per thread.
             #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_precision_loss)]
             let per_thread = (CHUNK_SECONDS / seconds_per_row.max(1e-9) / threads as f64).clamp(1.0, 1e6) as usize;
-            chunk = per_thread * threads;
+            chunk = (per_thread * threads).next_multiple_of(block);
         }
         if rows == 0 {
             let _ = tx.send(0);
         }
-        Ok((history, errors))
+        Ok((history, errors, engine_name))
     };
     interruptible(py, cancel, work, |done| progress.map_or(Ok(()), |p| p.call1((done, rows)).map(drop)))?
 }
@@ -460,7 +582,10 @@ fn nominal_views(
 }
 
 /// N runs of `scenario`, row `i` with the sensor errors `params[i]`, on all cores with the
-/// interpreter released; equal, number for number, to N calls of `run`.
+/// interpreter released; equal, number for number, to N calls of `run` (linear full histories and
+/// every nonlinear batch, computed in SIMD lanes along a nominal computed once), except linear
+/// `final_only` batches, superposed from the sensitivities: equal to rounding, within about 5e-13 of
+/// each row's largest value. `BatchResult.engine` says which.
 ///
 /// `params`: (N, 24) array-like of sensor errors in SI, in the order of `PARAMETER_NAMES`:
 /// accelerometer bias (3, m/s^2), scale (3), non-orthogonality phi1..phi6 (6, rad), then the gyro's
@@ -552,9 +677,9 @@ pub(crate) fn run_batch(
     if final_only {
         nominal_problem.output_every = usize::MAX;
     }
-    let job = Job { base, method, final_only, row_len: 3 * times };
+    let job = Job { base, method, final_only, path: SimdPath::detected(), row_len: 3 * times };
     let mut outs: [Vec<f64>; 4] = std::array::from_fn(|_| vec![f64::NAN; rows * job.row_len]);
-    let (nominal, failed) =
+    let (nominal, failed, engine) =
         run_chunks(py, &job, &nominal_problem, &cancel, values, &mut ok, &mut outs, on_error, progress.as_ref())?;
     // The nominal's own: the spans near pitch +-90 deg over every step, the same for every row.
     let warnings = nominal.warnings.clone();
@@ -588,6 +713,7 @@ pub(crate) fn run_batch(
         warnings,
         method: method.name(),
         final_only,
+        engine,
         rows,
     })
 }

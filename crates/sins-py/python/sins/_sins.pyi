@@ -208,6 +208,9 @@ class BatchResult:
     def method(self) -> _Method: ...
     @property
     def final_only(self) -> bool: ...
+    @property
+    def engine(self) -> str:
+        """How the rows were computed: ``"lanes/<simd>"``, ``"sensitivities/<simd>"`` or ``"scalar"``."""
     def to_csv(self, path: _Path) -> None:
         """Writes ``row,t,<PARAMETER_NAMES>,dx,..,phi_z,error``: one line per row (per row and
         output time without ``final_only``); a failed row has NaN errors and its message."""
@@ -235,7 +238,10 @@ def run_batch(
     final_only: bool = False,
 ) -> BatchResult:
     """N runs, row i with the sensor errors ``params[i]`` ((N, 24), SI, order of
-    ``PARAMETER_NAMES``), on all cores with the interpreter released."""
+    ``PARAMETER_NAMES``), on all cores with the interpreter released, in SIMD lanes along a
+    nominal computed once: equal bit for bit to N calls of ``run``, except linear ``final_only``
+    batches (superposed sensitivities, to rounding: about 5e-13 of each row's largest value).
+    ``BatchResult.engine`` says which."""
 
 def article_example() -> Scenario:
     """The embedded default scenario: the article's example."""
