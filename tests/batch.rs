@@ -190,7 +190,7 @@ fn the_baseline_path_is_always_supported() {
 fn linear_batch_equals_run_linear_on_every_path() {
     for (name, base) in [("article", article()), ("tumbling", tumbling()), ("no gravity", without_gravity())] {
         for final_only in [false, true] {
-            let worst = compare(Method::Linear, &base, final_only, 13, 7);
+            let worst = compare(Method::Linear, &base, final_only, 70, 7);
             eprintln!("linear, {name}, final_only = {final_only}: worst relative difference {worst:.2e}");
             assert!(worst < 1e-13, "{name}: {worst:e}");
         }
@@ -221,7 +221,7 @@ fn superposed_sensitivities_equal_run_linear_to_rounding() {
 fn exact_batch_equals_run_nonlinear_on_every_path() {
     for (name, base) in [("article", article()), ("tumbling", tumbling()), ("no gravity", without_gravity())] {
         for final_only in [false, true] {
-            let worst = compare(Method::Exact, &base, final_only, 11, 3);
+            let worst = compare(Method::Exact, &base, final_only, 67, 3);
             eprintln!("exact, {name}, final_only = {final_only}: worst relative difference {worst:.2e}");
             assert!(worst < 1e-13, "{name}: {worst:e}");
         }

@@ -34,9 +34,7 @@ use crate::error::{Result, SinsError};
 use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
 use crate::navigation::{derivative, NavState};
-use crate::problem::{
-    check_attitude, for_each_step, Problem, ATTITUDE_DRIFT_LIMIT, CANCEL_CHECK_STEPS, SENSOR_PARAMETERS,
-};
+use crate::problem::{check_attitude, for_each_step, Problem, ATTITUDE_DRIFT_LIMIT, SENSOR_PARAMETERS};
 use crate::rk4::rk4_step;
 use crate::sensitivity::{Sensitivity, STATE_ROWS};
 use crate::sensor::{AffineError, TriadErrors};
@@ -115,10 +113,31 @@ impl SimdPath {
     }
 }
 
+/// `[body(0), .., body(n - 1)]` built by a loop in place, not by a closure: the kernels' arrays
+/// must be computed inside the `#[target_feature]` function, and closures handed to
+/// `std::array::from_fn` are not reliably inlined into it (measured: they ran as separate
+/// baseline functions, most of the time of a block).
+macro_rules! array {
+    ($n:expr, |$i:ident| $body:expr) => {{
+        let mut out = [Default::default(); $n];
+        for $i in 0..$n {
+            out[$i] = $body;
+        }
+        out
+    }};
+}
+
 /// `L` runs' values of one quantity, one per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(transparent)]
 struct V<const L: usize>([f64; L]);
+
+impl<const L: usize> Default for V<L> {
+    #[inline(always)]
+    fn default() -> Self {
+        Self([0.0; L])
+    }
+}
 
 impl<const L: usize> V<L> {
     #[inline(always)]
@@ -127,8 +146,12 @@ impl<const L: usize> V<L> {
     }
 
     #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        Self(self.0.map(f))
+    fn sqrt(self) -> Self {
+        let mut out = self.0;
+        for x in &mut out {
+            *x = x.sqrt();
+        }
+        Self(out)
     }
 }
 
@@ -136,7 +159,11 @@ impl<const L: usize> Add for V<L> {
     type Output = Self;
     #[inline(always)]
     fn add(self, rhs: Self) -> Self {
-        Self(std::array::from_fn(|l| self.0[l] + rhs.0[l]))
+        let mut out = self.0;
+        for (x, y) in out.iter_mut().zip(rhs.0) {
+            *x += y;
+        }
+        Self(out)
     }
 }
 
@@ -144,7 +171,11 @@ impl<const L: usize> Sub for V<L> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, rhs: Self) -> Self {
-        Self(std::array::from_fn(|l| self.0[l] - rhs.0[l]))
+        let mut out = self.0;
+        for (x, y) in out.iter_mut().zip(rhs.0) {
+            *x -= y;
+        }
+        Self(out)
     }
 }
 
@@ -152,7 +183,11 @@ impl<const L: usize> Mul for V<L> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, rhs: Self) -> Self {
-        Self(std::array::from_fn(|l| self.0[l] * rhs.0[l]))
+        let mut out = self.0;
+        for (x, y) in out.iter_mut().zip(rhs.0) {
+            *x *= y;
+        }
+        Self(out)
     }
 }
 
@@ -161,7 +196,11 @@ impl<const L: usize> Mul<V<L>> for f64 {
     type Output = V<L>;
     #[inline(always)]
     fn mul(self, rhs: V<L>) -> V<L> {
-        V(rhs.0.map(|x| self * x))
+        let mut out = rhs.0;
+        for x in &mut out {
+            *x *= self;
+        }
+        V(out)
     }
 }
 
@@ -202,7 +241,15 @@ fn row_errors(row: &[f64]) -> Option<(AffineError, AffineError)> {
     Some((triad("accelerometer", &row[..12])?, triad("gyro", &row[12..SENSOR_PARAMETERS])?))
 }
 
-/// A kernel that answers one block of at most `L` rows.
+/// Lane groups per block: a block of `GROUPS L` rows steps through the shared table a window of
+/// [`WINDOW`] steps at a time, each group in turn, so that the window is read from cache by every
+/// group (a table of thousands of steps, read once per group of `L` rows from memory, cost more
+/// than the arithmetic).
+const GROUPS: usize = 8;
+/// Steps per window (a few tens of KB of table).
+const WINDOW: usize = 64;
+
+/// A kernel that answers one block of at most `GROUPS L` rows.
 trait BlockKernel: Sync {
     fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()>;
 }
@@ -258,14 +305,43 @@ fn run_blocks<K: BlockKernel>(
             reason: format!("{rows} rows need {rows} x {SENSOR_PARAMETERS} parameters and {rows} x {width} outputs"),
         });
     }
-    let (lanes, BatchOut { dr, dv, dangles, phi }) = (path.lanes(), out);
-    let w = lanes * width;
+    let (rows_per_block, BatchOut { dr, dv, dangles, phi }) = (GROUPS * path.lanes(), out);
+    let w = rows_per_block * width;
     (dr.par_chunks_mut(w), dv.par_chunks_mut(w), dangles.par_chunks_mut(w), phi.par_chunks_mut(w))
         .into_par_iter()
-        .zip(params.par_chunks(lanes * SENSOR_PARAMETERS).zip(computed.par_chunks_mut(lanes)))
+        .zip(params.par_chunks(rows_per_block * SENSOR_PARAMETERS).zip(computed.par_chunks_mut(rows_per_block)))
         .try_for_each(|((dr, dv, dangles, phi), (p, c))| {
             run_block(path, kernel, p, &mut BatchOut { dr, dv, dangles, phi }, c)
         })
+}
+
+/// The parameters of a block's groups ([`lane_parameters`]) and how many groups it has.
+#[inline(always)]
+fn group_parameters<const L: usize>(params: &[f64], usable: &mut [[bool; L]; GROUPS]) -> ([[V<L>; 24]; GROUPS], usize) {
+    let mut p = [[V::<L>::default(); 24]; GROUPS];
+    let mut groups = 0;
+    for (g, rows) in params.chunks(L * SENSOR_PARAMETERS).enumerate().take(GROUPS) {
+        p[g] = lane_parameters::<L>(rows, &mut usable[g]);
+        groups = g + 1;
+    }
+    (p, groups)
+}
+
+/// Rows `g L ..` of a block's `computed` from their groups' flags.
+fn set_computed<const L: usize>(computed: &mut [bool], usable: &[[bool; L]; GROUPS]) {
+    for (c, u) in computed.chunks_mut(L).zip(usable) {
+        c.copy_from_slice(&u[..c.len()]);
+    }
+}
+
+/// [`SinsError::Cancelled`] at the start of `window` if `cancel` is set.
+#[inline(always)]
+fn check_cancel(cancel: Option<&AtomicBool>, start_s: f64) -> Result<()> {
+    if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        Err(SinsError::Cancelled { t_s: start_s })
+    } else {
+        Ok(())
+    }
 }
 
 /// The sensor parameters of a block as lanes, `p` in [`crate::sensitivity::linear_index`] order
@@ -356,41 +432,44 @@ impl SuperposedBatch {
 impl BlockKernel for SuperposedBatch {
     #[inline(always)]
     fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
-        let used = computed.len();
-        let mut usable = [false; L];
-        let p = lane_parameters::<L>(params, &mut usable);
+        let mut usable = [[false; L]; GROUPS];
+        let (p, groups) = group_parameters::<L>(params, &mut usable);
         let slots = self.times();
-        for (slot, t) in self.times.iter().enumerate() {
-            let mut x = [V::<L>::splat(0.0); STATE_ROWS];
-            // dV and dR (rows 0..6) depend on all 24; dA (rows 6..15) on the gyro's 12 alone (the
-            // accelerometer's columns of S are exactly zero there).
-            for (i, xi) in x.iter_mut().enumerate() {
-                let first = if i < 6 { 0 } else { 12 };
-                let mut acc = V::splat(t.initial[i]);
-                for (coefficient, pj) in t.sensor[i].iter().zip(&p).skip(first) {
-                    acc = acc + *coefficient * *pj;
+        for g in 0..groups {
+            let (p, usable) = (&p[g], &mut usable[g]);
+            let used = (computed.len() - g * L).min(L);
+            for (slot, t) in self.times.iter().enumerate() {
+                let mut x = [V::<L>::splat(0.0); STATE_ROWS];
+                // dV and dR (rows 0..6) depend on all 24; dA (rows 6..15) on the gyro's 12 alone (the
+                // accelerometer's columns of S are exactly zero there).
+                for (i, xi) in x.iter_mut().enumerate() {
+                    let first = if i < 6 { 0 } else { 12 };
+                    let mut acc = V::splat(t.initial[i]);
+                    for (coefficient, pj) in t.sensor[i].iter().zip(p).skip(first) {
+                        acc = acc + *coefficient * *pj;
+                    }
+                    *xi = acc;
                 }
-                *xi = acc;
-            }
-            for (l, ok) in usable.iter_mut().enumerate().take(used) {
-                if *ok {
-                    let e = |i: usize| x[i].0[l];
-                    let da = Matrix3::new(e(6), e(7), e(8), e(9), e(10), e(11), e(12), e(13), e(14));
-                    *ok = out.put(
-                        l,
-                        slots,
-                        slot,
-                        [
-                            Vector3::new(e(3), e(4), e(5)),
-                            Vector3::new(e(0), e(1), e(2)),
-                            angle_errors_with(&t.a, &t.angles_rad, &da, self.extraction),
-                            small_rotation(&t.a, &da),
-                        ],
-                    );
+                for (l, ok) in usable.iter_mut().enumerate().take(used) {
+                    if *ok {
+                        let e = |i: usize| x[i].0[l];
+                        let da = Matrix3::new(e(6), e(7), e(8), e(9), e(10), e(11), e(12), e(13), e(14));
+                        *ok = out.put(
+                            g * L + l,
+                            slots,
+                            slot,
+                            [
+                                Vector3::new(e(3), e(4), e(5)),
+                                Vector3::new(e(0), e(1), e(2)),
+                                angle_errors_with(&t.a, &t.angles_rad, &da, self.extraction),
+                                small_rotation(&t.a, &da),
+                            ],
+                        );
+                    }
                 }
             }
         }
-        computed.copy_from_slice(&usable[..used]);
+        set_computed(computed, &usable);
         Ok(())
     }
 }
@@ -476,7 +555,7 @@ impl ExactBatch {
 
     /// The exact errors of every row of `params` into `out`, as [`SuperposedBatch::run`] does; a row
     /// left `false` in `computed` is for [`Problem::run_nonlinear`]. `cancel` stops the batch
-    /// within [`CANCEL_CHECK_STEPS`] steps ([`SinsError::Cancelled`]).
+    /// within a window of steps ([`SinsError::Cancelled`]).
     pub fn run(
         &self,
         path: SimdPath,
@@ -506,9 +585,9 @@ impl<const L: usize> NavLanes<L> {
     #[inline(always)]
     fn splat(n: &NavState) -> Self {
         Self {
-            r: std::array::from_fn(|i| V::splat(n.r_m[i])),
-            v: std::array::from_fn(|i| V::splat(n.v_m_s[i])),
-            a: std::array::from_fn(|k| V::splat(n.a[(k / 3, k % 3)])),
+            r: array!(3, |i| V::splat(n.r_m[i])),
+            v: array!(3, |i| V::splat(n.v_m_s[i])),
+            a: array!(9, |k| V::splat(n.a[(k / 3, k % 3)])),
         }
     }
 
@@ -527,9 +606,9 @@ impl<const L: usize> NavLanes<L> {
     #[inline(always)]
     fn add_scaled(&self, k: &Self, h: f64) -> Self {
         Self {
-            r: std::array::from_fn(|i| self.r[i] + h * k.r[i]),
-            v: std::array::from_fn(|i| self.v[i] + h * k.v[i]),
-            a: std::array::from_fn(|i| self.a[i] + h * k.a[i]),
+            r: array!(3, |i| self.r[i] + h * k.r[i]),
+            v: array!(3, |i| self.v[i] + h * k.v[i]),
+            a: array!(9, |i| self.a[i] + h * k.a[i]),
         }
     }
 
@@ -541,17 +620,17 @@ impl<const L: usize> NavLanes<L> {
             [V::splat(0.0); 3]
         } else {
             let c = &gravity.earth_center_m;
-            let rho: [V<L>; 3] = std::array::from_fn(|i| self.r[i] - V::splat(c[i]));
+            let rho: [V<L>; 3] = array!(3, |i| self.r[i] - V::splat(c[i]));
             let r2 = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
-            let k = V::splat(-gravity.mu_m3_s2).div(r2 * r2.map(f64::sqrt));
-            std::array::from_fn(|i| k * rho[i])
+            let k = V::splat(-gravity.mu_m3_s2).div(r2 * r2.sqrt());
+            array!(3, |i| k * rho[i])
         };
         let (wx, wy, wz) = (rate[0], rate[1], rate[2]);
         Self {
             r: self.v,
-            v: std::array::from_fn(|i| a[3 * i] * accel[0] + a[3 * i + 1] * accel[1] + a[3 * i + 2] * accel[2] + g[i]),
+            v: array!(3, |i| a[3 * i] * accel[0] + a[3 * i + 1] * accel[1] + a[3 * i + 2] * accel[2] + g[i]),
             // mul_skew: column j of A skew(w) is A (w x e_j).
-            a: std::array::from_fn(|k| {
+            a: array!(9, |k| {
                 let (i, j) = (k / 3, k % 3);
                 let (c0, c1, c2) = (a[3 * i], a[3 * i + 1], a[3 * i + 2]);
                 match j {
@@ -578,10 +657,10 @@ impl<const L: usize> NavLanes<L> {
             }
         }
         let limit2 = 0.25 * ATTITUDE_DRIFT_LIMIT * ATTITUDE_DRIFT_LIMIT;
-        let mut out: [bool; L] = std::array::from_fn(|l| drift2.0[l].is_nan() || drift2.0[l] > limit2);
+        let mut out: [bool; L] = array!(L, |l| drift2.0[l].is_nan() || drift2.0[l] > limit2);
         if gravity.mu_m3_s2 > 0.0 {
             let c = &gravity.earth_center_m;
-            let rho: [V<L>; 3] = std::array::from_fn(|i| self.r[i] - V::splat(c[i]));
+            let rho: [V<L>; 3] = array!(3, |i| self.r[i] - V::splat(c[i]));
             let r2 = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
             let min2 = gravity.min_distance_m().powi(2) * (1.0 + 1e-9);
             for (o, r2) in out.iter_mut().zip(r2.0) {
@@ -595,7 +674,11 @@ impl<const L: usize> NavLanes<L> {
 impl<const L: usize> V<L> {
     #[inline(always)]
     fn div(self, rhs: Self) -> Self {
-        Self(std::array::from_fn(|l| self.0[l] / rhs.0[l]))
+        let mut out = self.0;
+        for (x, y) in out.iter_mut().zip(rhs.0) {
+            *x /= y;
+        }
+        Self(out)
     }
 }
 
@@ -603,70 +686,96 @@ impl<const L: usize> V<L> {
 /// [`Problem::run_nonlinear`] compute it.
 #[inline(always)]
 fn measured<const L: usize>(x: &Vector3<f64>, bias: &[V<L>], matrix: &[V<L>]) -> [V<L>; 3] {
-    std::array::from_fn(|i| {
+    array!(3, |i| {
         let mx =
             matrix[3 * i] * V::splat(x[0]) + matrix[3 * i + 1] * V::splat(x[1]) + matrix[3 * i + 2] * V::splat(x[2]);
         V::splat(x[i]) + (bias[i] + mx)
     })
 }
 
+impl ExactKernel<'_> {
+    /// The errors of group `g`'s lanes at output `slot` (scalar: angles and `log` per lane).
+    fn output<const L: usize>(
+        &self,
+        out: &mut BatchOut<'_>,
+        g: usize,
+        used: usize,
+        x: &NavLanes<L>,
+        slot: usize,
+        usable: &mut [bool; L],
+    ) {
+        let (truth, truth_angles) = &self.batch.truth[slot];
+        for (l, ok) in usable.iter_mut().enumerate().take(used) {
+            if *ok {
+                let sins = x.lane(l);
+                *ok = out.put(
+                    g * L + l,
+                    self.batch.times(),
+                    slot,
+                    [
+                        sins.r_m - truth.r_m,
+                        sins.v_m_s - truth.v_m_s,
+                        angle_differences(&angles_from_dcm(&sins.a), truth_angles),
+                        rotation_log(&(sins.a * truth.a.transpose())),
+                    ],
+                );
+            }
+        }
+    }
+}
+
 impl BlockKernel for ExactKernel<'_> {
     #[inline(always)]
     fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
         let b = self.batch;
-        let used = computed.len();
-        let mut usable = [false; L];
-        let p = lane_parameters::<L>(params, &mut usable);
-        let (slots, gravity) = (b.times(), &b.gravity);
-        let mut x = NavLanes::<L>::splat(&b.sins0);
-        let mut output = |x: &NavLanes<L>, slot: usize, usable: &mut [bool; L]| {
-            let (truth, truth_angles) = &b.truth[slot];
-            for (l, ok) in usable.iter_mut().enumerate().take(used) {
-                if *ok {
-                    let sins = x.lane(l);
-                    *ok = out.put(
-                        l,
-                        slots,
-                        slot,
-                        [
-                            sins.r_m - truth.r_m,
-                            sins.v_m_s - truth.v_m_s,
-                            angle_differences(&angles_from_dcm(&sins.a), truth_angles),
-                            rotation_log(&(sins.a * truth.a.transpose())),
-                        ],
-                    );
-                }
-            }
-        };
+        let mut usable = [[false; L]; GROUPS];
+        let (p, groups) = group_parameters::<L>(params, &mut usable);
+        let used = |g: usize| (computed.len() - g * L).min(L);
+        let gravity = &b.gravity;
+        let mut x = [NavLanes::<L>::splat(&b.sins0); GROUPS];
         if b.start_kept {
-            output(&x, 0, &mut usable);
-        }
-        for (n, step) in b.steps.iter().enumerate() {
-            if n % CANCEL_CHECK_STEPS == 0 && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                return Err(SinsError::Cancelled { t_s: step.end_s - step.h_s });
-            }
-            let inputs: [([V<L>; 3], [V<L>; 3]); 3] = std::array::from_fn(|m| {
-                let i = &step.inputs[m];
-                (measured(&i.accel_m_s2, &p[0..3], &p[3..12]), measured(&i.rate_rad_s, &p[12..15], &p[15..24]))
-            });
-            let h = step.h_s;
-            let f = |x: &NavLanes<L>, m: usize| x.derivative(&inputs[m].0, &inputs[m].1, gravity);
-            let k1 = f(&x, 0);
-            let k2 = f(&x.add_scaled(&k1, 0.5 * h), 1);
-            let k3 = f(&x.add_scaled(&k2, 0.5 * h), 1);
-            let k4 = f(&x.add_scaled(&k3, h), 2);
-            x = x.add_scaled(&k1, h / 6.0).add_scaled(&k2, h / 3.0).add_scaled(&k3, h / 3.0).add_scaled(&k4, h / 6.0);
-            for (ok, suspect) in usable.iter_mut().zip(x.suspect(gravity)) {
-                *ok &= !suspect;
-            }
-            if let Some(slot) = step.slot {
-                output(&x, slot, &mut usable);
+            for g in 0..groups {
+                self.output(out, g, used(g), &x[g], 0, &mut usable[g]);
             }
         }
-        for (l, ok) in usable.iter_mut().enumerate() {
-            *ok &= x.lane(l).is_finite();
+        for window in b.steps.chunks(WINDOW) {
+            check_cancel(self.cancel, window[0].end_s - window[0].h_s)?;
+            for g in 0..groups {
+                let (p, mut xg) = (&p[g], x[g]);
+                for step in window {
+                    let mut inputs = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
+                    for (m, i) in step.inputs.iter().enumerate() {
+                        inputs[m] = (
+                            measured(&i.accel_m_s2, &p[0..3], &p[3..12]),
+                            measured(&i.rate_rad_s, &p[12..15], &p[15..24]),
+                        );
+                    }
+                    let h = step.h_s;
+                    let k1 = xg.derivative(&inputs[0].0, &inputs[0].1, gravity);
+                    let k2 = xg.add_scaled(&k1, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
+                    let k3 = xg.add_scaled(&k2, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
+                    let k4 = xg.add_scaled(&k3, h).derivative(&inputs[2].0, &inputs[2].1, gravity);
+                    xg = xg
+                        .add_scaled(&k1, h / 6.0)
+                        .add_scaled(&k2, h / 3.0)
+                        .add_scaled(&k3, h / 3.0)
+                        .add_scaled(&k4, h / 6.0);
+                    for (ok, suspect) in usable[g].iter_mut().zip(xg.suspect(gravity)) {
+                        *ok &= !suspect;
+                    }
+                    if let Some(slot) = step.slot {
+                        self.output(out, g, used(g), &xg, slot, &mut usable[g]);
+                    }
+                }
+                x[g] = xg;
+            }
         }
-        computed.copy_from_slice(&usable[..used]);
+        for g in 0..groups {
+            for (l, ok) in usable[g].iter_mut().enumerate() {
+                *ok &= x[g].lane(l).is_finite();
+            }
+        }
+        set_computed(computed, &usable);
         Ok(())
     }
 }
@@ -786,7 +895,7 @@ impl LinearBatch {
 
     /// The linear errors of every row of `params` into `out`, as [`SuperposedBatch::run`] does; a
     /// row left `false` in `computed` is for [`Problem::run_linear`]. `cancel` stops the batch
-    /// within [`CANCEL_CHECK_STEPS`] steps ([`SinsError::Cancelled`]).
+    /// within a window of steps ([`SinsError::Cancelled`]).
     pub fn run(
         &self,
         path: SimdPath,
@@ -816,9 +925,9 @@ impl<const L: usize> ErrorLanes<L> {
     #[inline(always)]
     fn add_scaled(&self, k: &Self, h: f64) -> Self {
         Self {
-            dv: std::array::from_fn(|i| self.dv[i] + h * k.dv[i]),
-            dr: std::array::from_fn(|i| self.dr[i] + h * k.dr[i]),
-            da: std::array::from_fn(|i| self.da[i] + h * k.da[i]),
+            dv: array!(3, |i| self.dv[i] + h * k.dv[i]),
+            dr: array!(3, |i| self.dr[i] + h * k.dr[i]),
+            da: array!(9, |i| self.da[i] + h * k.da[i]),
         }
     }
 
@@ -832,18 +941,18 @@ impl<const L: usize> ErrorLanes<L> {
             let dot = s.rho[0] * self.dr[0] + s.rho[1] * self.dr[1] + s.rho[2] * self.dr[2];
             let k = V::splat(3.0) * dot;
             let k = k.div(V::splat(s.r2));
-            std::array::from_fn(|i| s.mu_r3 * (s.rho[i] * k - self.dr[i]))
+            array!(3, |i| s.mu_r3 * (s.rho[i] * k - self.dr[i]))
         } else {
             [V::splat(0.0); 3]
         };
         Self {
-            dv: std::array::from_fn(|i| {
+            dv: array!(3, |i| {
                 let a_de = a[(i, 0)] * accel_error[0] + a[(i, 1)] * accel_error[1] + a[(i, 2)] * accel_error[2];
                 let da_w = da[3 * i] * V::splat(w[0]) + da[3 * i + 1] * V::splat(w[1]) + da[3 * i + 2] * V::splat(w[2]);
                 a_de + da_w + dg[i]
             }),
             dr: self.dv,
-            da: std::array::from_fn(|k| {
+            da: array!(9, |k| {
                 let (i, j) = (k / 3, k % 3);
                 let (d0, d1, d2) = (da[3 * i], da[3 * i + 1], da[3 * i + 2]);
                 let (a0, a1, a2) = (a[(i, 0)], a[(i, 1)], a[(i, 2)]);
@@ -862,81 +971,102 @@ impl<const L: usize> ErrorLanes<L> {
 /// The error `b + M x` of one triad in lanes, as [`AffineError::error`] computes it.
 #[inline(always)]
 fn sensor_error<const L: usize>(x: &Vector3<f64>, bias: &[V<L>], matrix: &[V<L>]) -> [V<L>; 3] {
-    std::array::from_fn(|i| {
+    array!(3, |i| {
         bias[i]
             + (matrix[3 * i] * V::splat(x[0]) + matrix[3 * i + 1] * V::splat(x[1]) + matrix[3 * i + 2] * V::splat(x[2]))
     })
+}
+
+impl LinearKernel<'_> {
+    /// The errors of group `g`'s lanes at output `slot` (scalar: the angles (9) per lane).
+    fn output<const L: usize>(
+        &self,
+        out: &mut BatchOut<'_>,
+        g: usize,
+        used: usize,
+        x: &ErrorLanes<L>,
+        slot: usize,
+        usable: &mut [bool; L],
+    ) {
+        let b = self.batch;
+        let (a, angles) = &b.outputs[slot];
+        for (l, ok) in usable.iter_mut().enumerate().take(used) {
+            if *ok {
+                let d = |k: usize| x.da[k].0[l];
+                let da = Matrix3::new(d(0), d(1), d(2), d(3), d(4), d(5), d(6), d(7), d(8));
+                *ok = out.put(
+                    g * L + l,
+                    b.times(),
+                    slot,
+                    [
+                        Vector3::new(x.dr[0].0[l], x.dr[1].0[l], x.dr[2].0[l]),
+                        Vector3::new(x.dv[0].0[l], x.dv[1].0[l], x.dv[2].0[l]),
+                        angle_errors_with(a, angles, &da, b.extraction),
+                        small_rotation(a, &da),
+                    ],
+                );
+            }
+        }
+    }
 }
 
 impl BlockKernel for LinearKernel<'_> {
     #[inline(always)]
     fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
         let b = self.batch;
-        let used = computed.len();
-        let mut usable = [false; L];
-        let p = lane_parameters::<L>(params, &mut usable);
-        let slots = b.times();
+        let mut usable = [[false; L]; GROUPS];
+        let (p, groups) = group_parameters::<L>(params, &mut usable);
+        let used = |g: usize| (computed.len() - g * L).min(L);
         let e0 = &b.error0;
-        let mut x = ErrorLanes::<L> {
-            dv: std::array::from_fn(|i| V::splat(e0.dv_m_s[i])),
-            dr: std::array::from_fn(|i| V::splat(e0.dr_m[i])),
-            da: std::array::from_fn(|k| V::splat(e0.da[(k / 3, k % 3)])),
+        let x0 = ErrorLanes::<L> {
+            dv: array!(3, |i| V::splat(e0.dv_m_s[i])),
+            dr: array!(3, |i| V::splat(e0.dr_m[i])),
+            da: array!(9, |k| V::splat(e0.da[(k / 3, k % 3)])),
         };
-        let mut output = |x: &ErrorLanes<L>, slot: usize, usable: &mut [bool; L]| {
-            let (a, angles) = &b.outputs[slot];
-            for (l, ok) in usable.iter_mut().enumerate().take(used) {
-                if *ok {
-                    let d = |k: usize| x.da[k].0[l];
-                    let da = Matrix3::new(d(0), d(1), d(2), d(3), d(4), d(5), d(6), d(7), d(8));
-                    *ok = out.put(
-                        l,
-                        slots,
-                        slot,
-                        [
-                            Vector3::new(x.dr[0].0[l], x.dr[1].0[l], x.dr[2].0[l]),
-                            Vector3::new(x.dv[0].0[l], x.dv[1].0[l], x.dv[2].0[l]),
-                            angle_errors_with(a, angles, &da, b.extraction),
-                            small_rotation(a, &da),
-                        ],
-                    );
-                }
-            }
-        };
+        let mut x = [x0; GROUPS];
         if b.start_kept {
-            output(&x, 0, &mut usable);
-        }
-        for (n, step) in b.steps.iter().enumerate() {
-            if n % CANCEL_CHECK_STEPS == 0 && self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                return Err(SinsError::Cancelled { t_s: step.end_s - step.h_s });
+            for g in 0..groups {
+                self.output(out, g, used(g), &x[g], 0, &mut usable[g]);
             }
-            let errors: [([V<L>; 3], [V<L>; 3]); 3] = std::array::from_fn(|m| {
-                let i = &step.inputs[m];
-                (sensor_error(&i.accel_m_s2, &p[0..3], &p[3..12]), sensor_error(&i.rate_rad_s, &p[12..15], &p[15..24]))
-            });
-            let (h, st, i, on) = (step.h_s, &step.stages, &step.inputs, b.gravity_on);
-            let k1 = x.derivative(&st[0], &i[0], &errors[0], on);
-            let k2 = x.add_scaled(&k1, 0.5 * h).derivative(&st[1], &i[1], &errors[1], on);
-            let k3 = x.add_scaled(&k2, 0.5 * h).derivative(&st[2], &i[1], &errors[1], on);
-            let k4 = x.add_scaled(&k3, h).derivative(&st[3], &i[2], &errors[2], on);
-            x = x.add_scaled(&k1, h / 6.0).add_scaled(&k2, h / 3.0).add_scaled(&k3, h / 3.0).add_scaled(&k4, h / 6.0);
-            if let Some(slot) = step.slot {
-                output(&x, slot, &mut usable);
+        }
+        let on = b.gravity_on;
+        for window in b.steps.chunks(WINDOW) {
+            check_cancel(self.cancel, window[0].end_s - window[0].h_s)?;
+            for g in 0..groups {
+                let (p, mut xg) = (&p[g], x[g]);
+                for step in window {
+                    let mut errors = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
+                    for (m, i) in step.inputs.iter().enumerate() {
+                        errors[m] = (
+                            sensor_error(&i.accel_m_s2, &p[0..3], &p[3..12]),
+                            sensor_error(&i.rate_rad_s, &p[12..15], &p[15..24]),
+                        );
+                    }
+                    let (h, st, i) = (step.h_s, &step.stages, &step.inputs);
+                    let k1 = xg.derivative(&st[0], &i[0], &errors[0], on);
+                    let k2 = xg.add_scaled(&k1, 0.5 * h).derivative(&st[1], &i[1], &errors[1], on);
+                    let k3 = xg.add_scaled(&k2, 0.5 * h).derivative(&st[2], &i[1], &errors[1], on);
+                    let k4 = xg.add_scaled(&k3, h).derivative(&st[3], &i[2], &errors[2], on);
+                    xg = xg
+                        .add_scaled(&k1, h / 6.0)
+                        .add_scaled(&k2, h / 3.0)
+                        .add_scaled(&k3, h / 3.0)
+                        .add_scaled(&k4, h / 6.0);
+                    if let Some(slot) = step.slot {
+                        self.output(out, g, used(g), &xg, slot, &mut usable[g]);
+                    }
+                }
+                x[g] = xg;
             }
         }
         // A row that diverged is not finite at the end (inf and NaN persist through (8)).
-        for (l, ok) in usable.iter_mut().enumerate() {
-            *ok &= [&x.dv[..], &x.dr[..], &x.da[..]].iter().all(|v| v.iter().all(|c| c.0[l].is_finite()));
+        for g in 0..groups {
+            let xg = &x[g];
+            for (l, ok) in usable[g].iter_mut().enumerate() {
+                *ok &= [&xg.dv[..], &xg.dr[..], &xg.da[..]].iter().all(|v| v.iter().all(|c| c.0[l].is_finite()));
+            }
         }
-        computed.copy_from_slice(&usable[..used]);
+        set_computed(computed, &usable);
         Ok(())
-    }
-}
-
-/// `x * lanes` with `x` shared (products in the order of the scalar code: shared entry first).
-impl<const L: usize> Mul<V<L>> for &f64 {
-    type Output = V<L>;
-    #[inline(always)]
-    fn mul(self, rhs: V<L>) -> V<L> {
-        *self * rhs
     }
 }
