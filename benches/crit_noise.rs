@@ -66,5 +66,25 @@ fn noise(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, noise);
+/// What bounds the Monte Carlo above: the 18 standard normal draws per sample and step
+/// (xoshiro256++ and `rand_distr`'s ziggurat, as `noise_monte_carlo` draws them), alone, per
+/// sample-step on one core.
+fn draws(c: &mut Criterion) {
+    use rand::{RngExt, SeedableRng};
+    let mut group = c.benchmark_group("noise_draws");
+    group.throughput(Throughput::Elements(1));
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    group.bench_function("eighteen_normals_per_sample_step", |b| {
+        b.iter(|| {
+            let mut sum = 0.0;
+            for _ in 0..18 {
+                sum += rng.sample::<f64, _>(rand_distr::StandardNormal);
+            }
+            black_box(sum)
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, noise, draws);
 criterion_main!(benches);

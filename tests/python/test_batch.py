@@ -173,9 +173,9 @@ def test_an_exception_in_progress_stops_the_batch(flight_scenario: sins.Scenario
 
 
 def test_the_interpreter_is_released_during_a_batch() -> None:
-    scenario = sins.Scenario.from_dict(still_dict(duration_s=10.0, accel_m_s2=(1.0, 0.0, 0.0)))
-    params = np.zeros((3000, 24))
-    assert counts_during(lambda: sins.run_batch(scenario, params)) > 1000
+    scenario = sins.Scenario.from_dict(still_dict(duration_s=100.0, accel_m_s2=(1.0, 0.0, 0.0)))
+    params = np.zeros((20_000, 24))  # about a second of work
+    assert counts_during(lambda: sins.run_batch(scenario, params, method="nonlinear", final_only=True)) > 1000
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT") or os.name != "posix", reason="needs POSIX signals")

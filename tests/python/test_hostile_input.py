@@ -838,7 +838,12 @@ def test_report_keeps_the_good_rows_and_names_the_bad_ones(
             assert batch.ok[i], failed.get(i)
             for name in BATCH_ERRORS:
                 expected = getattr(single[1], name)
-                assert_bit_equal(getattr(batch, name)[i], expected[-1] if final_only else expected, f"{name} row {i}")
+                if final_only and method == "linear":
+                    # Superposed from the sensitivities: equal to rounding (README, the batch engine).
+                    scale = np.abs(expected).max()
+                    assert np.abs(getattr(batch, name)[i] - expected[-1]).max() <= 2e-12 * scale, f"{name} row {i}"
+                else:
+                    assert_bit_equal(getattr(batch, name)[i], expected[-1] if final_only else expected, f"{name} row {i}")
         if not batch.ok[i]:
             for name in BATCH_ERRORS:
                 assert np.isnan(getattr(batch, name)[i]).all()
@@ -861,9 +866,9 @@ LONG_STILL: dict[str, Any] = {
 }
 
 
-def seconds_per_row(scenario: dict[str, Any], rows: int) -> float:
+def seconds_per_row(scenario: dict[str, Any], rows: int, **batch: Any) -> float:
     started = time.perf_counter()
-    sins.run_batch(scenario, np.zeros((rows, 24)), final_only=True)
+    sins.run_batch(scenario, np.zeros((rows, 24)), **{"final_only": True, **batch})
     return (time.perf_counter() - started) / rows
 
 
@@ -904,11 +909,19 @@ def interrupt_during(call: Callable[[], Any], after_s: float, how: str) -> tuple
 @pytest.mark.skipif(os.name != "posix", reason="needs POSIX signals")
 @pytest.mark.parametrize(("how", "method"), [("pthread_kill", "linear"), ("interrupt_main", "nonlinear")])
 def test_a_long_batch_answers_ctrl_c_within_a_second(how: str, method: Any) -> None:
-    # About 10 s of work, measured on this machine.
-    rows = max(1000, int(10.0 / seconds_per_row(LONG_STILL, 200)))
+    # About 10 s of work, measured on this machine. Linear final values are superposed from the
+    # sensitivities (microseconds a row): linear full histories integrate every row.
+    scenario = {
+        **LONG_STILL,
+        "duration_s": 1000.0,
+        "output_every": 100_000,
+        "flight": {"segment": [{"duration_s": 1000.0, "accel_m_s2": [1.0, 0.0, 0.0]}]},
+    }
+    final_only = method == "nonlinear"
+    rows = max(100, int(10.0 / seconds_per_row(scenario, 32, method=method, final_only=final_only)))
     params = np.zeros((rows, 24))
     latency, total = interrupt_during(
-        lambda: sins.run_batch(LONG_STILL, params, method=method, final_only=True, on_error="report"), 0.5, how
+        lambda: sins.run_batch(scenario, params, method=method, final_only=final_only, on_error="report"), 0.5, how
     )
     assert latency < 1.0, f"KeyboardInterrupt {latency:.2f} s after the interrupt"
     assert total < 2.0
