@@ -843,7 +843,8 @@ def test_report_keeps_the_good_rows_and_names_the_bad_ones(
                     scale = np.abs(expected).max()
                     assert np.abs(getattr(batch, name)[i] - expected[-1]).max() <= 2e-12 * scale, f"{name} row {i}"
                 else:
-                    assert_bit_equal(getattr(batch, name)[i], expected[-1] if final_only else expected, f"{name} row {i}")
+                    want = expected[-1] if final_only else expected
+                    assert_bit_equal(getattr(batch, name)[i], want, f"{name} row {i}")
         if not batch.ok[i]:
             for name in BATCH_ERRORS:
                 assert np.isnan(getattr(batch, name)[i]).all()
