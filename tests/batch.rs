@@ -275,3 +275,29 @@ fn mismatched_outputs_are_refused() {
     let mut computed = vec![false; 3];
     assert!(batch.run(SimdPath::Baseline, &params, o.out(), &mut computed).is_err());
 }
+
+#[test]
+fn the_exact_error_monte_carlo_in_lanes_equals_one_run_per_sample() {
+    use sins::noise::NoiseModel;
+    use sins::statistics::{draw_samples, exact_monte_carlo, MonteCarloOptions, Rows};
+    let text = "duration_s = 30.0\nstep_s = 0.05\noutput_every = 7\n[initial]\nattitude_deg = [10.0, 60.0, -20.0]\n\
+        [flight]\n[[flight.segment]]\nduration_s = 30.0\naccel_m_s2 = [20.0, 1.0, -2.0]\nrate_deg_s = [3.0, -2.0, 5.0]\n\
+        [uncertainty]\ndistribution = \"normal\"\n[uncertainty.gyro]\nbias_deg_h = [1.0, 2.0, 3.0]\nscale = [1e-3, 1e-3, 1e-3]\n\
+        [uncertainty.accelerometer]\nbias_m_s2 = [0.01, 0.01, 0.01]\n[uncertainty.initial_errors]\nposition_m = [10.0, 10.0, 10.0]\n\
+        attitude_deg = [0.1, 0.1, 0.1]\n";
+    let s = sins::Scenario::from_toml_str(text).expect("valid");
+    let problem = s.to_problem().expect("valid");
+    let uncertainty = s.uncertainty_si().expect("valid").expect("present");
+    let mean = uncertainty.mean_for(&problem).expect("same parametrization");
+    let runs = 37;
+    let options = MonteCarloOptions { keep: runs, ..MonteCarloOptions::new(runs, 11) };
+    let rows = Rows::All;
+    let mc = exact_monte_carlo(&problem, &mean, &uncertainty, &NoiseModel::default(), &rows, &options).expect("runs");
+    for (k, x) in draw_samples(&mean, &uncertainty, 11, 0, runs).iter().enumerate() {
+        let h = x.apply(&problem).expect("valid").run_nonlinear().expect("runs");
+        for (i, sample) in mc.samples[k].iter().enumerate() {
+            let row = h.row(i);
+            assert_eq!(sample[..], row[1..=12], "sample {k}, output {i}");
+        }
+    }
+}

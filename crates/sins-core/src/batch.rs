@@ -251,13 +251,21 @@ const WINDOW: usize = 64;
 
 /// A kernel that answers one block of at most `GROUPS L` rows.
 trait BlockKernel: Sync {
-    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()>;
+    /// Rows `first ..` of the batch: their parameters, outputs and `computed` flags.
+    fn block<const L: usize>(
+        &self,
+        first: usize,
+        params: &[f64],
+        out: &mut BatchOut<'_>,
+        computed: &mut [bool],
+    ) -> Result<()>;
 }
 
 /// `kernel.block::<L>` compiled once per [`SimdPath`], with `L` its lanes; the path asked for.
 fn run_block<K: BlockKernel>(
     path: SimdPath,
     kernel: &K,
+    first: usize,
     params: &[f64],
     out: &mut BatchOut<'_>,
     computed: &mut [bool],
@@ -266,22 +274,22 @@ fn run_block<K: BlockKernel>(
         #[cfg(target_arch = "x86_64")]
         SimdPath::Avx512 => {
             #[target_feature(enable = "avx512f")]
-            fn avx512<K: BlockKernel>(k: &K, p: &[f64], o: &mut BatchOut<'_>, c: &mut [bool]) -> Result<()> {
-                k.block::<8>(p, o, c)
+            fn avx512<K: BlockKernel>(k: &K, f: usize, p: &[f64], o: &mut BatchOut<'_>, c: &mut [bool]) -> Result<()> {
+                k.block::<8>(f, p, o, c)
             }
             // SAFETY: `run` checked `SimdPath::is_supported`: this processor has AVX-512F.
-            unsafe { avx512(kernel, params, out, computed) }
+            unsafe { avx512(kernel, first, params, out, computed) }
         }
         #[cfg(target_arch = "x86_64")]
         SimdPath::Avx2 => {
             #[target_feature(enable = "avx2,fma")]
-            fn avx2<K: BlockKernel>(k: &K, p: &[f64], o: &mut BatchOut<'_>, c: &mut [bool]) -> Result<()> {
-                k.block::<4>(p, o, c)
+            fn avx2<K: BlockKernel>(k: &K, f: usize, p: &[f64], o: &mut BatchOut<'_>, c: &mut [bool]) -> Result<()> {
+                k.block::<4>(f, p, o, c)
             }
             // SAFETY: `run` checked `SimdPath::is_supported`: this processor has AVX2 and FMA.
-            unsafe { avx2(kernel, params, out, computed) }
+            unsafe { avx2(kernel, first, params, out, computed) }
         }
-        _ => kernel.block::<2>(params, out, computed),
+        _ => kernel.block::<2>(first, params, out, computed),
     }
 }
 
@@ -310,8 +318,9 @@ fn run_blocks<K: BlockKernel>(
     (dr.par_chunks_mut(w), dv.par_chunks_mut(w), dangles.par_chunks_mut(w), phi.par_chunks_mut(w))
         .into_par_iter()
         .zip(params.par_chunks(rows_per_block * SENSOR_PARAMETERS).zip(computed.par_chunks_mut(rows_per_block)))
-        .try_for_each(|((dr, dv, dangles, phi), (p, c))| {
-            run_block(path, kernel, p, &mut BatchOut { dr, dv, dangles, phi }, c)
+        .enumerate()
+        .try_for_each(|(b, ((dr, dv, dangles, phi), (p, c)))| {
+            run_block(path, kernel, b * rows_per_block, p, &mut BatchOut { dr, dv, dangles, phi }, c)
         })
 }
 
@@ -431,7 +440,13 @@ impl SuperposedBatch {
 
 impl BlockKernel for SuperposedBatch {
     #[inline(always)]
-    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
+    fn block<const L: usize>(
+        &self,
+        _first: usize,
+        params: &[f64],
+        out: &mut BatchOut<'_>,
+        computed: &mut [bool],
+    ) -> Result<()> {
         let mut usable = [[false; L]; GROUPS];
         let (p, groups) = group_parameters::<L>(params, &mut usable);
         let slots = self.times();
@@ -536,15 +551,28 @@ impl ExactBatch {
             steps.push(ExactStep { h_s: step.h_s, inputs: step.inputs, end_s: step.end_s, slot });
             Ok(())
         })?;
+        let mut batch = Self { steps, truth, start_kept: true, sins0: base.erroneous_initial_state(), gravity };
         if final_only {
             // The last step ends the run and is always an output: keep it alone.
-            truth = vec![truth[truth.len() - 1]];
-            let last = steps.len() - 1;
-            for (k, s) in steps.iter_mut().enumerate() {
-                s.slot = (k == last).then_some(0);
+            batch.keep_outputs(&[batch.times() - 1]);
+        }
+        Ok(batch)
+    }
+
+    /// Keeps only the output rows `rows` (indices of the run's output times, increasing): they
+    /// become the slots `0 .. rows.len()` of every row's output.
+    pub fn keep_outputs(&mut self, rows: &[usize]) {
+        let mut slot_of = vec![None; self.times()];
+        for (slot, &row) in rows.iter().enumerate() {
+            if let Some(s) = slot_of.get_mut(row) {
+                *s = Some(slot);
             }
         }
-        Ok(Self { steps, truth, start_kept: !final_only, sins0: base.erroneous_initial_state(), gravity })
+        self.start_kept = self.start_kept && slot_of.first().copied().flatten() == Some(0);
+        for step in &mut self.steps {
+            step.slot = step.slot.and_then(|row| slot_of[row]);
+        }
+        self.truth = rows.iter().filter_map(|&row| self.truth.get(row).copied()).collect();
     }
 
     /// Output times per row.
@@ -564,12 +592,36 @@ impl ExactBatch {
         computed: &mut [bool],
         cancel: Option<&AtomicBool>,
     ) -> Result<()> {
-        run_blocks(path, &ExactKernel { batch: self, cancel }, 3 * self.times(), params, out, computed)
+        run_blocks(path, &ExactKernel { batch: self, initial: None, cancel }, 3 * self.times(), params, out, computed)
+    }
+
+    /// [`Self::run`] with each row's own initial SINS state `(R0 + dR0, V0 + dV0, A0')`
+    /// ([`Problem::erroneous_initial_state`]) instead of the base's: the exact-error Monte Carlo,
+    /// whose samples differ in their initial errors too.
+    pub fn run_from(
+        &self,
+        path: SimdPath,
+        params: &[f64],
+        initial: &[NavState],
+        out: BatchOut<'_>,
+        computed: &mut [bool],
+        cancel: Option<&AtomicBool>,
+    ) -> Result<()> {
+        if initial.len() != computed.len() {
+            return Err(SinsError::Invalid {
+                field: "batch".into(),
+                reason: format!("{} initial states for {} rows", initial.len(), computed.len()),
+            });
+        }
+        let kernel = ExactKernel { batch: self, initial: Some(initial), cancel };
+        run_blocks(path, &kernel, 3 * self.times(), params, out, computed)
     }
 }
 
 struct ExactKernel<'a> {
     batch: &'a ExactBatch,
+    /// Every row's initial SINS state, if not the base's.
+    initial: Option<&'a [NavState]>,
     cancel: Option<&'a AtomicBool>,
 }
 
@@ -588,6 +640,17 @@ impl<const L: usize> NavLanes<L> {
             r: array!(3, |i| V::splat(n.r_m[i])),
             v: array!(3, |i| V::splat(n.v_m_s[i])),
             a: array!(9, |k| V::splat(n.a[(k / 3, k % 3)])),
+        }
+    }
+
+    /// Sets lane `l` to `n`.
+    fn set_lane(&mut self, l: usize, n: &NavState) {
+        for i in 0..3 {
+            self.r[i].0[l] = n.r_m[i];
+            self.v[i].0[l] = n.v_m_s[i];
+        }
+        for (k, a) in self.a.iter_mut().enumerate() {
+            a.0[l] = n.a[(k / 3, k % 3)];
         }
     }
 
@@ -726,15 +789,31 @@ impl ExactKernel<'_> {
 
 impl BlockKernel for ExactKernel<'_> {
     #[inline(always)]
-    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
+    fn block<const L: usize>(
+        &self,
+        first: usize,
+        params: &[f64],
+        out: &mut BatchOut<'_>,
+        computed: &mut [bool],
+    ) -> Result<()> {
         let b = self.batch;
         let mut usable = [[false; L]; GROUPS];
         let (p, groups) = group_parameters::<L>(params, &mut usable);
         let used = |g: usize| (computed.len() - g * L).min(L);
         let gravity = &b.gravity;
         let mut x = [NavLanes::<L>::splat(&b.sins0); GROUPS];
-        if b.start_kept {
-            for g in 0..groups {
+        if let Some(initial) = self.initial {
+            for (g, xg) in x.iter_mut().enumerate().take(groups) {
+                for l in 0..used(g) {
+                    xg.set_lane(l, &initial[first + g * L + l]);
+                }
+            }
+        }
+        for g in 0..groups {
+            for (ok, suspect) in usable[g].iter_mut().zip(x[g].suspect(gravity)) {
+                *ok &= !suspect;
+            }
+            if b.start_kept {
                 self.output(out, g, used(g), &x[g], 0, &mut usable[g]);
             }
         }
@@ -1012,7 +1091,13 @@ impl LinearKernel<'_> {
 
 impl BlockKernel for LinearKernel<'_> {
     #[inline(always)]
-    fn block<const L: usize>(&self, params: &[f64], out: &mut BatchOut<'_>, computed: &mut [bool]) -> Result<()> {
+    fn block<const L: usize>(
+        &self,
+        _first: usize,
+        params: &[f64],
+        out: &mut BatchOut<'_>,
+        computed: &mut [bool],
+    ) -> Result<()> {
         let b = self.batch;
         let mut usable = [[false; L]; GROUPS];
         let (p, groups) = group_parameters::<L>(params, &mut usable);

@@ -602,27 +602,35 @@ pub fn exact_monte_carlo(
     let shift: Vec<Components> = rows.iter().map(|&r| row_components(&mean_run, r)).collect();
     let keep = options.keep.min(options.runs);
     let blocks = options.runs.div_ceil(BLOCK);
+    // Without noise the samples differ only in their constant errors: the batch engine runs a
+    // block of them in SIMD lanes, each equal bit for bit to its `run_nonlinear`.
+    let engine = if plan.is_some() { None } else { ExactEngine::new(problem, &rows) };
     let process = |b: usize| -> Result<Sums> {
         let first = b * BLOCK;
         let count = BLOCK.min(options.runs - first);
         let mut sums = Sums::zeros(rows.len());
-        for (k, x) in draw_samples(mean, uncertainty, options.seed, first, count).iter().enumerate() {
-            let sample = x.apply(problem)?;
-            let h = match &plan {
-                None => sample.run_nonlinear()?,
-                Some(plan) => sample.run_nonlinear_with_noise(plan, options.seed, first + k)?,
-            };
-            let kept = first + k < keep;
-            let mut trajectory = Vec::with_capacity(if kept { rows.len() } else { 0 });
-            for (i, (s, &r)) in shift.iter().zip(&rows).enumerate() {
-                let c = row_components(&h, r);
-                sums.add_sample(i, &c, s);
-                if kept {
-                    trajectory.push(c);
+        let samples = draw_samples(mean, uncertainty, options.seed, first, count)
+            .iter()
+            .map(|x| x.apply(problem))
+            .collect::<Result<Vec<_>>>()?;
+        let in_lanes = engine.as_ref().map(|e| e.run(&samples)).transpose()?;
+        for (k, sample) in samples.iter().enumerate() {
+            let components: Vec<Components> = match (&in_lanes, &plan) {
+                (Some(lanes), _) if lanes.computed[k] => (0..rows.len()).map(|i| lanes.components(k, i)).collect(),
+                (_, None) => {
+                    let h = sample.run_nonlinear()?;
+                    rows.iter().map(|&r| row_components(&h, r)).collect()
                 }
+                (_, Some(plan)) => {
+                    let h = sample.run_nonlinear_with_noise(plan, options.seed, first + k)?;
+                    rows.iter().map(|&r| row_components(&h, r)).collect()
+                }
+            };
+            for (i, (s, c)) in shift.iter().zip(&components).enumerate() {
+                sums.add_sample(i, c, s);
             }
-            if kept {
-                sums.kept.push(trajectory);
+            if first + k < keep {
+                sums.kept.push(components);
             }
         }
         Ok(sums)
@@ -630,6 +638,68 @@ pub fn exact_monte_carlo(
     let total = reduce_in_order(blocks, rows.len(), options, process, |b| BLOCK.min(options.runs - b * BLOCK))?;
     let t_s = rows.iter().map(|&r| mean_run.t_s[r]).collect();
     total.finish(options.runs, options.seed, rows, t_s, &shift).checked("the exact-error Monte Carlo")
+}
+
+/// The exact-error samples of a Monte Carlo in the batch engine's lanes
+/// ([`crate::batch::ExactBatch`]), at the Monte Carlo's output rows.
+struct ExactEngine {
+    batch: crate::batch::ExactBatch,
+    /// The slot of each Monte Carlo row among the batch's outputs.
+    slots: Vec<usize>,
+    path: crate::batch::SimdPath,
+}
+
+/// One block's samples from [`ExactEngine::run`]: rows of `3 times` numbers per output.
+struct LaneSamples {
+    out: [Vec<f64>; 4],
+    computed: Vec<bool>,
+    slots: Vec<usize>,
+    times: usize,
+}
+
+impl LaneSamples {
+    /// Sample `k`'s components at Monte Carlo row `i`.
+    fn components(&self, k: usize, i: usize) -> Components {
+        let at = 3 * (k * self.times + self.slots[i]);
+        let mut c = [0.0; COMPONENT_COUNT];
+        for (q, series) in self.out.iter().enumerate() {
+            c[3 * q..3 * q + 3].copy_from_slice(&series[at..at + 3]);
+        }
+        c
+    }
+}
+
+impl ExactEngine {
+    /// The engine for `problem`'s grid at output rows `rows`, or `None` where it does not apply
+    /// (then every sample is a scalar run, which says why if it fails).
+    fn new(problem: &Problem, rows: &[usize]) -> Option<Self> {
+        let mut batch = crate::batch::ExactBatch::new(problem, false).ok()?;
+        let mut kept: Vec<usize> = rows.to_vec();
+        kept.sort_unstable();
+        kept.dedup();
+        batch.keep_outputs(&kept);
+        let slots = rows.iter().map(|r| kept.binary_search(r).unwrap_or(0)).collect();
+        Some(Self { batch, slots, path: crate::batch::SimdPath::detected() })
+    }
+
+    /// The samples in lanes; `computed[k]` false for a sample the scalar run must answer.
+    fn run(&self, samples: &[Problem]) -> Result<LaneSamples> {
+        let (n, times) = (samples.len(), self.batch.times());
+        let mut params = Vec::with_capacity(n * crate::problem::SENSOR_PARAMETERS);
+        let mut initial = Vec::with_capacity(n);
+        for sample in samples {
+            // A sample the scalar run would refuse is refused the same way.
+            sample.validate()?;
+            params.extend_from_slice(&sample.sensor_parameters());
+            initial.push(sample.erroneous_initial_state());
+        }
+        let mut out: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; 3 * n * times]);
+        let mut computed = vec![false; n];
+        let [dr, dv, dangles, phi] = &mut out;
+        let target = crate::batch::BatchOut { dr, dv, dangles, phi };
+        self.batch.run_from(self.path, &params, &initial, target, &mut computed, samples[0].cancel.as_deref())?;
+        Ok(LaneSamples { out, computed, slots: self.slots.clone(), times })
+    }
 }
 
 fn row_components(h: &crate::ErrorHistory, i: usize) -> Components {
