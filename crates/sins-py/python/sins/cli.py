@@ -61,7 +61,6 @@ import csv
 import importlib
 import json
 import math
-import os
 import re
 import sys
 import time
@@ -620,8 +619,8 @@ def _human_duration(seconds: float) -> str:
 def estimate_stats_seconds(scenario: Any, runs: int, nonlinear_runs: int, at: str | float, seed: int) -> float:
     """The wall time ``sins.statistics`` would take, s, from timings on this machine: the
     covariance alone, a linear Monte Carlo of a few samples (about a million sample-rows at most,
-    so the calibration itself stays short) scaled to ``runs``, and one exact-error run scaled to
-    ``nonlinear_runs`` over the cores. Small computations are not timed (0 is returned for them)."""
+    so the calibration itself stays short) scaled to ``runs``, and an exact-error Monte Carlo of 64
+    samples scaled to ``nonlinear_runs``. Small computations are not timed (0 is returned for them)."""
     if runs <= CALIBRATE_ABOVE_RUNS and nonlinear_runs <= 200:
         return 0.0
     started = time.perf_counter()
@@ -636,9 +635,13 @@ def estimate_stats_seconds(scenario: Any, runs: int, nonlinear_runs: int, at: st
         per_sample_s = max(time.perf_counter() - started - base_s, 1e-9) / sample
         estimate += per_sample_s * runs
     if nonlinear_runs > 200:
+        # A few exact-error samples, timed as the Monte Carlo runs them (in the batch engine's
+        # SIMD lanes without noise, one by one with it), on every core.
+        sample = 64
         started = time.perf_counter()
-        sins.run(scenario, method="nonlinear")
-        estimate += (time.perf_counter() - started) * nonlinear_runs / max(os.cpu_count() or 1, 1)
+        sins.statistics(scenario, nonlinear_runs=sample, seed=seed, at=at)
+        per_sample_s = max(time.perf_counter() - started - base_s, 1e-9) / sample
+        estimate += per_sample_s * nonlinear_runs
     return estimate
 
 
