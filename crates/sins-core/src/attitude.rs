@@ -70,7 +70,10 @@ pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
 /// Wraps an angle difference to (-pi, pi].
 #[must_use]
 pub fn wrap_pi(angle_rad: f64) -> f64 {
-    let wrapped = (angle_rad + PI).rem_euclid(2.0 * PI) - PI;
+    let shifted = angle_rad + PI;
+    // `rem_euclid` of a value already in [0, 2 pi) is that value exactly: skip its fmod, the
+    // costliest part of an angle error (batches take three per row and output time).
+    let wrapped = if (0.0..2.0 * PI).contains(&shifted) { shifted } else { shifted.rem_euclid(2.0 * PI) } - PI;
     if wrapped <= -PI {
         wrapped + 2.0 * PI
     } else {
@@ -196,6 +199,28 @@ mod tests {
         assert!((wrap_pi(-PI) - PI).abs() < 1e-15);
         assert!((wrap_pi(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
         assert!((wrap_pi(-0.1) + 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn wrap_pi_skips_fmod_without_changing_a_bit() {
+        // The definition, with the fmod always taken.
+        let reference = |a: f64| {
+            let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+            if w <= -PI {
+                w + 2.0 * PI
+            } else {
+                w
+            }
+        };
+        let mut x = 0.123_456_789_f64;
+        let edges = [0.0, -0.0, PI, -PI, 2.0 * PI, -2.0 * PI, PI - 1e-16, -PI + 1e-16, 1e-300, 7.0, -7.0, 1e10];
+        for a in edges.into_iter().chain((0..20_000).map(|_| {
+            x = (x * 9301.0 + 0.2113).fract();
+            (x - 0.5) * 4.0 * PI
+        })) {
+            assert_eq!(wrap_pi(a).to_bits(), reference(a).to_bits(), "{a:e}");
+        }
+        assert!(wrap_pi(f64::NAN).is_nan());
     }
 
     #[test]

@@ -830,15 +830,16 @@ impl BlockKernel for ExactKernel<'_> {
                         );
                     }
                     let h = step.h_s;
-                    let k1 = xg.derivative(&inputs[0].0, &inputs[0].1, gravity);
-                    let k2 = xg.add_scaled(&k1, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
-                    let k3 = xg.add_scaled(&k2, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
-                    let k4 = xg.add_scaled(&k3, h).derivative(&inputs[2].0, &inputs[2].1, gravity);
-                    xg = xg
-                        .add_scaled(&k1, h / 6.0)
-                        .add_scaled(&k2, h / 3.0)
-                        .add_scaled(&k3, h / 3.0)
-                        .add_scaled(&k4, h / 6.0);
+                    // `rk4_step`, its final sum (x + h/6 k1) + h/3 k2 + .. accumulated as each k
+                    // comes (the same operations in the same order, fewer live registers).
+                    let k = xg.derivative(&inputs[0].0, &inputs[0].1, gravity);
+                    let mut sum = xg.add_scaled(&k, h / 6.0);
+                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
+                    sum = sum.add_scaled(&k, h / 3.0);
+                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
+                    sum = sum.add_scaled(&k, h / 3.0);
+                    let k = xg.add_scaled(&k, h).derivative(&inputs[2].0, &inputs[2].1, gravity);
+                    xg = sum.add_scaled(&k, h / 6.0);
                     for (ok, suspect) in usable[g].iter_mut().zip(xg.suspect(gravity)) {
                         *ok &= !suspect;
                     }
@@ -1128,15 +1129,15 @@ impl BlockKernel for LinearKernel<'_> {
                         );
                     }
                     let (h, st, i) = (step.h_s, &step.stages, &step.inputs);
-                    let k1 = xg.derivative(&st[0], &i[0], &errors[0], on);
-                    let k2 = xg.add_scaled(&k1, 0.5 * h).derivative(&st[1], &i[1], &errors[1], on);
-                    let k3 = xg.add_scaled(&k2, 0.5 * h).derivative(&st[2], &i[1], &errors[1], on);
-                    let k4 = xg.add_scaled(&k3, h).derivative(&st[3], &i[2], &errors[2], on);
-                    xg = xg
-                        .add_scaled(&k1, h / 6.0)
-                        .add_scaled(&k2, h / 3.0)
-                        .add_scaled(&k3, h / 3.0)
-                        .add_scaled(&k4, h / 6.0);
+                    // `rk4_step`, its final sum accumulated as each k comes (as in the exact kernel).
+                    let k = xg.derivative(&st[0], &i[0], &errors[0], on);
+                    let mut sum = xg.add_scaled(&k, h / 6.0);
+                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&st[1], &i[1], &errors[1], on);
+                    sum = sum.add_scaled(&k, h / 3.0);
+                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&st[2], &i[1], &errors[1], on);
+                    sum = sum.add_scaled(&k, h / 3.0);
+                    let k = xg.add_scaled(&k, h).derivative(&st[3], &i[2], &errors[2], on);
+                    xg = sum.add_scaled(&k, h / 6.0);
                     if let Some(slot) = step.slot {
                         self.output(out, g, used(g), &xg, slot, &mut usable[g]);
                     }
