@@ -1,28 +1,45 @@
 """Speed of the `sins` wheel from Python (a benchmark, not a test).
 
 Reports: one `sins.run` of the article's example (linear and nonlinear), and `sins.run_batch`
-throughput for N = 10 000 runs of the same flight, full histories and final values only, in
-nanoseconds per run-step; then, beside one run, the statistics of the same flight with a tactical
-IMU's noise (python/examples/noise_example.py): the covariance with noise, a 10 000-sample Monte
-Carlo of the final errors with the noise sampled per RK4 step, the variance budget, and a
-requirements check with two 3-sigma requirements (one `max`, over every RK4 step). A run-step is
-one RK4 step of one run (of the joint nominal + error state (8), or of the two navigation solutions
-for the nonlinear error).
+throughput for N = 4 000 runs of the same flight (issue 10's case), linear and nonlinear, full
+histories and final values only, in nanoseconds per run-step, each beside the numpy batch RK4 of
+the same flight measured in the same run (python/numpy_batch.py, on fewer rows, default 400, scaled
+per run-step; with full histories it keeps dR and dV at the output times) and their ratio
+numpy/sins; then, beside one run, the statistics of the same flight with a tactical IMU's noise
+(python/examples/noise_example.py): the covariance with noise, a 10 000-sample Monte Carlo of the
+final errors with the noise sampled per RK4 step, the variance budget, and a requirements check
+with two 3-sigma requirements (one `max`, over every RK4 step). With `--million`, also
+`run_batch` linear final values for 1 000 000 rows (wall seconds, the load average before and
+after). A run-step is one RK4 step of one run (of the joint nominal + error state (8), or of the
+two navigation solutions for the nonlinear error).
 
-Run:  python python/bench_python.py [N]
+numpy runs with one BLAS thread unless OPENBLAS_NUM_THREADS (OMP_, MKL_) says otherwise: its
+products are small (15 x 15 by 15 x N), and on the shared 2-core machine it was written on a
+threaded BLAS was several times slower (7 200 against 920 ns per run-step for the linear model at
+N = 4 000, 660 steps, load average about 3).
+
+Run:  python python/bench_python.py [N] [--numpy-rows R] [--million]
 """
 
 from __future__ import annotations
 
 import os
-import statistics
-import sys
-import time
-from collections.abc import Callable
 
-import numpy as np
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")  # before numpy is imported: see the docstring
 
-import sins
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import sins  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import numpy_batch  # noqa: E402
 
 
 def timed(f: Callable[[], object], repeat: int) -> tuple[float, float]:
@@ -36,22 +53,40 @@ def timed(f: Callable[[], object], repeat: int) -> tuple[float, float]:
     return statistics.median(wall), statistics.median(cpu)
 
 
-def main(n: int = 10_000) -> None:
+def load_average() -> float:
+    """The one-minute load average (NaN where the system has none)."""
+    return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+
+
+#: A row: case, wall s, wall ns/run-step, CPU ns/run-step, numpy wall ns/run-step (NaN: none).
+Row = tuple[str, float, float, float, float]
+
+
+def main(n: int = 4_000, numpy_rows: int = 400, million: bool = False) -> None:
+    load_start = load_average()
     scenario = sins.article_example()
     steps = round(scenario.duration_s / scenario.step_s)
     rng = np.random.default_rng(1)
     params = rng.normal(0.0, 1.0, size=(n, 24)) * scenario.sensor_parameters()
+    numpy_params = params[:numpy_rows] if numpy_rows <= n else \
+        rng.normal(0.0, 1.0, size=(numpy_rows, 24)) * scenario.sensor_parameters()
     sins.run(scenario)  # warm up
+    nan = float("nan")
 
-    rows: list[tuple[str, float, float, float]] = []
+    rows: list[Row] = []
     for method in ("linear", "nonlinear"):
         wall, cpu = timed(lambda method=method: sins.run(scenario, method=method), 20)
-        rows.append((f"run, {method} (1 x {steps} steps)", wall, wall / steps * 1e9, cpu / steps * 1e9))
-    for final_only in (False, True):
-        wall, cpu = timed(lambda final_only=final_only: sins.run_batch(scenario, params, final_only=final_only), 1)
-        what = "final values" if final_only else "full histories"
-        rows.append((f"run_batch, linear, {what} ({n} x {steps})", wall, wall / (n * steps) * 1e9,
-                     cpu / (n * steps) * 1e9))
+        rows.append((f"run, {method} (1 x {steps} steps)", wall, wall / steps * 1e9, cpu / steps * 1e9, nan))
+    baselines = {"linear": numpy_batch.linear_batch, "nonlinear": numpy_batch.exact_batch}
+    for method in ("linear", "nonlinear"):
+        for final_only in (False, True):
+            wall, cpu = timed(lambda method=method, final_only=final_only: sins.run_batch(
+                scenario, params, method=method, final_only=final_only), 1)
+            numpy_wall, _ = timed(lambda method=method, final_only=final_only: baselines[method](
+                scenario, numpy_params, history=not final_only), 1)
+            what = "final values" if final_only else "full histories"
+            rows.append((f"run_batch, {method}, {what} ({n} x {steps})", wall, wall / (n * steps) * 1e9,
+                         cpu / (n * steps) * 1e9, numpy_wall / (numpy_rows * steps) * 1e9))
 
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "examples"))
     from noise_example import scenario_with_noise
@@ -69,19 +104,40 @@ def main(n: int = 10_000) -> None:
         ("check, two 3-sigma requirements with noise", lambda: sins.check(noisy, requirements), 1),
     ):
         wall, cpu = timed(call, repeat)
-        rows.append((f"{name} ({wall / one_run:.0f} runs)", wall, float("nan"), float("nan")))
+        rows.append((f"{name} ({wall / one_run:.0f} runs)", wall, nan, nan, nan))
 
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"sins {sins.__version__}, {os.cpu_count()} cores (load average {load:.1f}), article example: "
-          f"{scenario.duration_s:.0f} s at step {scenario.step_s} s, output every {scenario.output_every} steps")
-    print("ns/run-step: wall time, and CPU time of all threads, per RK4 step of one run")
+    if million:
+        big = 1_000_000
+        before = load_average()
+        big_params = rng.normal(0.0, 1.0, size=(big, 24)) * scenario.sensor_parameters()
+        wall, cpu = timed(lambda: sins.run_batch(scenario, big_params, final_only=True), 1)
+        del big_params
+        rows.append((f"run_batch linear final_only, 1 000 000 rows (load {before:.1f} -> {load_average():.1f})",
+                     wall, wall / (big * steps) * 1e9, cpu / (big * steps) * 1e9, nan))
+
+    print(f"sins {sins.__version__}, {os.cpu_count()} cores (load average {load_start:.1f} at start, "
+          f"{load_average():.1f} at end), article example: {scenario.duration_s:.0f} s at step {scenario.step_s} s, "
+          f"output every {scenario.output_every} steps")
+    print("ns/run-step: wall time, and CPU time of all threads, per RK4 step of one run; numpy ns: the numpy "
+          f"batch RK4 of the same flight (python/numpy_batch.py), {numpy_rows} rows, wall, "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; numpy/sins: the ratio of the wall ns")
     print()
-    print(f"{'case':60s} {'wall time':>10s} {'wall ns':>8s} {'CPU ns':>8s}")
-    print("-" * 89)
-    for name, seconds, ns, cpu_ns in rows:
+    print(f"{'case':72s} {'wall time':>10s} {'wall ns':>8s} {'CPU ns':>8s} {'numpy ns':>9s} {'numpy/sins':>10s}")
+    print("-" * 122)
+    for name, seconds, ns, cpu_ns, numpy_ns in rows:
         wall = f"{seconds * 1e3:.2f} ms" if seconds < 1 else f"{seconds:.2f} s"
-        print(f"{name:60s} {wall:>10s} {ns:8.0f} {cpu_ns:8.0f}")
+        ns_text = "" if ns != ns else f"{ns:.0f}"
+        cpu_text = "" if cpu_ns != cpu_ns else f"{cpu_ns:.0f}"
+        numpy_text = "" if numpy_ns != numpy_ns else f"{numpy_ns:.0f}"
+        ratio = "" if numpy_ns != numpy_ns else f"{numpy_ns / ns:.1f}"
+        print(f"{name:72s} {wall:>10s} {ns_text:>8s} {cpu_text:>8s} {numpy_text:>9s} {ratio:>10s}")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 10_000)
+    parser = argparse.ArgumentParser(description="Speed of the sins wheel from Python.")
+    parser.add_argument("n", nargs="?", type=int, default=4_000, help="rows of the run_batch cases (4000)")
+    parser.add_argument("--numpy-rows", type=int, default=400, help="rows of the numpy baseline (400)")
+    parser.add_argument("--million", action="store_true",
+                        help="also run_batch linear final values for 1 000 000 rows (slow)")
+    arguments = parser.parse_args()
+    main(arguments.n, arguments.numpy_rows, arguments.million)
