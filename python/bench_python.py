@@ -3,20 +3,22 @@
 Reports: one `sins.run` of the article's example (linear and nonlinear), and `sins.run_batch`
 throughput for N = 4 000 runs of the same flight (issue 10's case), linear and nonlinear, full
 histories and final values only, in nanoseconds per run-step, each beside the numpy batch RK4 of
-the same flight measured in the same run (python/numpy_batch.py, on fewer rows, default 400, scaled
-per run-step; with full histories it keeps dR and dV at the output times) and their ratio
-numpy/sins; then, beside one run, the statistics of the same flight with a tactical IMU's noise
-(python/examples/noise_example.py): the covariance with noise, a 10 000-sample Monte Carlo of the
-final errors with the noise sampled per RK4 step, the variance budget, and a requirements check
-with two 3-sigma requirements (one `max`, over every RK4 step). With `--million`, also
-`run_batch` linear final values for 1 000 000 rows (wall seconds, the load average before and
-after). A run-step is one RK4 step of one run (of the joint nominal + error state (8), or of the
+the same flight measured in the same run (python/numpy_batch.py, on the same rows unless
+`--numpy-rows` says fewer, scaled per run-step; with full histories it keeps dR and dV at the
+output times) and their ratio numpy/sins; then, beside one run, the statistics of the same flight
+with a tactical IMU's noise (python/examples/noise_example.py): the covariance with noise, a
+10 000-sample Monte Carlo of the final errors with the noise sampled per RK4 step, the variance
+budget, and a requirements check with two 3-sigma requirements (one `max`, over every RK4 step).
+With `--million`, also `run_batch` linear final values for 1 000 000 rows (wall seconds, the load
+average before and after). A run-step is one RK4 step of one run (of the joint nominal + error state (8), or of the
 two navigation solutions for the nonlinear error).
 
 numpy runs with one BLAS thread unless OPENBLAS_NUM_THREADS (OMP_, MKL_) says otherwise: its
 products are small (15 x 15 by 15 x N), and on the shared 2-core machine it was written on a
 threaded BLAS was several times slower (7 200 against 920 ns per run-step for the linear model at
-N = 4 000, 660 steps, load average about 3).
+N = 4 000, 660 steps, load average about 3). Fewer numpy rows make numpy look slower: its Python
+loop costs some 150-230 us a step whatever the rows (measured at 40 rows), 0.4-0.6 us a run-step
+at 400 rows and a tenth of that at 4 000.
 
 Run:  python python/bench_python.py [N] [--numpy-rows R] [--million]
 """
@@ -62,12 +64,13 @@ def load_average() -> float:
 Row = tuple[str, float, float, float, float]
 
 
-def main(n: int = 4_000, numpy_rows: int = 400, million: bool = False) -> None:
+def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -> None:
     load_start = load_average()
     scenario = sins.article_example()
     steps = round(scenario.duration_s / scenario.step_s)
     rng = np.random.default_rng(1)
     params = rng.normal(0.0, 1.0, size=(n, 24)) * scenario.sensor_parameters()
+    numpy_rows = n if numpy_rows is None else numpy_rows
     numpy_params = params[:numpy_rows] if numpy_rows <= n else \
         rng.normal(0.0, 1.0, size=(numpy_rows, 24)) * scenario.sensor_parameters()
     sins.run(scenario)  # warm up
@@ -136,7 +139,7 @@ def main(n: int = 4_000, numpy_rows: int = 400, million: bool = False) -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description="Speed of the sins wheel from Python.")
     parser.add_argument("n", nargs="?", type=int, default=4_000, help="rows of the run_batch cases (4000)")
-    parser.add_argument("--numpy-rows", type=int, default=400, help="rows of the numpy baseline (400)")
+    parser.add_argument("--numpy-rows", type=int, default=None, help="rows of the numpy baseline (default: N)")
     parser.add_argument("--million", action="store_true",
                         help="also run_batch linear final values for 1 000 000 rows (slow)")
     arguments = parser.parse_args()
