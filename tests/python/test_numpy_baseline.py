@@ -80,3 +80,19 @@ def test_split_steps_short_last_step_and_initial_errors(method: Any, attitude_er
     # the split the numpy errors differ from run_batch's by 2e-5 of their norm, measured.)
     setup = numpy_batch.Setup(scenario)
     assert len(setup.h) == 430 and np.count_nonzero(np.abs(setup.h - 0.007) > 1e-12) == 3
+
+
+@pytest.mark.parametrize("method", ["linear", "nonlinear"])
+def test_a_tabulated_flight_is_interpolated_as_by_sins(method: Any) -> None:
+    # Samples every 0.13 s, off the 0.01 s grid and its midpoints: the inputs are interpolated.
+    t = np.arange(0.0, 3.0 + 1e-9, 0.13)
+    t[-1] = 3.0
+    accel = np.stack([20.0 + 3.0 * np.sin(t), 1.0 + 0.5 * t, -0.3 * np.cos(2.0 * t)], axis=1)
+    rate = np.stack([0.01 * t, -0.02 + 0.005 * t, 0.03 * np.sin(t)], axis=1)
+    d = flight_dict(flight={"t_s": t, "accel_m_s2": accel, "rate_rad_s": rate})
+    scenario = sins.Scenario.from_dict(d)
+    params = random_rows(scenario, 3, seed=14)
+    dr, dv = BASELINES[method](scenario, params)
+    batch = sins.run_batch(scenario, params, method=method, final_only=True)
+    assert_rows_agree(dr, batch.dr, f"{method} dR")
+    assert_rows_agree(dv, batch.dv, f"{method} dV")
