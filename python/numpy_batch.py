@@ -141,13 +141,13 @@ class Setup:
             start = 0.0
             self._ends, self._inputs, self._table = ends, inputs, None
         elif flight.get("t_s") is not None:
-            t = np.asarray(flight["t_s"], dtype=np.float64)
+            samples = np.asarray(flight["t_s"], dtype=np.float64)
             rate = flight.get("rate_rad_s")
             rate = np.asarray(rate, dtype=np.float64) if rate is not None else \
                 np.asarray(flight["rate_deg_s"], dtype=np.float64) * DEG
-            self._table = (t, np.asarray(flight["accel_m_s2"], dtype=np.float64), rate)
+            self._table = (samples, np.asarray(flight["accel_m_s2"], dtype=np.float64), rate)
             self._ends, self._inputs = [], []
-            start = float(t[0])
+            start = float(samples[0])
         else:
             raise NotImplementedError("numpy_batch reads segments or inline flight arrays, not a flight CSV")
 
@@ -284,7 +284,8 @@ def linear_batch(scenario: sins.Scenario, params: Array, *, history: bool = Fals
     for i, h in enumerate(setup.h):
         w3, om3 = setup.accel[i], setup.rate[i]
         # The nominal's four stages first (shared by every run): their A and G enter L and C.
-        stages, k = [], []
+        stages: list[tuple[Array, Array]] = []
+        k: list[Array] = []
         for s in range(4):
             x = nominal if s == 0 else nominal + (h if s == 3 else 0.5 * h) * k[-1]
             dx, grad = _nominal_derivative(setup, x, w3[STAGE_TIME[s]], om3[STAGE_TIME[s]])
@@ -356,7 +357,7 @@ def exact_batch(scenario: sins.Scenario, params: Array, *, history: bool = False
         w3, om3 = setup.accel[i], setup.rate[i]
         # The measured inputs at the step's three times: x + b + M x for every run.
         measured = [np.concatenate((w3[j], om3[j]))[:, None] + _error_map(w3[j], om3[j]) @ q for j in range(3)]
-        k = []
+        k: list[Array] = []
         for s in range(4):
             xt = truth if s == 0 else truth + (h if s == 3 else 0.5 * h) * k[-1]
             k.append(_nominal_derivative(setup, xt, w3[STAGE_TIME[s]], om3[STAGE_TIME[s]])[0])
