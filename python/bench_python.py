@@ -11,7 +11,10 @@ with a tactical IMU's noise (python/examples/noise_example.py): the covariance w
 budget, and a requirements check with two 3-sigma requirements (one `max`, over every RK4 step).
 With `--million`, also `run_batch` linear final values for 1 000 000 rows (wall seconds, the load
 average before and after). A run-step is one RK4 step of one run (of the joint nominal + error state (8), or of the
-two navigation solutions for the nonlinear error).
+two navigation solutions for the nonlinear error); each batch row names the engine that ran it
+(`BatchResult.engine`): with `sensitivities/...` (linear final values) the rows are superposed from
+the 39 sensitivities, not integrated one by one, so its ns per run-step is the batch's time over
+N x steps, not the cost of an RK4 step.
 
 numpy runs with one BLAS thread unless OPENBLAS_NUM_THREADS (OMP_, MKL_) says otherwise: its
 products are small (15 x 15 by 15 x N), and on the shared 2-core machine it was written on a
@@ -60,6 +63,14 @@ def load_average() -> float:
     return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
 
+def number(x: float) -> str:
+    """Three significant digits below 100 (a superposed batch costs a fraction of a ns per run-step),
+    whole numbers above; NaN: blank."""
+    if x != x:
+        return ""
+    return f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}"
+
+
 #: A row: case, wall s, wall ns/run-step, CPU ns/run-step, numpy wall ns/run-step (NaN: none).
 Row = tuple[str, float, float, float, float]
 
@@ -83,13 +94,14 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
     baselines = {"linear": numpy_batch.linear_batch, "nonlinear": numpy_batch.exact_batch}
     for method in ("linear", "nonlinear"):
         for final_only in (False, True):
-            wall, cpu = timed(lambda method=method, final_only=final_only: sins.run_batch(
-                scenario, params, method=method, final_only=final_only), 1)
+            engine: list[str] = []
+            wall, cpu = timed(lambda method=method, final_only=final_only, engine=engine: engine.append(sins.run_batch(
+                scenario, params, method=method, final_only=final_only).engine), 1)
             numpy_wall, _ = timed(lambda method=method, final_only=final_only: baselines[method](
                 scenario, numpy_params, history=not final_only), 1)
             what = "final values" if final_only else "full histories"
-            rows.append((f"run_batch, {method}, {what} ({n} x {steps})", wall, wall / (n * steps) * 1e9,
-                         cpu / (n * steps) * 1e9, numpy_wall / (numpy_rows * steps) * 1e9))
+            rows.append((f"run_batch, {method}, {what} ({n} x {steps}, {engine[0]})", wall,
+                         wall / (n * steps) * 1e9, cpu / (n * steps) * 1e9, numpy_wall / (numpy_rows * steps) * 1e9))
 
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "examples"))
     from noise_example import scenario_with_noise
@@ -113,10 +125,11 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
         big = 1_000_000
         before = load_average()
         big_params = rng.normal(0.0, 1.0, size=(big, 24)) * scenario.sensor_parameters()
-        wall, cpu = timed(lambda: sins.run_batch(scenario, big_params, final_only=True), 1)
+        engine = []
+        wall, cpu = timed(lambda: engine.append(sins.run_batch(scenario, big_params, final_only=True).engine), 1)
         del big_params
-        rows.append((f"run_batch linear final_only, 1 000 000 rows (load {before:.1f} -> {load_average():.1f})",
-                     wall, wall / (big * steps) * 1e9, cpu / (big * steps) * 1e9, nan))
+        rows.append((f"run_batch linear final_only, 1 000 000 rows ({engine[0]}, load {before:.1f} -> "
+                     f"{load_average():.1f})", wall, wall / (big * steps) * 1e9, cpu / (big * steps) * 1e9, nan))
 
     print(f"sins {sins.__version__}, {os.cpu_count()} cores (load average {load_start:.1f} at start, "
           f"{load_average():.1f} at end), article example: {scenario.duration_s:.0f} s at step {scenario.step_s} s, "
@@ -125,15 +138,13 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
           f"batch RK4 of the same flight (python/numpy_batch.py), {numpy_rows} rows, wall, "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; numpy/sins: the ratio of the wall ns")
     print()
-    print(f"{'case':72s} {'wall time':>10s} {'wall ns':>8s} {'CPU ns':>8s} {'numpy ns':>9s} {'numpy/sins':>10s}")
-    print("-" * 122)
+    print(f"{'case':86s} {'wall time':>10s} {'wall ns':>8s} {'CPU ns':>8s} {'numpy ns':>9s} {'numpy/sins':>10s}")
+    print("-" * 136)
     for name, seconds, ns, cpu_ns, numpy_ns in rows:
         wall = f"{seconds * 1e3:.2f} ms" if seconds < 1 else f"{seconds:.2f} s"
-        ns_text = "" if ns != ns else f"{ns:.0f}"
-        cpu_text = "" if cpu_ns != cpu_ns else f"{cpu_ns:.0f}"
-        numpy_text = "" if numpy_ns != numpy_ns else f"{numpy_ns:.0f}"
-        ratio = "" if numpy_ns != numpy_ns else f"{numpy_ns / ns:.1f}"
-        print(f"{name:72s} {wall:>10s} {ns_text:>8s} {cpu_text:>8s} {numpy_text:>9s} {ratio:>10s}")
+        ns_text, cpu_text, numpy_text = (number(x) for x in (ns, cpu_ns, numpy_ns))
+        ratio = "" if numpy_ns != numpy_ns else number(numpy_ns / ns)
+        print(f"{name:86s} {wall:>10s} {ns_text:>8s} {cpu_text:>8s} {numpy_text:>9s} {ratio:>10s}")
 
 
 if __name__ == "__main__":
