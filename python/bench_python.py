@@ -18,10 +18,10 @@ N x steps, not the cost of an RK4 step.
 
 numpy runs with one BLAS thread unless OPENBLAS_NUM_THREADS (OMP_, MKL_) says otherwise: its
 products are small (15 x 15 by 15 x N), and on the shared 2-core machine it was written on a
-threaded BLAS was several times slower (7 200 against 920 ns per run-step for the linear model at
-N = 4 000, 660 steps, load average about 3). Fewer numpy rows make numpy look slower: its Python
-loop costs some 150-230 us a step whatever the rows (measured at 40 rows), 0.4-0.6 us a run-step
-at 400 rows and a tenth of that at 4 000.
+threaded BLAS was several times slower (5 500 against 960 ns per run-step for the linear model at
+N = 4 000, 660 steps, two BLAS threads against one, load average about 3.7). Fewer numpy rows
+make numpy look slower: its Python loop costs some 150-230 us a step whatever the rows (measured
+at 40 rows), 0.4-0.6 us a run-step at 400 rows and a tenth of that at 4 000.
 
 Run:  python python/bench_python.py [N] [--numpy-rows R] [--million]
 """
