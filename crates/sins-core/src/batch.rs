@@ -40,7 +40,7 @@ use crate::sensitivity::{Sensitivity, STATE_ROWS};
 use crate::sensor::{AffineError, TriadErrors};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
-use std::ops::{Add, Mul, Sub};
+use std::ops::{Add, Div, Mul, Sub};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The instruction set a batch kernel runs with, chosen at run time.
@@ -155,41 +155,24 @@ impl<const L: usize> V<L> {
     }
 }
 
-impl<const L: usize> Add for V<L> {
-    type Output = Self;
-    #[inline(always)]
-    fn add(self, rhs: Self) -> Self {
-        let mut out = self.0;
-        for (x, y) in out.iter_mut().zip(rhs.0) {
-            *x += y;
+/// `a op b` lane by lane, for the four arithmetic operators.
+macro_rules! lane_operator {
+    ($($trait:ident $method:ident $assign:tt),*) => {$(
+        impl<const L: usize> $trait for V<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, rhs: Self) -> Self {
+                let mut out = self.0;
+                for (x, y) in out.iter_mut().zip(rhs.0) {
+                    *x $assign y;
+                }
+                Self(out)
+            }
         }
-        Self(out)
-    }
+    )*};
 }
 
-impl<const L: usize> Sub for V<L> {
-    type Output = Self;
-    #[inline(always)]
-    fn sub(self, rhs: Self) -> Self {
-        let mut out = self.0;
-        for (x, y) in out.iter_mut().zip(rhs.0) {
-            *x -= y;
-        }
-        Self(out)
-    }
-}
-
-impl<const L: usize> Mul for V<L> {
-    type Output = Self;
-    #[inline(always)]
-    fn mul(self, rhs: Self) -> Self {
-        let mut out = self.0;
-        for (x, y) in out.iter_mut().zip(rhs.0) {
-            *x *= y;
-        }
-        Self(out)
-    }
-}
+lane_operator!(Add add +=, Sub sub -=, Mul mul *=, Div div /=);
 
 /// `h * k` lane by lane, `h` shared.
 impl<const L: usize> Mul<V<L>> for f64 {
@@ -685,7 +668,7 @@ impl<const L: usize> NavLanes<L> {
             let c = &gravity.earth_center_m;
             let rho: [V<L>; 3] = array!(3, |i| self.r[i] - V::splat(c[i]));
             let r2 = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
-            let k = V::splat(-gravity.mu_m3_s2).div(r2 * r2.sqrt());
+            let k = V::splat(-gravity.mu_m3_s2) / (r2 * r2.sqrt());
             array!(3, |i| k * rho[i])
         };
         let (wx, wy, wz) = (rate[0], rate[1], rate[2]);
@@ -731,17 +714,6 @@ impl<const L: usize> NavLanes<L> {
             }
         }
         out
-    }
-}
-
-impl<const L: usize> V<L> {
-    #[inline(always)]
-    fn div(self, rhs: Self) -> Self {
-        let mut out = self.0;
-        for (x, y) in out.iter_mut().zip(rhs.0) {
-            *x /= y;
-        }
-        Self(out)
     }
 }
 
@@ -1020,7 +992,7 @@ impl<const L: usize> ErrorLanes<L> {
         let dg: [V<L>; 3] = if gravity_on {
             let dot = s.rho[0] * self.dr[0] + s.rho[1] * self.dr[1] + s.rho[2] * self.dr[2];
             let k = V::splat(3.0) * dot;
-            let k = k.div(V::splat(s.r2));
+            let k = k / V::splat(s.r2);
             array!(3, |i| s.mu_r3 * (s.rho[i] * k - self.dr[i]))
         } else {
             [V::splat(0.0); 3]
