@@ -1,7 +1,7 @@
 //! The inner loop: one RK4 step of the error model (8) with the nominal navigation equations and a
 //! tabulated flight, and a whole 66 s flight of the article's example at h = 1 ms.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sins::error_model::joint_derivative;
+use sins::error_model::{joint_derivative, joint_rk4_step};
 use sins::rk4::rk4_step;
 use sins::{Flight, FlightTable, Problem};
 use std::hint::black_box;
@@ -32,6 +32,7 @@ fn one_step(c: &mut Criterion) {
     let steps = 60_000; // stay inside the 66 s table
     let mut group = c.benchmark_group("rk4_step");
     group.throughput(Throughput::Elements(1));
+    // The fused step (AVX2 where the CPU has it), bit-identical to the generic one below.
     group.bench_function("error_model_8_with_nominal_tabulated", |b| {
         let (mut x, mut cursor, mut k) = (start, 0usize, 0usize);
         b.iter(|| {
@@ -39,8 +40,24 @@ fn one_step(c: &mut Criterion) {
                 (x, cursor, k) = (start, 0, 0);
             }
             let t = k as f64 * h;
-            let inputs = problem.flight.step_inputs(&mut cursor, t, h).map(|i| sensors.drive(&i));
-            x = rk4_step(&x, h, &inputs, |s, d| joint_derivative(s, d, &gravity));
+            let inputs = problem.flight.step_inputs(&mut cursor, t, h);
+            let driven = [sensors.drive(&inputs[0]), sensors.drive(&inputs[1]), sensors.drive(&inputs[2])];
+            x = joint_rk4_step(&x, h, &driven, &gravity);
+            k += 1;
+            black_box(&x);
+        });
+    });
+    // `rk4_step` of `joint_derivative`, as `Problem::integrate` runs it.
+    group.bench_function("generic_rk4_step_of_joint_derivative", |b| {
+        let (mut x, mut cursor, mut k) = (start, 0usize, 0usize);
+        b.iter(|| {
+            if k == steps {
+                (x, cursor, k) = (start, 0, 0);
+            }
+            let t = k as f64 * h;
+            let inputs = problem.flight.step_inputs(&mut cursor, t, h);
+            let driven = [sensors.drive(&inputs[0]), sensors.drive(&inputs[1]), sensors.drive(&inputs[2])];
+            x = rk4_step(&x, h, &driven, |s, d| joint_derivative(s, d, &gravity));
             k += 1;
             black_box(&x);
         });

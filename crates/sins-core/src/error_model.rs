@@ -11,9 +11,12 @@ use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
 use crate::navigation::derivative_with_gravity;
 use crate::navigation::NavState;
-use crate::rk4::OdeState;
+use crate::rk4::{rk4_step, OdeState};
 use crate::sensor::AffineError;
 use nalgebra::{Matrix3, Vector3};
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 
 /// The errors "computed minus true": velocity, position (inertial frame) and DCM.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,4 +107,23 @@ pub fn joint_derivative(x: &(NavState, ErrorState), d: &DrivenInputs, gravity: &
     let (nominal, error) = x;
     let (g, dg) = gravity.acceleration_and_error(&nominal.r_m, &error.dr_m);
     (derivative_with_gravity(nominal, &d.truth, &g), derivative(&nominal.a, error, d, &dg))
+}
+
+/// One RK4 step of the joint system: `rk4_step(x, h, driven, |x, d| joint_derivative(x, d, gravity))`,
+/// bit for bit, with AVX2 where the CPU has it (the state then stays in registers through the
+/// four stages, one register per 3-vector and DCM column).
+#[inline]
+#[must_use]
+pub fn joint_rk4_step(
+    x: &(NavState, ErrorState),
+    h_s: f64,
+    driven: &[DrivenInputs; 3],
+    gravity: &Gravity,
+) -> (NavState, ErrorState) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { avx2::joint_rk4_step(x, h_s, driven, gravity) };
+    }
+    rk4_step(x, h_s, driven, |x, d| joint_derivative(x, d, gravity))
 }
