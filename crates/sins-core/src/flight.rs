@@ -98,7 +98,10 @@ impl FlightTable {
 
     /// The interpolated inputs at `t_s`; `cursor` is the index of the interval used last and is
     /// moved (forward or back) to the interval holding `t_s`.
-    #[inline]
+    // Inlined into `Flight::step_inputs` (three calls a step): as a call it cost about a third of
+    // the lookups' instructions in the tabulated step benchmark.
+    #[allow(clippy::inline_always)]
+    #[inline(always)]
     fn at(&self, cursor: &mut usize, t_s: f64) -> BodyInputs {
         let last = self.knots.len() - 1;
         let mut i = (*cursor).min(last);
