@@ -42,7 +42,7 @@ fn one_step(c: &mut Criterion) {
             let t = k as f64 * h;
             let inputs = problem.flight.step_inputs(&mut cursor, t, h);
             let driven = [sensors.drive(&inputs[0]), sensors.drive(&inputs[1]), sensors.drive(&inputs[2])];
-            x = joint_rk4_step(&x, h, &driven, &gravity);
+            joint_rk4_step(&mut x, h, &driven, &gravity);
             k += 1;
             black_box(&x);
         });

@@ -124,7 +124,8 @@ fn check_random_steps(gravity: &Gravity, seed: u64) {
         let inputs = [random_inputs(&mut rng), random_inputs(&mut rng), random_inputs(&mut rng)];
         let driven: [DrivenInputs; 3] = inputs.map(|i| sensors.drive(&i));
         let h = 0.001 + 0.05 * rng.next().abs();
-        let fast = joint_rk4_step(&x, h, &driven, gravity);
+        let mut fast = x;
+        joint_rk4_step(&mut fast, h, &driven, gravity);
         assert_eq!(fast, rk4_step(&x, h, &driven, |x, d| joint_derivative(x, d, gravity)), "bit-identical to rk4_step");
         let reference = reference_step(&flatten(&x), h, &inputs, &sensors, gravity);
         worst = worst.max(largest_relative_difference(&flatten(&fast), &reference));
@@ -145,7 +146,8 @@ fn without_gravity_too() {
     for _ in 0..50 {
         let (x, sensors) = (random_state(&mut rng), random_sensors(&mut rng));
         let driven = [(); 3].map(|()| sensors.drive(&random_inputs(&mut rng)));
-        let fast = joint_rk4_step(&x, 0.01, &driven, &Gravity::OFF);
+        let mut fast = x;
+        joint_rk4_step(&mut fast, 0.01, &driven, &Gravity::OFF);
         assert_eq!(fast, rk4_step(&x, 0.01, &driven, |x, d| joint_derivative(x, d, &Gravity::OFF)));
     }
 }
@@ -164,7 +166,7 @@ fn ten_thousand_steps_stay_bit_identical() {
             rate_rad_s: Vector3::new(0.1 * (0.7 * t).cos(), 0.05, -0.02 * t.sin()),
         };
         let driven = [at(t), at(t + 0.5 * h), at(t + h)].map(|i| sensors.drive(&i));
-        fast = joint_rk4_step(&fast, h, &driven, &gravity);
+        joint_rk4_step(&mut fast, h, &driven, &gravity);
         generic = rk4_step(&generic, h, &driven, |x, d| joint_derivative(x, d, &gravity));
     }
     assert_eq!(fast, generic);

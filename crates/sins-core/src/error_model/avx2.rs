@@ -18,8 +18,6 @@ use std::arch::x86_64::{
     _mm256_insertf128_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm_add_sd, _mm_cvtsd_f64,
     _mm_load_sd, _mm_loadu_pd, _mm_store_sd, _mm_storeu_pd, _mm_unpackhi_pd,
 };
-use std::mem::MaybeUninit;
-use std::ptr::addr_of_mut;
 
 /// Three consecutive `f64` at `p` into lanes 0..2 (lane 3 zero), as a pair and a single: never
 /// past the third entry, and each load matches a store of [`store3`], so it is forwarded.
@@ -159,27 +157,26 @@ impl State {
         }
     }
 
+    /// Writes the state over `x`, each 3-vector and DCM column as the pair and single that
+    /// [`State::load`] reads back at the next step (so the CPU forwards them).
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn store(&self) -> (NavState, ErrorState) {
-        let mut out = MaybeUninit::<(NavState, ErrorState)>::uninit();
-        let p = out.as_mut_ptr();
-        // SAFETY: every field of `out` is written, each 3-vector and each DCM column by `store3`
-        // inside it.
+    fn store(&self, x: &mut (NavState, ErrorState)) {
+        let (n, e) = x;
+        // SAFETY: each pointer is to three entries of a 3-vector or of a DCM column.
         unsafe {
-            store3(addr_of_mut!((*p).0.r_m).cast(), self.r);
-            store3(addr_of_mut!((*p).0.v_m_s).cast(), self.v);
-            let a: *mut f64 = addr_of_mut!((*p).0.a).cast();
+            store3(n.r_m.as_mut_ptr(), self.r);
+            store3(n.v_m_s.as_mut_ptr(), self.v);
+            let a = n.a.as_mut_ptr();
             for j in 0..3 {
                 store3(a.add(3 * j), self.a[j]);
             }
-            store3(addr_of_mut!((*p).1.dv_m_s).cast(), self.dv);
-            store3(addr_of_mut!((*p).1.dr_m).cast(), self.dr);
-            let da: *mut f64 = addr_of_mut!((*p).1.da).cast();
+            store3(e.dv_m_s.as_mut_ptr(), self.dv);
+            store3(e.dr_m.as_mut_ptr(), self.dr);
+            let da = e.da.as_mut_ptr();
             for j in 0..3 {
                 store3(da.add(3 * j), self.da[j]);
             }
-            out.assume_init()
         }
     }
 
@@ -228,16 +225,11 @@ impl State {
     }
 }
 
-/// One RK4 step of the joint system, bit-identical to
-/// `rk4_step(x, h, d, |x, d| joint_derivative(x, d, gravity))`: the same stages combined in the
-/// same order, with the state in registers from the first stage to the last.
+/// One RK4 step of the joint system over `x`, bit-identical to
+/// `*x = rk4_step(x, h, d, |x, d| joint_derivative(x, d, gravity))`: the same stages combined in
+/// the same order, with the state in registers from the first stage to the last.
 #[target_feature(enable = "avx2")]
-pub(super) fn joint_rk4_step(
-    x: &(NavState, ErrorState),
-    h_s: f64,
-    d: &[DrivenInputs; 3],
-    gravity: &Gravity,
-) -> (NavState, ErrorState) {
+pub(super) fn joint_rk4_step(x: &mut (NavState, ErrorState), h_s: f64, d: &[DrivenInputs; 3], gravity: &Gravity) {
     let x0 = State::load(x);
     let (start, middle, end) = (Splats::new(&d[0]), Splats::new(&d[1]), Splats::new(&d[2]));
     let k1 = x0.rate(&start, gravity);
@@ -248,5 +240,5 @@ pub(super) fn joint_rk4_step(
         .add_scaled(&k2, h_s / 3.0)
         .add_scaled(&k3, h_s / 3.0)
         .add_scaled(&k4, h_s / 6.0)
-        .store()
+        .store(x);
 }
