@@ -41,8 +41,7 @@ fn one_step(c: &mut Criterion) {
             }
             let t = k as f64 * h;
             let inputs = problem.flight.step_inputs(&mut cursor, t, h);
-            let driven = [sensors.drive(&inputs[0]), sensors.drive(&inputs[1]), sensors.drive(&inputs[2])];
-            joint_rk4_step(&mut x, h, &driven, &gravity);
+            joint_rk4_step(&mut x, h, &inputs, &sensors, &gravity);
             k += 1;
             black_box(&x);
         });

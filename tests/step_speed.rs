@@ -125,7 +125,7 @@ fn check_random_steps(gravity: &Gravity, seed: u64) {
         let driven: [DrivenInputs; 3] = inputs.map(|i| sensors.drive(&i));
         let h = 0.001 + 0.05 * rng.next().abs();
         let mut fast = x;
-        joint_rk4_step(&mut fast, h, &driven, gravity);
+        joint_rk4_step(&mut fast, h, &inputs, &sensors, gravity);
         assert_eq!(fast, rk4_step(&x, h, &driven, |x, d| joint_derivative(x, d, gravity)), "bit-identical to rk4_step");
         let reference = reference_step(&flatten(&x), h, &inputs, &sensors, gravity);
         worst = worst.max(largest_relative_difference(&flatten(&fast), &reference));
@@ -145,9 +145,10 @@ fn without_gravity_too() {
     let mut rng = Random(0x5eed_0003);
     for _ in 0..50 {
         let (x, sensors) = (random_state(&mut rng), random_sensors(&mut rng));
-        let driven = [(); 3].map(|()| sensors.drive(&random_inputs(&mut rng)));
+        let inputs = [(); 3].map(|()| random_inputs(&mut rng));
+        let driven = inputs.map(|i| sensors.drive(&i));
         let mut fast = x;
-        joint_rk4_step(&mut fast, 0.01, &driven, &Gravity::OFF);
+        joint_rk4_step(&mut fast, 0.01, &inputs, &sensors, &Gravity::OFF);
         assert_eq!(fast, rk4_step(&x, 0.01, &driven, |x, d| joint_derivative(x, d, &Gravity::OFF)));
     }
 }
@@ -165,9 +166,36 @@ fn ten_thousand_steps_stay_bit_identical() {
             accel_m_s2: Vector3::new(10.0 * (0.3 * t).sin(), 9.8 + t.cos(), 0.5 * t),
             rate_rad_s: Vector3::new(0.1 * (0.7 * t).cos(), 0.05, -0.02 * t.sin()),
         };
-        let driven = [at(t), at(t + 0.5 * h), at(t + h)].map(|i| sensors.drive(&i));
-        joint_rk4_step(&mut fast, h, &driven, &gravity);
+        let inputs = [at(t), at(t + 0.5 * h), at(t + h)];
+        let driven = inputs.map(|i| sensors.drive(&i));
+        joint_rk4_step(&mut fast, h, &inputs, &sensors, &gravity);
         generic = rk4_step(&generic, h, &driven, |x, d| joint_derivative(x, d, &gravity));
     }
     assert_eq!(fast, generic);
+}
+
+/// The article's 66 s at h = 1 ms with the flight tabulated every h/2 (as in `benches/crit_rk4.rs`),
+/// stepped with the fast step on the library's grid: the final state of `final_linear_state`, bit
+/// for bit.
+#[test]
+fn the_article_flight_with_the_fast_step_is_final_linear_state() {
+    let mut p = sins::article::article_example().to_problem().expect("the embedded example is valid");
+    p.step_s = 0.001;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let samples = (p.duration_s / (0.5 * p.step_s)).round() as usize + 1;
+    let t: Vec<f64> = (0..samples).map(|i| i as f64 * 0.5 * p.step_s).collect();
+    let inputs: Vec<BodyInputs> = t.iter().map(|&t| p.flight.sample(t)).collect();
+    let accel: Vec<[f64; 3]> = inputs.iter().map(|i| i.accel_m_s2.into()).collect();
+    let rate: Vec<[f64; 3]> = inputs.iter().map(|i| i.rate_rad_s.into()).collect();
+    p.flight = sins::Flight::Table(sins::FlightTable::new(&t, &accel, &rate).expect("valid table"));
+    let grid = p.validate().expect("a valid problem");
+    let (sensors, gravity) = (p.sensor_errors(), p.gravity);
+    let mut x = (p.initial_state(), p.initial_error_state());
+    let mut cursor = 0;
+    for k in 0..grid.steps {
+        let h = if k + 1 == grid.steps { grid.last_step_s } else { grid.step_s };
+        let inputs = p.flight.step_inputs(&mut cursor, grid.time_s(k), h);
+        joint_rk4_step(&mut x, h, &inputs, &sensors, &gravity);
+    }
+    assert_eq!(x, p.final_linear_state().expect("runs"));
 }

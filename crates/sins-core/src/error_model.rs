@@ -109,19 +109,27 @@ pub fn joint_derivative(x: &(NavState, ErrorState), d: &DrivenInputs, gravity: &
     (derivative_with_gravity(nominal, &d.truth, &g), derivative(&nominal.a, error, d, &dg))
 }
 
-/// One RK4 step of the joint system over `x`:
-/// `*x = rk4_step(x, h, driven, |x, d| joint_derivative(x, d, gravity))`, bit for bit. Where the
-/// CPU has AVX2 the step runs on one 256-bit register per 3-vector and DCM column, with the state
-/// kept in registers through the four stages (`avx2.rs`). It updates `x` in place: returned by
-/// value, the state was copied by `memcpy`, whose wide loads of the step's narrower stores the CPU
-/// cannot forward.
+/// One RK4 step of the joint system over `x`, from the true inputs at the step's start, middle and
+/// end: `*x = rk4_step(x, h, &driven, |x, d| joint_derivative(x, d, gravity))` with `driven` the
+/// inputs through [`SensorErrors::drive`], bit for bit. Where the CPU has AVX2 the step runs on one
+/// 256-bit register per 3-vector and DCM column, with the state kept in registers through the four
+/// stages and the sensor errors computed there too (`avx2.rs`). It updates `x` in place: returned
+/// by value, the state was copied by `memcpy`, whose wide loads of the step's narrower stores the
+/// CPU cannot forward.
 #[inline]
-pub fn joint_rk4_step(x: &mut (NavState, ErrorState), h_s: f64, driven: &[DrivenInputs; 3], gravity: &Gravity) {
+pub fn joint_rk4_step(
+    x: &mut (NavState, ErrorState),
+    h_s: f64,
+    inputs: &[BodyInputs; 3],
+    sensors: &SensorErrors,
+    gravity: &Gravity,
+) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        unsafe { avx2::joint_rk4_step(x, h_s, driven, gravity) };
+        unsafe { avx2::joint_rk4_step(x, h_s, inputs, sensors, gravity) };
         return;
     }
-    *x = rk4_step(x, h_s, driven, |x, d| joint_derivative(x, d, gravity));
+    let driven = [sensors.drive(&inputs[0]), sensors.drive(&inputs[1]), sensors.drive(&inputs[2])];
+    *x = rk4_step(x, h_s, &driven, |x, d| joint_derivative(x, d, gravity));
 }

@@ -9,14 +9,16 @@
 //! operation and in the same order (nalgebra's `M v` is `(m0 v0 + m1 v1) + m2 v2` over the columns
 //! `m_j`, a dot product is `(p0 + p1) + p2`): no lane mixes with another and nothing is contracted
 //! into a multiply-add, so both give bit-identical results (`tests/step_speed.rs` checks it).
-use super::{DrivenInputs, ErrorState};
+use super::{ErrorState, SensorErrors};
+use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
 use crate::navigation::NavState;
+use crate::sensor::AffineError;
 use nalgebra::{Matrix3, Vector3};
 use std::arch::x86_64::{
     __m256d, _mm256_add_pd, _mm256_castpd128_pd256, _mm256_castpd256_pd128, _mm256_extractf128_pd,
-    _mm256_insertf128_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_sub_pd, _mm_add_sd, _mm_cvtsd_f64,
-    _mm_load_sd, _mm_loadu_pd, _mm_store_sd, _mm_storeu_pd, _mm_unpackhi_pd,
+    _mm256_insertf128_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_store_pd, _mm256_sub_pd, _mm_add_sd,
+    _mm_cvtsd_f64, _mm_load_sd, _mm_loadu_pd, _mm_store_sd, _mm_storeu_pd, _mm_unpackhi_pd,
 };
 
 /// Three consecutive `f64` at `p` into lanes 0..2 (lane 3 zero), as a pair and a single: never
@@ -120,7 +122,9 @@ struct State {
     da: [__m256d; 3],
 }
 
-/// The inputs of one stage time, each component splatted: `W`, `omega`, `dW`, `d omega`.
+/// The inputs of one stage time, each component splatted: `W`, `omega` and the sensor errors
+/// `dW = b_a + M_a W`, `d omega = b_g + M_g omega` (as `SensorErrors::drive`, computed here in
+/// lanes rather than by nalgebra: 961 instead of 1044 instructions a step, 81 instead of 84 ns).
 #[derive(Clone, Copy)]
 struct Splats {
     w: [__m256d; 3],
@@ -129,16 +133,42 @@ struct Splats {
     domega: [__m256d; 3],
 }
 
+/// A triad's `(b, M)` in lanes.
+#[derive(Clone, Copy)]
+struct Affine {
+    bias: __m256d,
+    matrix: [__m256d; 3],
+}
+
+/// Four lanes in memory, aligned, to splat from.
+#[repr(C, align(32))]
+struct Lanes([f64; 4]);
+
+impl Affine {
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn new(e: &AffineError) -> Self {
+        Self { bias: vector(&e.bias), matrix: columns(&e.matrix) }
+    }
+
+    /// `b + M x`, each component splatted (through memory: a broadcast from memory uses a load
+    /// port, a lane permute the shuffle port the rest of the step keeps busy).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn error(&self, x: &[__m256d; 3]) -> [__m256d; 3] {
+        let mut e = Lanes([0.0; 4]);
+        // SAFETY: four aligned entries.
+        unsafe { _mm256_store_pd(e.0.as_mut_ptr(), add(self.bias, mul_vector(&self.matrix, x))) };
+        [_mm256_set1_pd(e.0[0]), _mm256_set1_pd(e.0[1]), _mm256_set1_pd(e.0[2])]
+    }
+}
+
 impl Splats {
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn new(d: &DrivenInputs) -> Self {
-        Self {
-            w: splats(&d.truth.accel_m_s2),
-            omega: splats(&d.truth.rate_rad_s),
-            dw: splats(&d.accel_error_m_s2),
-            domega: splats(&d.rate_error_rad_s),
-        }
+    fn new(truth: &BodyInputs, accelerometer: &Affine, gyro: &Affine) -> Self {
+        let (w, omega) = (splats(&truth.accel_m_s2), splats(&truth.rate_rad_s));
+        Self { w, omega, dw: accelerometer.error(&w), domega: gyro.error(&omega) }
     }
 }
 
@@ -226,12 +256,22 @@ impl State {
 }
 
 /// One RK4 step of the joint system over `x`, bit-identical to
-/// `*x = rk4_step(x, h, d, |x, d| joint_derivative(x, d, gravity))`: the same stages combined in
-/// the same order, with the state in registers from the first stage to the last.
+/// `*x = rk4_step(x, h, &driven, |x, d| joint_derivative(x, d, gravity))` with `driven` the inputs
+/// through `SensorErrors::drive`: the same operations combined in the same order, with the state
+/// in registers from the first stage to the last.
 #[target_feature(enable = "avx2")]
-pub(super) fn joint_rk4_step(x: &mut (NavState, ErrorState), h_s: f64, d: &[DrivenInputs; 3], gravity: &Gravity) {
+pub(super) fn joint_rk4_step(
+    x: &mut (NavState, ErrorState),
+    h_s: f64,
+    inputs: &[BodyInputs; 3],
+    sensors: &SensorErrors,
+    gravity: &Gravity,
+) {
     let x0 = State::load(x);
-    let (start, middle, end) = (Splats::new(&d[0]), Splats::new(&d[1]), Splats::new(&d[2]));
+    let (accelerometer, gyro) = (Affine::new(&sensors.accelerometer), Affine::new(&sensors.gyro));
+    let start = Splats::new(&inputs[0], &accelerometer, &gyro);
+    let middle = Splats::new(&inputs[1], &accelerometer, &gyro);
+    let end = Splats::new(&inputs[2], &accelerometer, &gyro);
     let k1 = x0.rate(&start, gravity);
     let k2 = x0.add_scaled(&k1, 0.5 * h_s).rate(&middle, gravity);
     let k3 = x0.add_scaled(&k2, 0.5 * h_s).rate(&middle, gravity);
