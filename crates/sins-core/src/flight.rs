@@ -98,8 +98,8 @@ impl FlightTable {
 
     /// The interpolated inputs at `t_s`; `cursor` is the index of the interval used last and is
     /// moved (forward or back) to the interval holding `t_s`.
-    // Inlined into `Flight::step_inputs` (three calls a step): as a call it cost about a third of
-    // the lookups' instructions in the tabulated step benchmark.
+    // Inlined into `Flight::step_inputs` (three calls a step): left as a call by the compiler, it
+    // cost 41 of the 1118 instructions of a tabulated bench step (callgrind).
     #[allow(clippy::inline_always)]
     #[inline(always)]
     fn at(&self, cursor: &mut usize, t_s: f64) -> BodyInputs {
