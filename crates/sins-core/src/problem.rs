@@ -1,10 +1,10 @@
 //! A validated run: the nominal flight and initial state, the step, the initial and sensor errors,
 //! and the fixed-step loop that integrates the error model (8) along the nominal (docs/METHOD.md
 //! sections 2-5).
-use crate::angle_errors::{angle_errors, small_rotation, AttitudeExtraction, PitchSingularityWatch};
+use crate::angle_errors::{angle_errors_with, small_rotation, AttitudeExtraction, PitchSingularityWatch};
 use crate::attitude::{angles_from_dcm, check_rotation, dcm_from_angles, rotation_exp, singularity_distance};
 use crate::error::{all_finite, finite, Result, SinsError};
-use crate::error_model::{joint_derivative, ErrorState, SensorErrors};
+use crate::error_model::{joint_rk4_step, ErrorState, SensorErrors};
 use crate::flight::{BodyInputs, Flight};
 use crate::gravity::Gravity;
 use crate::navigation::NavState;
@@ -358,26 +358,27 @@ impl Problem {
         let sensors = self.sensor_errors();
         let gravity = self.gravity;
         let extraction = self.attitude_extraction;
-        integrate(
+        integrate_with(
             &grid,
             &self.flight,
             (self.initial_state(), self.initial_error_state()),
-            |inputs| sensors.drive(inputs),
-            |x, driven| joint_derivative(x, driven, &gravity),
+            |x, step| joint_rk4_step(x, step.h_s, &step.inputs, &sensors, &gravity),
             |(n, e)| n.is_finite() && e.is_finite(),
             self.cancel.as_deref(),
             |t_s, (n, e), inputs, output| {
                 check_attitude(t_s, &n.a)?;
                 gravity.check_distance("the nominal position", t_s, &n.r_m)?;
+                // The nominal's angles once: the angle errors (9) need them too.
+                let angles_rad = angles_from_dcm(&n.a);
                 let sample = Sample {
                     t_s,
                     dr_m: e.dr_m,
                     dv_m_s: e.dv_m_s,
-                    dangles_rad: angle_errors(&n.a, &e.da, extraction),
+                    dangles_rad: angle_errors_with(&n.a, &angles_rad, &e.da, extraction),
                     phi_rad: small_rotation(&n.a, &e.da),
                     r_m: n.r_m,
                     v_m_s: n.v_m_s,
-                    angles_rad: angles_from_dcm(&n.a),
+                    angles_rad,
                     accel_m_s2: inputs.accel_m_s2,
                     rate_rad_s: inputs.rate_rad_s,
                 };
@@ -519,13 +520,30 @@ pub(crate) fn integrate<S: OdeState, I>(
     f: impl Fn(&S, &I) -> S,
     is_finite: impl Fn(&S) -> bool,
     cancel: Option<&AtomicBool>,
+    record: impl FnMut(f64, &S, &BodyInputs, bool) -> Result<()>,
+) -> Result<S> {
+    let rk4 = |x: &mut S, step: &Step| {
+        let [i0, i1, i2] = &step.inputs;
+        *x = rk4_step(x, step.h_s, &[prepare(i0), prepare(i1), prepare(i2)], &f);
+    };
+    integrate_with(grid, flight, x0, rk4, is_finite, cancel, record)
+}
+
+/// [`integrate`] with the step itself given: `step(x, step)` advances `x` over one step of the
+/// schedule (the linear run's fused RK4 step, [`crate::error_model::joint_rk4_step`]).
+pub(crate) fn integrate_with<S>(
+    grid: &Grid,
+    flight: &Flight,
+    x0: S,
+    mut advance: impl FnMut(&mut S, &Step),
+    is_finite: impl Fn(&S) -> bool,
+    cancel: Option<&AtomicBool>,
     mut record: impl FnMut(f64, &S, &BodyInputs, bool) -> Result<()>,
 ) -> Result<S> {
     let mut x = x0;
     record(grid.start_s, &x, &flight.sample(grid.start_s), true)?;
     for_each_step(grid, flight, cancel, |step| {
-        let [i0, i1, i2] = &step.inputs;
-        x = rk4_step(&x, step.h_s, &[prepare(i0), prepare(i1), prepare(i2)], &f);
+        advance(&mut x, step);
         if !is_finite(&x) {
             return Err(SinsError::Diverged { t_s: step.end_s });
         }
