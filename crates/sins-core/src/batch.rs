@@ -34,8 +34,8 @@ use crate::error::{Result, SinsError};
 use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
 use crate::navigation::{derivative, NavState};
-use crate::problem::{check_attitude, for_each_step, Problem, ATTITUDE_DRIFT_LIMIT, SENSOR_PARAMETERS};
-use crate::rk4::rk4_step;
+use crate::problem::{check_attitude, for_each_step, Problem, Step, ATTITUDE_DRIFT_LIMIT, SENSOR_PARAMETERS};
+use crate::rk4::OdeState;
 use crate::sensitivity::{Sensitivity, STATE_ROWS};
 use crate::sensor::{AffineError, TriadErrors};
 use nalgebra::{Matrix3, Vector3};
@@ -359,6 +359,71 @@ fn lane_parameters<const L: usize>(params: &[f64], usable: &mut [bool; L]) -> [V
 }
 
 // ---------------------------------------------------------------------------------------------
+// The nominal, integrated once for every row.
+
+/// The nominal (true) solution of `base` along its step schedule, with the checks a run makes of
+/// it (a rotation to [`ATTITUDE_DRIFT_LIMIT`], away from the Earth's centre, finite): `each` gets
+/// every step, the four states RK4 evaluates in it and the output row it ends on; returns what
+/// `each` made of the steps and the nominal at every output time (the start first). The RK4 step
+/// is [`crate::rk4::rk4_step`]'s, written out to keep its stages (the same operations in the same order).
+/// `T` is the size of a step's record, for the table's size limit.
+fn nominal_pass<T>(
+    base: &Problem,
+    mut each: impl FnMut(&Step, &[NavState; 4], Option<usize>) -> T,
+) -> Result<(Vec<T>, Vec<NavState>)> {
+    let grid = base.validate()?;
+    if grid.steps.saturating_mul(std::mem::size_of::<T>()) > MAX_TABLE_BYTES {
+        return Err(SinsError::OutOfRange {
+            field: "step_s".into(),
+            value: base.step_s,
+            reason: format!("{} steps exceed the batch engine's table", grid.steps),
+        });
+    }
+    let gravity = base.gravity;
+    let check = |t_s: f64, n: &NavState| -> Result<()> {
+        check_attitude(t_s, &n.a)?;
+        gravity.check_distance("the nominal position", t_s, &n.r_m)
+    };
+    let mut x = base.initial_state();
+    check(grid.start_s, &x)?;
+    let mut outputs = vec![x];
+    let mut steps = Vec::with_capacity(grid.steps + 16);
+    for_each_step(&grid, &base.flight, base.cancel.as_deref(), |step| {
+        let (h, i) = (step.h_s, &step.inputs);
+        let f = |x: &NavState, i: &BodyInputs| derivative(x, i, &gravity);
+        let k1 = f(&x, &i[0]);
+        let x2 = x.add_scaled(&k1, 0.5 * h);
+        let k2 = f(&x2, &i[1]);
+        let x3 = x.add_scaled(&k2, 0.5 * h);
+        let k3 = f(&x3, &i[1]);
+        let x4 = x.add_scaled(&k3, h);
+        let k4 = f(&x4, &i[2]);
+        let stages = [x, x2, x3, x4];
+        x = x.add_scaled(&k1, h / 6.0).add_scaled(&k2, h / 3.0).add_scaled(&k3, h / 3.0).add_scaled(&k4, h / 6.0);
+        if !x.is_finite() {
+            return Err(SinsError::Diverged { t_s: step.end_s });
+        }
+        check(step.end_s, &x)?;
+        let row = step.output.then(|| {
+            outputs.push(x);
+            outputs.len() - 1
+        });
+        steps.push(each(step, &stages, row));
+        Ok(())
+    })?;
+    Ok((steps, outputs))
+}
+
+/// Output row `row` of a step table kept as slot `slot_of[row]`, or none: how a table keeps only
+/// some output times (the last alone for final values).
+fn remap_slots<T>(steps: &mut [T], slot: impl Fn(&mut T) -> &mut Option<usize>, slot_of: &[Option<usize>]) {
+    for step in steps {
+        let s = slot(step);
+        *s = s.and_then(|row| slot_of[row]);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
 // The linear model: superposed sensitivities.
 
 /// What the linear batch keeps of one output time.
@@ -504,37 +569,15 @@ impl ExactBatch {
     /// The batch of `base` (its sensor errors play no part; its initial errors are every row's):
     /// the step schedule and the true solution, with the checks a run makes of it.
     pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
-        let grid = base.validate()?;
-        if grid.steps.saturating_mul(std::mem::size_of::<ExactStep>()) > MAX_TABLE_BYTES {
-            return Err(SinsError::OutOfRange {
-                field: "step_s".into(),
-                value: base.step_s,
-                reason: format!("{} steps exceed the batch engine's table", grid.steps),
-            });
-        }
-        let gravity = base.gravity;
-        let check = |t_s: f64, n: &NavState| -> Result<()> {
-            check_attitude(t_s, &n.a)?;
-            gravity.check_distance("the nominal position", t_s, &n.r_m)
-        };
-        let mut x = base.initial_state();
-        check(grid.start_s, &x)?;
-        let mut truth = vec![(x, angles_from_dcm(&x.a))];
-        let mut steps = Vec::with_capacity(grid.steps + 16);
-        for_each_step(&grid, &base.flight, base.cancel.as_deref(), |step| {
-            x = rk4_step(&x, step.h_s, &step.inputs, |x, i| derivative(x, i, &gravity));
-            if !x.is_finite() {
-                return Err(SinsError::Diverged { t_s: step.end_s });
-            }
-            check(step.end_s, &x)?;
-            let slot = step.output.then(|| {
-                truth.push((x, angles_from_dcm(&x.a)));
-                truth.len() - 1
-            });
-            steps.push(ExactStep { h_s: step.h_s, inputs: step.inputs, end_s: step.end_s, slot });
-            Ok(())
+        let (steps, outputs) = nominal_pass(base, |step, _, slot| ExactStep {
+            h_s: step.h_s,
+            inputs: step.inputs,
+            end_s: step.end_s,
+            slot,
         })?;
-        let mut batch = Self { steps, truth, start_kept: true, sins0: base.erroneous_initial_state(), gravity };
+        let truth = outputs.iter().map(|x| (*x, angles_from_dcm(&x.a))).collect();
+        let mut batch =
+            Self { steps, truth, start_kept: true, sins0: base.erroneous_initial_state(), gravity: base.gravity };
         if final_only {
             // The last step ends the run and is always an output: keep it alone.
             batch.keep_outputs(&[batch.times() - 1]);
@@ -552,9 +595,7 @@ impl ExactBatch {
             }
         }
         self.start_kept = self.start_kept && slot_of.first().copied().flatten() == Some(0);
-        for step in &mut self.steps {
-            step.slot = step.slot.and_then(|row| slot_of[row]);
-        }
+        remap_slots(&mut self.steps, |s| &mut s.slot, &slot_of);
         self.truth = rows.iter().filter_map(|&row| self.truth.get(row).copied()).collect();
     }
 
@@ -876,58 +917,26 @@ impl LinearBatch {
     /// The batch of `base` (its sensor errors play no part; its initial errors are every row's):
     /// the nominal along the step schedule with the checks a run makes of it, every stage kept.
     pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
-        let grid = base.validate()?;
-        if grid.steps.saturating_mul(std::mem::size_of::<LinearStep>()) > MAX_TABLE_BYTES {
-            return Err(SinsError::OutOfRange {
-                field: "step_s".into(),
-                value: base.step_s,
-                reason: format!("{} steps exceed the batch engine's table", grid.steps),
-            });
-        }
         let gravity = base.gravity;
-        let check = |t_s: f64, n: &NavState| -> Result<()> {
-            check_attitude(t_s, &n.a)?;
-            gravity.check_distance("the nominal position", t_s, &n.r_m)
-        };
         let stage = |n: &NavState| {
             let rho = n.r_m - gravity.earth_center_m;
             let r2 = rho.norm_squared();
             NominalStage { a: n.a, rho, r2, mu_r3: gravity.mu_m3_s2 / (r2 * r2.sqrt()) }
         };
-        let mut x = base.initial_state();
-        check(grid.start_s, &x)?;
-        let mut outputs = vec![(x.a, angles_from_dcm(&x.a))];
-        let mut steps = Vec::with_capacity(grid.steps + 16);
-        for_each_step(&grid, &base.flight, base.cancel.as_deref(), |step| {
-            // The stages of `rk4_step`, kept.
-            let (h, i) = (step.h_s, &step.inputs);
-            let f = |x: &NavState, i: &BodyInputs| derivative(x, i, &gravity);
-            let k1 = f(&x, &i[0]);
-            let x2 = crate::rk4::OdeState::add_scaled(&x, &k1, 0.5 * h);
-            let k2 = f(&x2, &i[1]);
-            let x3 = crate::rk4::OdeState::add_scaled(&x, &k2, 0.5 * h);
-            let k3 = f(&x3, &i[1]);
-            let x4 = crate::rk4::OdeState::add_scaled(&x, &k3, h);
-            let stages = [stage(&x), stage(&x2), stage(&x3), stage(&x4)];
-            x = rk4_step(&x, h, i, f);
-            if !x.is_finite() {
-                return Err(SinsError::Diverged { t_s: step.end_s });
-            }
-            check(step.end_s, &x)?;
-            let slot = step.output.then(|| {
-                outputs.push((x.a, angles_from_dcm(&x.a)));
-                outputs.len() - 1
-            });
-            steps.push(LinearStep { h_s: h, end_s: step.end_s, inputs: step.inputs, stages, slot });
-            Ok(())
+        let (mut steps, nominal) = nominal_pass(base, |step, stages, slot| LinearStep {
+            h_s: step.h_s,
+            end_s: step.end_s,
+            inputs: step.inputs,
+            stages: [stage(&stages[0]), stage(&stages[1]), stage(&stages[2]), stage(&stages[3])],
+            slot,
         })?;
+        let mut outputs: Vec<_> = nominal.iter().map(|x| (x.a, angles_from_dcm(&x.a))).collect();
         if final_only {
             // The last step ends the run and is always an output: keep it alone.
-            outputs = vec![outputs[outputs.len() - 1]];
-            let last = steps.len() - 1;
-            for (k, s) in steps.iter_mut().enumerate() {
-                s.slot = (k == last).then_some(0);
-            }
+            let last = outputs.len() - 1;
+            let slot_of: Vec<Option<usize>> = (0..outputs.len()).map(|row| (row == last).then_some(0)).collect();
+            remap_slots(&mut steps, |s| &mut s.slot, &slot_of);
+            outputs = vec![outputs[last]];
         }
         Ok(Self {
             steps,
