@@ -108,10 +108,50 @@ pub fn check_problem(p: &Problem, max_steps: usize) -> bool {
         }
         (a, b) => panic!("run_linear gave {:?} but final_linear_state gave {:?}", a.as_ref().err(), b.err()),
     }
-    if let Ok(h) = &p.run_nonlinear() {
+    let nonlinear = p.run_nonlinear();
+    if let Ok(h) = &nonlinear {
         assert_history_finite("run_nonlinear", h, rows);
     }
+    check_batch_engine(p, &linear, &nonlinear);
     true
+}
+
+/// The batch engine on the problem's own sensor errors, one row, every SIMD path: a row it
+/// answers is the single run bit for bit (and the single run succeeds); a row it leaves is the
+/// scalar path's to judge.
+/// One batch run into the four outputs of its rows.
+type BatchRun<'a> = Box<dyn Fn(sins::batch::BatchOut<'_>, &mut [bool]) -> sins::Result<()> + 'a>;
+
+fn check_batch_engine(p: &Problem, linear: &sins::Result<ErrorHistory>, nonlinear: &sins::Result<ErrorHistory>) {
+    use sins::batch::{BatchOut, ExactBatch, LinearBatch, SimdPath};
+    // The four outputs of one row on `path`, or None where the engine leaves the row (or the
+    // problem) to the scalar path.
+    let one_row = |path: SimdPath, exact: bool| -> Option<[Vec<f64>; 4]> {
+        let params = p.sensor_parameters();
+        let (times, run): (usize, BatchRun<'_>) = if exact {
+            let b = ExactBatch::new(p, false).ok()?;
+            (b.times(), Box::new(move |out, c| b.run(path, &params, out, c, None)))
+        } else {
+            let b = LinearBatch::new(p, false).ok()?;
+            (b.times(), Box::new(move |out, c| b.run(path, &params, out, c, None)))
+        };
+        let mut o: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; 3 * times]);
+        let mut computed = [false];
+        let [dr, dv, dangles, phi] = &mut o;
+        run(BatchOut { dr, dv, dangles, phi }, &mut computed).unwrap_or_else(|e| panic!("the batch fails: {e}"));
+        computed[0].then_some(o)
+    };
+    for path in SimdPath::supported() {
+        for (exact, reference) in [(false, linear), (true, nonlinear)] {
+            let Some(o) = one_row(path, exact) else { continue };
+            let h = reference.as_ref().unwrap_or_else(|e| panic!("the batch answers a row whose run fails: {e}"));
+            for (values, series) in o.iter().zip([&h.dr_m, &h.dv_m_s, &h.dangles_rad, &h.phi_rad]) {
+                let want: Vec<u64> = series.iter().flat_map(|v| v.iter().map(|x| x.to_bits())).collect();
+                let got: Vec<u64> = values.iter().map(|x| x.to_bits()).collect();
+                assert_eq!(got, want, "the batch (exact: {exact}, {}) differs from the run", path.name());
+            }
+        }
+    }
 }
 
 /// An empty folder that relative CSV paths of fuzzed scenarios resolve into, so that a scenario
