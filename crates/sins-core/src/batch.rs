@@ -15,7 +15,7 @@
 //!   errors, so a row's error is `S(t) p` ([`crate::sensitivity`]), the sensitivities integrated
 //!   once and superposed with the row's 24 linear parameters `p` (the bias and `M` entries of both
 //!   triads): 252 products per row instead of an integration. Its rounding differs from a run's
-//!   (the columns are integrated apart): it agrees with [`Problem::run_linear`] to about 5e-13 of
+//!   (the columns are integrated apart): it agrees with [`Problem::run_linear`] to about 4e-13 of
 //!   the row's largest value, not to the bit (a row without sensor errors: to the bit).
 //! - [`ExactBatch`], the exact error (docs/METHOD.md section 6): the true solution integrated once,
 //!   the SINS's navigation equations (7) with each row's measured inputs in the lanes, with the

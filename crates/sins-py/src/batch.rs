@@ -248,8 +248,8 @@ struct Job {
 
 /// The batch engine a call uses (`sins_core::batch`): the rows in SIMD lanes along a nominal
 /// computed once. Linear full histories and exact errors equal one run per row bit for bit; linear
-/// final values are superposed from the sensitivities (to rounding: about 5e-13 of the row's
-/// largest value), 252 products per row instead of an integration.
+/// final values are superposed from the sensitivities (to rounding: at most 4e-13 of the row's
+/// final values in the tests), 252 products per row instead of an integration.
 enum Engine {
     Linear(LinearBatch),
     Superposed(SuperposedBatch),
@@ -379,8 +379,12 @@ impl Job {
         let cancel = self.base.cancel.as_deref();
         let out = BatchOut { dr: &mut *dr, dv: &mut *dv, dangles: &mut *dangles, phi: &mut *phi };
         if let Err(failure) = guarded(|| engine.run(self.path, params, out, &mut computed, cancel)) {
-            // Cancelled (Ctrl-C), or a failure of the whole block: every row of it reports it.
+            // Cancelled (Ctrl-C), or a failure of the whole block: every row of it reports it,
+            // NaN like any failed row.
             let message = failure.to_string();
+            for out in [dr, dv, dangles, phi] {
+                out.fill(f64::NAN);
+            }
             return ok
                 .iter_mut()
                 .enumerate()
@@ -584,8 +588,8 @@ fn nominal_views(
 /// N runs of `scenario`, row `i` with the sensor errors `params[i]`, on all cores with the
 /// interpreter released; equal, number for number, to N calls of `run` (linear full histories and
 /// every nonlinear batch, computed in SIMD lanes along a nominal computed once), except linear
-/// `final_only` batches, superposed from the sensitivities: equal to rounding, within about 5e-13 of
-/// each row's largest value. `BatchResult.engine` says which.
+/// `final_only` batches, superposed from the sensitivities: equal to rounding, within about 4e-13 of
+/// each row's final values. `BatchResult.engine` says which.
 ///
 /// `params`: (N, 24) array-like of sensor errors in SI, in the order of `PARAMETER_NAMES`:
 /// accelerometer bias (3, m/s^2), scale (3), non-orthogonality phi1..phi6 (6, rad), then the gyro's

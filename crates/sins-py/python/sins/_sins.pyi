@@ -240,7 +240,7 @@ def run_batch(
     """N runs, row i with the sensor errors ``params[i]`` ((N, 24), SI, order of
     ``PARAMETER_NAMES``), on all cores with the interpreter released, in SIMD lanes along a
     nominal computed once: equal bit for bit to N calls of ``run``, except linear ``final_only``
-    batches (superposed sensitivities, to rounding: about 5e-13 of each row's largest value).
+    batches (superposed sensitivities, to rounding: at most about 4e-13 of each row's final values).
     ``BatchResult.engine`` says which."""
 
 def article_example() -> Scenario:
