@@ -174,6 +174,21 @@ macro_rules! lane_operator {
 
 lane_operator!(Add add +=, Sub sub -=, Mul mul *=, Div div /=);
 
+impl<const L: usize> V<L> {
+    /// The larger of `self` and `|x|` for each `x` of `values`, lane by lane (NaN is ignored: it
+    /// persists to the end, where the lanes are checked finite).
+    #[inline(always)]
+    fn max_abs(self, values: &[Self]) -> Self {
+        let mut out = self.0;
+        for v in values {
+            for (m, x) in out.iter_mut().zip(v.0) {
+                *m = m.max(x.abs());
+            }
+        }
+        Self(out)
+    }
+}
+
 /// `h * k` lane by lane, `h` shared.
 impl<const L: usize> Mul<V<L>> for f64 {
     type Output = V<L>;
@@ -384,8 +399,20 @@ fn nominal_pass<T>(
         check_attitude(t_s, &n.a)?;
         gravity.check_distance("the nominal position", t_s, &n.r_m)
     };
+    // A nominal beyond [`LARGEST_ANSWERED`]: the single runs judge it (their sums may overflow).
+    let too_large = |t_s: f64, n: &NavState| -> Result<()> {
+        if n.r_m.amax().max(n.v_m_s.amax()).max(n.a.amax()) <= LARGEST_ANSWERED {
+            Ok(())
+        } else {
+            Err(SinsError::Invalid {
+                field: "batch".into(),
+                reason: format!("the nominal passes {LARGEST_ANSWERED:e} at t = {t_s} s: left to single runs"),
+            })
+        }
+    };
     let mut x = base.initial_state();
     check(grid.start_s, &x)?;
+    too_large(grid.start_s, &x)?;
     let mut outputs = vec![x];
     let mut steps = Vec::with_capacity(grid.steps + 16);
     for_each_step(&grid, &base.flight, base.cancel.as_deref(), |step| {
@@ -404,6 +431,7 @@ fn nominal_pass<T>(
             return Err(SinsError::Diverged { t_s: step.end_s });
         }
         check(step.end_s, &x)?;
+        too_large(step.end_s, &x)?;
         let row = step.output.then(|| {
             outputs.push(x);
             outputs.len() - 1
@@ -437,6 +465,12 @@ struct LinearTime {
     /// `S`'s columns of the 24 sensor parameters, by state row.
     sensor: [[f64; 24]; STATE_ROWS],
 }
+
+/// Largest magnitude of a state component a lane answers for. A single run refuses a state whose
+/// components' sum overflows (`is_finite` of [`NavState`] and of the error state), which finite
+/// components below this cannot do; a larger one (a flight of 1e307 m/s^2, say) is the scalar
+/// path's to judge.
+pub const LARGEST_ANSWERED: f64 = 1e300;
 
 /// Most bytes of per-time or per-step tables a batch keeps; a longer run takes the scalar path.
 pub const MAX_TABLE_BYTES: usize = 1 << 30;
@@ -815,6 +849,7 @@ impl BlockKernel for ExactKernel<'_> {
         let used = |g: usize| (computed.len() - g * L).min(L);
         let gravity = &b.gravity;
         let mut x = [NavLanes::<L>::splat(&b.sins0); GROUPS];
+        let mut largest = [V::<L>::splat(0.0); GROUPS];
         if let Some(initial) = self.initial {
             for (g, xg) in x.iter_mut().enumerate().take(groups) {
                 for l in 0..used(g) {
@@ -823,6 +858,7 @@ impl BlockKernel for ExactKernel<'_> {
             }
         }
         for g in 0..groups {
+            largest[g] = largest[g].max_abs(&x[g].r).max_abs(&x[g].v).max_abs(&x[g].a);
             for (ok, suspect) in usable[g].iter_mut().zip(x[g].suspect(gravity)) {
                 *ok &= !suspect;
             }
@@ -833,7 +869,7 @@ impl BlockKernel for ExactKernel<'_> {
         for window in b.steps.chunks(WINDOW) {
             check_cancel(self.cancel, window[0].end_s - window[0].h_s)?;
             for g in 0..groups {
-                let (p, mut xg) = (&p[g], x[g]);
+                let (p, mut xg, mut big) = (&p[g], x[g], largest[g]);
                 for step in window {
                     let mut inputs = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
                     for (m, i) in step.inputs.iter().enumerate() {
@@ -853,6 +889,7 @@ impl BlockKernel for ExactKernel<'_> {
                     sum = sum.add_scaled(&k, h / 3.0);
                     let k = xg.add_scaled(&k, h).derivative(&inputs[2].0, &inputs[2].1, gravity);
                     xg = sum.add_scaled(&k, h / 6.0);
+                    big = big.max_abs(&xg.r).max_abs(&xg.v).max_abs(&xg.a);
                     for (ok, suspect) in usable[g].iter_mut().zip(xg.suspect(gravity)) {
                         *ok &= !suspect;
                     }
@@ -860,12 +897,12 @@ impl BlockKernel for ExactKernel<'_> {
                         self.output(out, g, used(g), &xg, slot, &mut usable[g]);
                     }
                 }
-                x[g] = xg;
+                (x[g], largest[g]) = (xg, big);
             }
         }
         for g in 0..groups {
             for (l, ok) in usable[g].iter_mut().enumerate() {
-                *ok &= x[g].lane(l).is_finite();
+                *ok &= x[g].lane(l).is_finite() && largest[g].0[l] <= LARGEST_ANSWERED;
             }
         }
         set_computed(computed, &usable);
@@ -1091,6 +1128,7 @@ impl BlockKernel for LinearKernel<'_> {
             da: array!(9, |k| V::splat(e0.da[(k / 3, k % 3)])),
         };
         let mut x = [x0; GROUPS];
+        let mut largest = [V::<L>::splat(0.0).max_abs(&x0.dv).max_abs(&x0.dr).max_abs(&x0.da); GROUPS];
         if b.start_kept {
             for g in 0..groups {
                 self.output(out, g, used(g), &x[g], 0, &mut usable[g]);
@@ -1100,7 +1138,7 @@ impl BlockKernel for LinearKernel<'_> {
         for window in b.steps.chunks(WINDOW) {
             check_cancel(self.cancel, window[0].end_s - window[0].h_s)?;
             for g in 0..groups {
-                let (p, mut xg) = (&p[g], x[g]);
+                let (p, mut xg, mut big) = (&p[g], x[g], largest[g]);
                 for step in window {
                     let mut errors = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
                     for (m, i) in step.inputs.iter().enumerate() {
@@ -1119,18 +1157,21 @@ impl BlockKernel for LinearKernel<'_> {
                     sum = sum.add_scaled(&k, h / 3.0);
                     let k = xg.add_scaled(&k, h).derivative(&st[3], &i[2], &errors[2], on);
                     xg = sum.add_scaled(&k, h / 6.0);
+                    big = big.max_abs(&xg.dv).max_abs(&xg.dr).max_abs(&xg.da);
                     if let Some(slot) = step.slot {
                         self.output(out, g, used(g), &xg, slot, &mut usable[g]);
                     }
                 }
-                x[g] = xg;
+                (x[g], largest[g]) = (xg, big);
             }
         }
-        // A row that diverged is not finite at the end (inf and NaN persist through (8)).
+        // A row that diverged is not finite at the end (inf and NaN persist through (8)); one that
+        // passed LARGEST_ANSWERED is the scalar path's.
         for g in 0..groups {
             let xg = &x[g];
             for (l, ok) in usable[g].iter_mut().enumerate() {
-                *ok &= [&xg.dv[..], &xg.dr[..], &xg.da[..]].iter().all(|v| v.iter().all(|c| c.0[l].is_finite()));
+                *ok &= [&xg.dv[..], &xg.dr[..], &xg.da[..]].iter().all(|v| v.iter().all(|c| c.0[l].is_finite()))
+                    && largest[g].0[l] <= LARGEST_ANSWERED;
             }
         }
         set_computed(computed, &usable);
