@@ -277,7 +277,8 @@ impl RunCase {
         p.output_every = self.output_every;
         p.attitude_extraction =
             if self.projected { AttitudeExtraction::Projected } else { AttitudeExtraction::Article };
-        p.gravity = Gravity { mu_m3_s2: self.mu_m3_s2, earth_center_m: self.earth_center_m.into() };
+        p.gravity =
+            Gravity { mu_m3_s2: self.mu_m3_s2, earth_center_m: self.earth_center_m.into(), ..Gravity::default() };
         p.position_m = self.position_m.into();
         p.velocity_m_s = self.velocity_m_s.into();
         p.attitude = match self.attitude {

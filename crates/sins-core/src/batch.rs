@@ -385,11 +385,26 @@ pub struct SuperposedBatch {
     extraction: AttitudeExtraction,
 }
 
+/// Refuses a field other than the point mass: the kernels (`NominalStage`, `NavLanes::derivative`)
+/// have its formula written out, so a J2 scenario must take the scalar runs (which callers such as
+/// `sins.run_batch` and the statistics fall back to on this error).
+fn point_mass_only(gravity: &Gravity) -> Result<()> {
+    if gravity.is_point_mass() {
+        Ok(())
+    } else {
+        Err(SinsError::Invalid {
+            field: "gravity.model".into(),
+            reason: "the batch engine has point-mass gravity only".into(),
+        })
+    }
+}
+
 impl SuperposedBatch {
     /// The final errors of `base` (its own sensor errors play no part; its initial errors are every
     /// row's). The initial errors' part is the run of `base` without sensor errors itself, so a
     /// row without sensor errors is that run to the bit.
     pub fn new(base: &Problem) -> Result<Self> {
+        point_mass_only(&base.gravity)?;
         let mut p = base.clone();
         p.accelerometer = TriadErrors::ZERO;
         p.gyro = TriadErrors::ZERO;
@@ -505,6 +520,7 @@ impl ExactBatch {
     /// the step schedule and the true solution, with the checks a run makes of it.
     pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
         let grid = base.validate()?;
+        point_mass_only(&base.gravity)?;
         if grid.steps.saturating_mul(std::mem::size_of::<ExactStep>()) > MAX_TABLE_BYTES {
             return Err(SinsError::OutOfRange {
                 field: "step_s".into(),
@@ -877,6 +893,7 @@ impl LinearBatch {
     /// the nominal along the step schedule with the checks a run makes of it, every stage kept.
     pub fn new(base: &Problem, final_only: bool) -> Result<Self> {
         let grid = base.validate()?;
+        point_mass_only(&base.gravity)?;
         if grid.steps.saturating_mul(std::mem::size_of::<LinearStep>()) > MAX_TABLE_BYTES {
             return Err(SinsError::OutOfRange {
                 field: "step_s".into(),

@@ -124,8 +124,9 @@ pub fn joint_rk4_step(
     sensors: &SensorErrors,
     gravity: &Gravity,
 ) {
+    // The fused step has point-mass gravity only; J2 takes the generic step.
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if gravity.is_point_mass() && std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
         unsafe { avx2::joint_rk4_step(x, h_s, inputs, sensors, gravity) };
         return;

@@ -1,9 +1,16 @@
-//! Point-mass gravity `g(R) = -mu rho / |rho|^3` (docs/METHOD.md section 2) and its gradient, which
-//! drives the gravity error `dg = G dR` of eq. (8).
+//! Gravity `g(R)` and its gradient, which drives the gravity error `dg = G dR` of eq. (8): the
+//! point mass `g = -mu rho / |rho|^3` (docs/METHOD.md section 2), the default, or the point mass
+//! plus the Earth's oblateness term J2 (docs/METHOD.md section 9).
 //!
 //! Sign: `G = -(mu/|rho|^3) (I - 3 rho rho^T / |rho|^2)`, the true derivative of `g`. The article
 //! prints the opposite overall sign; with it the circular-orbit test against Clohessy-Wiltshire
 //! fails (docs/METHOD.md section 4).
+//!
+//! J2, with `u = rho/|rho|`, `e` the unit polar axis, `zeta = u . e`, `k = 1.5 J2 mu a^2`:
+//! `g_J2 = -(k/|rho|^4) ((1 - 5 zeta^2) u + 2 zeta e)` (docs/METHOD.md eq. (9.1)), the gradient of
+//! the potential `-(J2 mu a^2 / (2 |rho|^3)) (3 zeta^2 - 1)`; differentiated,
+//! `G_J2 = -(k/|rho|^5) ((1 - 5 zeta^2) I + (35 zeta^2 - 5) u u^T - 10 zeta (u e^T + e u^T) + 2 e e^T)`
+//! (eq. (9.2)), symmetric and traceless as the Hessian of a potential outside its masses must be.
 use crate::error::{all_finite, finite, Result, SinsError};
 use nalgebra::{Matrix3, Vector3};
 
@@ -16,33 +23,89 @@ pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
 /// [`Gravity::min_distance_m`].
 pub const MAX_GRAVITY_M_S2: f64 = 1000.0;
 
-/// Point-mass gravity in the inertial frame.
+/// The Earth's second zonal harmonic (WGS84 / EGM96 value), dimensionless.
+pub const J2_EARTH: f64 = 1.082_63e-3;
+/// The Earth's equatorial radius (WGS84 semi-major axis), m: the `a` the J2 value belongs to.
+pub const EQUATORIAL_RADIUS_M: f64 = 6_378_137.0;
+/// How far the polar axis may be from unit norm: the J2 term is quadratic in it, so an axis off
+/// by more is a mistake, not rounding.
+pub const POLAR_AXIS_NORM_TOLERANCE: f64 = 1e-9;
+
+/// Which field beyond the point mass, if any.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GravityModel {
+    /// `-mu rho / |rho|^3` only (the article's model).
+    PointMass,
+    /// The point mass plus the J2 term.
+    J2(J2Term),
+}
+
+/// The oblateness term's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct J2Term {
+    /// The second zonal harmonic, dimensionless.
+    pub j2: f64,
+    /// The equatorial radius `a` the harmonic is referred to, m.
+    pub equatorial_radius_m: f64,
+    /// The Earth's spin axis `e` in the inertial frame, a unit vector.
+    pub polar_axis: Vector3<f64>,
+}
+
+impl J2Term {
+    /// The Earth's J2 and equatorial radius about `polar_axis`.
+    #[must_use]
+    pub fn earth(polar_axis: Vector3<f64>) -> Self {
+        Self { j2: J2_EARTH, equatorial_radius_m: EQUATORIAL_RADIUS_M, polar_axis }
+    }
+}
+
+/// Gravity in the inertial frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gravity {
-    /// Gravitational parameter, m^3/s^2; 0 switches gravity off.
+    /// Gravitational parameter, m^3/s^2; 0 switches gravity off (the J2 term too).
     pub mu_m3_s2: f64,
     /// Position of the Earth's centre `c` in the inertial frame, m.
     pub earth_center_m: Vector3<f64>,
+    /// Point mass (default) or point mass plus J2.
+    pub model: GravityModel,
 }
 
 impl Default for Gravity {
     /// The launch-centred frame of the article's example: Y up, centre at `(0, -R_E, 0)`.
     fn default() -> Self {
-        Self { mu_m3_s2: MU_EARTH_M3_S2, earth_center_m: Vector3::new(0.0, -EARTH_RADIUS_M, 0.0) }
+        Self {
+            mu_m3_s2: MU_EARTH_M3_S2,
+            earth_center_m: Vector3::new(0.0, -EARTH_RADIUS_M, 0.0),
+            model: GravityModel::PointMass,
+        }
     }
 }
 
 impl Gravity {
     /// No gravity.
-    pub const OFF: Self = Self { mu_m3_s2: 0.0, earth_center_m: Vector3::new(0.0, 0.0, 0.0) };
+    pub const OFF: Self =
+        Self { mu_m3_s2: 0.0, earth_center_m: Vector3::new(0.0, 0.0, 0.0), model: GravityModel::PointMass };
 
     /// Geocentric frame (`c = 0`) with the Earth's `mu`.
     #[must_use]
     pub fn geocentric() -> Self {
-        Self { mu_m3_s2: MU_EARTH_M3_S2, earth_center_m: Vector3::zeros() }
+        Self { mu_m3_s2: MU_EARTH_M3_S2, earth_center_m: Vector3::zeros(), model: GravityModel::PointMass }
     }
 
-    /// Checks the settings: finite, `mu >= 0`.
+    /// The same field with the Earth's J2 about `polar_axis` added.
+    #[must_use]
+    pub fn with_j2(self, polar_axis: Vector3<f64>) -> Self {
+        Self { model: GravityModel::J2(J2Term::earth(polar_axis)), ..self }
+    }
+
+    /// Whether the field is the point mass alone (the batch engine and the fused step have it
+    /// only).
+    #[must_use]
+    pub fn is_point_mass(&self) -> bool {
+        matches!(self.model, GravityModel::PointMass)
+    }
+
+    /// Checks the settings: finite, `mu >= 0`; for J2 `a >= 0` and a polar axis of unit norm.
     pub fn validate(&self) -> Result<()> {
         let mu = finite(|| "gravity.mu_m3_s2".into(), self.mu_m3_s2)?;
         if mu < 0.0 {
@@ -52,7 +115,30 @@ impl Gravity {
                 reason: "must be >= 0 (0 switches gravity off)".into(),
             });
         }
-        all_finite("gravity.earth_center_m", self.earth_center_m.as_slice())
+        all_finite("gravity.earth_center_m", self.earth_center_m.as_slice())?;
+        if let GravityModel::J2(term) = &self.model {
+            finite(|| "gravity.j2".into(), term.j2)?;
+            let a = finite(|| "gravity.equatorial_radius_m".into(), term.equatorial_radius_m)?;
+            if a < 0.0 {
+                return Err(SinsError::OutOfRange {
+                    field: "gravity.equatorial_radius_m".into(),
+                    value: a,
+                    reason: "must be >= 0".into(),
+                });
+            }
+            all_finite("gravity.polar_axis", term.polar_axis.as_slice())?;
+            let norm = term.polar_axis.norm();
+            if (norm - 1.0).abs() > POLAR_AXIS_NORM_TOLERANCE {
+                return Err(SinsError::OutOfRange {
+                    field: "gravity.polar_axis".into(),
+                    value: norm,
+                    reason: format!(
+                        "its norm must be 1 to within {POLAR_AXIS_NORM_TOLERANCE:e} (the Earth's spin axis as a unit vector)"
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The radius inside which a path is refused: where point-mass gravity passes
@@ -85,7 +171,11 @@ impl Gravity {
         }
         let rho = r_m - self.earth_center_m;
         let r2 = rho.norm_squared();
-        -self.mu_m3_s2 / (r2 * r2.sqrt()) * rho
+        let point_mass = -self.mu_m3_s2 / (r2 * r2.sqrt()) * rho;
+        match &self.model {
+            GravityModel::PointMass => point_mass,
+            GravityModel::J2(term) => point_mass + J2Local::new(self.mu_m3_s2, term, &rho, r2).acceleration(),
+        }
     }
 
     /// `g(R)` and the gravity error `dg = G dR` of eq. (8) together, sharing `|rho|`, without forming
@@ -99,7 +189,14 @@ impl Gravity {
         let rho = r_m - self.earth_center_m;
         let r2 = rho.norm_squared();
         let mu_r3 = self.mu_m3_s2 / (r2 * r2.sqrt());
-        (-mu_r3 * rho, mu_r3 * ((3.0 * rho.dot(dr_m) / r2) * rho - dr_m))
+        let point_mass = (-mu_r3 * rho, mu_r3 * ((3.0 * rho.dot(dr_m) / r2) * rho - dr_m));
+        match &self.model {
+            GravityModel::PointMass => point_mass,
+            GravityModel::J2(term) => {
+                let j2 = J2Local::new(self.mu_m3_s2, term, &rho, r2);
+                (point_mass.0 + j2.acceleration(), point_mass.1 + j2.error(dr_m))
+            }
+        }
     }
 
     /// `g(R)` and its gradient `G = dg/dR` (s^-2) together, sharing `|rho|`.
@@ -114,7 +211,68 @@ impl Gravity {
         let mu_r3 = self.mu_m3_s2 / (r2 * r2.sqrt());
         let g = -mu_r3 * rho;
         let gradient = (3.0 * mu_r3 / r2) * rho * rho.transpose() - Matrix3::from_diagonal_element(mu_r3);
-        (g, gradient)
+        match &self.model {
+            GravityModel::PointMass => (g, gradient),
+            GravityModel::J2(term) => {
+                let j2 = J2Local::new(self.mu_m3_s2, term, &rho, r2);
+                (g + j2.acceleration(), gradient + j2.gradient())
+            }
+        }
+    }
+}
+
+/// The J2 term's quantities at one position, shared by `g_J2`, `G_J2` and `G_J2 dR`.
+struct J2Local {
+    /// `u = rho / |rho|`.
+    u: Vector3<f64>,
+    /// `e`, the polar axis.
+    e: Vector3<f64>,
+    /// `zeta = u . e`, the sine of the geocentric latitude.
+    zeta: f64,
+    /// `k / |rho|^4`, m/s^2.
+    k_r4: f64,
+    /// `k / |rho|^5`, s^-2.
+    k_r5: f64,
+}
+
+impl J2Local {
+    #[inline]
+    fn new(mu_m3_s2: f64, term: &J2Term, rho: &Vector3<f64>, r2: f64) -> Self {
+        let r = r2.sqrt();
+        let u = rho / r;
+        let e = term.polar_axis;
+        let k = 1.5 * term.j2 * mu_m3_s2 * term.equatorial_radius_m * term.equatorial_radius_m;
+        let k_r4 = k / (r2 * r2);
+        Self { u, e, zeta: u.dot(&e), k_r4, k_r5: k_r4 / r }
+    }
+
+    /// `g_J2 = -(k/|rho|^4) ((1 - 5 zeta^2) u + 2 zeta e)`, eq. (9.1).
+    #[inline]
+    fn acceleration(&self) -> Vector3<f64> {
+        let z = self.zeta;
+        -self.k_r4 * ((1.0 - 5.0 * z * z) * self.u + (2.0 * z) * self.e)
+    }
+
+    /// `G_J2`, eq. (9.2).
+    #[inline]
+    fn gradient(&self) -> Matrix3<f64> {
+        let (u, e, z) = (&self.u, &self.e, self.zeta);
+        let ue = u * e.transpose();
+        let bracket = Matrix3::from_diagonal_element(1.0 - 5.0 * z * z) + (35.0 * z * z - 5.0) * (u * u.transpose())
+            - (10.0 * z) * (ue + ue.transpose())
+            + 2.0 * (e * e.transpose());
+        -self.k_r5 * bracket
+    }
+
+    /// `G_J2 dR` without forming `G_J2`: eq. (9.2) applied to `dR`.
+    #[inline]
+    fn error(&self, dr_m: &Vector3<f64>) -> Vector3<f64> {
+        let (u, e, z) = (&self.u, &self.e, self.zeta);
+        let (u_dr, e_dr) = (u.dot(dr_m), e.dot(dr_m));
+        let bracket = (1.0 - 5.0 * z * z) * dr_m
+            + ((35.0 * z * z - 5.0) * u_dr - 10.0 * z * e_dr) * u
+            + (2.0 * e_dr - 10.0 * z * u_dr) * e;
+        -self.k_r5 * bracket
     }
 }
 

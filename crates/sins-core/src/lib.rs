@@ -9,7 +9,7 @@
 //! One module per idea of the method:
 //! - [`attitude`]: the DCM of eq. (2) and its inverse (atan2, clamped asin);
 //! - [`sensor`]: the triad error model (bias, scale, non-orthogonality);
-//! - [`gravity`]: point-mass gravity and its gradient (sign of docs/METHOD.md section 4);
+//! - [`gravity`]: point-mass (or point-mass plus J2) gravity and its gradient (sign of docs/METHOD.md section 4);
 //! - [`flight`]: the nominal body-frame inputs (table, segments, function);
 //! - [`navigation`]: the navigation equations (7);
 //! - [`error_model`]: the error model (8);
@@ -57,7 +57,7 @@ pub mod variance_budget;
 pub use angle_errors::AttitudeExtraction;
 pub use error::{Result, SinsError};
 pub use flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
-pub use gravity::Gravity;
+pub use gravity::{Gravity, GravityModel, J2Term};
 pub use problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
 pub use result::{ErrorHistory, CSV_HEADER};
 pub use scenario::Scenario;

@@ -1,13 +1,14 @@
 //! The scenario file: everything a run needs, with units in every key (TOML or JSON).
 //!
 //! Defaults: `output_every = 1`; `[gravity]` is the article's launch-centred frame
-//! (`mu_m3_s2 = 3.986e14`, `earth_center_m = [0, -6371000, 0]`); `[initial]` position and velocity
+//! (`mu_m3_s2 = 3.986e14`, `earth_center_m = [0, -6371000, 0]`, `model = "point_mass"`; `"j2"` adds
+//! the oblateness term about `polar_axis`, which it requires); `[initial]` position and velocity
 //! zero; omitted error sections mean zero errors; `attitude_extraction = "article"`.
 //! Unknown keys are errors, so a misspelt key never silently becomes a default.
 use crate::angle_errors::AttitudeExtraction;
 use crate::error::{all_finite, in_user_words, short, Result, SinsError};
 use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
-use crate::gravity::{Gravity, EARTH_RADIUS_M, MU_EARTH_M3_S2};
+use crate::gravity::{Gravity, GravityModel, J2Term, EARTH_RADIUS_M, MU_EARTH_M3_S2};
 use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
 use crate::sensor::TriadErrors;
 use crate::units::{DEG, DEG_PER_S};
@@ -29,7 +30,7 @@ pub struct Scenario {
     /// `"article"` (eq. (9) on A + dA) or `"projected"` (on the nearest rotation).
     #[serde(default)]
     pub attitude_extraction: AttitudeExtraction,
-    /// Point-mass gravity.
+    /// Gravity: point mass, or point mass plus J2.
     #[serde(default)]
     pub gravity: GravitySpec,
     /// The nominal (true) initial state.
@@ -69,6 +70,57 @@ pub struct GravitySpec {
     /// Position of the Earth's centre in the inertial frame, m.
     #[serde(default = "default_center")]
     pub earth_center_m: [f64; 3],
+    /// `"point_mass"` (default) or `"j2"`; written out only when not the default, so that a
+    /// point-mass scenario reads back as it was written.
+    #[serde(default, skip_serializing_if = "GravityModelName::is_point_mass")]
+    pub model: GravityModelName,
+    /// The Earth's spin axis, a unit vector in the inertial frame; required for `"j2"`, refused
+    /// otherwise (it would have no effect).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polar_axis: Option<[f64; 3]>,
+}
+
+/// `[gravity] model`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GravityModelName {
+    /// `-mu rho / |rho|^3`.
+    #[default]
+    PointMass,
+    /// The point mass plus the Earth's J2 (docs/METHOD.md section 9).
+    J2,
+}
+
+impl GravityModelName {
+    #[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+    fn is_point_mass(&self) -> bool {
+        *self == Self::PointMass
+    }
+}
+
+impl GravitySpec {
+    /// The gravity the section describes.
+    pub fn to_gravity(&self) -> Result<Gravity> {
+        let model = match (self.model, self.polar_axis) {
+            (GravityModelName::PointMass, None) => GravityModel::PointMass,
+            (GravityModelName::PointMass, Some(_)) => {
+                return Err(SinsError::Invalid {
+                    field: "gravity.polar_axis".into(),
+                    reason: "only the \"j2\" model has a polar axis (set gravity.model = \"j2\" or remove it)".into(),
+                })
+            }
+            (GravityModelName::J2, Some(axis)) => GravityModel::J2(J2Term::earth(axis.into())),
+            (GravityModelName::J2, None) => {
+                return Err(SinsError::Invalid {
+                    field: "gravity.polar_axis".into(),
+                    reason:
+                        "the \"j2\" model needs the Earth's spin axis, a unit vector [x, y, z] in the inertial frame"
+                            .into(),
+                })
+            }
+        };
+        Ok(Gravity { mu_m3_s2: self.mu_m3_s2, earth_center_m: self.earth_center_m.into(), model })
+    }
 }
 
 fn default_mu() -> f64 {
@@ -80,7 +132,12 @@ fn default_center() -> [f64; 3] {
 
 impl Default for GravitySpec {
     fn default() -> Self {
-        Self { mu_m3_s2: default_mu(), earth_center_m: default_center() }
+        Self {
+            mu_m3_s2: default_mu(),
+            earth_center_m: default_center(),
+            model: GravityModelName::PointMass,
+            polar_axis: None,
+        }
     }
 }
 
@@ -253,7 +310,7 @@ impl Scenario {
         let mut p = Problem::new(self.flight.to_flight(self.base_dir.as_deref())?, self.duration_s, self.step_s);
         p.output_every = self.output_every;
         p.attitude_extraction = self.attitude_extraction;
-        p.gravity = Gravity { mu_m3_s2: self.gravity.mu_m3_s2, earth_center_m: self.gravity.earth_center_m.into() };
+        p.gravity = self.gravity.to_gravity()?;
         p.position_m = self.initial.position_m.into();
         p.velocity_m_s = self.initial.velocity_m_s.into();
         p.attitude = match (self.initial.attitude_deg, self.initial.dcm) {
