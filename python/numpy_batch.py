@@ -15,7 +15,7 @@ Both return the final `dR`, `dV`, (N, 3) each; with `history=True`, also at ever
 `M = (I + K)(I + N) - I`, `N = [[0, phi1, -phi2], [-phi3, 0, phi4], [phi5, -phi6, 0]]`.
 
 The flight is read from `scenario.to_dict()`: segments (piecewise-constant inputs) or inline arrays
-(linearly interpolated). A flight CSV is not read here.
+(linearly interpolated). A flight CSV is not read here, nor J2 gravity (point mass only).
 
 This is a baseline for the benchmark (python/bench_python.py) and is checked against
 `sins.run_batch` by tests/python/test_numpy_baseline.py; it does none of the checks a `sins` run does
@@ -104,6 +104,10 @@ class Setup:
         step, duration = float(d["step_s"]), float(d["duration_s"])
         every = int(d.get("output_every") or 1)
         gravity = d.get("gravity") or {}
+        if gravity.get("model", "point_mass") != "point_mass":
+            # A baseline of the point mass only: computing a J2 scenario without J2 would be wrong.
+            model = gravity["model"]
+            raise NotImplementedError(f"numpy_batch has point-mass gravity only, not gravity.model = {model!r}")
         self.mu = float(gravity.get("mu_m3_s2", 3.986e14))
         self.center = np.array(gravity.get("earth_center_m", [0.0, -6_371_000.0, 0.0]), dtype=np.float64)
 

@@ -96,3 +96,11 @@ def test_a_tabulated_flight_is_interpolated_as_by_sins(method: Any) -> None:
     batch = sins.run_batch(scenario, params, method=method, final_only=True)
     assert_rows_agree(dr, batch.dr, f"{method} dR")
     assert_rows_agree(dv, batch.dv, f"{method} dV")
+
+
+def test_the_baseline_refuses_j2_gravity() -> None:
+    # It has the point mass written out; a J2 scenario computed without J2 would be silently wrong.
+    d = flight_dict()
+    d["gravity"] = {"model": "j2", "polar_axis": [0.0, 0.0, 1.0]}
+    with pytest.raises(NotImplementedError, match="point-mass gravity only"):
+        numpy_batch.linear_batch(sins.Scenario.from_dict(d), np.zeros((1, 24)))

@@ -132,9 +132,7 @@ impl Gravity {
                 return Err(SinsError::OutOfRange {
                     field: "gravity.polar_axis".into(),
                     value: norm,
-                    reason: format!(
-                        "its norm must be 1 to within {POLAR_AXIS_NORM_TOLERANCE:e} (the Earth's spin axis as a unit vector)"
-                    ),
+                    reason: format!("the spin axis must have norm 1 (to {POLAR_AXIS_NORM_TOLERANCE:e})"),
                 });
             }
         }
@@ -162,7 +160,7 @@ impl Gravity {
         Ok(())
     }
 
-    /// `g(R)`, m/s^2.
+    /// `g(R)`, m/s^2 (with J2, eq. (9.1)).
     #[inline]
     #[must_use]
     pub fn acceleration(&self, r_m: &Vector3<f64>) -> Vector3<f64> {
@@ -179,7 +177,7 @@ impl Gravity {
     }
 
     /// `g(R)` and the gravity error `dg = G dR` of eq. (8) together, sharing `|rho|`, without forming
-    /// `G`: `G dR = (mu/|rho|^3) (3 rho (rho . dR) / |rho|^2 - dR)`.
+    /// `G`: `G dR = (mu/|rho|^3) (3 rho (rho . dR) / |rho|^2 - dR)` (with J2, plus eq. (9.2) times dR).
     #[inline]
     #[must_use]
     pub fn acceleration_and_error(&self, r_m: &Vector3<f64>, dr_m: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
@@ -199,7 +197,7 @@ impl Gravity {
         }
     }
 
-    /// `g(R)` and its gradient `G = dg/dR` (s^-2) together, sharing `|rho|`.
+    /// `g(R)` and its gradient `G = dg/dR` (s^-2) together, sharing `|rho|` (with J2, eq. (9.2)).
     #[inline]
     #[must_use]
     pub fn acceleration_and_gradient(&self, r_m: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
