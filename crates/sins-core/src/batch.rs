@@ -387,6 +387,7 @@ fn nominal_pass<T>(
     mut each: impl FnMut(&Step, &[NavState; 4], Option<usize>) -> T,
 ) -> Result<(Vec<T>, Vec<NavState>)> {
     let grid = base.validate()?;
+    point_mass_only(&base.gravity)?;
     if grid.steps.saturating_mul(std::mem::size_of::<T>()) > MAX_TABLE_BYTES {
         return Err(SinsError::OutOfRange {
             field: "step_s".into(),
@@ -484,11 +485,26 @@ pub struct SuperposedBatch {
     extraction: AttitudeExtraction,
 }
 
+/// Refuses a field other than the point mass: the kernels (`NominalStage`, `NavLanes::derivative`)
+/// have its formula written out, so a J2 scenario must take the scalar runs (which callers such as
+/// `sins.run_batch` and the statistics fall back to on this error).
+fn point_mass_only(gravity: &Gravity) -> Result<()> {
+    if gravity.is_point_mass() {
+        Ok(())
+    } else {
+        Err(SinsError::Invalid {
+            field: "gravity.model".into(),
+            reason: "the batch engine has point-mass gravity only".into(),
+        })
+    }
+}
+
 impl SuperposedBatch {
     /// The final errors of `base` (its own sensor errors play no part; its initial errors are every
     /// row's). The initial errors' part is the run of `base` without sensor errors itself, so a
     /// row without sensor errors is that run to the bit.
     pub fn new(base: &Problem) -> Result<Self> {
+        point_mass_only(&base.gravity)?;
         let mut p = base.clone();
         p.accelerometer = TriadErrors::ZERO;
         p.gyro = TriadErrors::ZERO;
