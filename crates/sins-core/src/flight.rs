@@ -5,6 +5,7 @@
 //! returns the three at once and keeps a cursor into the data, so that a long table is walked, never
 //! searched from its start.
 use crate::error::{finite, Result, SinsError};
+use crate::trajectory::TrajectoryFlight;
 use nalgebra::Vector3;
 use std::fmt;
 use std::sync::Arc;
@@ -207,7 +208,7 @@ impl Segments {
 /// A user function of time, for flights given in closed form.
 pub type InputFunction = Arc<dyn Fn(f64) -> BodyInputs + Send + Sync>;
 
-/// The nominal flight, in one of three forms.
+/// The nominal flight, in one of four forms.
 #[derive(Clone)]
 pub enum Flight {
     /// Tabulated samples, linearly interpolated; time starts at the first sample.
@@ -216,6 +217,9 @@ pub enum Flight {
     Segments(Segments),
     /// Any function of time, from t = 0; it must return finite values.
     Function(InputFunction),
+    /// Position and attitude samples fitted with smooth curves, the inputs derived from them
+    /// (docs/METHOD.md section 9); time starts at the first sample.
+    Trajectory(TrajectoryFlight),
 }
 
 impl fmt::Debug for Flight {
@@ -224,6 +228,7 @@ impl fmt::Debug for Flight {
             Self::Table(t) => write!(f, "Flight::Table({} samples)", t.len()),
             Self::Segments(s) => write!(f, "Flight::Segments({} segments)", s.ends_s.len()),
             Self::Function(_) => write!(f, "Flight::Function"),
+            Self::Trajectory(t) => write!(f, "Flight::Trajectory({} samples)", t.trajectory.len()),
         }
     }
 }
@@ -239,6 +244,7 @@ impl Flight {
     pub fn start_s(&self) -> f64 {
         match self {
             Self::Table(t) => t.knots[0].t_s,
+            Self::Trajectory(t) => t.trajectory.start_s(),
             Self::Segments(_) | Self::Function(_) => 0.0,
         }
     }
@@ -250,6 +256,7 @@ impl Flight {
             Self::Table(t) => t.knots[t.knots.len() - 1].t_s,
             Self::Segments(s) => s.ends_s[s.ends_s.len() - 1],
             Self::Function(_) => f64::INFINITY,
+            Self::Trajectory(t) => t.trajectory.end_s(),
         }
     }
 
@@ -261,6 +268,7 @@ impl Flight {
             Self::Table(t) => t.at(&mut cursor, t_s),
             Self::Segments(s) => s.at(&mut cursor, t_s, false),
             Self::Function(f) => f(t_s),
+            Self::Trajectory(t) => t.inputs(&mut cursor, t_s),
         }
     }
 
@@ -268,12 +276,12 @@ impl Flight {
     /// must end there, since RK4 across a jump is first order. A table has none (its linear
     /// interpolation is continuous; its kinks, where samples fall inside a step, lower the order to
     /// two at worst, and samples on the step's times and midpoints cost nothing); a function's are
-    /// unknown.
+    /// unknown. A trajectory's fitted inputs are continuous.
     #[inline]
     pub fn discontinuity_within(&self, cursor: &mut usize, from_s: f64, to_s: f64) -> Option<f64> {
         match self {
             Self::Segments(s) => s.boundary_within(cursor, from_s, to_s),
-            Self::Table(_) | Self::Function(_) => None,
+            Self::Table(_) | Self::Function(_) | Self::Trajectory(_) => None,
         }
     }
 
@@ -285,6 +293,7 @@ impl Flight {
             Self::Table(t) => [t.at(cursor, t_s), t.at(cursor, t_mid), t.at(cursor, t_end)],
             Self::Segments(s) => [s.at(cursor, t_s, false), s.at(cursor, t_mid, false), s.at(cursor, t_end, true)],
             Self::Function(f) => [f(t_s), f(t_mid), f(t_end)],
+            Self::Trajectory(t) => [t.inputs(cursor, t_s), t.inputs(cursor, t_mid), t.inputs(cursor, t_end)],
         }
     }
 }

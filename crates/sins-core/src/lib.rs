@@ -12,6 +12,9 @@
 //! - [`gravity`]: point-mass gravity and its gradient (sign of docs/METHOD.md section 4);
 //! - [`flight`]: the nominal body-frame inputs (table, segments, function);
 //! - [`navigation`]: the navigation equations (7);
+//! - [`trajectory`]: a flight given as position and attitude samples, the sensor truth derived
+//!   from smooth curves through them (docs/METHOD.md section 9); [`closure`]: how closely the
+//!   integrated nominal gives it back;
 //! - [`error_model`]: the error model (8);
 //! - [`rk4`]: the fixed-step classic Runge-Kutta step they share;
 //! - [`angle_errors`]: the attitude errors (9) and the small rotation phi;
@@ -33,6 +36,7 @@ pub mod article;
 pub mod attitude;
 pub mod batch;
 pub mod budget;
+pub mod closure;
 pub mod error;
 pub mod error_model;
 pub mod flight;
@@ -51,6 +55,7 @@ pub mod scenario;
 pub mod sensitivity;
 pub mod sensor;
 pub mod statistics;
+pub mod trajectory;
 pub mod units;
 pub mod variance_budget;
 

@@ -4,6 +4,7 @@
 //! the linear model (8) approximates to first order.
 use crate::angle_errors::{angle_differences, PitchSingularityWatch};
 use crate::attitude::{angles_from_dcm, rotation_log};
+use crate::closure::{Closure, ClosureWatch};
 use crate::error::Result;
 use crate::flight::BodyInputs;
 use crate::navigation::{derivative, NavState};
@@ -40,6 +41,7 @@ impl Problem {
         let gravity = self.gravity;
         let mut history = ErrorHistory::with_capacity(grid.output_rows());
         let mut pitch = PitchSingularityWatch::default();
+        let mut closure = ClosureWatch::new(&self.flight);
         integrate(
             &grid,
             &self.flight,
@@ -56,6 +58,7 @@ impl Problem {
                 gravity.check_distance("the nominal position", t_s, &truth.r_m)?;
                 gravity.check_distance("the SINS's computed position", t_s, &sins.r_m)?;
                 pitch.observe(t_s, &truth.a);
+                closure.observe(t_s, &truth.r_m, &truth.a);
                 let angles = angles_from_dcm(&truth.a);
                 let sample = Sample {
                     t_s,
@@ -73,6 +76,8 @@ impl Problem {
             },
         )?;
         history.warnings = pitch.warnings();
+        history.closure = closure.finish();
+        history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
         Ok(history)
     }
 }

@@ -3,6 +3,7 @@
 //! sections 2-5).
 use crate::angle_errors::{angle_errors_with, small_rotation, AttitudeExtraction, PitchSingularityWatch};
 use crate::attitude::{angles_from_dcm, check_rotation, dcm_from_angles, rotation_exp, singularity_distance};
+use crate::closure::{Closure, ClosureWatch};
 use crate::error::{all_finite, finite, Result, SinsError};
 use crate::error_model::{joint_rk4_step, ErrorState, SensorErrors};
 use crate::flight::{BodyInputs, Flight};
@@ -11,6 +12,7 @@ use crate::navigation::NavState;
 use crate::result::{ErrorHistory, Sample};
 use crate::rk4::{rk4_step, OdeState};
 use crate::sensor::TriadErrors;
+use crate::trajectory::{Trajectory, TrajectoryFlight};
 use crate::units::DEG;
 use nalgebra::{Matrix3, Vector3};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -165,6 +167,19 @@ impl Problem {
         }
     }
 
+    /// A run along a trajectory (docs/METHOD.md section 9): the sensor truth derived with `gravity`,
+    /// which is also the run's, and the nominal initial state the trajectory's at its first time.
+    #[must_use]
+    pub fn from_trajectory(trajectory: Arc<Trajectory>, gravity: Gravity, duration_s: f64, step_s: f64) -> Self {
+        let x0 = trajectory.initial_state();
+        let mut p = Self::new(Flight::Trajectory(TrajectoryFlight { trajectory, gravity }), duration_s, step_s);
+        p.gravity = gravity;
+        p.position_m = x0.r_m;
+        p.velocity_m_s = x0.v_m_s;
+        p.attitude = InitialAttitude::Dcm(x0.a);
+        p
+    }
+
     /// Checks every input and returns the time grid.
     pub fn validate(&self) -> Result<Grid> {
         let step_s = finite(|| "step_s".into(), self.step_s)?;
@@ -224,6 +239,15 @@ impl Problem {
         }
 
         self.gravity.validate()?;
+        if let Flight::Trajectory(t) = &self.flight {
+            // The sensor truth W = A^T (R'' - g(R)) holds only under the gravity it was derived with.
+            if t.gravity != self.gravity {
+                return Err(SinsError::Invalid {
+                    field: "gravity".into(),
+                    reason: "differs from the gravity the trajectory's sensor truth was derived with".into(),
+                });
+            }
+        }
         all_finite("initial.position_m", self.position_m.as_slice())?;
         all_finite("initial.velocity_m_s", self.velocity_m_s.as_slice())?;
         match &self.attitude {
@@ -332,9 +356,11 @@ impl Problem {
         let mut history = ErrorHistory::with_capacity(self.validate()?.output_rows());
         let mut pitch = PitchSingularityWatch::default();
         let mut linearity = LinearityWatch::new(self);
+        let mut closure = ClosureWatch::new(&self.flight);
         self.integrate_linear(|sample, a, output| {
             pitch.observe(sample.t_s, a);
             linearity.observe(sample);
+            closure.observe(sample.t_s, &sample.r_m, a);
             history.observe(sample);
             if output {
                 history.push(sample);
@@ -342,6 +368,8 @@ impl Problem {
         })?;
         history.warnings = pitch.warnings();
         history.warnings.extend(linearity.warnings());
+        history.closure = closure.finish();
+        history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
         Ok(history)
     }
 

@@ -40,8 +40,11 @@ pub struct ErrorHistory {
     /// The time of each maximum (its first occurrence), s.
     pub max_abs_t_s: [f64; ERROR_COLUMNS],
     /// What the run found that the numbers alone do not say: passes near pitch +-90 deg, errors
-    /// beyond the linear model's validity.
+    /// beyond the linear model's validity, a trajectory the nominal does not close on.
     pub warnings: Vec<String>,
+    /// For a trajectory flight, how closely the integrated nominal reproduces the trajectory
+    /// (docs/METHOD.md section 9); `None` for other flights.
+    pub closure: Option<crate::closure::Closure>,
 }
 
 /// The error columns of a history, `dx .. phi_z` (columns 1..=12 of [`CSV_HEADER`]).
@@ -99,6 +102,7 @@ impl ErrorHistory {
             max_abs: [-1.0; ERROR_COLUMNS],
             max_abs_t_s: [f64::NAN; ERROR_COLUMNS],
             warnings: Vec::new(),
+            closure: None,
         }
     }
 

@@ -1,0 +1,245 @@
+//! Flights given as trajectories (docs/METHOD.md section 9): the derived sensor truth against closed
+//! forms, the closure of the navigation equations driven by it, and the bad inputs.
+mod common;
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use sins::attitude::{angles_from_dcm, dcm_from_angles, rotation_log};
+use sins::gravity::MU_EARTH_M3_S2;
+use sins::trajectory::{AttitudeSamples, Trajectory, TrajectoryFlight};
+use sins::{BodyInputs, Flight, Gravity, InitialAttitude, Problem, SinsError};
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// A circular orbit of radius 7000 km in the X-Z plane of a geocentric frame, the body locked to
+/// it: X along the velocity, Y up (radial), Z = X x Y (the inertial Y axis). Its body rate is
+/// `(0, 0, -n)`; its pitch stays 0, far from the singularity of eq. (2).
+struct Orbit {
+    radius_m: f64,
+    rate_rad_s: f64,
+}
+
+impl Orbit {
+    fn new() -> Self {
+        let radius_m = 7.0e6;
+        Self { radius_m, rate_rad_s: (MU_EARTH_M3_S2 / radius_m.powi(3)).sqrt() }
+    }
+    fn quarter_s(&self) -> f64 {
+        0.5 * PI / self.rate_rad_s
+    }
+    fn position_m(&self, t: f64) -> Vector3<f64> {
+        let (s, c) = (self.rate_rad_s * t).sin_cos();
+        self.radius_m * Vector3::new(c, 0.0, s)
+    }
+    fn dcm(&self, t: f64) -> Matrix3<f64> {
+        let (s, c) = (self.rate_rad_s * t).sin_cos();
+        let (along, up) = (Vector3::new(-s, 0.0, c), Vector3::new(c, 0.0, s));
+        Matrix3::from_columns(&[along, up, along.cross(&up)])
+    }
+    /// Samples every `dt` s over a quarter orbit, the attitude as quaternions (`angles` false) or
+    /// angles of eq. (2).
+    fn trajectory(&self, intervals: usize, angles: bool) -> Trajectory {
+        let dt = self.quarter_s() / intervals as f64;
+        let t: Vec<f64> = (0..=intervals).map(|k| k as f64 * dt).collect();
+        let r: Vec<[f64; 3]> = t.iter().map(|&t| self.position_m(t).into()).collect();
+        if angles {
+            let a: Vec<[f64; 3]> = t.iter().map(|&t| angles_from_dcm(&self.dcm(t)).into()).collect();
+            Trajectory::new(&t, &r, AttitudeSamples::AnglesRad(&a)).unwrap()
+        } else {
+            let q: Vec<[f64; 4]> = t.iter().map(|&t| quaternion(&self.dcm(t))).collect();
+            Trajectory::new(&t, &r, AttitudeSamples::Quaternions(&q)).unwrap()
+        }
+    }
+}
+
+fn quaternion(a: &Matrix3<f64>) -> [f64; 4] {
+    let q = UnitQuaternion::from_matrix(a);
+    [q.w, q.i, q.j, q.k]
+}
+
+/// The largest position gap (m) and attitude gap (rad) between a run's nominal and `truth` at its
+/// output times.
+fn gaps(p: &Problem, truth_r: impl Fn(f64) -> Vector3<f64>, truth_a: impl Fn(f64) -> Matrix3<f64>) -> (f64, f64) {
+    let h = p.run_linear().unwrap();
+    let (mut dr, mut da) = (0.0_f64, 0.0_f64);
+    for i in 0..h.len() {
+        let t = h.t_s[i];
+        dr = dr.max((h.r_m[i] - truth_r(t)).norm());
+        da = da.max(rotation_log(&(truth_a(t).transpose() * dcm_from_angles(&h.angles_rad[i]))).norm());
+    }
+    (dr, da)
+}
+
+#[test]
+fn free_fall_on_a_circular_orbit_has_zero_specific_force_and_the_orbital_rate() {
+    let orbit = Orbit::new();
+    for angles in [false, true] {
+        let flight =
+            TrajectoryFlight { trajectory: Arc::new(orbit.trajectory(14_570, angles)), gravity: Gravity::geocentric() };
+        let (mut w_max, mut rate_gap) = (0.0_f64, 0.0_f64);
+        let mut cursor = 0;
+        // Between samples (the fit's worst places) and on them, over the whole quarter.
+        for k in 0..=2000 {
+            let t = orbit.quarter_s() * f64::from(k) / 2000.0 * 0.999_93;
+            let inputs = flight.inputs(&mut cursor, t);
+            w_max = w_max.max(inputs.accel_m_s2.norm());
+            rate_gap = rate_gap.max((inputs.rate_rad_s - Vector3::new(0.0, 0.0, -orbit.rate_rad_s)).norm());
+        }
+        println!(
+            "orbit ({}): max |W| = {w_max:.3e} m/s^2, max |omega - (0,0,-n)| = {rate_gap:.3e} rad/s",
+            if angles { "angles" } else { "quaternions" }
+        );
+        assert!(w_max < 1e-6, "W = {w_max:e}");
+        assert!(rate_gap < 1e-9 * orbit.rate_rad_s, "omega gap {rate_gap:e}");
+    }
+}
+
+#[test]
+fn a_quarter_orbit_closes_at_10_hz_and_the_gap_falls_at_the_fits_order() {
+    let orbit = Orbit::new();
+    let run = |intervals: usize| {
+        let trajectory = Arc::new(orbit.trajectory(intervals, false));
+        let dt = orbit.quarter_s() / intervals as f64;
+        let p = Problem::from_trajectory(trajectory, Gravity::geocentric(), orbit.quarter_s(), dt);
+        gaps(&p, |t| orbit.position_m(t), |t| orbit.dcm(t))
+    };
+    let (dr, da) = run(14_570);
+    println!("quarter orbit at ~10 Hz: position gap {dr:.3e} m, attitude gap {da:.3e} rad");
+    assert!(dr < 1e-3, "closure {dr:e} m");
+    let series: Vec<(usize, (f64, f64))> = [32, 64, 128, 256].into_iter().map(|n| (n, run(n))).collect();
+    for pair in series.windows(2) {
+        let ((n0, (r0, a0)), (n1, (r1, a1))) = (pair[0], pair[1]);
+        println!(
+            "samples {n0} -> {n1}: position gap {r0:.3e} -> {r1:.3e} m (ratio {:.2}), attitude {a0:.3e} -> {a1:.3e} rad (ratio {:.2})",
+            r0 / r1,
+            a0 / a1
+        );
+        // Fourth order (the fit's R'' and RK4): 16 per halving; 12 leaves room for the
+        // pre-asymptotic range.
+        assert!(r0 / r1 > 12.0, "position ratio {}", r0 / r1);
+    }
+}
+
+/// A helix about the inertial Y axis (radius 1 km, 0.1 rad/s, climbing 20 m/s) with a constant-rate
+/// pitch (0.1 rad/s) and roll (0.2 rad/s) through eq. (2): `omega = (p, q sin gamma, q cos gamma)`.
+struct Helix;
+
+impl Helix {
+    const RADIUS_M: f64 = 1000.0;
+    const TURN_RAD_S: f64 = 0.1;
+    const CLIMB_M_S: f64 = 20.0;
+    const PITCH_RAD_S: f64 = 0.1;
+    const ROLL_RAD_S: f64 = 0.2;
+
+    fn position_m(t: f64) -> Vector3<f64> {
+        let (s, c) = (Self::TURN_RAD_S * t).sin_cos();
+        Vector3::new(Self::RADIUS_M * c, Self::CLIMB_M_S * t, Self::RADIUS_M * s)
+    }
+    fn velocity_m_s(t: f64) -> Vector3<f64> {
+        let (s, c) = (Self::TURN_RAD_S * t).sin_cos();
+        Vector3::new(-Self::RADIUS_M * Self::TURN_RAD_S * s, Self::CLIMB_M_S, Self::RADIUS_M * Self::TURN_RAD_S * c)
+    }
+    fn accel_m_s2(t: f64) -> Vector3<f64> {
+        let (s, c) = (Self::TURN_RAD_S * t).sin_cos();
+        -Self::RADIUS_M * Self::TURN_RAD_S.powi(2) * Vector3::new(c, 0.0, s)
+    }
+    fn angles_rad(t: f64) -> Vector3<f64> {
+        Vector3::new(0.3, 0.2 + Self::PITCH_RAD_S * t, -0.4 + Self::ROLL_RAD_S * t)
+    }
+    fn inputs(t: f64) -> BodyInputs {
+        let a = dcm_from_angles(&Self::angles_rad(t));
+        let r = Self::position_m(t);
+        let gamma = Self::angles_rad(t)[2];
+        BodyInputs {
+            accel_m_s2: a.transpose() * (Self::accel_m_s2(t) - Gravity::default().acceleration(&r)),
+            rate_rad_s: Vector3::new(
+                Self::ROLL_RAD_S,
+                Self::PITCH_RAD_S * gamma.sin(),
+                Self::PITCH_RAD_S * gamma.cos(),
+            ),
+        }
+    }
+    fn trajectory(duration_s: u32, hz: u32) -> Trajectory {
+        let t: Vec<f64> = (0..=duration_s * hz).map(|k| f64::from(k) / f64::from(hz)).collect();
+        let r: Vec<[f64; 3]> = t.iter().map(|&t| Self::position_m(t).into()).collect();
+        let a: Vec<[f64; 3]> = t.iter().map(|&t| Self::angles_rad(t).into()).collect();
+        Trajectory::new(&t, &r, AttitudeSamples::AnglesRad(&a)).unwrap()
+    }
+}
+
+#[test]
+fn a_helix_with_constant_rate_roll_and_pitch_gives_its_closed_form_inputs() {
+    let flight = TrajectoryFlight { trajectory: Arc::new(Helix::trajectory(30, 10)), gravity: Gravity::default() };
+    let (mut w_gap, mut rate_gap) = (0.0_f64, 0.0_f64);
+    let mut cursor = 0;
+    for k in 0..=3000 {
+        // Quarter and three-quarter points between the samples, and the samples themselves.
+        let t = 0.025 * f64::from(k) * 0.4;
+        let (got, want) = (flight.inputs(&mut cursor, t), Helix::inputs(t));
+        w_gap = w_gap.max((got.accel_m_s2 - want.accel_m_s2).norm() / want.accel_m_s2.norm());
+        rate_gap = rate_gap.max((got.rate_rad_s - want.rate_rad_s).norm() / want.rate_rad_s.norm());
+    }
+    println!("helix at 10 Hz: W relative gap {w_gap:.3e}, omega relative gap {rate_gap:.3e}");
+    assert!(w_gap < 1e-6 && rate_gap < 1e-6, "W {w_gap:e}, omega {rate_gap:e}");
+    let x0 = flight.trajectory.initial_state();
+    assert!((x0.v_m_s - Helix::velocity_m_s(0.0)).norm() < 1e-6 * Helix::velocity_m_s(0.0).norm());
+    assert!((x0.a - dcm_from_angles(&Helix::angles_rad(0.0))).norm() < 1e-12);
+}
+
+#[test]
+fn linear_errors_along_a_trajectory_equal_those_of_the_same_flight_given_as_inputs() {
+    let (duration_s, step_s) = (30, 0.05);
+    let (accelerometer, gyro) = common::article_triads();
+    let mut from_trajectory = Problem::from_trajectory(
+        Arc::new(Helix::trajectory(duration_s, 10)),
+        Gravity::default(),
+        f64::from(duration_s),
+        step_s,
+    );
+    let mut closed_form = Problem::new(Flight::from_fn(Helix::inputs), f64::from(duration_s), step_s);
+    closed_form.position_m = Helix::position_m(0.0);
+    closed_form.velocity_m_s = Helix::velocity_m_s(0.0);
+    closed_form.attitude = InitialAttitude::Angles(Helix::angles_rad(0.0));
+    for p in [&mut from_trajectory, &mut closed_form] {
+        p.accelerometer = accelerometer;
+        p.gyro = gyro;
+    }
+    let (a, b) = (from_trajectory.run_linear().unwrap(), closed_form.run_linear().unwrap());
+    let dr = common::max_relative_difference(&a.dr_m, &b.dr_m);
+    let dv = common::max_relative_difference(&a.dv_m_s, &b.dv_m_s);
+    let phi = common::max_relative_difference(&a.phi_rad, &b.phi_rad);
+    println!("helix linear errors, trajectory vs closed form: dR {dr:.3e}, dV {dv:.3e}, phi {phi:.3e} (relative)");
+    assert!(dr < 1e-6 && dv < 1e-6 && phi < 1e-6, "dR {dr:e}, dV {dv:e}, phi {phi:e}");
+}
+
+#[test]
+fn bad_trajectories_are_refused_naming_the_sample() {
+    let t: Vec<f64> = (0..8).map(f64::from).collect();
+    let r = vec![[0.0; 3]; 8];
+    let q = vec![[1.0, 0.0, 0.0, 0.0]; 8];
+    let short = Trajectory::new(&t[..5], &r[..5], AttitudeSamples::Quaternions(&q[..5]));
+    assert!(matches!(short, Err(SinsError::Invalid { ref reason, .. }) if reason.contains("at least 6")), "{short:?}");
+    let mut back = t.clone();
+    back[4] = 2.5;
+    assert_eq!(
+        Trajectory::new(&back, &r, AttitudeSamples::Quaternions(&q)),
+        Err(SinsError::TimeNotIncreasing { row: 4, t_s: 2.5, previous_s: 3.0 })
+    );
+    let mut long = q.clone();
+    long[6] = [1.001, 0.0, 0.0, 0.0];
+    match Trajectory::new(&t, &r, AttitudeSamples::Quaternions(&long)) {
+        Err(SinsError::OutOfRange { field, value, .. }) => {
+            assert!(field == "flight.quaternion[6]" && (value - 1.001).abs() < 1e-12);
+        }
+        other => panic!("{other:?}"),
+    }
+    let p = Problem::from_trajectory(
+        Arc::new(Trajectory::new(&t, &r, AttitudeSamples::Quaternions(&q)).unwrap()),
+        Gravity::OFF,
+        5.0,
+        0.1,
+    );
+    let mut other_gravity = p.clone();
+    other_gravity.gravity = Gravity::default();
+    assert!(matches!(other_gravity.validate(), Err(SinsError::Invalid { ref field, .. }) if field == "gravity"));
+    assert!(p.validate().is_ok());
+}
