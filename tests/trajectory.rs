@@ -8,6 +8,7 @@ use sins::gravity::MU_EARTH_M3_S2;
 use sins::trajectory::{AttitudeSamples, Trajectory, TrajectoryFlight};
 use sins::{BodyInputs, Flight, Gravity, InitialAttitude, Problem, SinsError};
 use std::f64::consts::PI;
+use std::fmt::Write;
 use std::sync::Arc;
 
 /// A circular orbit of radius 7000 km in the X-Z plane of a geocentric frame, the body locked to
@@ -242,4 +243,139 @@ fn bad_trajectories_are_refused_naming_the_sample() {
     other_gravity.gravity = Gravity::default();
     assert!(matches!(other_gravity.validate(), Err(SinsError::Invalid { ref field, .. }) if field == "gravity"));
     assert!(p.validate().is_ok());
+}
+
+/// A scratch folder for one test's files.
+fn folder(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("sins-trajectory-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The helix at 10 Hz over 30 s as CSV rows: angles in degrees, or quaternions with velocities.
+fn helix_csv(quaternions: bool) -> String {
+    let mut text = if quaternions {
+        "# a helix\nt_s,x_m,y_m,z_m,q0,q1,q2,q3,vx_m_s,vy_m_s,vz_m_s\n".to_owned()
+    } else {
+        "t_s,x_m,y_m,z_m,psi_deg,theta_deg,gamma_deg\n".to_owned()
+    };
+    for k in 0..=300 {
+        let t = f64::from(k) / 10.0;
+        let (r, a) = (Helix::position_m(t), Helix::angles_rad(t));
+        if quaternions {
+            let q = quaternion(&dcm_from_angles(&a));
+            let v = Helix::velocity_m_s(t);
+            writeln!(
+                text,
+                "{t:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+                r.x, r.y, r.z, q[0], q[1], q[2], q[3], v.x, v.y, v.z
+            )
+            .unwrap();
+        } else {
+            let d = a.map(f64::to_degrees);
+            writeln!(text, "{t:?},{:?},{:?},{:?},{:?},{:?},{:?}", r.x, r.y, r.z, d.x, d.y, d.z).unwrap();
+        }
+    }
+    text
+}
+
+const HELIX_SCENARIO: &str = "duration_s = 30.0\nstep_s = 0.05\n[flight]\ntrajectory_csv = \"traj.csv\"\n\
+                              [gyro]\nscale = [0.01, 0.01, 0.01]\n[accelerometer]\nbias_m_s2 = [0.01, 0.0, 0.0]\n";
+
+#[test]
+fn a_scenario_reads_a_trajectory_csv_and_reports_its_closure() {
+    let dir = folder("scenario");
+    for quaternions in [false, true] {
+        std::fs::write(dir.join("traj.csv"), helix_csv(quaternions)).unwrap();
+        std::fs::write(dir.join("s.toml"), HELIX_SCENARIO).unwrap();
+        let p = sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_problem().unwrap();
+        // The nominal initial state is the trajectory's (the given velocity when there is one).
+        assert!((p.position_m - Helix::position_m(0.0)).norm() < 1e-9);
+        assert!((p.velocity_m_s - Helix::velocity_m_s(0.0)).norm() < 1e-6);
+        assert!((p.initial_dcm() - dcm_from_angles(&Helix::angles_rad(0.0))).norm() < 1e-12);
+        let h = p.run_linear().unwrap();
+        let closure = h.closure.expect("a trajectory run reports its closure");
+        println!("helix from CSV ({}): closure {closure:?}", if quaternions { "quaternions" } else { "angles" });
+        assert!(closure.max_position_gap_m < 1e-4 && closure.max_attitude_gap_rad < 1e-8, "{closure:?}");
+        assert!(h.warnings.iter().all(|w| !w.contains("trajectory")), "{:?}", h.warnings);
+        // The same errors as the closed-form flight.
+        let mut closed_form = Problem::new(Flight::from_fn(Helix::inputs), 30.0, 0.05);
+        closed_form.position_m = Helix::position_m(0.0);
+        closed_form.velocity_m_s = Helix::velocity_m_s(0.0);
+        closed_form.attitude = InitialAttitude::Angles(Helix::angles_rad(0.0));
+        closed_form.accelerometer = p.accelerometer;
+        closed_form.gyro = p.gyro;
+        let b = closed_form.run_linear().unwrap();
+        assert!(b.closure.is_none());
+        let dr = common::max_relative_difference(&h.dr_m, &b.dr_m);
+        assert!(dr < 1e-6, "dR {dr:e}");
+    }
+    // A velocity that contradicts the positions: the nominal leaves the trajectory, and says so.
+    let wrong = helix_csv(true).replacen(",-0.0,20.0,100.0\n", ",-0.0,20.0,101.0\n", 1);
+    assert_ne!(wrong, helix_csv(true));
+    std::fs::write(dir.join("traj.csv"), wrong).unwrap();
+    let h = sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_problem().unwrap().run_linear().unwrap();
+    assert!(h.closure.unwrap().max_position_gap_m > 10.0);
+    assert!(h.warnings.iter().any(|w| w.contains("leaves it by")), "{:?}", h.warnings);
+    // An [initial] section beside the trajectory is refused, naming it.
+    std::fs::write(dir.join("traj.csv"), helix_csv(false)).unwrap();
+    std::fs::write(dir.join("s.toml"), format!("{HELIX_SCENARIO}[initial]\nposition_m = [0.0, 0.0, 0.0]\n")).unwrap();
+    match sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_problem() {
+        Err(SinsError::Invalid { field, .. }) => assert_eq!(field, "initial"),
+        other => panic!("{other:?}"),
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_trajectory_csvs_name_the_line_and_column() {
+    let dir = folder("bad-csv");
+    std::fs::write(dir.join("s.toml"), HELIX_SCENARIO).unwrap();
+    let error = |csv: &str| {
+        std::fs::write(dir.join("traj.csv"), csv).unwrap();
+        match sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_problem() {
+            Err(SinsError::Csv { row, column, reason, .. }) => (row, column, reason),
+            other => panic!("{other:?}"),
+        }
+    };
+    let good = helix_csv(true);
+    let lines: Vec<&str> = good.lines().collect();
+    // Line 6 of the file (a comment, the header, then samples 0..): time runs back.
+    let mut back = lines.clone();
+    back[5] = "0.15,1.0,1.0,1.0,1.0,0.0,0.0,0.0,0.0,0.0,0.0";
+    let (row, column, reason) = error(&(back.join("\n") + "\n"));
+    assert_eq!((row, column.as_str()), (6, "t_s"), "{reason}");
+    assert!(reason.contains("does not increase"), "{reason}");
+    let (row, column, reason) = error(&(lines[..7].join("\n") + "\n"));
+    assert_eq!((row, column.as_str()), (7, "-"), "{reason}");
+    assert!(reason.contains("at least 6"), "{reason}");
+    let mut long = lines.clone();
+    long[5] = "0.3,1.0,1.0,1.0,1.001,0.0,0.0,0.0,0.0,0.0,0.0";
+    let (row, column, reason) = error(&(long.join("\n") + "\n"));
+    assert_eq!((row, column.as_str()), (6, "q0..q3"), "{reason}");
+    assert!(reason.contains("norm"), "{reason}");
+    let (row, column, reason) = error("t_s,x_m,y_m,z_m,yaw_deg,theta_deg,gamma_deg\n");
+    assert_eq!((row, column.as_str()), (1, "header"), "{reason}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_inline_trajectory_is_the_same_flight_as_its_csv() {
+    let t: Vec<f64> = (0..=300).map(|k| f64::from(k) / 10.0).collect();
+    let r: Vec<[f64; 3]> = t.iter().map(|&t| Helix::position_m(t).into()).collect();
+    let d: Vec<[f64; 3]> = t.iter().map(|&t| Helix::angles_rad(t).map(f64::to_degrees).into()).collect();
+    let scenario = serde_json::json!({
+        "duration_s": 30.0, "step_s": 0.05,
+        "flight": {"t_s": t, "position_m": r, "attitude_deg": d},
+    });
+    let p = sins::Scenario::from_json_str(&scenario.to_string()).unwrap().to_problem().unwrap();
+    let closure = p.run_linear().unwrap().closure.unwrap();
+    assert!(closure.max_position_gap_m < 1e-4, "{closure:?}");
+    // Beside sensor-truth arrays it is refused.
+    let mut both = scenario.clone();
+    both["flight"]["accel_m_s2"] = serde_json::json!(r);
+    match sins::Scenario::from_json_str(&both.to_string()).unwrap().to_problem() {
+        Err(SinsError::Invalid { field, .. }) => assert_eq!(field, "flight"),
+        other => panic!("{other:?}"),
+    }
 }

@@ -10,10 +10,12 @@ use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
 use crate::gravity::{Gravity, EARTH_RADIUS_M, MU_EARTH_M3_S2};
 use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
 use crate::sensor::TriadErrors;
+use crate::trajectory::{AttitudeSamples, Trajectory, TrajectoryFlight, MIN_TRAJECTORY_SAMPLES};
 use crate::units::{DEG, DEG_PER_S};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A whole scenario, as written in the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,9 +34,9 @@ pub struct Scenario {
     /// Point-mass gravity.
     #[serde(default)]
     pub gravity: GravitySpec,
-    /// The nominal (true) initial state.
-    #[serde(default)]
-    pub initial: InitialSpec,
+    /// The nominal (true) initial state; absent beside a trajectory, which gives it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<InitialSpec>,
     /// The nominal body-frame sensor truth.
     pub flight: FlightSpec,
     /// Initial errors of the SINS solution.
@@ -103,7 +105,9 @@ pub struct InitialSpec {
     pub dcm: Option<[[f64; 3]; 3]>,
 }
 
-/// `[flight]`: exactly one of a CSV file, segments, or inline arrays.
+/// `[flight]`: exactly one of a CSV file, segments, or inline arrays of the sensor truth; or a
+/// trajectory, as a CSV file or inline arrays (`t_s`, `position_m`, `attitude_deg` or
+/// `quaternion`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlightSpec {
@@ -126,6 +130,24 @@ pub struct FlightSpec {
     /// Inline samples: body angular rate, deg/s (instead of `rate_rad_s`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rate_deg_s: Option<Vec<[f64; 3]>>,
+    /// A trajectory CSV (docs/METHOD.md section 9), relative to the scenario file: columns
+    /// `t_s,x_m,y_m,z_m` (inertial position), then `psi_deg,theta_deg,gamma_deg` (eq. (2)) or
+    /// `q0,q1,q2,q3` (body-to-inertial quaternion, scalar first), then optionally
+    /// `vx_m_s,vy_m_s,vz_m_s` (used for the initial velocity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory_csv: Option<PathBuf>,
+    /// Inline trajectory: inertial position at `t_s`, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_m: Option<Vec<[f64; 3]>>,
+    /// Inline trajectory: attitude `[psi, theta, gamma]` of eq. (2), degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attitude_deg: Option<Vec<[f64; 3]>>,
+    /// Inline trajectory: body-to-inertial unit quaternion, scalar first (instead of `attitude_deg`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quaternion: Option<Vec<[f64; 4]>>,
+    /// Inline trajectory: the initial velocity, m/s (inertial; default: the fitted `R'(t0)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_m_s: Option<[f64; 3]>,
 }
 
 /// `[[flight.segment]]`: constant inputs for a duration. Give `rate_deg_s` or `rate_rad_s`.
@@ -254,9 +276,10 @@ impl Scenario {
         p.output_every = self.output_every;
         p.attitude_extraction = self.attitude_extraction;
         p.gravity = Gravity { mu_m3_s2: self.gravity.mu_m3_s2, earth_center_m: self.gravity.earth_center_m.into() };
-        p.position_m = self.initial.position_m.into();
-        p.velocity_m_s = self.initial.velocity_m_s.into();
-        p.attitude = match (self.initial.attitude_deg, self.initial.dcm) {
+        let initial = self.initial.clone().unwrap_or_default();
+        p.position_m = initial.position_m.into();
+        p.velocity_m_s = initial.velocity_m_s.into();
+        p.attitude = match (initial.attitude_deg, initial.dcm) {
             (Some(_), Some(_)) => return Err(both("initial", "attitude_deg", "dcm")),
             (Some(a), None) => InitialAttitude::Angles(Vector3::from(a) * DEG),
             (None, Some(rows)) => InitialAttitude::Dcm(Matrix3::from_fn(|i, j| rows[i][j])),
@@ -288,6 +311,22 @@ impl Scenario {
         }
         p.accelerometer = TriadErrors::accelerometer(a.bias_m_s2, a.scale, a.nonorthogonality_arcmin);
         p.gyro = TriadErrors::gyro(g.bias_deg_h, g.scale, g.nonorthogonality_arcmin);
+        if let Flight::Trajectory(t) = &mut p.flight {
+            // The trajectory gives the initial state; a second one could only contradict it.
+            if self.initial.is_some() {
+                return Err(SinsError::Invalid {
+                    field: "initial".into(),
+                    reason: "a trajectory flight gives the initial state itself (its first sample): remove [initial]"
+                        .into(),
+                });
+            }
+            // The sensor truth is derived with the scenario's own gravity.
+            t.gravity = p.gravity;
+            let x0 = t.trajectory.initial_state();
+            p.position_m = x0.r_m;
+            p.velocity_m_s = x0.v_m_s;
+            p.attitude = InitialAttitude::Dcm(x0.a);
+        }
         p.validate()?;
         Ok(p)
     }
@@ -302,7 +341,12 @@ fn both(section: &str, a: &str, b: &str) -> SinsError {
 
 impl FlightSpec {
     /// Builds the flight: from the CSV (relative paths from `base_dir`), the segments, or the arrays.
+    /// A trajectory's sensor truth is derived here with [`Gravity::default`]; [`Scenario::to_problem`]
+    /// puts the scenario's own gravity in its place.
     pub fn to_flight(&self, base_dir: Option<&Path>) -> Result<Flight> {
+        if let Some(flight) = self.trajectory_flight(base_dir) {
+            return flight;
+        }
         let arrays =
             self.t_s.is_some() || self.accel_m_s2.is_some() || self.rate_rad_s.is_some() || self.rate_deg_s.is_some();
         match (&self.csv, &self.segment, arrays) {
@@ -390,6 +434,79 @@ impl FlightSpec {
                     "give exactly one of: csv, segment, or the arrays t_s + accel_m_s2 + rate_rad_s (or rate_deg_s)"
                         .into(),
             }),
+        }
+    }
+}
+
+impl FlightSpec {
+    /// The trajectory flight when `[flight]` holds one (`None` otherwise).
+    fn trajectory_flight(&self, base_dir: Option<&Path>) -> Option<Result<Flight>> {
+        let arrays = self.position_m.is_some() || self.attitude_deg.is_some() || self.quaternion.is_some();
+        if self.trajectory_csv.is_none() && !arrays {
+            return self.velocity_m_s.is_some().then(|| {
+                Err(SinsError::Invalid {
+                    field: "flight.velocity_m_s".into(),
+                    reason: "an initial velocity belongs to a trajectory (position_m with attitude_deg or quaternion)"
+                        .into(),
+                })
+            });
+        }
+        Some(self.to_trajectory(base_dir, arrays).map(|trajectory| {
+            Flight::Trajectory(TrajectoryFlight { trajectory: Arc::new(trajectory), gravity: Gravity::default() })
+        }))
+    }
+
+    /// The trajectory of `trajectory_csv` or of the inline arrays (`arrays`), alone in `[flight]`.
+    fn to_trajectory(&self, base_dir: Option<&Path>, arrays: bool) -> Result<Trajectory> {
+        let sensor_truth = self.csv.is_some()
+            || self.segment.is_some()
+            || self.accel_m_s2.is_some()
+            || self.rate_rad_s.is_some()
+            || self.rate_deg_s.is_some();
+        if sensor_truth || (arrays && self.trajectory_csv.is_some()) {
+            return Err(SinsError::Invalid {
+                field: "flight".into(),
+                reason: "a trajectory (trajectory_csv, or t_s + position_m + attitude_deg or quaternion) is the whole \
+                         flight: give no csv, segment, accel_m_s2 or rate arrays beside it, and not both forms"
+                    .into(),
+            });
+        }
+        if let Some(csv) = &self.trajectory_csv {
+            if self.t_s.is_some() || self.velocity_m_s.is_some() {
+                return Err(SinsError::Invalid {
+                    field: "flight.trajectory_csv".into(),
+                    reason: "the CSV holds the times and velocities: give no t_s or velocity_m_s beside it".into(),
+                });
+            }
+            let path = match base_dir {
+                Some(dir) if csv.is_relative() => dir.join(csv),
+                _ => csv.clone(),
+            };
+            return read_trajectory_csv(&path);
+        }
+        let missing = |name: &str| SinsError::Invalid {
+            field: format!("flight.{name}"),
+            reason: "an inline trajectory needs t_s, position_m and one of attitude_deg, quaternion".into(),
+        };
+        let t = self.t_s.as_ref().ok_or_else(|| missing("t_s"))?;
+        let r = self.position_m.as_ref().ok_or_else(|| missing("position_m"))?;
+        let radians: Vec<[f64; 3]>;
+        let attitude = match (&self.attitude_deg, &self.quaternion) {
+            (Some(_), Some(_)) => return Err(both("flight", "attitude_deg", "quaternion")),
+            (None, None) => return Err(missing("attitude_deg")),
+            (Some(d), None) => {
+                radians = d.iter().map(|a| a.map(|v| v * DEG)).collect();
+                AttitudeSamples::AnglesRad(&radians)
+            }
+            (None, Some(q)) => AttitudeSamples::Quaternions(q),
+        };
+        let trajectory = Trajectory::new(t, r, attitude)?;
+        match self.velocity_m_s {
+            Some(v) => {
+                all_finite("flight.velocity_m_s", &v)?;
+                Ok(trajectory.with_initial_velocity(v.into()))
+            }
+            None => Ok(trajectory),
         }
     }
 }
@@ -522,6 +639,167 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
             format!("time {} s does not increase after {} s", short(t_s), short(previous_s)),
         ),
         other => other,
+    })
+}
+
+/// The attitude columns (3 angles or 4 quaternion components) and whether velocities follow, of a
+/// trajectory CSV header; `None` if it is not one.
+fn trajectory_columns(names: &[&str]) -> Option<(usize, bool)> {
+    let (angles, quaternion, velocity) =
+        (["psi_deg", "theta_deg", "gamma_deg"], ["q0", "q1", "q2", "q3"], ["vx_m_s", "vy_m_s", "vz_m_s"]);
+    let width = match names.get(4) {
+        Some(&"psi_deg") => 3,
+        Some(&"q0") => 4,
+        _ => return None,
+    };
+    let expected: Vec<&str> = ["t_s", "x_m", "y_m", "z_m"]
+        .iter()
+        .chain(if width == 4 { &quaternion[..] } else { &angles[..] })
+        .copied()
+        .collect();
+    let with_velocity = names.len() == expected.len() + 3;
+    let matches = names.len() >= expected.len()
+        && names[..expected.len()] == expected[..]
+        && (names.len() == expected.len() || (with_velocity && names[expected.len()..] == velocity[..]));
+    matches.then_some((width, with_velocity))
+}
+
+/// Fits the rows of a trajectory CSV (`attitude`: angles in degrees, or quaternions when
+/// `quaternion`), its errors naming the file's `lines` through `err`.
+fn fit_csv_rows(
+    t: &[f64],
+    r: &[[f64; 3]],
+    attitude: &[[f64; 4]],
+    quaternion: bool,
+    lines: &[usize],
+    err: &dyn Fn(usize, &str, String) -> SinsError,
+) -> Result<Trajectory> {
+    let degrees: Vec<[f64; 3]>;
+    let quaternions: Vec<[f64; 4]>;
+    let samples = if quaternion {
+        quaternions = attitude.to_vec();
+        AttitudeSamples::Quaternions(&quaternions)
+    } else {
+        degrees = attitude.iter().map(|a| [a[0] * DEG, a[1] * DEG, a[2] * DEG]).collect();
+        AttitudeSamples::AnglesRad(&degrees)
+    };
+    let columns = if quaternion { "q0..q3" } else { "psi_deg..gamma_deg" };
+    Trajectory::new(t, r, samples).map_err(|e| match e {
+        // The trajectory's own checks speak of 0-based samples: say the file's lines instead.
+        SinsError::OutOfRange { field, value, .. } if field.starts_with("flight.attitude[") => {
+            let row = field["flight.attitude[".len()..field.len() - 1].parse::<usize>().unwrap_or(0);
+            err(
+                lines[row],
+                columns,
+                format!(
+                    "the attitude turns {} deg from line {}: at most {} deg between consecutive samples (sample faster)",
+                    short(value),
+                    lines[row.saturating_sub(1)],
+                    crate::trajectory::MAX_SAMPLE_ROTATION_RAD.to_degrees().round()
+                ),
+            )
+        }
+        other => other,
+    })
+}
+
+/// Reads a trajectory CSV (docs/METHOD.md section 9): header `t_s,x_m,y_m,z_m` (inertial position),
+/// then `psi_deg,theta_deg,gamma_deg` (eq. (2)) or `q0,q1,q2,q3` (body-to-inertial quaternion, scalar
+/// first), then optionally `vx_m_s,vy_m_s,vz_m_s` (the first row's is the initial velocity); `#`
+/// lines and blank lines are skipped. Errors ([`SinsError::Csv`]) name the file, the line as an
+/// editor shows it and the column, as those of [`read_flight_csv`].
+pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
+    let shown = path.display().to_string();
+    let err = |row: usize, column: &str, reason: String| SinsError::Csv {
+        path: shown.clone(),
+        row,
+        column: column.into(),
+        reason,
+    };
+    let bytes = std::fs::read(path).map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
+    let newlines = line_ends(&bytes);
+    let line_at = |position: Option<&csv::Position>| editor_line(&bytes, &newlines, position);
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(&bytes[..]);
+    let header_record = reader.byte_headers().map_err(|e| err(line_at(e.position()), "header", e.to_string()))?;
+    let header_line = line_at(header_record.position());
+    let header: Vec<String> = header_record.iter().map(|c| String::from_utf8_lossy(c).into_owned()).collect();
+    let names: Vec<&str> = header.iter().map(String::as_str).collect();
+    let (attitude_width, with_velocity) = trajectory_columns(&names).ok_or_else(|| {
+        err(
+            header_line,
+            "header",
+            format!(
+                "expected t_s,x_m,y_m,z_m,psi_deg,theta_deg,gamma_deg or t_s,x_m,y_m,z_m,q0,q1,q2,q3, optionally \
+                 followed by vx_m_s,vy_m_s,vz_m_s; found {}",
+                header.join(",")
+            ),
+        )
+    })?;
+    let (mut t, mut r, mut attitude, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut initial_velocity_m_s = None;
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let reason = match e.kind() {
+                csv::ErrorKind::UnequalLengths { len, expected_len, .. } => {
+                    format!("{len} fields, expected {expected_len}")
+                }
+                csv::ErrorKind::Utf8 { err, .. } => format!("not valid UTF-8 ({err})"),
+                _ => e.to_string(),
+            };
+            err(line_at(e.position()), "-", reason)
+        })?;
+        let line = line_at(record.position());
+        let mut values = [0.0; 11];
+        for (c, value) in values.iter_mut().enumerate().take(header.len()) {
+            let cell = &record[c];
+            *value = cell.parse::<f64>().map_err(|_| err(line, &header[c], format!("{cell:?} is not a number")))?;
+            if !value.is_finite() {
+                return Err(err(line, &header[c], format!("{cell:?} is not finite")));
+            }
+        }
+        if let Some(&previous_s) = t.last() {
+            if values[0] <= previous_s {
+                return Err(err(
+                    line,
+                    "t_s",
+                    format!("time {} s does not increase after {} s", short(values[0]), short(previous_s)),
+                ));
+            }
+        }
+        if attitude_width == 4 {
+            let norm = values[4..8].iter().map(|q| q * q).sum::<f64>().sqrt();
+            if (norm - 1.0).abs() > crate::trajectory::QUATERNION_NORM_TOLERANCE {
+                return Err(err(
+                    line,
+                    "q0..q3",
+                    format!(
+                        "the quaternion has norm {}; a body-to-inertial quaternion has norm 1 (to {:e})",
+                        short(norm),
+                        crate::trajectory::QUATERNION_NORM_TOLERANCE
+                    ),
+                ));
+            }
+        }
+        if with_velocity && initial_velocity_m_s.is_none() {
+            let v = 4 + attitude_width;
+            initial_velocity_m_s = Some(Vector3::new(values[v], values[v + 1], values[v + 2]));
+        }
+        t.push(values[0]);
+        r.push([values[1], values[2], values[3]]);
+        attitude.push([values[4], values[5], values[6], values[7]]);
+        lines.push(line);
+    }
+    if t.len() < MIN_TRAJECTORY_SAMPLES {
+        return Err(err(
+            lines.last().copied().unwrap_or(header_line),
+            "-",
+            format!("{} data row(s) after the header; a trajectory needs at least {MIN_TRAJECTORY_SAMPLES}", t.len()),
+        ));
+    }
+    let trajectory = fit_csv_rows(&t, &r, &attitude, attitude_width == 4, &lines, &err)?;
+    Ok(match initial_velocity_m_s {
+        Some(v) => trajectory.with_initial_velocity(v),
+        None => trajectory,
     })
 }
 

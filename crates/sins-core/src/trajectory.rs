@@ -294,8 +294,9 @@ impl Trajectory {
                     field: format!("flight.attitude[{k}]"),
                     value: angle.to_degrees(),
                     reason: format!(
-                        "degrees of rotation from the sample before; at most {} deg between samples (sample faster)",
-                        MAX_SAMPLE_ROTATION_RAD.to_degrees()
+                        "the rotation from the sample before, deg; at most {} deg between consecutive samples \
+                         (sample faster)",
+                        MAX_SAMPLE_ROTATION_RAD.to_degrees().round()
                     ),
                 });
             }
