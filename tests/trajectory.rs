@@ -379,3 +379,26 @@ fn an_inline_trajectory_is_the_same_flight_as_its_csv() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn the_sensor_truth_on_the_step_grid_reads_back_as_a_flight_csv() {
+    let p = Problem::from_trajectory(Arc::new(Helix::trajectory(30, 10)), Gravity::default(), 29.97, 0.05);
+    let truth = p.sensor_truth().unwrap();
+    // 599 whole steps and a last one of 0.02 s.
+    assert_eq!(truth.t_s.len(), 601);
+    assert!((truth.t_s[600] - 29.97).abs() < 1e-12 && (truth.t_s[1] - 0.05).abs() < 1e-15);
+    for (i, &t) in truth.t_s.iter().enumerate() {
+        let want = Helix::inputs(t);
+        assert!((truth.accel_m_s2[i] - want.accel_m_s2).norm() < 1e-6 * want.accel_m_s2.norm(), "t = {t}");
+        assert!((truth.rate_rad_s[i] - want.rate_rad_s).norm() < 1e-6 * want.rate_rad_s.norm(), "t = {t}");
+    }
+    let dir = folder("imu");
+    truth.to_csv_file(&dir.join("imu.csv")).unwrap();
+    let table = sins::scenario::read_flight_csv(&dir.join("imu.csv")).unwrap();
+    let flight = Flight::Table(table);
+    for (i, &t) in truth.t_s.iter().enumerate() {
+        let back = flight.sample(t);
+        assert_eq!((back.accel_m_s2, back.rate_rad_s), (truth.accel_m_s2[i], truth.rate_rad_s[i]), "t = {t}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

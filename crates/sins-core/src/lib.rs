@@ -14,7 +14,7 @@
 //! - [`navigation`]: the navigation equations (7);
 //! - [`trajectory`]: a flight given as position and attitude samples, the sensor truth derived
 //!   from smooth curves through them (docs/METHOD.md section 9); [`closure`]: how closely the
-//!   integrated nominal gives it back;
+//!   integrated nominal gives it back; [`imu`]: the sensor truth on the step grid, as a flight CSV;
 //! - [`error_model`]: the error model (8);
 //! - [`rk4`]: the fixed-step classic Runge-Kutta step they share;
 //! - [`angle_errors`]: the attitude errors (9) and the small rotation phi;
@@ -41,6 +41,7 @@ pub mod error;
 pub mod error_model;
 pub mod flight;
 pub mod gravity;
+pub mod imu;
 pub mod navigation;
 pub mod noise;
 pub mod noise_covariance;

@@ -262,6 +262,12 @@ pub(crate) fn rows3_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64;
     with_values(&array, |v| v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
+/// An `(N, 4)` float array-like as rows (quaternions).
+pub(crate) fn rows4_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 4]>> {
+    let (array, _) = f64_array(obj, name, &[None, Some(4)])?;
+    with_values(&array, |v| v.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
+}
+
 /// Flat row-major values as an owned `(rows, cols)` numpy array (no copy: numpy takes the buffer).
 pub(crate) fn array2(py: Python<'_>, rows: usize, cols: usize, values: Vec<f64>) -> PyResult<Bound<'_, PyArray2<f64>>> {
     Ok(Array2::from_shape_vec((rows, cols), values)

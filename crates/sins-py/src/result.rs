@@ -56,6 +56,11 @@ pub struct RunResult {
     /// "linear" or "nonlinear".
     #[pyo3(get)]
     method: &'static str,
+    /// For a trajectory flight, how closely the integrated nominal reproduces the trajectory over
+    /// every step (docs/METHOD.md section 9): a dict with `max_position_gap_m`, `position_gap_t_s`,
+    /// `max_attitude_gap_rad`, `attitude_gap_t_s`; None for other flights.
+    #[pyo3(get)]
+    closure: Option<Py<PyDict>>,
 }
 
 impl RunResult {
@@ -77,6 +82,17 @@ impl RunResult {
             max_abs_t: readonly(vector(py, &h.max_abs_t_s).into_any())?,
             warnings: h.warnings.clone(),
             method: method.name(),
+            closure: h
+                .closure
+                .map(|c| -> PyResult<Py<PyDict>> {
+                    let d = PyDict::new(py);
+                    d.set_item("max_position_gap_m", c.max_position_gap_m)?;
+                    d.set_item("position_gap_t_s", c.position_gap_t_s)?;
+                    d.set_item("max_attitude_gap_rad", c.max_attitude_gap_rad)?;
+                    d.set_item("attitude_gap_t_s", c.attitude_gap_t_s)?;
+                    Ok(d.unbind())
+                })
+                .transpose()?,
             history,
         })
     }

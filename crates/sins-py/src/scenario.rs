@@ -3,8 +3,8 @@
 //! keys, types, array shapes); the values themselves are checked by `run` (and `validate`), which
 //! name the field.
 use crate::convert::{
-    array2, atomic_file, from_toml, optional_path_arg, path_arg, rows3_of, str_arg, to_toml, type_name, vector,
-    vector_of,
+    array2, atomic_file, from_toml, optional_path_arg, path_arg, rows3_of, rows4_of, str_arg, to_toml, type_name,
+    vector, vector_of,
 };
 use crate::{core_error, sins_error};
 use pyo3::exceptions::PyTypeError;
@@ -21,15 +21,16 @@ pub struct PyScenario {
 }
 
 /// The inline flight arrays of `[flight]`, which may be numpy arrays.
-const FLIGHT_ARRAYS: [&str; 3] = ["t_s", "accel_m_s2", "rate_rad_s"];
+const FLIGHT_ARRAYS: [&str; 6] = ["t_s", "accel_m_s2", "rate_rad_s", "position_m", "attitude_deg", "quaternion"];
 
 /// A dict mirroring the TOML file. The arrays `flight.t_s` (N,), `flight.accel_m_s2` (N, 3) and
-/// `flight.rate_rad_s` (N, 3) are read as numpy arrays (float64 in place, other numbers converted);
+/// `flight.rate_rad_s` (N, 3), and those of a trajectory, `flight.position_m` (N, 3),
+/// `flight.attitude_deg` (N, 3) and `flight.quaternion` (N, 4), are read as numpy arrays (float64 in place, other numbers converted);
 /// the rest goes through a TOML value tree into the core's deserialiser, with the key path in
 /// errors.
 pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf>) -> PyResult<Scenario> {
     let d = d.copy()?;
-    let mut arrays: [Option<Bound<'_, PyAny>>; 3] = [None, None, None];
+    let mut arrays: [Option<Bound<'_, PyAny>>; 6] = Default::default();
     if let Some(flight) = d.get_item("flight")? {
         if let Ok(flight) = flight.cast::<PyDict>() {
             let flight = flight.copy()?;
@@ -50,7 +51,7 @@ pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf
         let message = if path == "." { inner.message().to_owned() } else { format!("{path}: {}", inner.message()) };
         core_error(&SinsError::Parse { message })
     })?;
-    let [t, accel, rate] = arrays;
+    let [t, accel, rate, position, attitude, quaternion] = arrays;
     if let Some(t) = t {
         scenario.flight.t_s = Some(vector_of(&t, "flight.t_s")?);
     }
@@ -59,6 +60,15 @@ pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf
     }
     if let Some(rate) = rate {
         scenario.flight.rate_rad_s = Some(rows3_of(&rate, "flight.rate_rad_s")?);
+    }
+    if let Some(position) = position {
+        scenario.flight.position_m = Some(rows3_of(&position, "flight.position_m")?);
+    }
+    if let Some(attitude) = attitude {
+        scenario.flight.attitude_deg = Some(rows3_of(&attitude, "flight.attitude_deg")?);
+    }
+    if let Some(quaternion) = quaternion {
+        scenario.flight.quaternion = Some(rows4_of(&quaternion, "flight.quaternion")?);
     }
     scenario.base_dir = base_dir;
     Ok(scenario)
@@ -139,7 +149,8 @@ impl PyScenario {
 
     /// From a dict with the keys of the TOML file. `flight` may hold numpy arrays `t_s` (N,),
     /// `accel_m_s2` (N, 3), `rate_rad_s` (N, 3), or `segment` (a list of dicts), or `csv` (a path,
-    /// relative to `base_dir`). Unknown keys are errors; `None` means "not given".
+    /// relative to `base_dir`); or a trajectory: `t_s` (N,), `position_m` (N, 3) and `attitude_deg`
+    /// (N, 3) or `quaternion` (N, 4), optionally `velocity_m_s` (3,), or `trajectory_csv` (a path). Unknown keys are errors; `None` means "not given".
     #[staticmethod]
     #[pyo3(signature = (d, base_dir = None))]
     fn from_dict(d: &Bound<'_, PyAny>, base_dir: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -156,6 +167,9 @@ impl PyScenario {
         let t = rest.flight.t_s.take();
         let accel = rest.flight.accel_m_s2.take();
         let rate = rest.flight.rate_rad_s.take();
+        let position = rest.flight.position_m.take();
+        let attitude = rest.flight.attitude_deg.take();
+        let quaternion = rest.flight.quaternion.take();
         let value = toml::Value::try_from(&rest).map_err(|e| sins_error(format!("scenario cannot be written: {e}")))?;
         let d = from_toml(py, &value)?.cast_into::<PyDict>()?;
         let flight = match d.get_item("flight")? {
@@ -165,10 +179,15 @@ impl PyScenario {
         if let Some(t) = t {
             flight.set_item("t_s", vector(py, &t))?;
         }
-        for (key, rows) in [("accel_m_s2", accel), ("rate_rad_s", rate)] {
+        for (key, rows) in
+            [("accel_m_s2", accel), ("rate_rad_s", rate), ("position_m", position), ("attitude_deg", attitude)]
+        {
             if let Some(rows) = rows {
                 flight.set_item(key, array2(py, rows.len(), 3, rows.iter().flatten().copied().collect())?)?;
             }
+        }
+        if let Some(rows) = quaternion {
+            flight.set_item("quaternion", array2(py, rows.len(), 4, rows.iter().flatten().copied().collect())?)?;
         }
         d.set_item("flight", flight)?;
         Ok(d)

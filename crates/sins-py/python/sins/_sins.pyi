@@ -82,7 +82,11 @@ class Scenario:
     def from_dict(d: dict[str, Any], base_dir: _Path | None = None) -> Scenario:
         """From a dict with the keys of the TOML file. ``d["flight"]`` may hold numpy arrays
         ``t_s`` (N,), ``accel_m_s2`` (N, 3), ``rate_rad_s`` (N, 3); or ``segment``, a list of
-        dicts; or ``csv``, a path. Unknown keys are errors; ``None`` means "not given"."""
+        dicts; or ``csv``, a path; or a trajectory (inertial position and attitude, the sensor
+        truth derived from smooth curves through them): ``t_s`` (N,), ``position_m`` (N, 3) and
+        ``attitude_deg`` (N, 3) or ``quaternion`` (N, 4, scalar first, body to inertial),
+        optionally ``velocity_m_s`` (3,), or ``trajectory_csv``, a path. Unknown keys are errors;
+        ``None`` means "not given"."""
     def to_dict(self) -> dict[str, Any]:
         """The dict form; inline flight arrays as numpy arrays."""
     def to_toml(self, path: _Path | None = None) -> str:
@@ -149,6 +153,11 @@ class Result:
     @property
     def rate(self) -> NDArray[np.float64]:
         """Nominal body angular rate omega, rad/s, (T, 3)."""
+    @property
+    def closure(self) -> dict[str, float] | None:
+        """For a trajectory flight, how closely the integrated nominal reproduces the trajectory
+        over every step: ``max_position_gap_m``, ``position_gap_t_s``, ``max_attitude_gap_rad``,
+        ``attitude_gap_t_s``; None for other flights."""
     @property
     def max_abs(self) -> NDArray[np.float64]:
         """The largest |value| of dx .. phi_z over every RK4 step, whatever ``output_every``

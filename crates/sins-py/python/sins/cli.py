@@ -364,6 +364,9 @@ def execute(
     summary.update(summarize(primary))
     summary["units"] = dict(ERROR_COLUMNS)
     summary["warnings"] = [str(w) for w in primary.warnings]
+    if primary.closure is not None:
+        # A trajectory flight: how closely the nominal reproduces it (docs/METHOD.md section 9).
+        summary["closure"] = dict(primary.closure)
     if compare_with_article:
         summary["article_comparison"] = _comparison_rows(primary)
     if "nonlinear" in results and methods[0] != "nonlinear":
@@ -375,6 +378,13 @@ def execute(
     summary["scenario"] = jsonable(scenario.to_dict())
     written.append(od.write_text("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n"))
 
+    if primary.closure is not None:
+        c = primary.closure
+        print(
+            f"sins: trajectory closure: {c['max_position_gap_m']:.3e} m at t = {c['position_gap_t_s']:g} s, "
+            f"{c['max_attitude_gap_rad']:.3e} rad at t = {c['attitude_gap_t_s']:g} s",
+            file=sys.stderr,
+        )
     found = list(dict.fromkeys(str(w) for r in results.values() for w in r.warnings))
     for w in found:
         print(f"sins: warning: {w}", file=sys.stderr)

@@ -1,0 +1,116 @@
+"""A flight given as a trajectory in the flight dict: position and attitude samples, the sensor truth
+derived from smooth curves through them (docs/METHOD.md section 9)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import sins
+
+RADIUS_M, TURN_RAD_S, CLIMB_M_S = 1000.0, 0.1, 20.0
+
+
+def helix(hz: float = 10.0, duration_s: float = 20.0) -> dict[str, Any]:
+    """A helix about the inertial Y axis with a constant-rate pitch and roll, gravity off."""
+    t = np.arange(0.0, duration_s + 0.5 / hz, 1.0 / hz)
+    position = np.column_stack(
+        [RADIUS_M * np.cos(TURN_RAD_S * t), CLIMB_M_S * t, RADIUS_M * np.sin(TURN_RAD_S * t)]
+    )
+    attitude = np.column_stack([np.full_like(t, 10.0), 5.0 + 2.0 * t, -20.0 + 4.0 * t])
+    return {
+        "duration_s": duration_s,
+        "step_s": 0.05,
+        "gravity": {"mu_m3_s2": 0.0},
+        "flight": {"t_s": t, "position_m": position, "attitude_deg": attitude},
+        "gyro": {"scale": [0.01, 0.01, 0.01]},
+    }
+
+
+def test_a_trajectory_run_follows_the_given_path() -> None:
+    d = helix()
+    result = sins.run(sins.Scenario.from_dict(d))
+    t = result.t
+    expected = np.column_stack(
+        [RADIUS_M * np.cos(TURN_RAD_S * t), CLIMB_M_S * t, RADIUS_M * np.sin(TURN_RAD_S * t)]
+    )
+    np.testing.assert_allclose(result.r, expected, rtol=0, atol=1e-4)
+    # The derived rate of the pitch and roll: omega_x is the roll rate, 4 deg/s.
+    np.testing.assert_allclose(result.rate[:, 0], np.radians(4.0), rtol=1e-6)
+    assert result.warnings == []
+    assert result.closure is not None and result.closure["max_position_gap_m"] < 1e-4
+    assert sins.run(sins.Scenario.from_dict(d), method="nonlinear").closure is not None
+
+
+def test_the_cli_reports_the_closure(tmp_path: Path) -> None:
+    sins.Scenario.from_dict(helix()).to_toml(tmp_path / "s.toml")
+    cmd = [sys.executable, "-m", "sins", "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["closure"]["max_position_gap_m"] < 1e-4
+    assert "trajectory closure" in proc.stderr
+
+
+def test_the_dict_form_keeps_the_trajectory_as_arrays() -> None:
+    s = sins.Scenario.from_dict(helix())
+    back = s.to_dict()["flight"]
+    assert isinstance(back["position_m"], np.ndarray) and back["position_m"].shape == (201, 3)
+    assert isinstance(back["attitude_deg"], np.ndarray) and back["attitude_deg"].shape == (201, 3)
+    again = sins.run(sins.Scenario.from_dict(s.to_dict()))
+    np.testing.assert_array_equal(again.dr, sins.run(s).dr)
+
+
+def test_quaternions_give_the_same_flight() -> None:
+    d = helix()
+    psi, theta, gamma = (np.radians(d["flight"]["attitude_deg"][:, i]) for i in range(3))
+    # A = R_Y(psi) R_Z(theta) R_X(gamma) of eq. (2) as a product of quaternions.
+    def q(axis: int, angle: np.ndarray) -> np.ndarray:
+        out = np.zeros((angle.size, 4))
+        out[:, 0] = np.cos(angle / 2.0)
+        out[:, 1 + axis] = np.sin(angle / 2.0)
+        return out
+
+    def mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        w1, x1, y1, z1 = a.T
+        w2, x2, y2, z2 = b.T
+        return np.column_stack(
+            [
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ]
+        )
+
+    quaternion = mul(mul(q(1, psi), q(2, theta)), q(0, gamma))
+    e = helix()
+    del e["flight"]["attitude_deg"]
+    e["flight"]["quaternion"] = quaternion
+    a, b = sins.run(sins.Scenario.from_dict(d)), sins.run(sins.Scenario.from_dict(e))
+    np.testing.assert_allclose(b.phi, a.phi, rtol=1e-9, atol=1e-15)
+
+
+def test_bad_trajectories_are_refused_naming_them() -> None:
+    d = helix()
+    d["flight"]["quaternion"] = np.tile([1.0, 0.0, 0.0, 0.0], (201, 1))
+    with pytest.raises(sins.SinsError, match="attitude_deg or flight.quaternion, not both"):
+        sins.Scenario.from_dict(d).validate()
+    del d["flight"]["attitude_deg"]
+    d["flight"]["quaternion"][7] = [1.01, 0.0, 0.0, 0.0]
+    with pytest.raises(sins.SinsError, match=r"flight\.quaternion\[7\]"):
+        sins.Scenario.from_dict(d).validate()
+    e = helix()
+    e["flight"]["t_s"][3] = 0.0
+    with pytest.raises(sins.SinsError, match="not strictly increasing at index 3"):
+        sins.Scenario.from_dict(e).validate()
+    f = helix()
+    f["initial"] = {"position_m": [0.0, 0.0, 0.0]}
+    with pytest.raises(sins.SinsError, match="initial"):
+        sins.Scenario.from_dict(f).validate()
