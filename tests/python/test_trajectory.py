@@ -114,3 +114,29 @@ def test_bad_trajectories_are_refused_naming_them() -> None:
     f["initial"] = {"position_m": [0.0, 0.0, 0.0]}
     with pytest.raises(sins.SinsError, match="initial"):
         sins.Scenario.from_dict(f).validate()
+
+
+def test_imu_gives_the_sensor_truth_on_the_step_grid(tmp_path: Path) -> None:
+    d = helix()
+    truth = sins.imu(d)
+    # 20 s at 0.05 s: 400 steps and the start.
+    assert truth.t_s.shape == (401,) and len(truth) == 401
+    assert truth.accel_m_s2.shape == (401, 3) and truth.rate_rad_s.shape == (401, 3)
+    assert not truth.rate_rad_s.flags.writeable
+    np.testing.assert_allclose(truth.rate_rad_s[:, 0], np.radians(4.0), rtol=1e-6)
+    result = sins.run(sins.Scenario.from_dict(d))
+    # The run reaches each time as the end of a step, t + h, and imu as t0 + k h: a rounding apart.
+    np.testing.assert_allclose(truth.accel_m_s2, result.accel, rtol=0, atol=1e-10)
+    # The CLI writes it as a flight CSV, which reads back as a flight with the same samples.
+    sins.Scenario.from_dict(d).to_toml(tmp_path / "s.toml")
+    cmd = [sys.executable, "-m", "sins", "imu", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    rows = np.loadtxt(tmp_path / "out" / "imu.csv", delimiter=",", skiprows=1)
+    header = (tmp_path / "out" / "imu.csv").read_text().splitlines()[0]
+    assert header == "t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s"
+    np.testing.assert_array_equal(rows[:, 0], truth.t_s)
+    np.testing.assert_array_equal(rows[:, 1:4], truth.accel_m_s2)
+    np.testing.assert_array_equal(rows[:, 4:7], truth.rate_rad_s)
+    replay = {"duration_s": 20.0, "step_s": 0.05, "gravity": {"mu_m3_s2": 0.0}, "flight": {"csv": "imu.csv"}}
+    assert len(sins.imu(sins.Scenario.from_dict(replay, base_dir=tmp_path / "out"))) == 401

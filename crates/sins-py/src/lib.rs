@@ -229,6 +229,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("COMPONENTS", PyTuple::new(py, sins_core::sensitivity::COMPONENTS)?)?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<result::RunResult>()?;
+    m.add_class::<result::PyImu>()?;
     m.add_class::<batch::BatchResult>()?;
     m.add_class::<analysis::PySensitivity>()?;
     m.add_class::<analysis::PyBudget>()?;
@@ -237,6 +238,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<analysis::PyVarianceBudget>()?;
     m.add_class::<analysis::PyVerdict>()?;
     m.add_function(wrap_pyfunction!(result::run, m)?)?;
+    m.add_function(wrap_pyfunction!(result::imu, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::budget, m)?)?;

@@ -173,3 +173,49 @@ pub(crate) fn article_comparison<'py>(py: Python<'py>, result: &RunResult) -> Py
         })
         .collect()
 }
+
+/// The sensor truth a run uses on its step grid (`sins.imu`): ideal accelerometer and gyro
+/// outputs, body axes, SI.
+#[pyclass(name = "Imu", module = "sins._sins", frozen)]
+pub struct PyImu {
+    truth: sins_core::imu::SensorTruth,
+    /// Times, s, (T,).
+    #[pyo3(get)]
+    t_s: Py<PyAny>,
+    /// Apparent acceleration W, m/s^2, (T, 3).
+    #[pyo3(get)]
+    accel_m_s2: Py<PyAny>,
+    /// Absolute angular rate omega, rad/s, (T, 3).
+    #[pyo3(get)]
+    rate_rad_s: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyImu {
+    /// Writes `imu.csv` (`t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s`, the flight CSV
+    /// format sins reads) through a temporary file in the same folder.
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = path_arg(path, "path")?;
+        atomic_file(&path, |tmp| self.truth.to_csv_file(tmp))
+    }
+
+    /// Number of times T.
+    fn __len__(&self) -> usize {
+        self.truth.t_s.len()
+    }
+}
+
+/// The sensor truth of `scenario` (a `Scenario`, or a dict as for `Scenario.from_dict`) at every
+/// step time of its run; for a trajectory flight, the derived `W` and `omega`.
+#[pyfunction]
+pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu> {
+    let scenario = scenario_arg(scenario)?;
+    let truth =
+        py.detach(|| scenario.to_problem().and_then(|p| p.sensor_truth())).map_err(|e| crate::core_error(&e))?;
+    Ok(PyImu {
+        t_s: readonly(vector(py, &truth.t_s).into_any())?,
+        accel_m_s2: readonly(vectors(py, &truth.accel_m_s2)?.into_any())?,
+        rate_rad_s: readonly(vectors(py, &truth.rate_rad_s)?.into_any())?,
+        truth,
+    })
+}

@@ -13,6 +13,7 @@ __all__ = [
     "PARAMETER_NAMES",
     "BatchResult",
     "Budget",
+    "Imu",
     "InfluenceTable",
     "Result",
     "Scenario",
@@ -27,6 +28,7 @@ __all__ = [
     "article_example",
     "budget",
     "check",
+    "imu",
     "run",
     "run_batch",
     "sensitivity",
@@ -236,6 +238,28 @@ class _Figure(TypedDict):
 
 def run(scenario: Scenario | dict[str, Any], method: _Method = "linear") -> Result:
     """One run (the interpreter is released while it integrates)."""
+
+@final
+class Imu:
+    """The sensor truth a run uses on its step grid: ideal accelerometer and gyro outputs, body
+    axes, SI."""
+
+    @property
+    def t_s(self) -> NDArray[np.float64]:
+        """Times, s, (T,)."""
+    @property
+    def accel_m_s2(self) -> NDArray[np.float64]:
+        """Apparent acceleration W, m/s^2, (T, 3)."""
+    @property
+    def rate_rad_s(self) -> NDArray[np.float64]:
+        """Absolute angular rate omega, rad/s, (T, 3)."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes imu.csv (t_s,ax_m_s2,..,wz_rad_s), the flight CSV format sins reads."""
+    def __len__(self) -> int: ...
+
+def imu(scenario: Scenario | dict[str, Any]) -> Imu:
+    """The sensor truth at every step time of the scenario's run; for a trajectory flight, the
+    derived W and omega."""
 
 def run_batch(
     scenario: Scenario | dict[str, Any],

@@ -444,6 +444,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_imu(args: argparse.Namespace) -> int:
+    od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
+    od.check(["imu.csv"])
+    truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)))
+    _wrote([od.write("imu.csv", truth.to_csv)])
+    od.finish()
+    return EXIT_OK
+
+
 def cmd_example(args: argparse.Namespace) -> int:
     _require_figures(args.plots, False, "--plots")
     scenario = sins.article_example()
@@ -976,6 +985,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_method(run)
     _add_plots(run, False, figures)
     run.set_defaults(handler=cmd_run)
+
+    imu = sub.add_parser(
+        "imu",
+        help="write the sensor truth of a scenario on its step grid (imu.csv)",
+        description="Write imu.csv: the body-frame W and omega the run uses at every step time "
+        "(for a trajectory flight, derived from it), in the flight CSV format sins reads.",
+    )
+    imu.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file")
+    _add_out(imu, "imu.csv")
+    imu.set_defaults(handler=cmd_imu)
 
     example = sub.add_parser(
         "example",
