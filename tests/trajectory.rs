@@ -317,6 +317,12 @@ fn a_scenario_reads_a_trajectory_csv_and_reports_its_closure() {
     let h = sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_problem().unwrap().run_linear().unwrap();
     assert!(h.closure.unwrap().max_position_gap_m > 10.0);
     assert!(h.warnings.iter().any(|w| w.contains("leaves it by")), "{:?}", h.warnings);
+    // Written out, the relative trajectory path is resolved, so the text reads back from anywhere.
+    std::fs::write(dir.join("traj.csv"), helix_csv(false)).unwrap();
+    let text = sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_toml_string().unwrap();
+    let back = sins::Scenario::from_toml_str(&text).unwrap();
+    assert_eq!(back.flight.trajectory_csv.as_deref(), Some(dir.join("traj.csv").as_path()));
+    assert!(back.to_problem().is_ok());
     // An [initial] section beside the trajectory is refused, naming it.
     std::fs::write(dir.join("traj.csv"), helix_csv(false)).unwrap();
     std::fs::write(dir.join("s.toml"), format!("{HELIX_SCENARIO}[initial]\nposition_m = [0.0, 0.0, 0.0]\n")).unwrap();

@@ -140,3 +140,19 @@ def test_imu_gives_the_sensor_truth_on_the_step_grid(tmp_path: Path) -> None:
     np.testing.assert_array_equal(rows[:, 4:7], truth.rate_rad_s)
     replay = {"duration_s": 20.0, "step_s": 0.05, "gravity": {"mu_m3_s2": 0.0}, "flight": {"csv": "imu.csv"}}
     assert len(sins.imu(sins.Scenario.from_dict(replay, base_dir=tmp_path / "out"))) == 401
+
+
+def test_a_trajectory_csv_stays_found_when_the_scenario_is_written_elsewhere(tmp_path: Path) -> None:
+    flight = helix()["flight"]
+    rows = np.column_stack([flight["t_s"], flight["position_m"], flight["attitude_deg"]])
+    (tmp_path / "a").mkdir()
+    header = "t_s,x_m,y_m,z_m,psi_deg,theta_deg,gamma_deg"
+    np.savetxt(tmp_path / "a" / "traj.csv", rows, delimiter=",", header=header, comments="")
+    (tmp_path / "a" / "s.toml").write_text(
+        'duration_s = 20.0\nstep_s = 0.05\n[gravity]\nmu_m3_s2 = 0.0\n[flight]\ntrajectory_csv = "traj.csv"\n'
+    )
+    s = sins.Scenario.from_toml(tmp_path / "a" / "s.toml")
+    (tmp_path / "b").mkdir()
+    s.to_toml(tmp_path / "b" / "s.toml")
+    moved = sins.Scenario.from_toml(tmp_path / "b" / "s.toml")
+    np.testing.assert_array_equal(sins.run(moved).dr, sins.run(s).dr)

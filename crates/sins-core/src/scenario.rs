@@ -257,17 +257,22 @@ impl Scenario {
         serde_json::to_string_pretty(&self.with_resolved_csv()).map_err(|e| SinsError::Parse { message: e.to_string() })
     }
 
-    /// A copy whose relative CSV path, when there is a `base_dir`, is joined to it and made absolute.
+    /// A copy whose relative CSV paths (`flight.csv`, `flight.trajectory_csv`), when there is a
+    /// `base_dir`, are joined to it and made absolute.
     fn with_resolved_csv(&self) -> std::borrow::Cow<'_, Self> {
-        match (&self.flight.csv, &self.base_dir) {
-            (Some(csv), Some(dir)) if csv.is_relative() => {
-                let joined = dir.join(csv);
-                let mut copy = self.clone();
-                copy.flight.csv = Some(std::path::absolute(&joined).unwrap_or(joined));
-                std::borrow::Cow::Owned(copy)
-            }
-            _ => std::borrow::Cow::Borrowed(self),
+        let relative = |p: &Option<PathBuf>| p.as_ref().is_some_and(|p| p.is_relative());
+        let Some(dir) = &self.base_dir else { return std::borrow::Cow::Borrowed(self) };
+        if !relative(&self.flight.csv) && !relative(&self.flight.trajectory_csv) {
+            return std::borrow::Cow::Borrowed(self);
         }
+        let mut copy = self.clone();
+        for csv in [&mut copy.flight.csv, &mut copy.flight.trajectory_csv].into_iter().flatten() {
+            if csv.is_relative() {
+                let joined = dir.join(&*csv);
+                *csv = std::path::absolute(&joined).unwrap_or(joined);
+            }
+        }
+        std::borrow::Cow::Owned(copy)
     }
 
     /// Converts to SI, loads the flight, and checks everything a run checks.

@@ -92,8 +92,8 @@ pub(crate) fn scenario_arg(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 /// The scenario's CSV path as it should be written into a file at `target`: unchanged unless it is
 /// relative to a folder other than the target's, then absolute, so that the written file still
 /// finds it.
-fn csv_path_for(scenario: &Scenario, target: &Path) -> std::io::Result<Option<PathBuf>> {
-    let (Some(csv), Some(dir)) = (&scenario.flight.csv, &scenario.base_dir) else { return Ok(None) };
+fn csv_path_for(csv: Option<&PathBuf>, scenario: &Scenario, target: &Path) -> std::io::Result<Option<PathBuf>> {
+    let (Some(csv), Some(dir)) = (csv, &scenario.base_dir) else { return Ok(None) };
     if csv.is_absolute() {
         return Ok(None);
     }
@@ -203,8 +203,11 @@ impl PyScenario {
         let io =
             |e: std::io::Error| core_error(&SinsError::Io { path: path.display().to_string(), reason: e.to_string() });
         let mut written = self.inner.clone();
-        if let Some(csv) = csv_path_for(&self.inner, &path).map_err(io)? {
+        if let Some(csv) = csv_path_for(self.inner.flight.csv.as_ref(), &self.inner, &path).map_err(io)? {
             written.flight.csv = Some(csv);
+        }
+        if let Some(csv) = csv_path_for(self.inner.flight.trajectory_csv.as_ref(), &self.inner, &path).map_err(io)? {
+            written.flight.trajectory_csv = Some(csv);
         }
         let text = written.to_toml_string().map_err(|e| core_error(&e))?;
         atomic_file(&path, |tmp| {
