@@ -56,6 +56,11 @@ pub struct RunResult {
     /// "linear" or "nonlinear".
     #[pyo3(get)]
     method: &'static str,
+    /// For a trajectory flight, how closely the integrated nominal reproduces the trajectory over
+    /// every step (docs/METHOD.md section 9): a dict with `max_position_gap_m`, `position_gap_t_s`,
+    /// `max_attitude_gap_rad`, `attitude_gap_t_s`; None for other flights.
+    #[pyo3(get)]
+    closure: Option<Py<PyDict>>,
 }
 
 impl RunResult {
@@ -77,6 +82,17 @@ impl RunResult {
             max_abs_t: readonly(vector(py, &h.max_abs_t_s).into_any())?,
             warnings: h.warnings.clone(),
             method: method.name(),
+            closure: h
+                .closure
+                .map(|c| -> PyResult<Py<PyDict>> {
+                    let d = PyDict::new(py);
+                    d.set_item("max_position_gap_m", c.max_position_gap_m)?;
+                    d.set_item("position_gap_t_s", c.position_gap_t_s)?;
+                    d.set_item("max_attitude_gap_rad", c.max_attitude_gap_rad)?;
+                    d.set_item("attitude_gap_t_s", c.attitude_gap_t_s)?;
+                    Ok(d.unbind())
+                })
+                .transpose()?,
             history,
         })
     }
@@ -156,4 +172,50 @@ pub(crate) fn article_comparison<'py>(py: Python<'py>, result: &RunResult) -> Py
             Ok(d)
         })
         .collect()
+}
+
+/// The sensor truth a run uses on its step grid (`sins.imu`): ideal accelerometer and gyro
+/// outputs, body axes, SI.
+#[pyclass(name = "Imu", module = "sins._sins", frozen)]
+pub struct PyImu {
+    truth: sins_core::imu::SensorTruth,
+    /// Times, s, (T,).
+    #[pyo3(get)]
+    t_s: Py<PyAny>,
+    /// Apparent acceleration W, m/s^2, (T, 3).
+    #[pyo3(get)]
+    accel_m_s2: Py<PyAny>,
+    /// Absolute angular rate omega, rad/s, (T, 3).
+    #[pyo3(get)]
+    rate_rad_s: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyImu {
+    /// Writes `imu.csv` (`t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s`, the flight CSV
+    /// format sins reads) through a temporary file in the same folder.
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = path_arg(path, "path")?;
+        atomic_file(&path, |tmp| self.truth.to_csv_file(tmp))
+    }
+
+    /// Number of times T.
+    fn __len__(&self) -> usize {
+        self.truth.t_s.len()
+    }
+}
+
+/// The sensor truth of `scenario` (a `Scenario`, or a dict as for `Scenario.from_dict`) at every
+/// step time of its run; for a trajectory flight, the derived `W` and `omega`.
+#[pyfunction]
+pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu> {
+    let scenario = scenario_arg(scenario)?;
+    let truth =
+        py.detach(|| scenario.to_problem().and_then(|p| p.sensor_truth())).map_err(|e| crate::core_error(&e))?;
+    Ok(PyImu {
+        t_s: readonly(vector(py, &truth.t_s).into_any())?,
+        accel_m_s2: readonly(vectors(py, &truth.accel_m_s2)?.into_any())?,
+        rate_rad_s: readonly(vectors(py, &truth.rate_rad_s)?.into_any())?,
+        truth,
+    })
 }

@@ -364,6 +364,9 @@ def execute(
     summary.update(summarize(primary))
     summary["units"] = dict(ERROR_COLUMNS)
     summary["warnings"] = [str(w) for w in primary.warnings]
+    if primary.closure is not None:
+        # A trajectory flight: how closely the nominal reproduces it (docs/METHOD.md section 9).
+        summary["closure"] = dict(primary.closure)
     if compare_with_article:
         summary["article_comparison"] = _comparison_rows(primary)
     if "nonlinear" in results and methods[0] != "nonlinear":
@@ -375,6 +378,13 @@ def execute(
     summary["scenario"] = jsonable(scenario.to_dict())
     written.append(od.write_text("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n"))
 
+    if primary.closure is not None:
+        c = primary.closure
+        print(
+            f"sins: trajectory closure: {c['max_position_gap_m']:.3e} m at t = {c['position_gap_t_s']:g} s, "
+            f"{c['max_attitude_gap_rad']:.3e} rad at t = {c['attitude_gap_t_s']:g} s",
+            file=sys.stderr,
+        )
     found = list(dict.fromkeys(str(w) for r in results.values() for w in r.warnings))
     for w in found:
         print(f"sins: warning: {w}", file=sys.stderr)
@@ -430,6 +440,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = sins.Scenario.from_toml(str(args.scenario))
     _, written = execute(scenario, od, args.method, args.plots, compare_with_article=False, title=str(args.scenario))
     _wrote(written)
+    od.finish()
+    return EXIT_OK
+
+
+def cmd_imu(args: argparse.Namespace) -> int:
+    od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
+    od.check(["imu.csv"])
+    truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)))
+    _wrote([od.write("imu.csv", truth.to_csv)])
     od.finish()
     return EXIT_OK
 
@@ -966,6 +985,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_method(run)
     _add_plots(run, False, figures)
     run.set_defaults(handler=cmd_run)
+
+    imu = sub.add_parser(
+        "imu",
+        help="write the sensor truth of a scenario on its step grid (imu.csv)",
+        description="Write imu.csv: the body-frame W and omega the run uses at every step time "
+        "(for a trajectory flight, derived from it), in the flight CSV format sins reads.",
+    )
+    imu.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file")
+    _add_out(imu, "imu.csv")
+    imu.set_defaults(handler=cmd_imu)
 
     example = sub.add_parser(
         "example",
