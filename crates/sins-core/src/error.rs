@@ -117,10 +117,11 @@ pub fn short(value: f64) -> String {
 
 /// The Rust type names that serde puts in its messages, and what the user wrote instead. Those
 /// of a struct read from a sequence (`struct Scenario with 11 elements`, a JSON array) come first.
-const SERDE_WORDS: [(&str, &str); 21] = [
-    ("struct Scenario with 11 elements", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
+const SERDE_WORDS: [(&str, &str); 22] = [
+    ("struct Scenario with 12 elements", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
     ("struct Scenario", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
     ("struct GravitySpec", "the [gravity] section (a table)"),
+    ("struct LaunchSpec", "the [launch] section (a table)"),
     ("struct InitialSpec", "the [initial] section (a table)"),
     ("struct FlightSpec", "the [flight] section (a table)"),
     ("struct SegmentSpec", "a [[flight.segment]] table"),
@@ -142,7 +143,7 @@ const SERDE_WORDS: [(&str, &str); 21] = [
 ];
 
 /// A `toml` or `serde_json` message in the user's words: the Rust type names serde shows
-/// (`expected struct GravitySpec`, `expected struct Scenario with 11 elements`, `expected usize`)
+/// (`expected struct GravitySpec`, `expected struct Scenario with 12 elements`, `expected usize`)
 /// become what the file holds there (`the [gravity] section`, `a whole number >= 0`).
 #[must_use]
 pub fn in_user_words(message: &str) -> String {

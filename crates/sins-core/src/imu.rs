@@ -1,8 +1,9 @@
 //! The sensor truth a run uses, on its step grid: what ideal accelerometers and gyros would output.
 //! For a trajectory flight (docs/METHOD.md section 9) this is the derived `W`, `omega`, which other
-//! tools can then read; written as a flight CSV, sins reads it back as a tabulated flight.
+//! tools can then read; written as a flight CSV, sins reads it back as a tabulated flight. The
+//! same truth as increments over each step (`imu_increments.csv`), as integrating sensors output.
 use crate::error::{Result, SinsError};
-use crate::problem::Problem;
+use crate::problem::{for_each_step, Problem};
 use nalgebra::Vector3;
 use std::io::Write;
 use std::path::Path;
@@ -44,15 +45,66 @@ impl Problem {
     }
 }
 
+/// The header of `imu_increments.csv`.
+pub const IMU_INCREMENTS_CSV_HEADER: [&str; 7] =
+    ["t_s", "dvx_m_s", "dvy_m_s", "dvz_m_s", "dthx_rad", "dthy_rad", "dthz_rad"];
+
+/// The sensor truth integrated over each RK4 step of the run: the velocity increment
+/// `int W dt` and the angle increment `int omega dt` in body axes, what an integrating IMU outputs
+/// before any coning or sculling correction (those belong to the navigation algorithm).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SensorIncrements {
+    /// The end of each step, s (the time an IMU stamps its increment with).
+    pub t_s: Vec<f64>,
+    /// `int W dt` over the step, m/s.
+    pub dv_m_s: Vec<Vector3<f64>>,
+    /// `int omega dt` over the step, rad.
+    pub dtheta_rad: Vec<Vector3<f64>>,
+}
+
+impl Problem {
+    /// The increments over every step of the run's schedule (split at segment boundaries as the
+    /// run's steps are, so that no step straddles a jump of the inputs), by Simpson's rule on the
+    /// step's three RK4 times: exact for inputs cubic in time over the step.
+    pub fn sensor_increments(&self) -> Result<SensorIncrements> {
+        let grid = self.validate()?;
+        let mut out = SensorIncrements::default();
+        for_each_step(&grid, &self.flight, self.cancel.as_deref(), |step| {
+            let [start, middle, end] = &step.inputs;
+            let simpson = |f: fn(&crate::flight::BodyInputs) -> Vector3<f64>| {
+                (f(start) + 4.0 * f(middle) + f(end)) * (step.h_s / 6.0)
+            };
+            out.t_s.push(step.end_s);
+            out.dv_m_s.push(simpson(|i| i.accel_m_s2));
+            out.dtheta_rad.push(simpson(|i| i.rate_rad_s));
+            Ok(())
+        })?;
+        Ok(out)
+    }
+}
+
+impl SensorIncrements {
+    /// Writes `imu_increments.csv` ([`IMU_INCREMENTS_CSV_HEADER`]), every number in its shortest
+    /// exact form.
+    pub fn to_csv_file(&self, path: &Path) -> Result<()> {
+        write_rows(path, &IMU_INCREMENTS_CSV_HEADER, &self.t_s, &self.dv_m_s, &self.dtheta_rad)
+    }
+}
+
+/// Writes a header and rows `t, a.x, a.y, a.z, w.x, w.y, w.z`.
+fn write_rows(path: &Path, header: &[&str], t_s: &[f64], a: &[Vector3<f64>], w: &[Vector3<f64>]) -> Result<()> {
+    let io = |e: std::io::Error| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+    writeln!(out, "{}", header.join(",")).map_err(io)?;
+    for ((t, a), w) in t_s.iter().zip(a).zip(w) {
+        writeln!(out, "{t:?},{:?},{:?},{:?},{:?},{:?},{:?}", a.x, a.y, a.z, w.x, w.y, w.z).map_err(io)?;
+    }
+    out.flush().map_err(io)
+}
+
 impl SensorTruth {
     /// Writes `imu.csv` ([`IMU_CSV_HEADER`]), every number in its shortest exact form.
     pub fn to_csv_file(&self, path: &Path) -> Result<()> {
-        let io = |e: std::io::Error| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
-        let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
-        writeln!(out, "{}", IMU_CSV_HEADER.join(",")).map_err(io)?;
-        for ((t, a), w) in self.t_s.iter().zip(&self.accel_m_s2).zip(&self.rate_rad_s) {
-            writeln!(out, "{t:?},{:?},{:?},{:?},{:?},{:?},{:?}", a.x, a.y, a.z, w.x, w.y, w.z).map_err(io)?;
-        }
-        out.flush().map_err(io)
+        write_rows(path, &IMU_CSV_HEADER, &self.t_s, &self.accel_m_s2, &self.rate_rad_s)
     }
 }

@@ -12,6 +12,8 @@
 //! - [`gravity`]: point-mass (or point-mass plus J2) gravity and its gradient (sign of docs/METHOD.md section 4);
 //! - [`flight`]: the nominal body-frame inputs (table, segments, function);
 //! - [`navigation`]: the navigation equations (7);
+//! - [`launch`]: a launch site on the rotating Earth (WGS84), its launch-centred frame and the pad;
+//!   [`earth_errors`]: the errors in the Earth-fixed frame and on the ground;
 //! - [`trajectory`]: a flight given as position and attitude samples, the sensor truth derived
 //!   from smooth curves through them (docs/METHOD.md section 9); [`closure`]: how closely the
 //!   integrated nominal gives it back; [`imu`]: the sensor truth on the step grid, as a flight CSV;
@@ -37,11 +39,13 @@ pub mod attitude;
 pub mod batch;
 pub mod budget;
 pub mod closure;
+pub mod earth_errors;
 pub mod error;
 pub mod error_model;
 pub mod flight;
 pub mod gravity;
 pub mod imu;
+pub mod launch;
 pub mod navigation;
 pub mod noise;
 pub mod noise_covariance;

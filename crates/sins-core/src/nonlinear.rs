@@ -78,6 +78,7 @@ impl Problem {
         history.warnings = pitch.warnings();
         history.closure = closure.finish();
         history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
+        history.earth = self.earth_errors(&history);
         Ok(history)
     }
 }

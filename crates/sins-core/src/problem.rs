@@ -4,10 +4,12 @@
 use crate::angle_errors::{angle_errors_with, small_rotation, AttitudeExtraction, PitchSingularityWatch};
 use crate::attitude::{angles_from_dcm, check_rotation, dcm_from_angles, rotation_exp, singularity_distance};
 use crate::closure::{Closure, ClosureWatch};
+use crate::earth_errors::EarthErrors;
 use crate::error::{all_finite, finite, Result, SinsError};
 use crate::error_model::{joint_rk4_step, ErrorState, SensorErrors};
 use crate::flight::{BodyInputs, Flight};
 use crate::gravity::Gravity;
+use crate::launch::LaunchFrame;
 use crate::navigation::NavState;
 use crate::result::{ErrorHistory, Sample};
 use crate::rk4::{rk4_step, OdeState};
@@ -90,6 +92,10 @@ pub struct Problem {
     pub gyro: TriadErrors,
     /// How angle errors are taken from `A + dA`.
     pub attitude_extraction: AttitudeExtraction,
+    /// The launch site, when the frame is a site's on the rotating Earth (docs/METHOD.md
+    /// section 9): the runs then also give the errors in the Earth-fixed frame
+    /// ([`ErrorHistory::earth`]). Its Earth centre must be the gravity's.
+    pub launch: Option<LaunchFrame>,
     /// Set from another thread to stop a long run: it then returns [`SinsError::Cancelled`] within
     /// [`CANCEL_CHECK_STEPS`] steps.
     pub cancel: Option<Arc<AtomicBool>>,
@@ -163,6 +169,7 @@ impl Problem {
             accelerometer: TriadErrors::ZERO,
             gyro: TriadErrors::ZERO,
             attitude_extraction: AttitudeExtraction::Article,
+            launch: None,
             cancel: None,
         }
     }
@@ -239,6 +246,16 @@ impl Problem {
         }
 
         self.gravity.validate()?;
+        if let Some(launch) = &self.launch {
+            // Gravity pulls toward the site's Earth centre, or the frame is not the site's.
+            if launch.earth_center_m != self.gravity.earth_center_m {
+                return Err(SinsError::Invalid {
+                    field: "gravity.earth_center_m".into(),
+                    reason: "differs from the launch site's Earth centre (set by [launch]: give no earth_center_m)"
+                        .into(),
+                });
+            }
+        }
         if let Flight::Trajectory(t) = &self.flight {
             // The sensor truth W = A^T (R'' - g(R)) holds only under the gravity it was derived with.
             if t.gravity != self.gravity {
@@ -370,7 +387,13 @@ impl Problem {
         history.warnings.extend(linearity.warnings());
         history.closure = closure.finish();
         history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
+        history.earth = self.earth_errors(&history);
         Ok(history)
+    }
+
+    /// The errors of `history` in the Earth-fixed frame, for a run from a launch site.
+    pub(crate) fn earth_errors(&self, history: &ErrorHistory) -> Option<EarthErrors> {
+        self.launch.as_ref().map(|frame| EarthErrors::new(history, frame))
     }
 
     /// The final error state of (8) only, without building a history (for batches). It checks what

@@ -45,6 +45,9 @@ pub struct ErrorHistory {
     /// For a trajectory flight, how closely the integrated nominal reproduces the trajectory
     /// (docs/METHOD.md section 9); `None` for other flights.
     pub closure: Option<crate::closure::Closure>,
+    /// For a run from a launch site, the errors in the Earth-fixed frame at the output times
+    /// (docs/METHOD.md section 9); `None` otherwise.
+    pub earth: Option<crate::earth_errors::EarthErrors>,
 }
 
 /// The error columns of a history, `dx .. phi_z` (columns 1..=12 of [`CSV_HEADER`]).
@@ -103,6 +106,7 @@ impl ErrorHistory {
             max_abs_t_s: [f64::NAN; ERROR_COLUMNS],
             warnings: Vec::new(),
             closure: None,
+            earth: None,
         }
     }
 

@@ -9,6 +9,7 @@ use crate::angle_errors::AttitudeExtraction;
 use crate::error::{all_finite, in_user_words, short, Result, SinsError};
 use crate::flight::{BodyInputs, Flight, FlightTable, Segment, Segments};
 use crate::gravity::{Gravity, GravityModel, J2Term, EARTH_RADIUS_M, MU_EARTH_M3_S2};
+use crate::launch::{LaunchFrame, LaunchSite};
 use crate::problem::{AttitudeError, InitialAttitude, InitialErrors, Problem};
 use crate::sensor::TriadErrors;
 use crate::trajectory::{AttitudeSamples, Trajectory, TrajectoryFlight, MIN_TRAJECTORY_SAMPLES};
@@ -35,6 +36,10 @@ pub struct Scenario {
     /// Gravity: point mass, or point mass plus J2.
     #[serde(default)]
     pub gravity: GravitySpec,
+    /// `[launch]`: a site on the rotating Earth that sets the frame, the Earth's centre and rate
+    /// (docs/METHOD.md section 9); absent: the frame of `[gravity]`, not rotating.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub launch: Option<LaunchSpec>,
     /// The nominal (true) initial state; absent beside a trajectory, which gives it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial: Option<InitialSpec>,
@@ -69,9 +74,10 @@ pub struct GravitySpec {
     /// Gravitational parameter, m^3/s^2; 0 switches gravity off.
     #[serde(default = "default_mu")]
     pub mu_m3_s2: f64,
-    /// Position of the Earth's centre in the inertial frame, m.
-    #[serde(default = "default_center")]
-    pub earth_center_m: [f64; 3],
+    /// Position of the Earth's centre in the inertial frame, m (default `[0, -6371000, 0]`; with
+    /// `[launch]` the site sets it and this key is refused).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub earth_center_m: Option<[f64; 3]>,
     /// `"point_mass"` (default) or `"j2"`; written out only when not the default, so that a
     /// point-mass scenario reads back as it was written.
     #[serde(default, skip_serializing_if = "GravityModelName::is_point_mass")]
@@ -101,10 +107,27 @@ impl GravityModelName {
 }
 
 impl GravitySpec {
-    /// The gravity the section describes.
-    pub fn to_gravity(&self) -> Result<Gravity> {
-        let model = match (self.model, self.polar_axis) {
+    /// The gravity the section describes, in the frame of `launch` when there is one (which sets
+    /// the Earth's centre and spin axis).
+    pub fn to_gravity(&self, launch: Option<&LaunchFrame>) -> Result<Gravity> {
+        if launch.is_some() {
+            for (key, given) in
+                [("earth_center_m", self.earth_center_m.is_some()), ("polar_axis", self.polar_axis.is_some())]
+            {
+                if given {
+                    return Err(SinsError::Invalid {
+                        field: format!("gravity.{key}"),
+                        reason: "[launch] sets the Earth's centre and spin axis from the site: give no \
+                                 gravity.earth_center_m or gravity.polar_axis beside it"
+                            .into(),
+                    });
+                }
+            }
+        }
+        let polar_axis = launch.map(|l| l.polar_axis().into()).or(self.polar_axis);
+        let model = match (self.model, polar_axis) {
             (GravityModelName::PointMass, None) => GravityModel::PointMass,
+            (GravityModelName::PointMass, Some(_)) if launch.is_some() => GravityModel::PointMass,
             (GravityModelName::PointMass, Some(_)) => {
                 return Err(SinsError::Invalid {
                     field: "gravity.polar_axis".into(),
@@ -115,13 +138,17 @@ impl GravitySpec {
             (GravityModelName::J2, None) => {
                 return Err(SinsError::Invalid {
                     field: "gravity.polar_axis".into(),
-                    reason:
-                        "the \"j2\" model needs the Earth's spin axis, a unit vector [x, y, z] in the inertial frame"
-                            .into(),
+                    reason: "the \"j2\" model needs the Earth's spin axis, a unit vector [x, y, z] in the inertial \
+                             frame (or a [launch] site, which implies it)"
+                        .into(),
                 })
             }
         };
-        Ok(Gravity { mu_m3_s2: self.mu_m3_s2, earth_center_m: self.earth_center_m.into(), model })
+        let earth_center_m = match launch {
+            Some(l) => l.earth_center_m,
+            None => self.earth_center_m.unwrap_or_else(default_center).into(),
+        };
+        Ok(Gravity { mu_m3_s2: self.mu_m3_s2, earth_center_m, model })
     }
 }
 
@@ -134,12 +161,31 @@ fn default_center() -> [f64; 3] {
 
 impl Default for GravitySpec {
     fn default() -> Self {
-        Self {
-            mu_m3_s2: default_mu(),
-            earth_center_m: default_center(),
-            model: GravityModelName::PointMass,
-            polar_axis: None,
-        }
+        Self { mu_m3_s2: default_mu(), earth_center_m: None, model: GravityModelName::PointMass, polar_axis: None }
+    }
+}
+
+/// `[launch]`: a launch site on the WGS84 ellipsoid and the launch azimuth (docs/METHOD.md
+/// section 9). The frame is then the site's launch-centred one (X downrange, Y up), frozen at the
+/// run's first time; `[initial] velocity_m_s` is relative to the Earth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchSpec {
+    /// Geodetic latitude, degrees (-90 ..= 90).
+    pub latitude_deg: f64,
+    /// Longitude, degrees (east positive).
+    pub longitude_deg: f64,
+    /// Height above the ellipsoid, m (default 0).
+    #[serde(default)]
+    pub height_m: f64,
+    /// Launch azimuth from north, clockwise, degrees: the direction of X.
+    pub azimuth_deg: f64,
+}
+
+impl LaunchSpec {
+    /// The site's launch frame, its values checked.
+    pub fn to_frame(&self) -> Result<LaunchFrame> {
+        Ok(LaunchSite::from_degrees(self.latitude_deg, self.longitude_deg, self.height_m, self.azimuth_deg)?.frame())
     }
 }
 
@@ -151,7 +197,7 @@ pub struct InitialSpec {
     /// Position, m (inertial).
     #[serde(default)]
     pub position_m: [f64; 3],
-    /// Velocity, m/s (inertial).
+    /// Velocity, m/s: inertial, or relative to the Earth with `[launch]`.
     #[serde(default)]
     pub velocity_m_s: [f64; 3],
     /// Yaw, pitch, roll of eq. (2), degrees.
@@ -207,12 +253,17 @@ pub struct FlightSpec {
     pub velocity_m_s: Option<[f64; 3]>,
 }
 
-/// `[[flight.segment]]`: constant inputs for a duration. Give `rate_deg_s` or `rate_rad_s`.
+/// `[[flight.segment]]`: constant inputs for a duration. Give `rate_deg_s` or `rate_rad_s`; or
+/// `hold = true` and neither, for the vehicle at rest on the pad (with `[launch]`, before it moves).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentSpec {
     /// Length, s.
     pub duration_s: f64,
+    /// At rest on the launch pad, turning with the Earth: the sensor truth is the pad's
+    /// (docs/METHOD.md section 9), not given.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub hold: bool,
     /// Body apparent acceleration, m/s^2 (default zero).
     #[serde(default)]
     pub accel_m_s2: [f64; 3],
@@ -334,19 +385,34 @@ impl Scenario {
 
     /// Converts to SI, loads the flight, and checks everything a run checks.
     pub fn to_problem(&self) -> Result<Problem> {
-        let mut p = Problem::new(self.flight.to_flight(self.base_dir.as_deref())?, self.duration_s, self.step_s);
-        p.output_every = self.output_every;
-        p.attitude_extraction = self.attitude_extraction;
-        p.gravity = self.gravity.to_gravity()?;
+        let launch = self.launch.as_ref().map(LaunchSpec::to_frame).transpose()?;
+        let gravity = self.gravity.to_gravity(launch.as_ref())?;
         let initial = self.initial.clone().unwrap_or_default();
-        p.position_m = initial.position_m.into();
-        p.velocity_m_s = initial.velocity_m_s.into();
-        p.attitude = match (initial.attitude_deg, initial.dcm) {
+        let attitude = match (initial.attitude_deg, initial.dcm) {
             (Some(_), Some(_)) => return Err(both("initial", "attitude_deg", "dcm")),
             (Some(a), None) => InitialAttitude::Angles(Vector3::from(a) * DEG),
             (None, Some(rows)) => InitialAttitude::Dcm(Matrix3::from_fn(|i, j| rows[i][j])),
             (None, None) => InitialAttitude::Angles(Vector3::zeros()),
         };
+        let position_m = Vector3::from(initial.position_m);
+        let pad = match &launch {
+            Some(frame) if self.flight.has_hold() => Some(pad_inputs(frame, &gravity, &initial, &attitude)?),
+            _ => None,
+        };
+        let mut p = Problem::new(
+            self.flight.to_flight_with_pad(self.base_dir.as_deref(), pad.as_ref())?,
+            self.duration_s,
+            self.step_s,
+        );
+        p.output_every = self.output_every;
+        p.attitude_extraction = self.attitude_extraction;
+        p.gravity = gravity;
+        p.position_m = position_m;
+        // With a launch site the given velocity is relative to the Earth, which carries the pad.
+        p.velocity_m_s = Vector3::from(initial.velocity_m_s)
+            + launch.as_ref().map_or_else(Vector3::zeros, |frame| frame.earth_velocity_m_s(&position_m));
+        p.attitude = attitude;
+        p.launch = launch;
         let e = &self.initial_errors;
         p.initial_errors = InitialErrors {
             position_m: e.position_m.into(),
@@ -394,6 +460,39 @@ impl Scenario {
     }
 }
 
+/// The sensor truth of a `hold = true` segment: the vehicle at rest on the pad in its initial
+/// position and attitude ([`LaunchFrame::pad_inputs`]), which must be finite and at rest.
+fn pad_inputs(
+    frame: &LaunchFrame,
+    gravity: &Gravity,
+    initial: &InitialSpec,
+    attitude: &InitialAttitude,
+) -> Result<BodyInputs> {
+    all_finite("initial.position_m", &initial.position_m)?;
+    all_finite("initial.velocity_m_s", &initial.velocity_m_s)?;
+    if initial.velocity_m_s != [0.0; 3] {
+        return Err(SinsError::Invalid {
+            field: "initial.velocity_m_s".into(),
+            reason: "a flight that starts with hold = true starts at rest on the pad: its velocity relative to the \
+                     Earth is 0"
+                .into(),
+        });
+    }
+    let a = match attitude {
+        InitialAttitude::Angles(angles) => {
+            all_finite("initial.attitude_deg", angles.as_slice())?;
+            crate::attitude::dcm_from_angles(angles)
+        }
+        InitialAttitude::Dcm(a) => {
+            crate::attitude::check_rotation("initial.dcm", a)?;
+            *a
+        }
+    };
+    let r = Vector3::from(initial.position_m);
+    gravity.check_distance("initial.position_m", 0.0, &r)?;
+    Ok(frame.pad_inputs(&r, &a, gravity))
+}
+
 fn both(section: &str, a: &str, b: &str) -> SinsError {
     SinsError::Invalid {
         field: format!("{section}.{a}"),
@@ -406,6 +505,17 @@ impl FlightSpec {
     /// A trajectory's sensor truth is derived here with [`Gravity::default`]; [`Scenario::to_problem`]
     /// puts the scenario's own gravity in its place.
     pub fn to_flight(&self, base_dir: Option<&Path>) -> Result<Flight> {
+        self.to_flight_with_pad(base_dir, None)
+    }
+
+    /// Whether a segment holds on the pad.
+    fn has_hold(&self) -> bool {
+        self.segment.iter().flatten().any(|s| s.hold)
+    }
+
+    /// [`FlightSpec::to_flight`], with `pad` the sensor truth of the `hold = true` segments (the
+    /// launch site's, `None` without one).
+    fn to_flight_with_pad(&self, base_dir: Option<&Path>, pad: Option<&BodyInputs>) -> Result<Flight> {
         if let Some(flight) = self.trajectory_flight(base_dir) {
             return flight;
         }
@@ -443,22 +553,25 @@ impl FlightSpec {
                 Ok(Flight::Table(table))
             }
             (None, Some(segments), false) => {
+                let mut moved = false;
                 let pieces = segments
                     .iter()
                     .enumerate()
                     .map(|(i, s)| {
-                        let rate_rad_s = match (s.rate_deg_s, s.rate_rad_s) {
-                            (Some(_), Some(_)) => {
-                                return Err(both(&format!("flight.segment[{i}]"), "rate_deg_s", "rate_rad_s"))
-                            }
-                            (Some(d), None) => Vector3::from(d) * DEG_PER_S,
-                            (None, Some(r)) => r.into(),
-                            (None, None) => Vector3::zeros(),
+                        let name = format!("flight.segment[{i}]");
+                        let inputs = if s.hold {
+                            hold_inputs(&name, s, moved, pad)?
+                        } else {
+                            moved = true;
+                            let rate_rad_s = match (s.rate_deg_s, s.rate_rad_s) {
+                                (Some(_), Some(_)) => return Err(both(&name, "rate_deg_s", "rate_rad_s")),
+                                (Some(d), None) => Vector3::from(d) * DEG_PER_S,
+                                (None, Some(r)) => r.into(),
+                                (None, None) => Vector3::zeros(),
+                            };
+                            BodyInputs { accel_m_s2: s.accel_m_s2.into(), rate_rad_s }
                         };
-                        Ok(Segment {
-                            duration_s: s.duration_s,
-                            inputs: BodyInputs { accel_m_s2: s.accel_m_s2.into(), rate_rad_s },
-                        })
+                        Ok(Segment { duration_s: s.duration_s, inputs })
                     })
                     .collect::<Result<Vec<_>>>()?;
                 Ok(Flight::Segments(Segments::new(&pieces)?))
@@ -498,6 +611,24 @@ impl FlightSpec {
             }),
         }
     }
+}
+
+/// The inputs of a `hold = true` segment: the pad's, for a hold before the vehicle first moves
+/// (`moved`), with no inputs of its own.
+fn hold_inputs(name: &str, s: &SegmentSpec, moved: bool, pad: Option<&BodyInputs>) -> Result<BodyInputs> {
+    let invalid = |reason: &str| SinsError::Invalid { field: format!("{name}.hold"), reason: reason.into() };
+    let Some(pad) = pad else {
+        return Err(invalid("holding on the pad needs a [launch] site (the Earth's rate and the pad's gravity)"));
+    };
+    if moved {
+        return Err(invalid("the vehicle is on the pad only before it moves: hold segments come first"));
+    }
+    if s.accel_m_s2 != [0.0; 3] || s.rate_deg_s.is_some() || s.rate_rad_s.is_some() {
+        return Err(invalid(
+            "a hold segment's sensor truth is the pad's (the Earth's rotation and gravity): give no accel_m_s2 or rate",
+        ));
+    }
+    Ok(*pad)
 }
 
 impl FlightSpec {
