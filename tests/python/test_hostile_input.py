@@ -477,6 +477,7 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
         "output_every",
         "attitude_extraction",
         "gravity",
+        "launch",
         "initial",
         "flight",
         "initial_errors",
@@ -484,10 +485,11 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
         "gyro",
         "uncertainty",
     ),
-    "gravity": ("mu_m3_s2", "earth_center_m"),
+    "gravity": ("mu_m3_s2", "earth_center_m", "model", "polar_axis"),
+    "launch": ("latitude_deg", "longitude_deg", "height_m", "azimuth_deg"),
     "initial": ("position_m", "velocity_m_s", "attitude_deg", "dcm"),
     "flight": ("csv", "segment", "t_s", "accel_m_s2", "rate_rad_s"),
-    "flight.segment[0]": ("duration_s", "accel_m_s2", "rate_deg_s", "rate_rad_s"),
+    "flight.segment[0]": ("duration_s", "hold", "accel_m_s2", "rate_deg_s", "rate_rad_s"),
     "initial_errors": ("position_m", "velocity_m_s", "attitude_deg", "rotation_rad"),
     "accelerometer": ("bias_m_s2", "scale", "nonorthogonality_arcmin"),
     "gyro": ("bias_deg_h", "scale", "nonorthogonality_arcmin"),
@@ -512,6 +514,9 @@ def section_of(d: dict[str, Any], path: str) -> dict[str, Any]:
         return d
     if path == "flight.segment[0]":
         return d["flight"]["segment"][0]
+    if path == "launch":
+        # Not in valid_dict (its runs stay in the plain frame): added when a key of it is drawn.
+        return d.setdefault("launch", {"latitude_deg": 45.0, "longitude_deg": 10.0, "azimuth_deg": 30.0})
     return d[path]
 
 

@@ -3,7 +3,7 @@
 //! vehicle's geodetic position, for a run from a [`crate::launch`] site.
 use crate::error::Result;
 use crate::launch::{meridian_radius_m, prime_vertical_radius_m, Geodetic, LaunchFrame};
-use crate::result::{write_csv_file, ErrorHistory};
+use crate::result::{time_row, write_csv_file, write_rows, ErrorHistory};
 use nalgebra::Vector3;
 use std::io::Write;
 use std::path::Path;
@@ -98,12 +98,7 @@ impl EarthErrors {
     /// Row `i` in the order of [`EARTH_CSV_HEADER`].
     #[must_use]
     pub fn row(&self, i: usize) -> [f64; 10] {
-        let mut row = [0.0; 10];
-        row[0] = self.t_s[i];
-        for (k, series) in [&self.dr_m, &self.dv_m_s, &self.dneu_m].iter().enumerate() {
-            row[1 + 3 * k..4 + 3 * k].copy_from_slice(series[i].as_slice());
-        }
-        row
+        time_row(self.t_s[i], &[&self.dr_m, &self.dv_m_s, &self.dneu_m], i)
     }
 
     /// The errors at the last output time, with the latitude and longitude errors to first order
@@ -129,13 +124,7 @@ impl EarthErrors {
 
     /// Writes `errors_earth.csv` ([`EARTH_CSV_HEADER`]), every number in its shortest exact form.
     pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(EARTH_CSV_HEADER)?;
-        for i in 0..self.len() {
-            w.write_record(self.row(i).iter().map(|v| format!("{v:?}")))?;
-        }
-        w.flush()?;
-        Ok(())
+        write_rows(out, &EARTH_CSV_HEADER, self.len(), |i| self.row(i))
     }
 
     /// Writes the CSV to a file, atomically (as [`ErrorHistory::to_csv_file`]).

@@ -2,10 +2,10 @@
 //! For a trajectory flight (docs/METHOD.md section 9) this is the derived `W`, `omega`, which other
 //! tools can then read; written as a flight CSV, sins reads it back as a tabulated flight. The
 //! same truth as increments over each step (`imu_increments.csv`), as integrating sensors output.
-use crate::error::{Result, SinsError};
+use crate::error::Result;
 use crate::problem::{for_each_step, Problem};
+use crate::result::{time_row, write_csv_file};
 use nalgebra::Vector3;
-use std::io::Write;
 use std::path::Path;
 
 /// The header of `imu.csv`: the flight CSV format of [`crate::scenario::read_flight_csv`].
@@ -91,15 +91,9 @@ impl SensorIncrements {
     }
 }
 
-/// Writes a header and rows `t, a.x, a.y, a.z, w.x, w.y, w.z`.
-fn write_rows(path: &Path, header: &[&str], t_s: &[f64], a: &[Vector3<f64>], w: &[Vector3<f64>]) -> Result<()> {
-    let io = |e: std::io::Error| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
-    writeln!(out, "{}", header.join(",")).map_err(io)?;
-    for ((t, a), w) in t_s.iter().zip(a).zip(w) {
-        writeln!(out, "{t:?},{:?},{:?},{:?},{:?},{:?},{:?}", a.x, a.y, a.z, w.x, w.y, w.z).map_err(io)?;
-    }
-    out.flush().map_err(io)
+/// Writes `header` and rows `t, a.x, a.y, a.z, w.x, w.y, w.z`, atomically.
+fn write_rows(path: &Path, header: &[&str], t_s: &[f64], a: &Vec<Vector3<f64>>, w: &Vec<Vector3<f64>>) -> Result<()> {
+    write_csv_file(path, |f| crate::result::write_rows(f, header, t_s.len(), |i| time_row::<7>(t_s[i], &[a, w], i)))
 }
 
 impl SensorTruth {

@@ -161,34 +161,50 @@ impl ErrorHistory {
     /// Row `i` in the order of [`CSV_HEADER`].
     #[must_use]
     pub fn row(&self, i: usize) -> [f64; 22] {
-        let mut row = [0.0; 22];
-        row[0] = self.t_s[i];
-        for (k, series) in
-            [&self.dr_m, &self.dv_m_s, &self.dangles_rad, &self.phi_rad, &self.r_m, &self.v_m_s, &self.angles_rad]
-                .iter()
-                .enumerate()
-        {
-            row[1 + 3 * k..4 + 3 * k].copy_from_slice(series[i].as_slice());
-        }
-        row
+        time_row(
+            self.t_s[i],
+            &[&self.dr_m, &self.dv_m_s, &self.dangles_rad, &self.phi_rad, &self.r_m, &self.v_m_s, &self.angles_rad],
+            i,
+        )
     }
 
     /// Writes the CSV (header [`CSV_HEADER`], one row per output time) to any writer.
     pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(CSV_HEADER)?;
-        for i in 0..self.len() {
-            // `{:?}` is the shortest text that reads back to the same f64.
-            w.write_record(self.row(i).iter().map(|v| format!("{v:?}")))?;
-        }
-        w.flush()?;
-        Ok(())
+        write_rows(out, &CSV_HEADER, self.len(), |i| self.row(i))
     }
 
     /// Writes the CSV to a file.
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
         write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
+}
+
+/// A row of a time-series CSV: the time, then the vector at `i` of each series in turn (`N` is
+/// `1 + 3 * series.len()`).
+pub(crate) fn time_row<const N: usize>(t_s: f64, series: &[&Vec<Vector3<f64>>], i: usize) -> [f64; N] {
+    let mut row = [0.0; N];
+    row[0] = t_s;
+    for (k, s) in series.iter().enumerate() {
+        row[1 + 3 * k..4 + 3 * k].copy_from_slice(s[i].as_slice());
+    }
+    row
+}
+
+/// Writes `header` and rows `0..rows` of `row` as CSV, every number in `{:?}`, the shortest text
+/// that reads back to the same f64.
+pub(crate) fn write_rows<W: Write, const N: usize>(
+    out: W,
+    header: &[&str],
+    rows: usize,
+    row: impl Fn(usize) -> [f64; N],
+) -> std::result::Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    w.write_record(header)?;
+    for i in 0..rows {
+        w.write_record(row(i).iter().map(|v| format!("{v:?}")))?;
+    }
+    w.flush()?;
+    Ok(())
 }
 
 /// Writes `path` atomically: `write` fills a temporary file in the same folder, which is synced

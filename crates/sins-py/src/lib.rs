@@ -230,6 +230,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<result::RunResult>()?;
     m.add_class::<result::PyImu>()?;
+    m.add_class::<result::PyEarthErrors>()?;
     m.add_class::<batch::BatchResult>()?;
     m.add_class::<analysis::PySensitivity>()?;
     m.add_class::<analysis::PyBudget>()?;

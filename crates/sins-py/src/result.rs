@@ -5,6 +5,7 @@ use crate::{guarded, interruptible_run, Method};
 use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use sins_core::earth_errors::{EarthErrors, EARTH_CSV_HEADER};
 use sins_core::{ErrorHistory, CSV_HEADER};
 use std::sync::Arc;
 
@@ -61,6 +62,10 @@ pub struct RunResult {
     /// `max_attitude_gap_rad`, `attitude_gap_t_s`; None for other flights.
     #[pyo3(get)]
     closure: Option<Py<PyDict>>,
+    /// For a run from a `[launch]` site, the errors in the Earth-fixed frame (`EarthErrors`);
+    /// None otherwise.
+    #[pyo3(get)]
+    earth: Option<Py<PyEarthErrors>>,
 }
 
 impl RunResult {
@@ -93,6 +98,7 @@ impl RunResult {
                     Ok(d.unbind())
                 })
                 .transpose()?,
+            earth: h.earth.as_ref().map(|e| Py::new(py, PyEarthErrors::new(py, e.clone())?)).transpose()?,
             history,
         })
     }
@@ -131,6 +137,144 @@ impl RunResult {
     fn __repr__(&self) -> String {
         let end = self.history.t_s.last().copied().unwrap_or(f64::NAN);
         format!("Result(method={:?}, {} times up to t = {end:?} s)", self.method, self.history.len())
+    }
+}
+
+/// The errors of a launch-site run in the Earth-fixed launch frame (docs/METHOD.md section 9), with
+/// the columns of `errors_earth.csv`: `t`, `dx, dy, dz` (X downrange, Y up, Z crossrange, m),
+/// `dvx, dvy, dvz` (the velocity relative to the Earth, m/s), `dnorth, deast, dup` (the position
+/// error at the vehicle's geodetic position, m); each (T,).
+#[pyclass(name = "EarthErrors", module = "sins._sins", frozen)]
+pub struct PyEarthErrors {
+    errors: EarthErrors,
+    columns: Vec<Py<PyAny>>,
+    /// Geodetic latitude of the nominal vehicle, rad, (T,).
+    #[pyo3(get)]
+    latitude: Py<PyAny>,
+    /// Longitude of the nominal vehicle, rad, (T,).
+    #[pyo3(get)]
+    longitude: Py<PyAny>,
+    /// Height of the nominal vehicle above the WGS84 ellipsoid, m, (T,).
+    #[pyo3(get)]
+    height: Py<PyAny>,
+    /// The errors at the end: `downrange_m`, `crossrange_m`, `up_m`, `north_m`, `east_m`,
+    /// `local_up_m`, `latitude_error_rad`, `longitude_error_rad` (None at a pole),
+    /// `height_error_m`, and the vehicle's `latitude_deg`, `longitude_deg`, `height_m`.
+    #[pyo3(get, name = "final")]
+    final_errors: Py<PyDict>,
+}
+
+impl PyEarthErrors {
+    fn new(py: Python<'_>, errors: EarthErrors) -> PyResult<Self> {
+        let columns = (0..EARTH_CSV_HEADER.len())
+            .map(|c| {
+                let values: Vec<f64> = (0..errors.len()).map(|i| errors.row(i)[c]).collect();
+                readonly(vector(py, &values).into_any())
+            })
+            .collect::<PyResult<_>>()?;
+        let of = |f: fn(&sins_core::launch::Geodetic) -> f64| -> PyResult<Py<PyAny>> {
+            readonly(vector(py, &errors.position.iter().map(f).collect::<Vec<_>>()).into_any())
+        };
+        let d = PyDict::new(py);
+        if let Some(f) = errors.final_errors() {
+            d.set_item("downrange_m", f.downrange_m)?;
+            d.set_item("crossrange_m", f.crossrange_m)?;
+            d.set_item("up_m", f.up_m)?;
+            d.set_item("north_m", f.north_m)?;
+            d.set_item("east_m", f.east_m)?;
+            d.set_item("local_up_m", f.local_up_m)?;
+            d.set_item("latitude_error_rad", f.latitude_error_rad)?;
+            d.set_item("longitude_error_rad", f.longitude_error_rad)?;
+            d.set_item("height_error_m", f.height_error_m)?;
+            d.set_item("latitude_deg", f.position.latitude_rad.to_degrees())?;
+            d.set_item("longitude_deg", f.position.longitude_rad.to_degrees())?;
+            d.set_item("height_m", f.position.height_m)?;
+        }
+        Ok(Self {
+            columns,
+            latitude: of(|g| g.latitude_rad)?,
+            longitude: of(|g| g.longitude_rad)?,
+            height: of(|g| g.height_m)?,
+            final_errors: d.unbind(),
+            errors,
+        })
+    }
+}
+
+#[pymethods]
+impl PyEarthErrors {
+    /// The column names of `errors_earth.csv`, in order.
+    #[classattr]
+    fn columns() -> Vec<&'static str> {
+        EARTH_CSV_HEADER.to_vec()
+    }
+
+    #[getter]
+    fn t(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[0].clone_ref(py)
+    }
+    #[getter]
+    fn dx(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[1].clone_ref(py)
+    }
+    #[getter]
+    fn dy(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[2].clone_ref(py)
+    }
+    #[getter]
+    fn dz(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[3].clone_ref(py)
+    }
+    #[getter]
+    fn dvx(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[4].clone_ref(py)
+    }
+    #[getter]
+    fn dvy(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[5].clone_ref(py)
+    }
+    #[getter]
+    fn dvz(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[6].clone_ref(py)
+    }
+    #[getter]
+    fn dnorth(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[7].clone_ref(py)
+    }
+    #[getter]
+    fn deast(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[8].clone_ref(py)
+    }
+    #[getter]
+    fn dup(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[9].clone_ref(py)
+    }
+
+    /// Writes `errors_earth.csv` (the columns above) through a temporary file in the same folder.
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = path_arg(path, "path")?;
+        atomic_file(&path, |tmp| self.errors.to_csv_file(tmp))
+    }
+
+    /// A `pandas.DataFrame` with the columns of `errors_earth.csv` (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let pandas = py.import("pandas").map_err(|e| {
+            PyImportError::new_err(format!(
+                "EarthErrors.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install \
+                 pandas` (or `pip install 'sins[pandas]'`)"
+            ))
+        })?;
+        let rows = self.errors.len();
+        let values = (0..rows).flat_map(|i| self.errors.row(i)).collect();
+        let data = array2(py, rows, EARTH_CSV_HEADER.len(), values)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("columns", EARTH_CSV_HEADER.to_vec())?;
+        pandas.getattr("DataFrame")?.call((data,), Some(&kwargs))
+    }
+
+    /// Number of output times T.
+    fn __len__(&self) -> usize {
+        self.errors.len()
     }
 }
 
@@ -179,6 +323,16 @@ pub(crate) fn article_comparison<'py>(py: Python<'py>, result: &RunResult) -> Py
 #[pyclass(name = "Imu", module = "sins._sins", frozen)]
 pub struct PyImu {
     truth: sins_core::imu::SensorTruth,
+    increments: sins_core::imu::SensorIncrements,
+    /// The end of each RK4 step of the run (split at segment boundaries as the run's are), s, (K,).
+    #[pyo3(get)]
+    increment_t_s: Py<PyAny>,
+    /// The velocity increment `int W dt` over each step, body axes, m/s, (K, 3).
+    #[pyo3(get)]
+    dv_m_s: Py<PyAny>,
+    /// The angle increment `int omega dt` over each step, body axes, rad, (K, 3).
+    #[pyo3(get)]
+    dtheta_rad: Py<PyAny>,
     /// Times, s, (T,).
     #[pyo3(get)]
     t_s: Py<PyAny>,
@@ -199,6 +353,13 @@ impl PyImu {
         atomic_file(&path, |tmp| self.truth.to_csv_file(tmp))
     }
 
+    /// Writes `imu_increments.csv` (`t_s,dvx_m_s,dvy_m_s,dvz_m_s,dthx_rad,dthy_rad,dthz_rad`, the
+    /// increments over each step, stamped with its end) through a temporary file in the same folder.
+    fn to_increments_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = path_arg(path, "path")?;
+        atomic_file(&path, |tmp| self.increments.to_csv_file(tmp))
+    }
+
     /// Number of times T.
     fn __len__(&self) -> usize {
         self.truth.t_s.len()
@@ -210,9 +371,14 @@ impl PyImu {
 #[pyfunction]
 pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu> {
     let scenario = scenario_arg(scenario)?;
-    let truth =
-        py.detach(|| scenario.to_problem().and_then(|p| p.sensor_truth())).map_err(|e| crate::core_error(&e))?;
+    let (truth, increments) = py
+        .detach(|| scenario.to_problem().and_then(|p| Ok((p.sensor_truth()?, p.sensor_increments()?))))
+        .map_err(|e| crate::core_error(&e))?;
     Ok(PyImu {
+        increment_t_s: readonly(vector(py, &increments.t_s).into_any())?,
+        dv_m_s: readonly(vectors(py, &increments.dv_m_s)?.into_any())?,
+        dtheta_rad: readonly(vectors(py, &increments.dtheta_rad)?.into_any())?,
+        increments,
         t_s: readonly(vector(py, &truth.t_s).into_any())?,
         accel_m_s2: readonly(vectors(py, &truth.accel_m_s2)?.into_any())?,
         rate_rad_s: readonly(vectors(py, &truth.rate_rad_s)?.into_any())?,

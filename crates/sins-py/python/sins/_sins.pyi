@@ -2,7 +2,7 @@
 
 import os
 from collections.abc import Callable
-from typing import Any, Final, Literal, TypedDict, final
+from typing import Any, ClassVar, Final, Literal, TypedDict, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -13,6 +13,7 @@ __all__ = [
     "PARAMETER_NAMES",
     "BatchResult",
     "Budget",
+    "EarthErrors",
     "Imu",
     "InfluenceTable",
     "Result",
@@ -161,6 +162,9 @@ class Result:
         over every step: ``max_position_gap_m``, ``position_gap_t_s``, ``max_attitude_gap_rad``,
         ``attitude_gap_t_s``; None for other flights."""
     @property
+    def earth(self) -> EarthErrors | None:
+        """For a run from a ``[launch]`` site, the errors in the Earth-fixed frame; None otherwise."""
+    @property
     def max_abs(self) -> NDArray[np.float64]:
         """The largest |value| of dx .. phi_z over every RK4 step, whatever ``output_every``
         kept (m, m/s, rad), (12,)."""
@@ -240,6 +244,53 @@ def run(scenario: Scenario | dict[str, Any], method: _Method = "linear") -> Resu
     """One run (the interpreter is released while it integrates)."""
 
 @final
+class EarthErrors:
+    """The errors of a launch-site run in the Earth-fixed launch frame, with the columns of
+    errors_earth.csv: t; dx, dy, dz (X downrange, Y up, Z crossrange, m); dvx, dvy, dvz (velocity
+    relative to the Earth, m/s); dnorth, deast, dup (at the vehicle's geodetic position, m)."""
+
+    columns: ClassVar[list[str]]
+    @property
+    def t(self) -> NDArray[np.float64]: ...
+    @property
+    def dx(self) -> NDArray[np.float64]: ...
+    @property
+    def dy(self) -> NDArray[np.float64]: ...
+    @property
+    def dz(self) -> NDArray[np.float64]: ...
+    @property
+    def dvx(self) -> NDArray[np.float64]: ...
+    @property
+    def dvy(self) -> NDArray[np.float64]: ...
+    @property
+    def dvz(self) -> NDArray[np.float64]: ...
+    @property
+    def dnorth(self) -> NDArray[np.float64]: ...
+    @property
+    def deast(self) -> NDArray[np.float64]: ...
+    @property
+    def dup(self) -> NDArray[np.float64]: ...
+    @property
+    def latitude(self) -> NDArray[np.float64]:
+        """Geodetic latitude of the nominal vehicle, rad, (T,)."""
+    @property
+    def longitude(self) -> NDArray[np.float64]:
+        """Longitude of the nominal vehicle, rad, (T,)."""
+    @property
+    def height(self) -> NDArray[np.float64]:
+        """Height of the nominal vehicle above the WGS84 ellipsoid, m, (T,)."""
+    @property
+    def final(self) -> dict[str, float | None]:
+        """The errors at the end: downrange_m, crossrange_m, up_m, north_m, east_m, local_up_m,
+        latitude_error_rad, longitude_error_rad (None at a pole), height_error_m, and the vehicle's
+        latitude_deg, longitude_deg, height_m."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes errors_earth.csv."""
+    def to_pandas(self) -> Any:
+        """A pandas.DataFrame with the columns of errors_earth.csv (needs pandas)."""
+    def __len__(self) -> int: ...
+
+@final
 class Imu:
     """The sensor truth a run uses on its step grid: ideal accelerometer and gyro outputs, body
     axes, SI."""
@@ -253,8 +304,19 @@ class Imu:
     @property
     def rate_rad_s(self) -> NDArray[np.float64]:
         """Absolute angular rate omega, rad/s, (T, 3)."""
+    @property
+    def increment_t_s(self) -> NDArray[np.float64]:
+        """The end of each RK4 step of the run, s, (K,)."""
+    @property
+    def dv_m_s(self) -> NDArray[np.float64]:
+        """Velocity increment int W dt over each step, body axes, m/s, (K, 3)."""
+    @property
+    def dtheta_rad(self) -> NDArray[np.float64]:
+        """Angle increment int omega dt over each step, body axes, rad, (K, 3)."""
     def to_csv(self, path: _Path) -> None:
         """Writes imu.csv (t_s,ax_m_s2,..,wz_rad_s), the flight CSV format sins reads."""
+    def to_increments_csv(self, path: _Path) -> None:
+        """Writes imu_increments.csv (t_s,dvx_m_s,dvy_m_s,dvz_m_s,dthx_rad,dthy_rad,dthz_rad)."""
     def __len__(self) -> int: ...
 
 def imu(scenario: Scenario | dict[str, Any]) -> Imu:

@@ -335,11 +335,25 @@ def _figure_saver(od: OutputDir) -> Callable[[str, Any], Path]:
     return lambda name, fig: od.write(name, lambda tmp: plots.save_figure(fig, tmp))
 
 
-def run_names(method: str, make_plots: bool) -> list[str]:
-    """The files ``run`` and ``example`` write (``example`` adds its own)."""
+def run_names(method: str, make_plots: bool, earth: bool = False) -> list[str]:
+    """The files ``run`` and ``example`` write (``example`` adds its own); ``earth``: a run from a
+    ``[launch]`` site, which adds the errors in the Earth-fixed frame and their figure."""
     methods = _methods(method)
-    names = [_csv_name(m, methods) for m in methods] + ["summary.json"]
-    return names + (list(RUN_FIGURES) if make_plots else [])
+    names = [_csv_name(m, methods) for m in methods] + (["errors_earth.csv"] if earth else []) + ["summary.json"]
+    figures = list(RUN_FIGURES) + (["earth_errors.png"] if earth else [])
+    return names + (figures if make_plots else [])
+
+
+def has_launch_site(scenario: Any) -> bool:
+    """Whether the scenario has a ``[launch]`` site (and so errors in the Earth-fixed frame)."""
+    return "launch" in scenario.to_dict()
+
+
+def summarize_earth(result: Any) -> dict[str, Any]:
+    """The final errors on the ground of a launch-site run (``summary.json``'s ``earth``): along the
+    Earth-fixed launch axes (downrange, up, crossrange), at the vehicle (north, east, up), and as
+    latitude, longitude and height errors, with the vehicle's final geodetic position."""
+    return jsonable(dict(result.earth.final))
 
 
 def execute(
@@ -359,6 +373,8 @@ def execute(
     written: list[Path] = []
     for m, result in results.items():
         written.append(od.write(_csv_name(m, methods), result.to_csv))
+    if primary.earth is not None:
+        written.append(od.write("errors_earth.csv", primary.earth.to_csv))
 
     summary: dict[str, Any] = {"method": method, "methods": methods}
     summary.update(summarize(primary))
@@ -367,12 +383,16 @@ def execute(
     if primary.closure is not None:
         # A trajectory flight: how closely the nominal reproduces it (docs/METHOD.md section 9).
         summary["closure"] = dict(primary.closure)
+    if primary.earth is not None:
+        summary["earth"] = summarize_earth(primary)
     if compare_with_article:
         summary["article_comparison"] = _comparison_rows(primary)
     if "nonlinear" in results and methods[0] != "nonlinear":
         nonlinear = results["nonlinear"]
         summary["nonlinear"] = summarize(nonlinear)
         summary["nonlinear"]["warnings"] = [str(w) for w in nonlinear.warnings]
+        if nonlinear.earth is not None:
+            summary["nonlinear"]["earth"] = summarize_earth(nonlinear)
         if compare_with_article:
             summary["nonlinear"]["article_comparison"] = _comparison_rows(nonlinear)
     summary["scenario"] = jsonable(scenario.to_dict())
@@ -427,6 +447,13 @@ def _print_brief(summary: dict[str, Any], title: str) -> None:
         return f"n/a ({notes.get(key, 'nominal coordinate 0')})" if v is None else f"{format_number(v * 100.0)} %"
 
     print(f"  dx/x = {pct('dx_over_x')}, dz/z = {pct('dz_over_z')}")
+    earth = summary.get("earth")
+    if earth is not None:
+        print(
+            f"  on the ground: downrange, crossrange, up [m] = {f(earth['downrange_m'])}, "
+            f"{f(earth['crossrange_m'])}, {f(earth['up_m'])}; north, east [m] = {f(earth['north_m'])}, "
+            f"{f(earth['east_m'])}; height [m] = {f(earth['height_error_m'])}"
+        )
 
 
 def _wrote(paths: Sequence[Path]) -> None:
@@ -436,8 +463,8 @@ def _wrote(paths: Sequence[Path]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     _require_figures(args.plots, False, "--plots")
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
-    od.check(run_names(args.method, args.plots))
     scenario = sins.Scenario.from_toml(str(args.scenario))
+    od.check(run_names(args.method, args.plots, earth=has_launch_site(scenario)))
     _, written = execute(scenario, od, args.method, args.plots, compare_with_article=False, title=str(args.scenario))
     _wrote(written)
     od.finish()
@@ -446,9 +473,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_imu(args: argparse.Namespace) -> int:
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
-    od.check(["imu.csv"])
+    od.check(["imu.csv", "imu_increments.csv"])
     truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)))
-    _wrote([od.write("imu.csv", truth.to_csv)])
+    _wrote([od.write("imu.csv", truth.to_csv), od.write("imu_increments.csv", truth.to_increments_csv)])
     od.finish()
     return EXIT_OK
 
@@ -973,7 +1000,8 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser(
         "run",
         help="run a scenario file (TOML)",
-        description="Run a scenario file and write errors.csv and summary.json.",
+        description="Run a scenario file and write errors.csv and summary.json (and, for a scenario with a "
+        "[launch] site, errors_earth.csv: the errors in the Earth-fixed frame and on the ground).",
     )
     run.add_argument(
         "scenario",
@@ -988,12 +1016,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     imu = sub.add_parser(
         "imu",
-        help="write the sensor truth of a scenario on its step grid (imu.csv)",
+        help="write the sensor truth of a scenario on its step grid (imu.csv, imu_increments.csv)",
         description="Write imu.csv: the body-frame W and omega the run uses at every step time "
-        "(for a trajectory flight, derived from it), in the flight CSV format sins reads.",
+        "(for a trajectory flight, derived from it), in the flight CSV format sins reads; and "
+        "imu_increments.csv: their integrals over each step (velocity and angle increments, stamped with the "
+        "step's end), as integrating sensors output them.",
     )
     imu.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file")
-    _add_out(imu, "imu.csv")
+    _add_out(imu, "imu.csv and imu_increments.csv")
     imu.set_defaults(handler=cmd_imu)
 
     example = sub.add_parser(

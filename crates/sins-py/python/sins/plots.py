@@ -17,6 +17,9 @@ angle errors where dashed already marks ``phi``):
 ``velocity_errors.png``       dvx, dvy, dvz (Fig. 8)
 ``attitude_errors.png``       dpsi, dtheta, dgamma of eq. (9), deg, and the small rotation phi,
                               deg, dashed (Fig. 9)
+``earth_errors.png``          for a run from a ``[launch]`` site: the position errors in the
+                              Earth-fixed launch frame (downrange, up, crossrange) and at the
+                              vehicle (north, east, up), :func:`plot_earth_errors`
 ============================  =============================================================
 
 and for the error budget and the statistics (``sins budget``, ``sins stats``):
@@ -243,6 +246,31 @@ def plot_attitude_errors(results: Any, title: str = "") -> Figure:
 
 
 #: The files of :func:`save_all`, in order, with the function that draws each.
+def plot_earth_errors(results: Any, title: str = "") -> Figure:
+    """The position errors of a launch-site run on the ground: in the Earth-fixed launch frame
+    (dx downrange, dy up, dz crossrange) and in north, east, up at the vehicle's geodetic position,
+    m; a second (nonlinear) result dashed."""
+    styled = [(label, r, style) for label, r, style in _styled(_normalise(results)) if r.earth is not None]
+    if not styled:
+        raise ValueError("no result has Earth-fixed errors (the scenario has no [launch] site)")
+    fig, axes = _new_figure(1, 2, (11.0, 4.4))
+    panels = (
+        (("dx", "dy", "dz"), (r"downrange $\delta x$", r"up $\delta y$", r"crossrange $\delta z$"), "Earth-fixed"),
+        (("dnorth", "deast", "dup"), ("north", "east", "up"), "local level at the vehicle"),
+    )
+    for ax, (columns, names, where) in zip(axes[0], panels):
+        for i, (_, result, style) in enumerate(styled):
+            earth = result.earth
+            for c, column in enumerate(columns):
+                ax.plot(earth.t, getattr(earth, column), style, color=COLORS[c], label=names[c] if i == 0 else None)
+        caption = f"Position errors, {where}"
+        _finish(ax, "t, s", "position error, m", caption if len(styled) > 1 else f"{caption}, {styled[0][0]}")
+        if len(styled) > 1:
+            _style_legend(ax, [(label, style, 1.5) for label, _, style in styled])
+    _suptitle(fig, title)
+    return fig
+
+
 FIGURES = (
     ("inputs.png", "inputs"),
     ("trajectory.png", "trajectory"),
@@ -250,6 +278,8 @@ FIGURES = (
     ("velocity_errors.png", "velocity"),
     ("attitude_errors.png", "attitude"),
 )
+#: The figure a run from a ``[launch]`` site adds.
+EARTH_FIGURE = ("earth_errors.png", "earth")
 
 
 def save_all(
@@ -258,7 +288,8 @@ def save_all(
     title: str = "",
     save: Callable[[str, Figure], Path] | None = None,
 ) -> list[Path]:
-    """Writes the five figures into ``out_dir`` and returns their paths. ``results`` is one result
+    """Writes the five figures (six with ``earth_errors.png`` for a launch-site run) into ``out_dir``
+    and returns their paths. ``results`` is one result
     or a mapping from method name to result (the nominal inputs and trajectory come from the
     first). ``save(name, figure)``, if given, writes each figure instead of :func:`save_figure`
     (the command line records what it wrote)."""
@@ -273,9 +304,13 @@ def save_all(
         "velocity": lambda: plot_velocity_errors(results, title),
         "attitude": lambda: plot_attitude_errors(results, title),
     }
+    figures = list(FIGURES)
+    if first.earth is not None:
+        makers["earth"] = lambda: plot_earth_errors(results, title)
+        figures.append(EARTH_FIGURE)
     if save is None:
-        return [save_figure(makers[key](), out / name) for name, key in FIGURES]
-    return [save(name, makers[key]()) for name, key in FIGURES]
+        return [save_figure(makers[key](), out / name) for name, key in figures]
+    return [save(name, makers[key]()) for name, key in figures]
 
 
 # --------------------------------------------------------------------------------------------
