@@ -56,6 +56,17 @@ fn without_gravity() -> Problem {
     p
 }
 
+/// A launch from a site under J2: half a minute on the pad, then a climb with a turn.
+fn launch_j2() -> Problem {
+    let text = "duration_s = 40.0\nstep_s = 0.02\noutput_every = 5\n[gravity]\nmodel = \"j2\"\n\
+                [launch]\nlatitude_deg = 45.9\nlongitude_deg = 63.3\nazimuth_deg = 65.0\n\
+                [initial]\nattitude_deg = [0.0, 88.0, 0.0]\n\
+                [initial_errors]\nposition_m = [1.0, 2.0, 3.0]\nattitude_deg = [0.05, 0.01, 0.01]\n\
+                [[flight.segment]]\nduration_s = 30.0\nhold = true\n\
+                [[flight.segment]]\nduration_s = 10.0\naccel_m_s2 = [25.0, 0.0, 0.0]\nrate_deg_s = [0.0, 0.0, -0.35]\n";
+    sins::Scenario::from_toml_str(text).expect("valid").to_problem().expect("valid")
+}
+
 /// The four outputs of a batch, row-major.
 struct Outputs {
     dr: Vec<f64>,
@@ -200,7 +211,12 @@ fn linear_batch_equals_run_linear_on_every_path() {
 #[test]
 fn superposed_sensitivities_equal_run_linear_to_rounding() {
     // S p sums 24 columns integrated apart: the rounding is not a run's, the bound is looser.
-    for (name, base) in [("article", article()), ("tumbling", tumbling()), ("no gravity", without_gravity())] {
+    for (name, base) in [
+        ("article", article()),
+        ("tumbling", tumbling()),
+        ("no gravity", without_gravity()),
+        ("launch site, J2", launch_j2()),
+    ] {
         let worst = compare(Method::Superposed, &base, true, 13, 7);
         eprintln!("superposed, {name}: worst relative difference {worst:.2e}");
         assert!(worst < 2e-12, "{name}: {worst:e}");

@@ -306,7 +306,9 @@ fn a_scenario_reads_a_trajectory_csv_and_reports_its_closure() {
         closed_form.accelerometer = p.accelerometer;
         closed_form.gyro = p.gyro;
         let b = closed_form.run_linear().unwrap();
-        assert!(b.closure.is_none());
+        assert!(b.closure.is_none() && closed_form.nominal_closure().unwrap().is_none());
+        // The nominal alone (for batches and statistics) closes as the run's nominal does, to the bit.
+        assert_eq!(p.nominal_closure().unwrap(), Some(closure));
         let dr = common::max_relative_difference(&h.dr_m, &b.dr_m);
         assert!(dr < 1e-6, "dR {dr:e}");
     }
@@ -317,6 +319,8 @@ fn a_scenario_reads_a_trajectory_csv_and_reports_its_closure() {
     let h = sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_problem().unwrap().run_linear().unwrap();
     assert!(h.closure.unwrap().max_position_gap_m > 10.0);
     assert!(h.warnings.iter().any(|w| w.contains("leaves it by")), "{:?}", h.warnings);
+    let p = sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_problem().unwrap();
+    assert_eq!(p.nominal_closure().unwrap(), h.closure);
     // Written out, the relative trajectory path is resolved, so the text reads back from anywhere.
     std::fs::write(dir.join("traj.csv"), helix_csv(false)).unwrap();
     let text = sins::Scenario::from_file(dir.join("s.toml")).unwrap().to_toml_string().unwrap();

@@ -55,10 +55,17 @@ def test_a_j2_batch_equals_single_runs(method: Any, final_only: bool) -> None:
     params = np.stack([s.sensor_parameters() for s in scenarios])
     singles = [sins.run(s, method=method) for s in scenarios]
     batch = sins.run_batch(sins.Scenario.from_dict(j2_dict()), params, method=method, final_only=final_only)
-    assert batch.engine == "scalar"
     assert batch.ok.all()
+    superposed = method == "linear" and final_only
+    # Linear final values are superposed from the sensitivities under J2 too (to rounding, as for
+    # the point mass); everything else runs one scalar run per row, to the bit.
+    assert batch.engine.startswith("sensitivities/") if superposed else batch.engine == "scalar"
     for name in ("dr", "dv", "dangles", "phi"):
         for i, single in enumerate(singles):
             expected = getattr(single, name)
             got = getattr(batch, name)[i]
-            np.testing.assert_array_equal(got, expected[-1] if final_only else expected, err_msg=f"{name} row {i}")
+            if superposed:
+                scale = np.abs(expected[-1]).max()
+                np.testing.assert_allclose(got, expected[-1], rtol=0, atol=2e-12 * scale, err_msg=f"{name} row {i}")
+            else:
+                np.testing.assert_array_equal(got, expected if not final_only else expected[-1], err_msg=name)

@@ -156,3 +156,20 @@ def test_a_trajectory_csv_stays_found_when_the_scenario_is_written_elsewhere(tmp
     s.to_toml(tmp_path / "b" / "s.toml")
     moved = sins.Scenario.from_toml(tmp_path / "b" / "s.toml")
     np.testing.assert_array_equal(sins.run(moved).dr, sins.run(s).dr)
+
+
+def test_the_nominal_closure_is_reported_where_many_runs_share_it(tmp_path: Path) -> None:
+    d = helix()
+    # The nominal alone closes exactly as a run's nominal does.
+    assert sins.closure(d) == sins.run(d).closure
+    assert sins.closure(sins.article_example()) is None
+    # A velocity that contradicts the positions: the nominal leaves the trajectory, and says so.
+    wrong = helix()
+    wrong["flight"]["velocity_m_s"] = [0.0, 25.0, 100.0]
+    with pytest.warns(sins.SinsWarning, match="leaves it by"):
+        assert sins.closure(wrong)["max_position_gap_m"] > 1.0
+    sins.Scenario.from_dict(wrong).to_toml(tmp_path / "s.toml")
+    cmd = [sys.executable, "-m", "sins", "budget", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out"), "--no-plot"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert "sins: trajectory closure:" in proc.stderr and "sins: warning:" in proc.stderr and "leaves it by" in proc.stderr

@@ -485,9 +485,10 @@ pub struct SuperposedBatch {
     extraction: AttitudeExtraction,
 }
 
-/// Refuses a field other than the point mass: the kernels (`NominalStage`, `NavLanes::derivative`)
-/// have its formula written out, so a J2 scenario must take the scalar runs (which callers such as
-/// `sins.run_batch` and the statistics fall back to on this error).
+/// Refuses a field other than the point mass: the lane kernels (`NominalStage`,
+/// `NavLanes::derivative`) have its formula written out, so a J2 scenario must take the scalar runs
+/// (which callers such as `sins.run_batch` and the statistics fall back to on this error), or the
+/// superposed final values, which need no gravity in lanes.
 fn point_mass_only(gravity: &Gravity) -> Result<()> {
     if gravity.is_point_mass() {
         Ok(())
@@ -502,9 +503,9 @@ fn point_mass_only(gravity: &Gravity) -> Result<()> {
 impl SuperposedBatch {
     /// The final errors of `base` (its own sensor errors play no part; its initial errors are every
     /// row's). The initial errors' part is the run of `base` without sensor errors itself, so a
-    /// row without sensor errors is that run to the bit.
+    /// row without sensor errors is that run to the bit. Any gravity model: the sensitivities are
+    /// integrated by the scalar code, and the rows only combine them.
     pub fn new(base: &Problem) -> Result<Self> {
-        point_mass_only(&base.gravity)?;
         let mut p = base.clone();
         p.accelerometer = TriadErrors::ZERO;
         p.gyro = TriadErrors::ZERO;

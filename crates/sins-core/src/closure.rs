@@ -102,3 +102,34 @@ impl ClosureWatch {
         self.trajectory.map(|_| self.closure)
     }
 }
+
+impl crate::Problem {
+    /// The closure of the nominal alone, for what integrates many runs along one nominal (batches,
+    /// statistics, budgets): the navigation equations driven by the derived inputs on the run's
+    /// grid, compared with the trajectory at every step. `None`, without integrating, for a flight
+    /// that is not a trajectory.
+    pub fn nominal_closure(&self) -> crate::Result<Option<Closure>> {
+        if !matches!(self.flight, Flight::Trajectory(_)) {
+            return Ok(None);
+        }
+        let grid = self.validate()?;
+        let gravity = self.gravity;
+        let mut watch = ClosureWatch::new(&self.flight);
+        crate::problem::integrate(
+            &grid,
+            &self.flight,
+            self.initial_state(),
+            |inputs| *inputs,
+            |x, inputs| crate::navigation::derivative(x, inputs, &gravity),
+            crate::navigation::NavState::is_finite,
+            self.cancel.as_deref(),
+            |t_s, x, _, _| {
+                crate::problem::check_attitude(t_s, &x.a)?;
+                gravity.check_distance("the nominal position", t_s, &x.r_m)?;
+                watch.observe(t_s, &x.r_m, &x.a);
+                Ok(())
+            },
+        )?;
+        Ok(watch.finish())
+    }
+}

@@ -240,6 +240,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<analysis::PyVerdict>()?;
     m.add_function(wrap_pyfunction!(result::run, m)?)?;
     m.add_function(wrap_pyfunction!(result::imu, m)?)?;
+    m.add_function(wrap_pyfunction!(result::closure, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::budget, m)?)?;

@@ -87,21 +87,40 @@ impl RunResult {
             max_abs_t: readonly(vector(py, &h.max_abs_t_s).into_any())?,
             warnings: h.warnings.clone(),
             method: method.name(),
-            closure: h
-                .closure
-                .map(|c| -> PyResult<Py<PyDict>> {
-                    let d = PyDict::new(py);
-                    d.set_item("max_position_gap_m", c.max_position_gap_m)?;
-                    d.set_item("position_gap_t_s", c.position_gap_t_s)?;
-                    d.set_item("max_attitude_gap_rad", c.max_attitude_gap_rad)?;
-                    d.set_item("attitude_gap_t_s", c.attitude_gap_t_s)?;
-                    Ok(d.unbind())
-                })
-                .transpose()?,
+            closure: h.closure.map(|c| closure_dict(py, &c)).transpose()?,
             earth: h.earth.as_ref().map(|e| Py::new(py, PyEarthErrors::new(py, e.clone())?)).transpose()?,
             history,
         })
     }
+}
+
+/// The closure as the dict of `Result.closure`.
+fn closure_dict(py: Python<'_>, c: &sins_core::closure::Closure) -> PyResult<Py<PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("max_position_gap_m", c.max_position_gap_m)?;
+    d.set_item("position_gap_t_s", c.position_gap_t_s)?;
+    d.set_item("max_attitude_gap_rad", c.max_attitude_gap_rad)?;
+    d.set_item("attitude_gap_t_s", c.attitude_gap_t_s)?;
+    Ok(d.unbind())
+}
+
+/// For a trajectory flight, how closely the nominal that the scenario's derived inputs fly
+/// reproduces the trajectory (the dict of `Result.closure`, with the same numbers), its warnings
+/// issued as `SinsWarning`; None for other flights. What integrates many runs along one nominal
+/// (`run_batch`, `statistics`, `budget`, `check`) reports this one.
+#[pyfunction]
+pub(crate) fn closure(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Option<Py<PyDict>>> {
+    let scenario = scenario_arg(scenario)?;
+    let found = interruptible_run(py, move |cancel| {
+        guarded(|| {
+            let mut problem = scenario.to_problem()?;
+            problem.cancel = Some(Arc::clone(cancel));
+            problem.nominal_closure()
+        })
+    })??;
+    let Some(c) = found else { return Ok(None) };
+    crate::warn_all(py, &c.warnings())?;
+    closure_dict(py, &c).map(Some)
 }
 
 #[pymethods]

@@ -29,6 +29,7 @@ __all__ = [
     "article_example",
     "budget",
     "check",
+    "closure",
     "imu",
     "run",
     "run_batch",
@@ -322,6 +323,11 @@ class Imu:
 def imu(scenario: Scenario | dict[str, Any]) -> Imu:
     """The sensor truth at every step time of the scenario's run; for a trajectory flight, the
     derived W and omega."""
+
+def closure(scenario: Scenario | dict[str, Any]) -> dict[str, float] | None:
+    """For a trajectory flight, how closely the nominal its derived inputs fly reproduces the
+    trajectory (the dict of ``Result.closure``), its warnings issued as ``SinsWarning``; None for
+    other flights."""
 
 def run_batch(
     scenario: Scenario | dict[str, Any],

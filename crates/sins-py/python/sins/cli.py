@@ -399,12 +399,7 @@ def execute(
     written.append(od.write_text("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n"))
 
     if primary.closure is not None:
-        c = primary.closure
-        print(
-            f"sins: trajectory closure: {c['max_position_gap_m']:.3e} m at t = {c['position_gap_t_s']:g} s, "
-            f"{c['max_attitude_gap_rad']:.3e} rad at t = {c['attitude_gap_t_s']:g} s",
-            file=sys.stderr,
-        )
+        _print_closure(primary.closure)
     found = list(dict.fromkeys(str(w) for r in results.values() for w in r.warnings))
     for w in found:
         print(f"sins: warning: {w}", file=sys.stderr)
@@ -422,6 +417,28 @@ def execute(
 
         written += plots.save_all(od.out, results, title=title, save=_figure_saver(od))
     return summary, written
+
+
+def _print_closure(c: dict[str, float]) -> None:
+    print(
+        f"sins: trajectory closure: {c['max_position_gap_m']:.3e} m at t = {c['position_gap_t_s']:g} s, "
+        f"{c['max_attitude_gap_rad']:.3e} rad at t = {c['attitude_gap_t_s']:g} s",
+        file=sys.stderr,
+    )
+
+
+def report_closure(scenario: Any) -> None:
+    """For a trajectory flight, the closure of the nominal that the commands integrating many runs
+    along it (budget, stats, check, batch) share, on stderr with its warnings, as ``run`` prints
+    it; nothing for other flights."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", sins.SinsWarning)
+        closure = sins.closure(scenario)
+    if closure is None:
+        return
+    _print_closure(closure)
+    for w in caught:
+        print(f"sins: warning: {w.message}", file=sys.stderr)
 
 
 def _print_brief(summary: dict[str, Any], title: str) -> None:
@@ -563,6 +580,7 @@ def cmd_budget(args: argparse.Namespace) -> int:
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
     od.check(["budget.csv", "budget_groups.csv", "influence.csv"] + (["budget.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
+    report_closure(scenario)
     try:
         budget = sins.budget(scenario, at_s=args.at)
     except sins.SinsError as e:
@@ -699,6 +717,7 @@ def cmd_stats(args: argparse.Namespace) -> int:
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
     od.check(["stats.csv", "variance_budget.csv"] + (["stats.png", "variance_budget.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
+    report_closure(scenario)
     try:
         estimate = estimate_stats_seconds(scenario, args.runs, args.nonlinear_runs, args.at, args.seed)
     except sins.SinsError as e:
@@ -803,6 +822,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario, args.requirements])
     od.check(["check.json"] + (["check.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
+    report_closure(scenario)
     verdict = sins.check(scenario, args.requirements)
     written = [od.write_text("check.json", verdict.to_json() + "\n")]
     print(str(verdict).rstrip("\n"))
@@ -872,6 +892,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario, args.params])
     od.check(["batch.csv"] + (["batch.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
+    report_closure(scenario)
     params, unreadable = read_params_csv(args.params)
     batch = sins.run_batch(scenario, params, method=args.method, on_error="report", final_only=True)
     failed = {row: message for row, message in batch.errors}
