@@ -169,7 +169,9 @@ def test_the_nominal_closure_is_reported_where_many_runs_share_it(tmp_path: Path
     with pytest.warns(sins.SinsWarning, match="leaves it by"):
         assert sins.closure(wrong)["max_position_gap_m"] > 1.0
     sins.Scenario.from_dict(wrong).to_toml(tmp_path / "s.toml")
-    cmd = [sys.executable, "-m", "sins", "budget", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out"), "--no-plot"]
+    out = str(tmp_path / "out")
+    cmd = [sys.executable, "-m", "sins", "budget", str(tmp_path / "s.toml"), "--out", out, "--no-plot"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
     assert proc.returncode == 0, proc.stderr
-    assert "sins: trajectory closure:" in proc.stderr and "sins: warning:" in proc.stderr and "leaves it by" in proc.stderr
+    assert "sins: trajectory closure:" in proc.stderr
+    assert "sins: warning:" in proc.stderr and "leaves it by" in proc.stderr
