@@ -704,6 +704,78 @@ impl FlightSpec {
     }
 }
 
+/// The numbers of a CSV file as sins reads its flight and trajectory files: `#` lines and blank
+/// lines skipped, cells trimmed, every cell a finite number, the first column (`t_s`) strictly
+/// increasing; every error ([`SinsError::Csv`]) names the file, the line as an editor shows it and
+/// the column.
+struct CsvNumbers {
+    shown: String,
+    header_line: usize,
+    /// The data rows, in order, one value per column.
+    rows: Vec<Vec<f64>>,
+    /// The file line of each row.
+    lines: Vec<usize>,
+}
+
+impl CsvNumbers {
+    /// Reads `path`; `columns(header)` takes the header (what it returns comes back beside the rows)
+    /// or says what is wrong with it.
+    fn read<T>(path: &Path, columns: impl FnOnce(&[&str]) -> std::result::Result<T, String>) -> Result<(Self, T)> {
+        let mut out = Self { shown: path.display().to_string(), header_line: 1, rows: Vec::new(), lines: Vec::new() };
+        let bytes =
+            std::fs::read(path).map_err(|e| SinsError::Io { path: out.shown.clone(), reason: e.to_string() })?;
+        let newlines = line_ends(&bytes);
+        let line_at = |position: Option<&csv::Position>| editor_line(&bytes, &newlines, position);
+        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(&bytes[..]);
+        let header_record =
+            reader.byte_headers().map_err(|e| out.error(line_at(e.position()), "header", e.to_string()))?;
+        out.header_line = line_at(header_record.position());
+        let header: Vec<String> = header_record.iter().map(|c| String::from_utf8_lossy(c).into_owned()).collect();
+        let names: Vec<&str> = header.iter().map(String::as_str).collect();
+        let taken = columns(&names).map_err(|reason| out.error(out.header_line, "header", reason))?;
+        for record in reader.records() {
+            let record = record.map_err(|e| {
+                let reason = match e.kind() {
+                    // The csv crate's own text names its line count, not the file's line.
+                    csv::ErrorKind::UnequalLengths { len, expected_len, .. } => {
+                        format!("{len} fields, expected {expected_len}")
+                    }
+                    csv::ErrorKind::Utf8 { err, .. } => format!("not valid UTF-8 ({err})"),
+                    _ => e.to_string(),
+                };
+                out.error(line_at(e.position()), "-", reason)
+            })?;
+            let line = line_at(record.position());
+            let mut values = Vec::with_capacity(header.len());
+            for (cell, column) in record.iter().zip(&header) {
+                let value =
+                    cell.parse::<f64>().map_err(|_| out.error(line, column, format!("{cell:?} is not a number")))?;
+                if !value.is_finite() {
+                    return Err(out.error(line, column, format!("{cell:?} is not finite")));
+                }
+                values.push(value);
+            }
+            if let Some(previous_s) = out.rows.last().map(|row| row[0]) {
+                if values[0] <= previous_s {
+                    return Err(out.error(
+                        line,
+                        "t_s",
+                        format!("time {} s does not increase after {} s", short(values[0]), short(previous_s)),
+                    ));
+                }
+            }
+            out.rows.push(values);
+            out.lines.push(line);
+        }
+        Ok((out, taken))
+    }
+
+    /// A [`SinsError::Csv`] of this file.
+    fn error(&self, row: usize, column: &str, reason: String) -> SinsError {
+        SinsError::Csv { path: self.shown.clone(), row, column: column.into(), reason }
+    }
+}
+
 /// The columns of a flight CSV; the rates may be in rad/s or deg/s, named by the header.
 const CSV_ACCEL_COLUMNS: [&str; 4] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2"];
 
@@ -736,77 +808,27 @@ fn line_ends(bytes: &[u8]) -> Vec<usize> {
 /// ([`SinsError::Csv`]) name the file, the line as an editor shows it (blank and comment lines
 /// counted, 1 = the first) and the column.
 pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
-    let shown = path.display().to_string();
-    let err = |row: usize, column: &str, reason: String| SinsError::Csv {
-        path: shown.clone(),
-        row,
-        column: column.into(),
-        reason,
-    };
-    let bytes = std::fs::read(path).map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
-    let newlines = line_ends(&bytes);
-    let line_at = |position: Option<&csv::Position>| editor_line(&bytes, &newlines, position);
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(&bytes[..]);
-    let header_record = reader.byte_headers().map_err(|e| err(line_at(e.position()), "header", e.to_string()))?;
-    let header_line = line_at(header_record.position());
-    let header: Vec<String> = header_record.iter().map(|c| String::from_utf8_lossy(c).into_owned()).collect();
-    let rate_unit = ["_rad_s", "_deg_s"]
-        .into_iter()
-        .find(|unit| {
-            let expected: Vec<String> = CSV_ACCEL_COLUMNS
-                .iter()
-                .map(|c| (*c).to_owned())
-                .chain(["wx", "wy", "wz"].iter().map(|c| format!("{c}{unit}")))
-                .collect();
-            header == expected
-        })
-        .ok_or_else(|| {
-            err(
-                header_line,
-                "header",
+    let (csv, rate_scale) = CsvNumbers::read(path, |names| {
+        ["_rad_s", "_deg_s"]
+            .into_iter()
+            .find(|unit| {
+                let rates = ["wx", "wy", "wz"].map(|c| format!("{c}{unit}"));
+                names.len() == 7 && names[..4] == CSV_ACCEL_COLUMNS && names[4..].iter().eq(rates.iter())
+            })
+            .map(|unit| if unit == "_deg_s" { DEG_PER_S } else { 1.0 })
+            .ok_or_else(|| {
                 format!(
                     "expected t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s (or wx_deg_s,...), found {}",
-                    header.join(",")
-                ),
-            )
-        })?;
-    let rate_scale = if rate_unit == "_deg_s" { DEG_PER_S } else { 1.0 };
-    let (mut t, mut accel, mut rate, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            let reason = match e.kind() {
-                // The csv crate's own text names its line count, not the file's line.
-                csv::ErrorKind::UnequalLengths { len, expected_len, .. } => {
-                    format!("{len} fields, expected {expected_len}")
-                }
-                csv::ErrorKind::Utf8 { err, .. } => format!("not valid UTF-8 ({err})"),
-                _ => e.to_string(),
-            };
-            err(line_at(e.position()), "-", reason)
-        })?;
-        let line = line_at(record.position());
-        let mut values = [0.0; 7];
-        for (c, value) in values.iter_mut().enumerate() {
-            let cell = &record[c];
-            *value = cell.parse::<f64>().map_err(|_| err(line, &header[c], format!("{cell:?} is not a number")))?;
-            if !value.is_finite() {
-                return Err(err(line, &header[c], format!("{cell:?} is not finite")));
-            }
-        }
-        if let Some(&previous_s) = t.last() {
-            if values[0] <= previous_s {
-                return Err(err(
-                    line,
-                    "t_s",
-                    format!("time {} s does not increase after {} s", short(values[0]), short(previous_s)),
-                ));
-            }
-        }
-        t.push(values[0]);
-        accel.push([values[1], values[2], values[3]]);
-        rate.push([values[4] * rate_scale, values[5] * rate_scale, values[6] * rate_scale]);
-        lines.push(line);
-    }
+                    names.join(",")
+                )
+            })
+    })?;
+    let (lines, header_line) = (&csv.lines, csv.header_line);
+    let err = |row: usize, column: &str, reason: String| csv.error(row, column, reason);
+    let t: Vec<f64> = csv.rows.iter().map(|v| v[0]).collect();
+    let accel: Vec<[f64; 3]> = csv.rows.iter().map(|v| [v[1], v[2], v[3]]).collect();
+    let rate: Vec<[f64; 3]> =
+        csv.rows.iter().map(|v| [v[4] * rate_scale, v[5] * rate_scale, v[6] * rate_scale]).collect();
     if t.len() < 2 {
         return Err(err(
             lines.last().copied().unwrap_or(header_line),
@@ -902,64 +924,19 @@ fn fit_csv_rows(
 /// lines and blank lines are skipped. Errors ([`SinsError::Csv`]) name the file, the line as an
 /// editor shows it and the column, as those of [`read_flight_csv`].
 pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
-    let shown = path.display().to_string();
-    let err = |row: usize, column: &str, reason: String| SinsError::Csv {
-        path: shown.clone(),
-        row,
-        column: column.into(),
-        reason,
-    };
-    let bytes = std::fs::read(path).map_err(|e| SinsError::Io { path: shown.clone(), reason: e.to_string() })?;
-    let newlines = line_ends(&bytes);
-    let line_at = |position: Option<&csv::Position>| editor_line(&bytes, &newlines, position);
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).comment(Some(b'#')).from_reader(&bytes[..]);
-    let header_record = reader.byte_headers().map_err(|e| err(line_at(e.position()), "header", e.to_string()))?;
-    let header_line = line_at(header_record.position());
-    let header: Vec<String> = header_record.iter().map(|c| String::from_utf8_lossy(c).into_owned()).collect();
-    let names: Vec<&str> = header.iter().map(String::as_str).collect();
-    let (attitude_width, with_velocity) = trajectory_columns(&names).ok_or_else(|| {
-        err(
-            header_line,
-            "header",
+    let (csv, (attitude_width, with_velocity)) = CsvNumbers::read(path, |names| {
+        trajectory_columns(names).ok_or_else(|| {
             format!(
                 "expected t_s,x_m,y_m,z_m,psi_deg,theta_deg,gamma_deg or t_s,x_m,y_m,z_m,q0,q1,q2,q3, optionally \
                  followed by vx_m_s,vy_m_s,vz_m_s; found {}",
-                header.join(",")
-            ),
-        )
+                names.join(",")
+            )
+        })
     })?;
-    let (mut t, mut r, mut attitude, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut initial_velocity_m_s = None;
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            let reason = match e.kind() {
-                csv::ErrorKind::UnequalLengths { len, expected_len, .. } => {
-                    format!("{len} fields, expected {expected_len}")
-                }
-                csv::ErrorKind::Utf8 { err, .. } => format!("not valid UTF-8 ({err})"),
-                _ => e.to_string(),
-            };
-            err(line_at(e.position()), "-", reason)
-        })?;
-        let line = line_at(record.position());
-        let mut values = [0.0; 11];
-        for (c, value) in values.iter_mut().enumerate().take(header.len()) {
-            let cell = &record[c];
-            *value = cell.parse::<f64>().map_err(|_| err(line, &header[c], format!("{cell:?} is not a number")))?;
-            if !value.is_finite() {
-                return Err(err(line, &header[c], format!("{cell:?} is not finite")));
-            }
-        }
-        if let Some(&previous_s) = t.last() {
-            if values[0] <= previous_s {
-                return Err(err(
-                    line,
-                    "t_s",
-                    format!("time {} s does not increase after {} s", short(values[0]), short(previous_s)),
-                ));
-            }
-        }
-        if attitude_width == 4 {
+    let (lines, header_line) = (&csv.lines, csv.header_line);
+    let err = |row: usize, column: &str, reason: String| csv.error(row, column, reason);
+    if attitude_width == 4 {
+        for (values, &line) in csv.rows.iter().zip(lines) {
             let norm = values[4..8].iter().map(|q| q * q).sum::<f64>().sqrt();
             if (norm - 1.0).abs() > crate::trajectory::QUATERNION_NORM_TOLERANCE {
                 return Err(err(
@@ -973,15 +950,14 @@ pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
                 ));
             }
         }
-        if with_velocity && initial_velocity_m_s.is_none() {
-            let v = 4 + attitude_width;
-            initial_velocity_m_s = Some(Vector3::new(values[v], values[v + 1], values[v + 2]));
-        }
-        t.push(values[0]);
-        r.push([values[1], values[2], values[3]]);
-        attitude.push([values[4], values[5], values[6], values[7]]);
-        lines.push(line);
     }
+    let v = 4 + attitude_width;
+    let initial_velocity_m_s =
+        csv.rows.first().filter(|_| with_velocity).map(|row| Vector3::new(row[v], row[v + 1], row[v + 2]));
+    let t: Vec<f64> = csv.rows.iter().map(|row| row[0]).collect();
+    let r: Vec<[f64; 3]> = csv.rows.iter().map(|row| [row[1], row[2], row[3]]).collect();
+    let attitude: Vec<[f64; 4]> =
+        csv.rows.iter().map(|row| [row[4], row[5], row[6], row.get(7).copied().unwrap_or(0.0)]).collect();
     if t.len() < MIN_TRAJECTORY_SAMPLES {
         return Err(err(
             lines.last().copied().unwrap_or(header_line),
@@ -989,7 +965,7 @@ pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
             format!("{} data row(s) after the header; a trajectory needs at least {MIN_TRAJECTORY_SAMPLES}", t.len()),
         ));
     }
-    let trajectory = fit_csv_rows(&t, &r, &attitude, attitude_width == 4, &lines, &err)?;
+    let trajectory = fit_csv_rows(&t, &r, &attitude, attitude_width == 4, lines, &err)?;
     Ok(match initial_velocity_m_s {
         Some(v) => trajectory.with_initial_velocity(v),
         None => trajectory,

@@ -2,12 +2,12 @@
 //! statistics and the requirements verdict of `sins_core::{sensitivity, budget, statistics,
 //! requirements}`, as Python objects holding numpy arrays. Every computation runs with the
 //! interpreter released and behind the panic guard; the numerics are all in the core.
-use crate::convert::{array2, atomic_file, path_arg, readonly, to_toml, type_name, vector};
+use crate::convert::{array2, atomic_file, pandas, path_arg, readonly, to_toml, type_name, vector};
 use crate::scenario::scenario_arg;
 use crate::{core_error, guarded, interruptible_run, sins_error};
 use numpy::ndarray::{Array3, ArrayD, IxDyn};
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use sins_core::budget::{Budget, InfluenceTable};
@@ -25,16 +25,6 @@ use std::sync::{Arc, Mutex};
 
 fn strings(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| (*s).to_owned()).collect()
-}
-
-/// `pandas`, or an `ImportError` saying what needs it and how to install it.
-fn pandas<'py>(py: Python<'py>, what: &str) -> PyResult<Bound<'py, PyModule>> {
-    py.import("pandas").map_err(|e| {
-        PyImportError::new_err(format!(
-            "{what}.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install pandas` \
-             (or `pip install 'sins[pandas]'`)"
-        ))
-    })
 }
 
 /// Rows of components as an owned, read-only `(N, 12)` array.

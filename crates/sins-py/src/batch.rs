@@ -10,7 +10,7 @@ use crate::{guarded, interruptible, parameter_names, sins_error, Method};
 use nalgebra::Vector3;
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyImportError, PyRuntimeError, PyTypeError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
@@ -198,12 +198,7 @@ impl BatchResult {
 
     /// A `pandas.DataFrame` with the columns of `to_csv` (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pandas = py.import("pandas").map_err(|e| {
-            PyImportError::new_err(format!(
-                "BatchResult.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install \
-                 pandas` (or `pip install 'sins[pandas]'`)"
-            ))
-        })?;
+        let pandas = crate::convert::pandas(py, "BatchResult")?;
         let table = self.table(py)?;
         let width = table.header.len() - 2;
         let floats: Vec<f64> = table.lines.iter().flat_map(|(_, f, _)| f.iter().copied()).collect();

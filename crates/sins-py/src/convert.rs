@@ -353,3 +353,28 @@ pub(crate) fn atomic_file(
         sins_error(message)
     })
 }
+
+/// `pandas`, or an `ImportError` saying what needs it and how to install it.
+pub(crate) fn pandas<'py>(py: Python<'py>, what: &str) -> PyResult<Bound<'py, PyModule>> {
+    py.import("pandas").map_err(|e| {
+        pyo3::exceptions::PyImportError::new_err(format!(
+            "{what}.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install pandas` \
+             (or `pip install 'sins[pandas]'`)"
+        ))
+    })
+}
+
+/// A `pandas.DataFrame` of `rows` rows of `columns` (`values` row-major), for `what.to_pandas()`.
+pub(crate) fn data_frame<'py>(
+    py: Python<'py>,
+    what: &str,
+    columns: &[&str],
+    rows: usize,
+    values: Vec<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let pd = pandas(py, what)?;
+    let data = array2(py, rows, columns.len(), values)?;
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("columns", columns.to_vec())?;
+    pd.getattr("DataFrame")?.call((data,), Some(&kwargs))
+}

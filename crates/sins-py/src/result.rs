@@ -1,8 +1,7 @@
 //! `sins.run` and its `sins.Result`: one run's time series as numpy arrays.
-use crate::convert::{array2, atomic_file, path_arg, readonly, vector, vectors};
+use crate::convert::{atomic_file, data_frame, path_arg, readonly, vector, vectors};
 use crate::scenario::scenario_arg;
 use crate::{guarded, interruptible_run, Method};
-use pyo3::exceptions::PyImportError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sins_core::earth_errors::{EarthErrors, EARTH_CSV_HEADER};
@@ -134,18 +133,8 @@ impl RunResult {
 
     /// A `pandas.DataFrame` with the columns of `CSV_HEADER` (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pandas = py.import("pandas").map_err(|e| {
-            PyImportError::new_err(format!(
-                "Result.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install pandas` \
-                 (or `pip install 'sins[pandas]'`)"
-            ))
-        })?;
         let rows = self.history.len();
-        let values = (0..rows).flat_map(|i| self.history.row(i)).collect();
-        let data = array2(py, rows, CSV_HEADER.len(), values)?;
-        let kwargs = PyDict::new(py);
-        kwargs.set_item("columns", CSV_HEADER.to_vec())?;
-        pandas.getattr("DataFrame")?.call((data,), Some(&kwargs))
+        data_frame(py, "Result", &CSV_HEADER, rows, (0..rows).flat_map(|i| self.history.row(i)).collect())
     }
 
     /// Number of output times T.
@@ -277,18 +266,8 @@ impl PyEarthErrors {
 
     /// A `pandas.DataFrame` with the columns of `errors_earth.csv` (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pandas = py.import("pandas").map_err(|e| {
-            PyImportError::new_err(format!(
-                "EarthErrors.to_pandas() needs pandas, which cannot be imported ({e}); install it with `pip install \
-                 pandas` (or `pip install 'sins[pandas]'`)"
-            ))
-        })?;
         let rows = self.errors.len();
-        let values = (0..rows).flat_map(|i| self.errors.row(i)).collect();
-        let data = array2(py, rows, EARTH_CSV_HEADER.len(), values)?;
-        let kwargs = PyDict::new(py);
-        kwargs.set_item("columns", EARTH_CSV_HEADER.to_vec())?;
-        pandas.getattr("DataFrame")?.call((data,), Some(&kwargs))
+        data_frame(py, "EarthErrors", &EARTH_CSV_HEADER, rows, (0..rows).flat_map(|i| self.errors.row(i)).collect())
     }
 
     /// Number of output times T.
