@@ -199,11 +199,17 @@ fn the_baseline_path_is_always_supported() {
 
 #[test]
 fn linear_batch_equals_run_linear_on_every_path() {
-    for (name, base) in [("article", article()), ("tumbling", tumbling()), ("no gravity", without_gravity())] {
+    for (name, base) in [
+        ("article", article()),
+        ("tumbling", tumbling()),
+        ("no gravity", without_gravity()),
+        ("launch site, J2", launch_j2()),
+    ] {
         for final_only in [false, true] {
             let worst = compare(Method::Linear, &base, final_only, 70, 7);
             eprintln!("linear, {name}, final_only = {final_only}: worst relative difference {worst:.2e}");
-            assert!(worst < 1e-13, "{name}: {worst:e}");
+            // The scalar code's operations in its order, without FMA: the same bits.
+            assert!(worst == 0.0, "{name}: {worst:e}");
         }
     }
 }
@@ -235,11 +241,17 @@ fn superposed_sensitivities_equal_run_linear_to_rounding() {
 
 #[test]
 fn exact_batch_equals_run_nonlinear_on_every_path() {
-    for (name, base) in [("article", article()), ("tumbling", tumbling()), ("no gravity", without_gravity())] {
+    for (name, base) in [
+        ("article", article()),
+        ("tumbling", tumbling()),
+        ("no gravity", without_gravity()),
+        ("launch site, J2", launch_j2()),
+    ] {
         for final_only in [false, true] {
             let worst = compare(Method::Exact, &base, final_only, 67, 3);
             eprintln!("exact, {name}, final_only = {final_only}: worst relative difference {worst:.2e}");
-            assert!(worst < 1e-13, "{name}: {worst:e}");
+            // The scalar code's operations in its order, without FMA: the same bits.
+            assert!(worst == 0.0, "{name}: {worst:e}");
         }
     }
 }

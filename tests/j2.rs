@@ -247,21 +247,10 @@ fn point_mass_named_or_default_gives_the_same_bits() {
 }
 
 #[test]
-fn the_batch_engine_refuses_j2_in_lanes_so_callers_take_the_scalar_runs() {
+fn the_batch_engine_takes_j2() {
+    // tests/batch.rs compares every path with the single runs under J2, to the bit.
     let mut p = sins::article::article_example().to_problem().unwrap();
     p.gravity = p.gravity.with_j2(Vector3::z());
-    let check = |e: SinsError| {
-        assert_eq!(field_of(&e), "gravity.model");
-        assert!(e.to_string().contains("point-mass gravity only"), "{e}");
-    };
-    let (Err(linear), Err(exact)) = (LinearBatch::new(&p, false), ExactBatch::new(&p, true)) else {
-        panic!("the batch engine took a J2 scenario in lanes");
-    };
-    for e in [linear, exact] {
-        check(e);
-    }
-    // The superposed final values need no gravity in lanes (tests/batch.rs compares them with
-    // run_linear under J2); the scalar runs take J2.
+    assert!(LinearBatch::new(&p, false).is_ok() && ExactBatch::new(&p, true).is_ok());
     assert!(SuperposedBatch::new(&p).is_ok());
-    assert!(p.run_linear().is_ok() && p.run_nonlinear().is_ok());
 }

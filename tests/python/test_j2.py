@@ -1,5 +1,5 @@
 """J2 gravity from Python: the dict and TOML forms convert and round-trip, bad settings are named,
-and `sins.run_batch` on a J2 scenario (which the batch engine refuses) equals one run per row."""
+and `sins.run_batch` on a J2 scenario (in the batch engine's lanes) equals one run per row."""
 
 from __future__ import annotations
 
@@ -57,9 +57,9 @@ def test_a_j2_batch_equals_single_runs(method: Any, final_only: bool) -> None:
     batch = sins.run_batch(sins.Scenario.from_dict(j2_dict()), params, method=method, final_only=final_only)
     assert batch.ok.all()
     superposed = method == "linear" and final_only
-    # Linear final values are superposed from the sensitivities under J2 too (to rounding, as for
-    # the point mass); everything else runs one scalar run per row, to the bit.
-    assert batch.engine.startswith("sensitivities/") if superposed else batch.engine == "scalar"
+    # The batch engine takes J2: lanes equal to the single runs to the bit; linear final values
+    # superposed from the sensitivities, to rounding (as for the point mass).
+    assert batch.engine.startswith("sensitivities/" if superposed else "lanes/"), batch.engine
     for name in ("dr", "dv", "dangles", "phi"):
         for i, single in enumerate(singles):
             expected = getattr(single, name)

@@ -32,7 +32,7 @@ use crate::angle_errors::{angle_differences, angle_errors_with, small_rotation, 
 use crate::attitude::{angles_from_dcm, rotation_log};
 use crate::error::{Result, SinsError};
 use crate::flight::BodyInputs;
-use crate::gravity::Gravity;
+use crate::gravity::{Gravity, J2ErrorTerms};
 use crate::navigation::{derivative, NavState};
 use crate::problem::{check_attitude, for_each_step, Problem, Step, ATTITUDE_DRIFT_LIMIT, SENSOR_PARAMETERS};
 use crate::rk4::OdeState;
@@ -387,7 +387,6 @@ fn nominal_pass<T>(
     mut each: impl FnMut(&Step, &[NavState; 4], Option<usize>) -> T,
 ) -> Result<(Vec<T>, Vec<NavState>)> {
     let grid = base.validate()?;
-    point_mass_only(&base.gravity)?;
     if grid.steps.saturating_mul(std::mem::size_of::<T>()) > MAX_TABLE_BYTES {
         return Err(SinsError::OutOfRange {
             field: "step_s".into(),
@@ -483,21 +482,6 @@ pub struct SuperposedBatch {
     // (the superposition of the module doc)
     times: Vec<LinearTime>,
     extraction: AttitudeExtraction,
-}
-
-/// Refuses a field other than the point mass: the lane kernels (`NominalStage`,
-/// `NavLanes::derivative`) have its formula written out, so a J2 scenario must take the scalar runs
-/// (which callers such as `sins.run_batch` and the statistics fall back to on this error), or the
-/// superposed final values, which need no gravity in lanes.
-fn point_mass_only(gravity: &Gravity) -> Result<()> {
-    if gravity.is_point_mass() {
-        Ok(())
-    } else {
-        Err(SinsError::Invalid {
-            field: "gravity.model".into(),
-            reason: "the batch engine has point-mass gravity only".into(),
-        })
-    }
 }
 
 impl SuperposedBatch {
@@ -752,7 +736,13 @@ impl<const L: usize> NavLanes<L> {
 
     /// The right-hand side of (7) with measured `W`, `omega`, as [`derivative`] computes it.
     #[inline(always)]
-    fn derivative(&self, accel: &[V<L>; 3], rate: &[V<L>; 3], gravity: &Gravity) -> Self {
+    fn derivative(
+        &self,
+        accel: &[V<L>; 3],
+        rate: &[V<L>; 3],
+        gravity: &Gravity,
+        j2: Option<(f64, Vector3<f64>)>,
+    ) -> Self {
         let a = &self.a;
         let g = if gravity.mu_m3_s2 == 0.0 {
             [V::splat(0.0); 3]
@@ -761,7 +751,20 @@ impl<const L: usize> NavLanes<L> {
             let rho: [V<L>; 3] = array!(3, |i| self.r[i] - V::splat(c[i]));
             let r2 = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
             let k = V::splat(-gravity.mu_m3_s2) / (r2 * r2.sqrt());
-            array!(3, |i| k * rho[i])
+            let point_mass = array!(3, |i| k * rho[i]);
+            match j2 {
+                None => point_mass,
+                // Eq. (9.1) as `J2Local` evaluates it: u = rho / |rho|, zeta = u . e,
+                // -(k/|rho|^4) ((1 - 5 zeta^2) u + 2 zeta e).
+                Some((k_j2, e)) => {
+                    let r = r2.sqrt();
+                    let u: [V<L>; 3] = array!(3, |i| rho[i] / r);
+                    let minus_k_r4 = V::splat(-k_j2) / (r2 * r2);
+                    let zeta = u[0] * V::splat(e[0]) + u[1] * V::splat(e[1]) + u[2] * V::splat(e[2]);
+                    let (along_u, along_e) = (V::splat(1.0) - V::splat(5.0) * zeta * zeta, V::splat(2.0) * zeta);
+                    array!(3, |i| point_mass[i] + minus_k_r4 * (along_u * u[i] + along_e * V::splat(e[i])))
+                }
+            }
         };
         let (wx, wy, wz) = (rate[0], rate[1], rate[2]);
         Self {
@@ -865,6 +868,7 @@ impl BlockKernel for ExactKernel<'_> {
         let (p, groups) = group_parameters::<L>(params, &mut usable);
         let used = |g: usize| (computed.len() - g * L).min(L);
         let gravity = &b.gravity;
+        let j2 = gravity.j2_constant();
         let mut x = [NavLanes::<L>::splat(&b.sins0); GROUPS];
         let mut largest = [V::<L>::splat(0.0); GROUPS];
         if let Some(initial) = self.initial {
@@ -898,13 +902,13 @@ impl BlockKernel for ExactKernel<'_> {
                     let h = step.h_s;
                     // `rk4_step`, its final sum (x + h/6 k1) + h/3 k2 + .. accumulated as each k
                     // comes (the same operations in the same order, fewer live registers).
-                    let k = xg.derivative(&inputs[0].0, &inputs[0].1, gravity);
+                    let k = xg.derivative(&inputs[0].0, &inputs[0].1, gravity, j2);
                     let mut sum = xg.add_scaled(&k, h / 6.0);
-                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
+                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity, j2);
                     sum = sum.add_scaled(&k, h / 3.0);
-                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity);
+                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity, j2);
                     sum = sum.add_scaled(&k, h / 3.0);
-                    let k = xg.add_scaled(&k, h).derivative(&inputs[2].0, &inputs[2].1, gravity);
+                    let k = xg.add_scaled(&k, h).derivative(&inputs[2].0, &inputs[2].1, gravity, j2);
                     xg = sum.add_scaled(&k, h / 6.0);
                     big = big.max_abs(&xg.r).max_abs(&xg.v).max_abs(&xg.a);
                     for (ok, suspect) in usable[g].iter_mut().zip(xg.suspect(gravity)) {
@@ -938,6 +942,8 @@ struct NominalStage {
     rho: Vector3<f64>,
     r2: f64,
     mu_r3: f64,
+    /// The J2 part of `G dR` there, when the field has it.
+    j2: Option<J2ErrorTerms>,
 }
 
 /// One RK4 step of the linear model as every row takes it.
@@ -975,7 +981,8 @@ impl LinearBatch {
         let stage = |n: &NavState| {
             let rho = n.r_m - gravity.earth_center_m;
             let r2 = rho.norm_squared();
-            NominalStage { a: n.a, rho, r2, mu_r3: gravity.mu_m3_s2 / (r2 * r2.sqrt()) }
+            let j2 = gravity.j2_error_terms(&n.r_m);
+            NominalStage { a: n.a, rho, r2, mu_r3: gravity.mu_m3_s2 / (r2 * r2.sqrt()), j2 }
         };
         let (mut steps, nominal) = nominal_pass(base, |step, stages, slot| LinearStep {
             h_s: step.h_s,
@@ -1056,7 +1063,23 @@ impl<const L: usize> ErrorLanes<L> {
             let dot = s.rho[0] * self.dr[0] + s.rho[1] * self.dr[1] + s.rho[2] * self.dr[2];
             let k = V::splat(3.0) * dot;
             let k = k / V::splat(s.r2);
-            array!(3, |i| s.mu_r3 * (s.rho[i] * k - self.dr[i]))
+            let point_mass = array!(3, |i| s.mu_r3 * (s.rho[i] * k - self.dr[i]));
+            match &s.j2 {
+                None => point_mass,
+                // Eq. (9.2) applied to dR as `J2ErrorTerms::apply` does.
+                Some(j) => {
+                    let dr = &self.dr;
+                    let u_dr = V::splat(j.u[0]) * dr[0] + V::splat(j.u[1]) * dr[1] + V::splat(j.u[2]) * dr[2];
+                    let e_dr = V::splat(j.e[0]) * dr[0] + V::splat(j.e[1]) * dr[1] + V::splat(j.e[2]) * dr[2];
+                    let along_u = V::splat(j.u_factor) * u_dr - V::splat(j.ten_zeta) * e_dr;
+                    let along_e = V::splat(2.0) * e_dr - V::splat(j.ten_zeta) * u_dr;
+                    array!(3, |i| {
+                        let bracket =
+                            (V::splat(j.dr_factor) * dr[i] + along_u * V::splat(j.u[i])) + along_e * V::splat(j.e[i]);
+                        point_mass[i] + V::splat(j.minus_k_r5) * bracket
+                    })
+                }
+            }
         } else {
             [V::splat(0.0); 3]
         };

@@ -239,8 +239,7 @@ impl J2Local {
         let r = r2.sqrt();
         let u = rho / r;
         let e = term.polar_axis;
-        let k = 1.5 * term.j2 * mu_m3_s2 * term.equatorial_radius_m * term.equatorial_radius_m;
-        let k_r4 = k / (r2 * r2);
+        let k_r4 = j2_k(mu_m3_s2, term) / (r2 * r2);
         Self { u, e, zeta: u.dot(&e), k_r4, k_r5: k_r4 / r }
     }
 
@@ -265,13 +264,81 @@ impl J2Local {
     /// `G_J2 dR` without forming `G_J2`: eq. (9.2) applied to `dR`.
     #[inline]
     fn error(&self, dr_m: &Vector3<f64>) -> Vector3<f64> {
-        let (u, e, z) = (&self.u, &self.e, self.zeta);
-        let (u_dr, e_dr) = (u.dot(dr_m), e.dot(dr_m));
-        let bracket = (1.0 - 5.0 * z * z) * dr_m
-            + ((35.0 * z * z - 5.0) * u_dr - 10.0 * z * e_dr) * u
-            + (2.0 * e_dr - 10.0 * z * u_dr) * e;
-        -self.k_r5 * bracket
+        self.error_terms().apply(dr_m)
     }
+
+    /// The coefficients of eq. (9.2) applied to a `dR`.
+    #[inline]
+    fn error_terms(&self) -> J2ErrorTerms {
+        let z = self.zeta;
+        J2ErrorTerms {
+            u: self.u,
+            e: self.e,
+            dr_factor: 1.0 - 5.0 * z * z,
+            u_factor: 35.0 * z * z - 5.0,
+            ten_zeta: 10.0 * z,
+            minus_k_r5: -self.k_r5,
+        }
+    }
+}
+
+/// `G_J2 dR` at one position as coefficients, so that the batch engine's lanes apply to many `dR`
+/// the operations of [`J2ErrorTerms::apply`], in its order.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct J2ErrorTerms {
+    pub u: Vector3<f64>,
+    pub e: Vector3<f64>,
+    /// `1 - 5 zeta^2`.
+    pub dr_factor: f64,
+    /// `35 zeta^2 - 5`.
+    pub u_factor: f64,
+    /// `10 zeta`.
+    pub ten_zeta: f64,
+    /// `-k / |rho|^5`.
+    pub minus_k_r5: f64,
+}
+
+impl J2ErrorTerms {
+    /// `-(k/|rho|^5) ((1 - 5 zeta^2) dR + ((35 zeta^2 - 5) u.dR - 10 zeta e.dR) u + (2 e.dR - 10 zeta u.dR) e)`.
+    #[inline]
+    pub(crate) fn apply(&self, dr_m: &Vector3<f64>) -> Vector3<f64> {
+        let (u, e) = (&self.u, &self.e);
+        let (u_dr, e_dr) = (u.dot(dr_m), e.dot(dr_m));
+        let bracket = self.dr_factor * dr_m
+            + (self.u_factor * u_dr - self.ten_zeta * e_dr) * u
+            + (2.0 * e_dr - self.ten_zeta * u_dr) * e;
+        self.minus_k_r5 * bracket
+    }
+}
+
+impl Gravity {
+    /// The J2 part of `G dR` at `r_m` as coefficients (`None` for the point mass or without
+    /// gravity), for the batch engine.
+    pub(crate) fn j2_error_terms(&self, r_m: &Vector3<f64>) -> Option<J2ErrorTerms> {
+        match &self.model {
+            GravityModel::J2(term) if self.mu_m3_s2 != 0.0 => {
+                let rho = r_m - self.earth_center_m;
+                Some(J2Local::new(self.mu_m3_s2, term, &rho, rho.norm_squared()).error_terms())
+            }
+            _ => None,
+        }
+    }
+
+    /// The J2 term's `k = 1.5 J2 mu a^2` and polar axis (`None` for the point mass or without
+    /// gravity), for the batch engine's lanes, which evaluate eq. (9.1) as [`Gravity::acceleration`]
+    /// does.
+    pub(crate) fn j2_constant(&self) -> Option<(f64, Vector3<f64>)> {
+        match &self.model {
+            GravityModel::J2(term) if self.mu_m3_s2 != 0.0 => Some((j2_k(self.mu_m3_s2, term), term.polar_axis)),
+            _ => None,
+        }
+    }
+}
+
+/// `k = 1.5 J2 mu a^2`.
+#[inline]
+fn j2_k(mu_m3_s2: f64, term: &J2Term) -> f64 {
+    1.5 * term.j2 * mu_m3_s2 * term.equatorial_radius_m * term.equatorial_radius_m
 }
 
 #[cfg(test)]
