@@ -102,6 +102,15 @@ enum Center {
 }
 
 #[derive(Arbitrary, Debug, Clone, Copy)]
+enum Field {
+    PointMass,
+    /// J2 about a unit axis (two angles), the valid case.
+    J2 { azimuth: Num, elevation: Num },
+    /// J2 about any vector (mostly refused: not of unit norm).
+    J2Any([Num; 3]),
+}
+
+#[derive(Arbitrary, Debug, Clone, Copy)]
 enum Position {
     Any([Num; 3]),
     /// The Earth's centre plus an offset (at it, inside the 1 m guard, just outside it).
@@ -131,6 +140,7 @@ struct Input {
     projected: bool,
     mu: Mu,
     center: Center,
+    field: Field,
     position: Position,
     velocity: [Num; 3],
     attitude: Attitude,
@@ -213,6 +223,14 @@ impl Input {
                 Mu::Any(n) => n.get(),
             },
             earth_center_m,
+            j2_polar_axis: match self.field {
+                Field::PointMass => None,
+                Field::J2 { azimuth, elevation } => {
+                    let (az, el) = (azimuth.get(), elevation.get());
+                    Some([el.cos() * az.cos(), el.sin(), el.cos() * az.sin()])
+                }
+                Field::J2Any(v) => Some(Num::get3(v)),
+            },
             position_m,
             velocity_m_s: Num::get3(self.velocity),
             attitude,

@@ -272,6 +272,8 @@ pub struct RunCase {
     pub projected: bool,
     pub mu_m3_s2: f64,
     pub earth_center_m: [f64; 3],
+    /// J2's polar axis, or `None` for the point mass.
+    pub j2_polar_axis: Option<[f64; 3]>,
     pub position_m: [f64; 3],
     pub velocity_m_s: [f64; 3],
     pub attitude: CaseAttitude,
@@ -319,6 +321,9 @@ impl RunCase {
             if self.projected { AttitudeExtraction::Projected } else { AttitudeExtraction::Article };
         p.gravity =
             Gravity { mu_m3_s2: self.mu_m3_s2, earth_center_m: self.earth_center_m.into(), ..Gravity::default() };
+        if let Some(axis) = self.j2_polar_axis {
+            p.gravity = p.gravity.with_j2(axis.into());
+        }
         p.position_m = self.position_m.into();
         p.velocity_m_s = self.velocity_m_s.into();
         p.attitude = match self.attitude {
@@ -363,6 +368,9 @@ impl RunCase {
         let _ = writeln!(out, "extraction {}", if self.projected { "projected" } else { "article" });
         line(&mut out, "mu_m3_s2", &[self.mu_m3_s2]);
         line(&mut out, "earth_center_m", &self.earth_center_m);
+        if let Some(axis) = &self.j2_polar_axis {
+            line(&mut out, "j2_polar_axis", axis);
+        }
         line(&mut out, "position_m", &self.position_m);
         line(&mut out, "velocity_m_s", &self.velocity_m_s);
         match &self.attitude {
@@ -407,6 +415,7 @@ impl RunCase {
             projected: false,
             mu_m3_s2: 0.0,
             earth_center_m: [0.0; 3],
+            j2_polar_axis: None,
             position_m: [0.0; 3],
             velocity_m_s: [0.0; 3],
             attitude: CaseAttitude::Angles([0.0; 3]),
@@ -432,6 +441,7 @@ impl RunCase {
                 "extraction" => c.projected = rest == ["projected"],
                 "mu_m3_s2" => c.mu_m3_s2 = nums::<1>(key, rest)?[0],
                 "earth_center_m" => c.earth_center_m = nums(key, rest)?,
+                "j2_polar_axis" => c.j2_polar_axis = Some(nums(key, rest)?),
                 "position_m" => c.position_m = nums(key, rest)?,
                 "velocity_m_s" => c.velocity_m_s = nums(key, rest)?,
                 "attitude_angles_rad" => c.attitude = CaseAttitude::Angles(nums(key, rest)?),
