@@ -8,7 +8,8 @@ the same flight measured in the same run (python/numpy_batch.py, on the same row
 output times) and their ratio numpy/sins; then, beside one run, the statistics of the same flight
 with a tactical IMU's noise (python/examples/noise_example.py): the covariance with noise, a
 10 000-sample Monte Carlo of the final errors with the noise sampled per RK4 step, the variance
-budget, and a requirements check with two 3-sigma requirements (one `max`, over every RK4 step).
+budget, and a requirements check with two 3-sigma requirements (one `max`, over every RK4 step);
+and one run beside a 64-row `run_batch` of the launch example under J2 (python/examples/launch.toml).
 With `--million`, also `run_batch` linear final values for 1 000 000 rows (wall seconds, the load
 average before and after). A run-step is one RK4 step of one run (of the joint nominal + error state (8), or of the
 two navigation solutions for the nonlinear error); each batch row names the engine that ran it
@@ -102,6 +103,22 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
             what = "final values" if final_only else "full histories"
             rows.append((f"run_batch, {method}, {what} ({n} x {steps}, {engine[0]})", wall,
                          wall / (n * steps) * 1e9, cpu / (n * steps) * 1e9, numpy_wall / (numpy_rows * steps) * 1e9))
+
+    # A launch from a site under J2 (python/examples/launch.toml): the batch engine's lanes take J2.
+    launch = sins.Scenario.from_toml(os.path.join(os.path.dirname(os.path.abspath(__file__)), "examples",
+                                                  "launch.toml"))
+    launch_steps, launch_rows = round(launch.duration_s / launch.step_s), 64
+    launch_params = rng.normal(1.0, 0.3, size=(launch_rows, 24)) * launch.sensor_parameters()
+    for method in ("linear", "nonlinear"):
+        wall, cpu = timed(lambda method=method: sins.run(launch, method=method), 5)
+        rows.append((f"run, {method}, launch example, J2 (1 x {launch_steps})", wall, wall / launch_steps * 1e9,
+                     cpu / launch_steps * 1e9, nan))
+        engine = []
+        wall, cpu = timed(lambda method=method, engine=engine: engine.append(
+            sins.run_batch(launch, launch_params, method=method).engine), 3)
+        rows.append((f"run_batch, {method}, launch example, J2, full histories ({launch_rows} x {launch_steps}, "
+                     f"{engine[0]})", wall, wall / (launch_rows * launch_steps) * 1e9,
+                     cpu / (launch_rows * launch_steps) * 1e9, nan))
 
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "examples"))
     from noise_example import scenario_with_noise
