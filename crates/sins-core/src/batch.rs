@@ -351,6 +351,98 @@ fn check_cancel(cancel: Option<&AtomicBool>, start_s: f64) -> Result<()> {
     }
 }
 
+/// One step of a schedule shared by every row: its start and the output slot it ends on.
+trait SharedStep {
+    fn start_s(&self) -> f64;
+    fn slot(&self) -> Option<usize>;
+}
+
+/// A model integrated per row in lanes along a shared schedule ([`drive_lanes`]): the linear
+/// model's error state, or the SINS's navigation state of the exact error.
+trait LaneModel {
+    /// One step of the schedule.
+    type Step: SharedStep;
+    /// The state of `L` rows.
+    type State<const L: usize>: Copy;
+    fn steps(&self) -> &[Self::Step];
+    /// Whether output slot 0 is the start.
+    fn start_kept(&self) -> bool;
+    fn cancel(&self) -> Option<&AtomicBool>;
+    /// The initial state of the `used` rows `first ..` of a group.
+    fn initial<const L: usize>(&self, first: usize, used: usize) -> Self::State<L>;
+    /// `x` advanced over `step` with the group's sensor parameters `p` (one RK4 step).
+    fn advance<const L: usize>(&self, x: &Self::State<L>, step: &Self::Step, p: &[V<L>; 24]) -> Self::State<L>;
+    /// `big` and the largest `|component|` of `x`, per lane.
+    fn largest<const L: usize>(x: &Self::State<L>, big: V<L>) -> V<L>;
+    /// Clears the lanes of `usable` whose state a single run would refuse at this step.
+    fn check<const L: usize>(&self, x: &Self::State<L>, usable: &mut [bool; L]);
+    /// Whether lane `l` of the final state is finite as a single run checks it.
+    fn finite<const L: usize>(x: &Self::State<L>, l: usize) -> bool;
+    /// The errors of group `g`'s `used` lanes at output `slot`; a lane whose output fails is
+    /// cleared in `usable`.
+    #[allow(clippy::too_many_arguments)]
+    fn output<const L: usize>(
+        &self,
+        out: &mut BatchOut<'_>,
+        g: usize,
+        used: usize,
+        x: &Self::State<L>,
+        slot: usize,
+        usable: &mut [bool; L],
+    );
+}
+
+/// A block of rows `first ..` of a [`LaneModel`]: groups of `L` lanes walk the schedule a window
+/// of [`WINDOW`] steps at a time (the window's part of the shared table stays in cache), each lane
+/// checked and output as its single run would be; at the end a lane that is not finite, or that
+/// passed [`LARGEST_ANSWERED`], is left to the scalar path.
+#[inline(always)]
+fn drive_lanes<M: LaneModel, const L: usize>(
+    model: &M,
+    first: usize,
+    params: &[f64],
+    out: &mut BatchOut<'_>,
+    computed: &mut [bool],
+) -> Result<()> {
+    let mut usable = [[false; L]; GROUPS];
+    let (p, groups) = group_parameters::<L>(params, &mut usable);
+    let used = |g: usize| (computed.len() - g * L).min(L);
+    // No closures here (`std::array::from_fn`): they are not inlined into the target-feature
+    // functions, whose code would then be the baseline's.
+    let mut x = [model.initial::<L>(first, used(0)); GROUPS];
+    let mut largest = [V::<L>::splat(0.0); GROUPS];
+    for g in 0..groups {
+        x[g] = model.initial(first + g * L, used(g));
+        largest[g] = M::largest(&x[g], largest[g]);
+        model.check(&x[g], &mut usable[g]);
+        if model.start_kept() {
+            model.output(out, g, used(g), &x[g], 0, &mut usable[g]);
+        }
+    }
+    for window in model.steps().chunks(WINDOW) {
+        check_cancel(model.cancel(), window[0].start_s())?;
+        for g in 0..groups {
+            let (p, mut xg, mut big) = (&p[g], x[g], largest[g]);
+            for step in window {
+                xg = model.advance(&xg, step, p);
+                big = M::largest(&xg, big);
+                model.check(&xg, &mut usable[g]);
+                if let Some(slot) = step.slot() {
+                    model.output(out, g, used(g), &xg, slot, &mut usable[g]);
+                }
+            }
+            (x[g], largest[g]) = (xg, big);
+        }
+    }
+    for g in 0..groups {
+        for (l, ok) in usable[g].iter_mut().enumerate() {
+            *ok &= M::finite(&x[g], l) && largest[g].0[l] <= LARGEST_ANSWERED;
+        }
+    }
+    set_computed(computed, &usable);
+    Ok(())
+}
+
 /// The sensor parameters of a block as lanes, `p` in [`crate::sensitivity::linear_index`] order
 /// (bias and `M` row-major, accelerometer then gyro); a row that cannot be run is left `false`
 /// in `usable` and its lane computes with zeros.
@@ -651,7 +743,8 @@ impl ExactBatch {
         computed: &mut [bool],
         cancel: Option<&AtomicBool>,
     ) -> Result<()> {
-        run_blocks(path, &ExactKernel { batch: self, initial: None, cancel }, 3 * self.times(), params, out, computed)
+        let kernel = ExactKernel { batch: self, j2: self.gravity.j2_constant(), initial: None, cancel };
+        run_blocks(path, &kernel, 3 * self.times(), params, out, computed)
     }
 
     /// [`Self::run`] with each row's own initial SINS state `(R0 + dR0, V0 + dV0, A0')`
@@ -672,13 +765,15 @@ impl ExactBatch {
                 reason: format!("{} initial states for {} rows", initial.len(), computed.len()),
             });
         }
-        let kernel = ExactKernel { batch: self, initial: Some(initial), cancel };
+        let kernel = ExactKernel { batch: self, j2: self.gravity.j2_constant(), initial: Some(initial), cancel };
         run_blocks(path, &kernel, 3 * self.times(), params, out, computed)
     }
 }
 
 struct ExactKernel<'a> {
     batch: &'a ExactBatch,
+    /// J2's `k` and axis ([`Gravity::j2_constant`]), when the field has it.
+    j2: Option<(f64, Vector3<f64>)>,
     /// Every row's initial SINS state, if not the base's.
     initial: Option<&'a [NavState]>,
     cancel: Option<&'a AtomicBool>,
@@ -823,8 +918,79 @@ fn measured<const L: usize>(x: &Vector3<f64>, bias: &[V<L>], matrix: &[V<L>]) ->
     })
 }
 
-impl ExactKernel<'_> {
-    /// The errors of group `g`'s lanes at output `slot` (scalar: angles and `log` per lane).
+impl SharedStep for ExactStep {
+    #[inline(always)]
+    fn start_s(&self) -> f64 {
+        self.end_s - self.h_s
+    }
+    #[inline(always)]
+    fn slot(&self) -> Option<usize> {
+        self.slot
+    }
+}
+
+impl LaneModel for ExactKernel<'_> {
+    type Step = ExactStep;
+    type State<const L: usize> = NavLanes<L>;
+
+    fn steps(&self) -> &[ExactStep] {
+        &self.batch.steps
+    }
+    fn start_kept(&self) -> bool {
+        self.batch.start_kept
+    }
+    fn cancel(&self) -> Option<&AtomicBool> {
+        self.cancel
+    }
+
+    #[inline(always)]
+    fn initial<const L: usize>(&self, first: usize, used: usize) -> NavLanes<L> {
+        let mut x = NavLanes::<L>::splat(&self.batch.sins0);
+        if let Some(initial) = self.initial {
+            for l in 0..used {
+                x.set_lane(l, &initial[first + l]);
+            }
+        }
+        x
+    }
+
+    #[inline(always)]
+    fn advance<const L: usize>(&self, x: &NavLanes<L>, step: &ExactStep, p: &[V<L>; 24]) -> NavLanes<L> {
+        let mut inputs = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
+        for (m, i) in step.inputs.iter().enumerate() {
+            inputs[m] = (measured(&i.accel_m_s2, &p[0..3], &p[3..12]), measured(&i.rate_rad_s, &p[12..15], &p[15..24]));
+        }
+        let (h, gravity, j2) = (step.h_s, &self.batch.gravity, self.j2);
+        // `rk4_step`, its final sum (x + h/6 k1) + h/3 k2 + .. accumulated as each k comes (the
+        // same operations in the same order, fewer live registers).
+        let k = x.derivative(&inputs[0].0, &inputs[0].1, gravity, j2);
+        let mut sum = x.add_scaled(&k, h / 6.0);
+        let k = x.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity, j2);
+        sum = sum.add_scaled(&k, h / 3.0);
+        let k = x.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity, j2);
+        sum = sum.add_scaled(&k, h / 3.0);
+        let k = x.add_scaled(&k, h).derivative(&inputs[2].0, &inputs[2].1, gravity, j2);
+        sum.add_scaled(&k, h / 6.0)
+    }
+
+    #[inline(always)]
+    fn largest<const L: usize>(x: &NavLanes<L>, big: V<L>) -> V<L> {
+        big.max_abs(&x.r).max_abs(&x.v).max_abs(&x.a)
+    }
+
+    #[inline(always)]
+    fn check<const L: usize>(&self, x: &NavLanes<L>, usable: &mut [bool; L]) {
+        for (ok, suspect) in usable.iter_mut().zip(x.suspect(&self.batch.gravity)) {
+            *ok &= !suspect;
+        }
+    }
+
+    #[inline(always)]
+    fn finite<const L: usize>(x: &NavLanes<L>, l: usize) -> bool {
+        x.lane(l).is_finite()
+    }
+
+    /// Scalar: angles and `log` per lane.
     fn output<const L: usize>(
         &self,
         out: &mut BatchOut<'_>,
@@ -863,71 +1029,7 @@ impl BlockKernel for ExactKernel<'_> {
         out: &mut BatchOut<'_>,
         computed: &mut [bool],
     ) -> Result<()> {
-        let b = self.batch;
-        let mut usable = [[false; L]; GROUPS];
-        let (p, groups) = group_parameters::<L>(params, &mut usable);
-        let used = |g: usize| (computed.len() - g * L).min(L);
-        let gravity = &b.gravity;
-        let j2 = gravity.j2_constant();
-        let mut x = [NavLanes::<L>::splat(&b.sins0); GROUPS];
-        let mut largest = [V::<L>::splat(0.0); GROUPS];
-        if let Some(initial) = self.initial {
-            for (g, xg) in x.iter_mut().enumerate().take(groups) {
-                for l in 0..used(g) {
-                    xg.set_lane(l, &initial[first + g * L + l]);
-                }
-            }
-        }
-        for g in 0..groups {
-            largest[g] = largest[g].max_abs(&x[g].r).max_abs(&x[g].v).max_abs(&x[g].a);
-            for (ok, suspect) in usable[g].iter_mut().zip(x[g].suspect(gravity)) {
-                *ok &= !suspect;
-            }
-            if b.start_kept {
-                self.output(out, g, used(g), &x[g], 0, &mut usable[g]);
-            }
-        }
-        for window in b.steps.chunks(WINDOW) {
-            check_cancel(self.cancel, window[0].end_s - window[0].h_s)?;
-            for g in 0..groups {
-                let (p, mut xg, mut big) = (&p[g], x[g], largest[g]);
-                for step in window {
-                    let mut inputs = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
-                    for (m, i) in step.inputs.iter().enumerate() {
-                        inputs[m] = (
-                            measured(&i.accel_m_s2, &p[0..3], &p[3..12]),
-                            measured(&i.rate_rad_s, &p[12..15], &p[15..24]),
-                        );
-                    }
-                    let h = step.h_s;
-                    // `rk4_step`, its final sum (x + h/6 k1) + h/3 k2 + .. accumulated as each k
-                    // comes (the same operations in the same order, fewer live registers).
-                    let k = xg.derivative(&inputs[0].0, &inputs[0].1, gravity, j2);
-                    let mut sum = xg.add_scaled(&k, h / 6.0);
-                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity, j2);
-                    sum = sum.add_scaled(&k, h / 3.0);
-                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&inputs[1].0, &inputs[1].1, gravity, j2);
-                    sum = sum.add_scaled(&k, h / 3.0);
-                    let k = xg.add_scaled(&k, h).derivative(&inputs[2].0, &inputs[2].1, gravity, j2);
-                    xg = sum.add_scaled(&k, h / 6.0);
-                    big = big.max_abs(&xg.r).max_abs(&xg.v).max_abs(&xg.a);
-                    for (ok, suspect) in usable[g].iter_mut().zip(xg.suspect(gravity)) {
-                        *ok &= !suspect;
-                    }
-                    if let Some(slot) = step.slot {
-                        self.output(out, g, used(g), &xg, slot, &mut usable[g]);
-                    }
-                }
-                (x[g], largest[g]) = (xg, big);
-            }
-        }
-        for g in 0..groups {
-            for (l, ok) in usable[g].iter_mut().enumerate() {
-                *ok &= x[g].lane(l).is_finite() && largest[g].0[l] <= LARGEST_ANSWERED;
-            }
-        }
-        set_computed(computed, &usable);
-        Ok(())
+        drive_lanes::<Self, L>(self, first, params, out, computed)
     }
 }
 
@@ -1115,8 +1217,76 @@ fn sensor_error<const L: usize>(x: &Vector3<f64>, bias: &[V<L>], matrix: &[V<L>]
     })
 }
 
-impl LinearKernel<'_> {
-    /// The errors of group `g`'s lanes at output `slot` (scalar: the angles (9) per lane).
+impl SharedStep for LinearStep {
+    #[inline(always)]
+    fn start_s(&self) -> f64 {
+        self.end_s - self.h_s
+    }
+    #[inline(always)]
+    fn slot(&self) -> Option<usize> {
+        self.slot
+    }
+}
+
+impl LaneModel for LinearKernel<'_> {
+    type Step = LinearStep;
+    type State<const L: usize> = ErrorLanes<L>;
+
+    fn steps(&self) -> &[LinearStep] {
+        &self.batch.steps
+    }
+    fn start_kept(&self) -> bool {
+        self.batch.start_kept
+    }
+    fn cancel(&self) -> Option<&AtomicBool> {
+        self.cancel
+    }
+
+    #[inline(always)]
+    fn initial<const L: usize>(&self, _first: usize, _used: usize) -> ErrorLanes<L> {
+        let e0 = &self.batch.error0;
+        ErrorLanes {
+            dv: array!(3, |i| V::splat(e0.dv_m_s[i])),
+            dr: array!(3, |i| V::splat(e0.dr_m[i])),
+            da: array!(9, |k| V::splat(e0.da[(k / 3, k % 3)])),
+        }
+    }
+
+    #[inline(always)]
+    fn advance<const L: usize>(&self, x: &ErrorLanes<L>, step: &LinearStep, p: &[V<L>; 24]) -> ErrorLanes<L> {
+        let mut errors = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
+        for (m, i) in step.inputs.iter().enumerate() {
+            errors[m] =
+                (sensor_error(&i.accel_m_s2, &p[0..3], &p[3..12]), sensor_error(&i.rate_rad_s, &p[12..15], &p[15..24]));
+        }
+        let (h, st, i, on) = (step.h_s, &step.stages, &step.inputs, self.batch.gravity_on);
+        // `rk4_step`, its final sum accumulated as each k comes (as in the exact kernel).
+        let k = x.derivative(&st[0], &i[0], &errors[0], on);
+        let mut sum = x.add_scaled(&k, h / 6.0);
+        let k = x.add_scaled(&k, 0.5 * h).derivative(&st[1], &i[1], &errors[1], on);
+        sum = sum.add_scaled(&k, h / 3.0);
+        let k = x.add_scaled(&k, 0.5 * h).derivative(&st[2], &i[1], &errors[1], on);
+        sum = sum.add_scaled(&k, h / 3.0);
+        let k = x.add_scaled(&k, h).derivative(&st[3], &i[2], &errors[2], on);
+        sum.add_scaled(&k, h / 6.0)
+    }
+
+    #[inline(always)]
+    fn largest<const L: usize>(x: &ErrorLanes<L>, big: V<L>) -> V<L> {
+        big.max_abs(&x.dv).max_abs(&x.dr).max_abs(&x.da)
+    }
+
+    /// The linear model has no state a run refuses on the way: a row that diverged is not finite
+    /// at the end (inf and NaN persist through (8)).
+    #[inline(always)]
+    fn check<const L: usize>(&self, _x: &ErrorLanes<L>, _usable: &mut [bool; L]) {}
+
+    #[inline(always)]
+    fn finite<const L: usize>(x: &ErrorLanes<L>, l: usize) -> bool {
+        [&x.dv[..], &x.dr[..], &x.da[..]].iter().all(|v| v.iter().all(|c| c.0[l].is_finite()))
+    }
+
+    /// Scalar: the angles (9) per lane.
     fn output<const L: usize>(
         &self,
         out: &mut BatchOut<'_>,
@@ -1152,69 +1322,11 @@ impl BlockKernel for LinearKernel<'_> {
     #[inline(always)]
     fn block<const L: usize>(
         &self,
-        _first: usize,
+        first: usize,
         params: &[f64],
         out: &mut BatchOut<'_>,
         computed: &mut [bool],
     ) -> Result<()> {
-        let b = self.batch;
-        let mut usable = [[false; L]; GROUPS];
-        let (p, groups) = group_parameters::<L>(params, &mut usable);
-        let used = |g: usize| (computed.len() - g * L).min(L);
-        let e0 = &b.error0;
-        let x0 = ErrorLanes::<L> {
-            dv: array!(3, |i| V::splat(e0.dv_m_s[i])),
-            dr: array!(3, |i| V::splat(e0.dr_m[i])),
-            da: array!(9, |k| V::splat(e0.da[(k / 3, k % 3)])),
-        };
-        let mut x = [x0; GROUPS];
-        let mut largest = [V::<L>::splat(0.0).max_abs(&x0.dv).max_abs(&x0.dr).max_abs(&x0.da); GROUPS];
-        if b.start_kept {
-            for g in 0..groups {
-                self.output(out, g, used(g), &x[g], 0, &mut usable[g]);
-            }
-        }
-        let on = b.gravity_on;
-        for window in b.steps.chunks(WINDOW) {
-            check_cancel(self.cancel, window[0].end_s - window[0].h_s)?;
-            for g in 0..groups {
-                let (p, mut xg, mut big) = (&p[g], x[g], largest[g]);
-                for step in window {
-                    let mut errors = [([V::<L>::default(); 3], [V::<L>::default(); 3]); 3];
-                    for (m, i) in step.inputs.iter().enumerate() {
-                        errors[m] = (
-                            sensor_error(&i.accel_m_s2, &p[0..3], &p[3..12]),
-                            sensor_error(&i.rate_rad_s, &p[12..15], &p[15..24]),
-                        );
-                    }
-                    let (h, st, i) = (step.h_s, &step.stages, &step.inputs);
-                    // `rk4_step`, its final sum accumulated as each k comes (as in the exact kernel).
-                    let k = xg.derivative(&st[0], &i[0], &errors[0], on);
-                    let mut sum = xg.add_scaled(&k, h / 6.0);
-                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&st[1], &i[1], &errors[1], on);
-                    sum = sum.add_scaled(&k, h / 3.0);
-                    let k = xg.add_scaled(&k, 0.5 * h).derivative(&st[2], &i[1], &errors[1], on);
-                    sum = sum.add_scaled(&k, h / 3.0);
-                    let k = xg.add_scaled(&k, h).derivative(&st[3], &i[2], &errors[2], on);
-                    xg = sum.add_scaled(&k, h / 6.0);
-                    big = big.max_abs(&xg.dv).max_abs(&xg.dr).max_abs(&xg.da);
-                    if let Some(slot) = step.slot {
-                        self.output(out, g, used(g), &xg, slot, &mut usable[g]);
-                    }
-                }
-                (x[g], largest[g]) = (xg, big);
-            }
-        }
-        // A row that diverged is not finite at the end (inf and NaN persist through (8)); one that
-        // passed LARGEST_ANSWERED is the scalar path's.
-        for g in 0..groups {
-            let xg = &x[g];
-            for (l, ok) in usable[g].iter_mut().enumerate() {
-                *ok &= [&xg.dv[..], &xg.dr[..], &xg.da[..]].iter().all(|v| v.iter().all(|c| c.0[l].is_finite()))
-                    && largest[g].0[l] <= LARGEST_ANSWERED;
-            }
-        }
-        set_computed(computed, &usable);
-        Ok(())
+        drive_lanes::<Self, L>(self, first, params, out, computed)
     }
 }
