@@ -46,29 +46,44 @@ impl Buffers {
     }
 }
 
-fn linear(c: &mut Criterion) {
+/// One scalar run per row beside the lanes of an integrating kernel on every path: `run` is one
+/// batch (`times` output rows per row), `nonlinear` the scalar run to compare with.
+fn integrated(
+    c: &mut Criterion,
+    name: &str,
+    nonlinear: bool,
+    times: usize,
+    run: impl Fn(SimdPath, &[f64], BatchOut<'_>, &mut [bool]),
+) {
     let base = article();
     let steps = steps(&base);
-    let mut group = c.benchmark_group("batch_linear_full_histories");
+    let mut group = c.benchmark_group(name);
     group.sample_size(10);
     let n_scalar = 64;
     group.throughput(Throughput::Elements(n_scalar as u64 * steps));
     let params = rows(n_scalar);
-    group.bench_function("scalar_run_linear_per_row", |b| b.iter(|| black_box(scalar(&base, &params, false))));
+    let scalar_name = if nonlinear { "scalar_run_nonlinear_per_row" } else { "scalar_run_linear_per_row" };
+    group.bench_function(scalar_name, |b| b.iter(|| black_box(scalar(&base, &params, nonlinear))));
     let n = 2048;
     let params = rows(n);
-    let batch = LinearBatch::new(&base, false).expect("valid");
-    let mut buffers = Buffers::new(n, batch.times());
+    let mut buffers = Buffers::new(n, times);
     group.throughput(Throughput::Elements(n as u64 * steps));
     for path in SimdPath::supported() {
         group.bench_function(BenchmarkId::new("lanes", path.name()), |b| {
             b.iter(|| {
                 let (out, computed) = buffers.out();
-                batch.run(path, &params, out, computed, None).expect("runs");
+                run(path, &params, out, computed);
             });
         });
     }
     group.finish();
+}
+
+fn linear(c: &mut Criterion) {
+    let batch = LinearBatch::new(&article(), false).expect("valid");
+    integrated(c, "batch_linear_full_histories", false, batch.times(), |path, params, out, computed| {
+        batch.run(path, params, out, computed, None).expect("runs");
+    });
 }
 
 fn final_values(c: &mut Criterion) {
@@ -93,28 +108,10 @@ fn final_values(c: &mut Criterion) {
 }
 
 fn exact(c: &mut Criterion) {
-    let base = article();
-    let steps = steps(&base);
-    let mut group = c.benchmark_group("batch_exact_full_histories");
-    group.sample_size(10);
-    let n_scalar = 64;
-    group.throughput(Throughput::Elements(n_scalar as u64 * steps));
-    let params = rows(n_scalar);
-    group.bench_function("scalar_run_nonlinear_per_row", |b| b.iter(|| black_box(scalar(&base, &params, true))));
-    let n = 2048;
-    let params = rows(n);
-    let batch = ExactBatch::new(&base, false).expect("valid");
-    let mut buffers = Buffers::new(n, batch.times());
-    group.throughput(Throughput::Elements(n as u64 * steps));
-    for path in SimdPath::supported() {
-        group.bench_function(BenchmarkId::new("lanes", path.name()), |b| {
-            b.iter(|| {
-                let (out, computed) = buffers.out();
-                batch.run(path, &params, out, computed, None).expect("runs");
-            });
-        });
-    }
-    group.finish();
+    let batch = ExactBatch::new(&article(), false).expect("valid");
+    integrated(c, "batch_exact_full_histories", true, batch.times(), |path, params, out, computed| {
+        batch.run(path, params, out, computed, None).expect("runs");
+    });
 }
 
 criterion_group!(benches, linear, final_values, exact);

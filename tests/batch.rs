@@ -67,6 +67,16 @@ fn launch_j2() -> Problem {
     sins::Scenario::from_toml_str(text).expect("valid").to_problem().expect("valid")
 }
 
+/// The flights every path is compared on.
+fn flights() -> [(&'static str, Problem); 4] {
+    [
+        ("article", article()),
+        ("tumbling", tumbling()),
+        ("no gravity", without_gravity()),
+        ("launch site, J2", launch_j2()),
+    ]
+}
+
 /// The four outputs of a batch, row-major.
 struct Outputs {
     dr: Vec<f64>,
@@ -199,12 +209,7 @@ fn the_baseline_path_is_always_supported() {
 
 #[test]
 fn linear_batch_equals_run_linear_on_every_path() {
-    for (name, base) in [
-        ("article", article()),
-        ("tumbling", tumbling()),
-        ("no gravity", without_gravity()),
-        ("launch site, J2", launch_j2()),
-    ] {
+    for (name, base) in flights() {
         for final_only in [false, true] {
             let worst = compare(Method::Linear, &base, final_only, 70, 7);
             eprintln!("linear, {name}, final_only = {final_only}: worst relative difference {worst:.2e}");
@@ -217,12 +222,7 @@ fn linear_batch_equals_run_linear_on_every_path() {
 #[test]
 fn superposed_sensitivities_equal_run_linear_to_rounding() {
     // S p sums 24 columns integrated apart: the rounding is not a run's, the bound is looser.
-    for (name, base) in [
-        ("article", article()),
-        ("tumbling", tumbling()),
-        ("no gravity", without_gravity()),
-        ("launch site, J2", launch_j2()),
-    ] {
+    for (name, base) in flights() {
         let worst = compare(Method::Superposed, &base, true, 13, 7);
         eprintln!("superposed, {name}: worst relative difference {worst:.2e}");
         assert!(worst < 2e-12, "{name}: {worst:e}");
@@ -241,12 +241,7 @@ fn superposed_sensitivities_equal_run_linear_to_rounding() {
 
 #[test]
 fn exact_batch_equals_run_nonlinear_on_every_path() {
-    for (name, base) in [
-        ("article", article()),
-        ("tumbling", tumbling()),
-        ("no gravity", without_gravity()),
-        ("launch site, J2", launch_j2()),
-    ] {
+    for (name, base) in flights() {
         for final_only in [false, true] {
             let worst = compare(Method::Exact, &base, final_only, 67, 3);
             eprintln!("exact, {name}, final_only = {final_only}: worst relative difference {worst:.2e}");
