@@ -2,8 +2,10 @@
 //!
 //! Defaults: `output_every = 1`; `[gravity]` is the article's launch-centred frame
 //! (`mu_m3_s2 = 3.986e14`, `earth_center_m = [0, -6371000, 0]`, `model = "point_mass"`; `"j2"` adds
-//! the oblateness term about `polar_axis`, which it requires); `[initial]` position and velocity
-//! zero; omitted error sections mean zero errors; `attitude_extraction = "article"`.
+//! the oblateness term about `polar_axis`, which it requires); no `[launch]` (with one, the site
+//! sets the frame, the Earth's centre and J2's axis, and the initial velocity is relative to the
+//! Earth); `[initial]` position and velocity zero; omitted error sections mean zero errors;
+//! `attitude_extraction = "article"`.
 //! Unknown keys are errors, so a misspelt key never silently becomes a default.
 use crate::angle_errors::AttitudeExtraction;
 use crate::error::{all_finite, in_user_words, short, Result, SinsError};
@@ -124,10 +126,13 @@ impl GravitySpec {
                 }
             }
         }
-        let polar_axis = launch.map(|l| l.polar_axis().into()).or(self.polar_axis);
+        // With a site, J2's axis is the Earth's spin axis there.
+        let polar_axis = match launch {
+            Some(l) => (self.model == GravityModelName::J2).then(|| l.polar_axis().into()),
+            None => self.polar_axis,
+        };
         let model = match (self.model, polar_axis) {
             (GravityModelName::PointMass, None) => GravityModel::PointMass,
-            (GravityModelName::PointMass, Some(_)) if launch.is_some() => GravityModel::PointMass,
             (GravityModelName::PointMass, Some(_)) => {
                 return Err(SinsError::Invalid {
                     field: "gravity.polar_axis".into(),
