@@ -27,15 +27,13 @@ use crate::problem::{integrate, Problem};
 use crate::sensitivity::{
     components_of, error_state_from, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT,
 };
-use crate::statistics::{draw_samples, MonteCarlo, MonteCarloOptions, Rows, Uncertainty};
+use crate::statistics::{draw_samples, MonteCarlo, MonteCarloOptions, MonteCarloSums, Prepared, Rows, Uncertainty};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
 use std::cell::RefCell;
-use std::sync::atomic::Ordering;
 
 /// Samples per parallel block.
 pub const BLOCK: usize = 64;
@@ -441,23 +439,6 @@ fn weighted_samples(
     lanes.iter().map(|lane| lane.x + weights.end * sum_biases(&lane.bias)).collect()
 }
 
-/// Sums of `x - shift` and `(x - shift)^2` per evaluated row, and the kept samples.
-struct Sums {
-    first: Vec<Components>,
-    second: Vec<Components>,
-    kept: Vec<Vec<Components>>,
-}
-
-impl Sums {
-    fn add(&mut self, i: usize, x: &Components, shift: &Components) {
-        for c in 0..COMPONENT_COUNT {
-            let d = x[c] - shift[c];
-            self.first[i][c] += d;
-            self.second[i][c] += d * d;
-        }
-    }
-}
-
 /// The Monte Carlo of the linear model with the random constants of `uncertainty` around `mean`
 /// and the noise of `noise`, at the chosen output rows. `nominal` must be that of the problem
 /// `sensitivity` was computed for. Angles by (9) on `A + dA`, `dA` the constants' plus
@@ -471,6 +452,19 @@ pub fn noise_monte_carlo(
     rows: &Rows,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
+    prepare_noise(sensitivity, nominal, mean, uncertainty, noise, rows, options)?.run(options)
+}
+
+/// [`noise_monte_carlo`] made ready, by blocks of [`BLOCK`] samples.
+pub(crate) fn prepare_noise<'a>(
+    sensitivity: &'a Sensitivity,
+    nominal: &'a NominalSteps,
+    mean: &'a ArticleParameters,
+    uncertainty: &'a Uncertainty,
+    noise: &NoiseModel,
+    rows: &Rows,
+    options: &MonteCarloOptions<'a>,
+) -> Result<Prepared<'a>> {
     noise.validate()?;
     crate::statistics::check_runs(options.runs)?;
     if nominal.t_s != sensitivity.t_s {
@@ -492,20 +486,16 @@ pub fn noise_monte_carlo(
     let extraction = sensitivity.attitude_extraction;
     // One row (the final errors, say): the weighted sum; several: the samples stepped forward.
     let weights = (rows.len() == 1).then(|| row_weights(nominal, rows[0]));
-    let keep = options.keep.min(options.runs);
-    let blocks = options.runs.div_ceil(BLOCK);
-    let process = |b: usize| -> Result<Sums> {
+    let (runs, seed) = (options.runs, options.seed);
+    let keep = options.keep.min(runs);
+    let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
+    let process = move |b: usize| -> Result<MonteCarloSums> {
         let first = b * BLOCK;
-        let count = BLOCK.min(options.runs - first);
-        let mut sums = Sums {
-            first: vec![[0.0; COMPONENT_COUNT]; rows.len()],
-            second: vec![[0.0; COMPONENT_COUNT]; rows.len()],
-            kept: Vec::new(),
-        };
-        let constants = draw_samples(mean, uncertainty, options.seed, first, count);
-        let weighted =
-            weights.as_ref().map(|w| weighted_samples(w, &sources, &active, &step_factors, options.seed, first, count));
-        let mut x = vec![[0.0; COMPONENT_COUNT]; rows.len()];
+        let count = BLOCK.min(runs - first);
+        let mut sums = MonteCarloSums::zeros(unit_rows.len());
+        let constants = draw_samples(mean, uncertainty, seed, first, count);
+        let weighted = weights.as_ref().map(|w| weighted_samples(w, &sources, &active, &step_factors, seed, first, count));
+        let mut x = vec![[0.0; COMPONENT_COUNT]; unit_rows.len()];
         for (k, sample) in constants.iter().enumerate() {
             let p = sensitivity.map.exact(sample);
             let evaluate =
@@ -525,9 +515,9 @@ pub fn noise_monte_carlo(
             if let Some(w) = &weighted {
                 let x9 = &w[k];
                 let v = |o: usize| Vector3::new(x9[o], x9[o + 1], x9[o + 2]);
-                evaluate(rows[0], &v(0), &v(3), &v(6), &mut x);
+                evaluate(unit_rows[0], &v(0), &v(3), &v(6), &mut x);
             } else {
-                let mut sampler = NoiseSampler::new(&sources, &active, options.seed, first + k);
+                let mut sampler = NoiseSampler::new(&sources, &active, seed, first + k);
                 one_sample(nominal, &mut sampler, &step_factors, |row, phi, dv, dr| {
                     if !slots[row].is_empty() {
                         evaluate(row, phi, dv, dr, &mut x);
@@ -535,7 +525,7 @@ pub fn noise_monte_carlo(
                 });
             }
             for (i, xi) in x.iter().enumerate() {
-                sums.add(i, xi, &shift[i]);
+                sums.add_sample(i, xi, &unit_shift[i]);
             }
             if first + k < keep {
                 sums.kept.push(x.clone());
@@ -543,52 +533,6 @@ pub fn noise_monte_carlo(
         }
         Ok(sums)
     };
-    let total = reduce_in_order(blocks, rows.len(), options, process)?;
-    let n = options.runs as f64;
-    let (mut means, mut sigma) = (Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()));
-    for (i, s) in shift.iter().enumerate() {
-        let (s1, s2) = (&total.first[i], &total.second[i]);
-        means.push(std::array::from_fn(|c| s[c] + s1[c] / n));
-        sigma.push(std::array::from_fn(|c| ((s2[c] - s1[c] * s1[c] / n) / (n - 1.0)).max(0.0).sqrt()));
-    }
     let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    Ok(MonteCarlo { runs: options.runs, seed: options.seed, rows, t_s, mean: means, sigma, samples: total.kept })
-}
-
-/// Runs `process` over the blocks in parallel batches and merges their sums in block order, so the
-/// result does not depend on the number of threads.
-fn reduce_in_order(
-    blocks: usize,
-    rows: usize,
-    options: &MonteCarloOptions<'_>,
-    process: impl Fn(usize) -> Result<Sums> + Sync,
-) -> Result<Sums> {
-    let mut total = Sums {
-        first: vec![[0.0; COMPONENT_COUNT]; rows],
-        second: vec![[0.0; COMPONENT_COUNT]; rows],
-        kept: Vec::new(),
-    };
-    let batch = 4 * rayon::current_num_threads().max(1);
-    let mut start = 0;
-    while start < blocks {
-        if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            return Err(SinsError::MonteCarloCancelled { done: (start * BLOCK).min(options.runs), runs: options.runs });
-        }
-        let end = (start + batch).min(blocks);
-        let results: Vec<Result<Sums>> = (start..end).into_par_iter().map(&process).collect();
-        for r in results {
-            let r = r?;
-            for (a, b) in total.first.iter_mut().zip(&r.first).chain(total.second.iter_mut().zip(&r.second)) {
-                for (x, y) in a.iter_mut().zip(b) {
-                    *x += y;
-                }
-            }
-            total.kept.extend(r.kept);
-        }
-        if let Some(progress) = options.progress {
-            progress((end * BLOCK).min(options.runs), options.runs);
-        }
-        start = end;
-    }
-    Ok(total)
+    Ok(Prepared { runs, seed, rows, t_s, shift, unit: BLOCK, process: Box::new(process) })
 }

@@ -418,19 +418,30 @@ fn draw_one(rng: &mut ChaCha8Rng, mean: &ArticleParameters, uncertainty: &Uncert
     x
 }
 
-/// Sums of `x - shift` and `(x - shift)^2` per row and component, and the kept samples.
-struct Sums {
-    first: Vec<Components>,
-    second: Vec<Components>,
-    kept: Vec<Vec<Components>>,
+/// Sums of `x - shift` and `(x - shift)^2` per evaluated row and component, and the kept
+/// samples, of one unit of a Monte Carlo (a chunk of [`CHUNK`] samples, or a block of the noise
+/// and exact-error paths), or of several merged in unit order. A Monte Carlo is the left fold of
+/// its units' sums in unit order from zero ([`MonteCarloSums::merge`]), so the sums of the units
+/// computed anywhere ([`scenario_partial_sums`]) and merged in that order give its numbers bit for
+/// bit ([`scenario_statistics_from_sums`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonteCarloSums {
+    /// Per evaluated row: the sum of `x - shift` of each component.
+    pub first: Vec<Components>,
+    /// Per evaluated row: the sum of `(x - shift)^2`.
+    pub second: Vec<Components>,
+    /// The kept samples of these units (`kept[k][i]`: sample `k` at evaluated row `i`).
+    pub kept: Vec<Vec<Components>>,
 }
 
-impl Sums {
-    fn zeros(rows: usize) -> Self {
+impl MonteCarloSums {
+    /// Zero sums for `rows` evaluated rows, nothing kept.
+    #[must_use]
+    pub fn zeros(rows: usize) -> Self {
         Self { first: vec![[0.0; COMPONENT_COUNT]; rows], second: vec![[0.0; COMPONENT_COUNT]; rows], kept: Vec::new() }
     }
 
-    fn add_sample(&mut self, ri: usize, x: &Components, shift: &Components) {
+    pub(crate) fn add_sample(&mut self, ri: usize, x: &Components, shift: &Components) {
         for c in 0..COMPONENT_COUNT {
             let d = x[c] - shift[c];
             self.first[ri][c] += d;
@@ -438,7 +449,9 @@ impl Sums {
         }
     }
 
-    fn merge(&mut self, other: Self) {
+    /// Adds `other`'s sums to these, element by element, and appends its kept samples: merged in
+    /// unit order from [`MonteCarloSums::zeros`], the units give the Monte Carlo's own sums.
+    pub fn merge(&mut self, other: Self) {
         for (a, b) in self.first.iter_mut().zip(&other.first).chain(self.second.iter_mut().zip(&other.second)) {
             for (x, y) in a.iter_mut().zip(b) {
                 *x += y;
@@ -466,6 +479,56 @@ impl Sums {
     }
 }
 
+/// A Monte Carlo made ready: its rows, times and shift, and the work of one unit.
+pub(crate) struct Prepared<'a> {
+    pub(crate) runs: usize,
+    pub(crate) seed: u64,
+    pub(crate) rows: Vec<usize>,
+    pub(crate) t_s: Vec<f64>,
+    pub(crate) shift: Vec<Components>,
+    /// Samples per unit.
+    pub(crate) unit: usize,
+    /// The sums of one unit.
+    #[allow(clippy::type_complexity)]
+    pub(crate) process: Box<dyn Fn(usize) -> Result<MonteCarloSums> + Sync + 'a>,
+}
+
+impl Prepared<'_> {
+    pub(crate) fn units(&self) -> usize {
+        self.runs.div_ceil(self.unit)
+    }
+
+    fn samples_in(&self, unit: usize) -> usize {
+        self.unit.min(self.runs.saturating_sub(unit * self.unit))
+    }
+
+    /// Every unit, merged in order.
+    pub(crate) fn run(self, options: &MonteCarloOptions<'_>) -> Result<MonteCarlo> {
+        let mut total = MonteCarloSums::zeros(self.rows.len());
+        reduce_in_order(&self, 0..self.units(), options, |_, sums| total.merge(sums))?;
+        Ok(self.finish(total))
+    }
+
+    /// The sums of the units `units`, one each, in order.
+    pub(crate) fn partials(&self, units: std::ops::Range<usize>) -> Result<Vec<MonteCarloSums>> {
+        if units.end > self.units() || units.start > units.end {
+            return Err(SinsError::CountOutOfRange {
+                field: "units".into(),
+                value: units.end,
+                reason: format!("this Monte Carlo has units 0 to {} (a range start..end)", self.units()),
+            });
+        }
+        let mut out = Vec::with_capacity(units.len());
+        reduce_in_order(self, units, &MonteCarloOptions::new(self.runs, self.seed), |_, sums| out.push(sums))?;
+        Ok(out)
+    }
+
+    /// The Monte Carlo from the merged sums of every unit.
+    pub(crate) fn finish(self, total: MonteCarloSums) -> MonteCarlo {
+        total.finish(self.runs, self.seed, self.rows, self.t_s, &self.shift)
+    }
+}
+
 pub(crate) fn check_runs(runs: usize) -> Result<()> {
     if runs < 2 {
         return Err(SinsError::CountOutOfRange {
@@ -480,7 +543,6 @@ pub(crate) fn check_runs(runs: usize) -> Result<()> {
 /// The Monte Carlo of the linear model: samples of the article's parameters around `mean`, each
 /// mapped exactly to `p` and pushed through `S(t)` at the chosen rows (`S P` for a chunk of
 /// samples at once, no allocation per sample), angles by (9).
-#[allow(clippy::many_single_char_names)]
 pub fn monte_carlo(
     sensitivity: &Sensitivity,
     mean: &ArticleParameters,
@@ -488,28 +550,41 @@ pub fn monte_carlo(
     rows: &Rows,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
+    prepare_linear(sensitivity, mean, uncertainty, rows, options)?.run(options)?.checked("the linear-model Monte Carlo")
+}
+
+/// [`monte_carlo`] made ready, by chunks of [`CHUNK`] samples.
+#[allow(clippy::many_single_char_names)]
+pub(crate) fn prepare_linear<'a>(
+    sensitivity: &'a Sensitivity,
+    mean: &'a ArticleParameters,
+    uncertainty: &'a Uncertainty,
+    rows: &Rows,
+    options: &MonteCarloOptions<'a>,
+) -> Result<Prepared<'a>> {
     check_runs(options.runs)?;
     let rows = rows.resolve(sensitivity.len())?;
     let shift: Vec<Components> = {
         let p = sensitivity.map.exact(mean);
         rows.iter().map(|&r| sensitivity.components(r, &p)).collect()
     };
-    let chunks = options.runs.div_ceil(CHUNK);
-    let keep = options.keep.min(CHUNK).min(options.runs);
-    let process = |chunk: usize| -> Result<Sums> {
-        let n = CHUNK.min(options.runs - chunk * CHUNK);
-        let mut rng = stream(options.seed, chunk);
+    let (runs, seed, cancel) = (options.runs, options.seed, options.cancel);
+    let keep = options.keep.min(CHUNK).min(runs);
+    let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
+    let process = move |chunk: usize| -> Result<MonteCarloSums> {
+        let n = CHUNK.min(runs - chunk * CHUNK);
+        let mut rng = stream(seed, chunk);
         let mut p = OMatrix::<f64, Const<LINEAR_PARAMETERS>, Dyn>::zeros(n);
         for k in 0..n {
             p.set_column(k, &sensitivity.map.exact(&draw_one(&mut rng, mean, uncertainty)));
         }
         let mut e = OMatrix::<f64, Const<STATE_ROWS>, Dyn>::zeros(n);
-        let mut sums = Sums::zeros(rows.len());
+        let mut sums = MonteCarloSums::zeros(unit_rows.len());
         let kept_here = if chunk == 0 { keep } else { 0 };
-        sums.kept = vec![Vec::with_capacity(rows.len()); kept_here];
-        for (ri, &row) in rows.iter().enumerate() {
-            if cancelled(options) {
-                return Err(SinsError::MonteCarloCancelled { done: chunk * CHUNK, runs: options.runs });
+        sums.kept = vec![Vec::with_capacity(unit_rows.len()); kept_here];
+        for (ri, &row) in unit_rows.iter().enumerate() {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return Err(SinsError::MonteCarloCancelled { done: chunk * CHUNK, runs });
             }
             e.gemm(1.0, &sensitivity.matrices[row], &p, 0.0);
             let a = &sensitivity.nominal[row].a;
@@ -519,7 +594,7 @@ pub fn monte_carlo(
                     &error_state_from(&e.fixed_view::<STATE_ROWS, 1>(0, k).into_owned()),
                     sensitivity.attitude_extraction,
                 );
-                sums.add_sample(ri, &x, &shift[ri]);
+                sums.add_sample(ri, &x, &unit_shift[ri]);
                 if k < kept_here {
                     sums.kept[k].push(x);
                 }
@@ -527,44 +602,41 @@ pub fn monte_carlo(
         }
         Ok(sums)
     };
-    let total = reduce_in_order(chunks, rows.len(), options, process, |c| CHUNK.min(options.runs - c * CHUNK))?;
     let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    total.finish(options.runs, options.seed, rows, t_s, &shift).checked("the linear-model Monte Carlo")
+    Ok(Prepared { runs, seed, rows, t_s, shift, unit: CHUNK, process: Box::new(process) })
 }
 
 fn cancelled(options: &MonteCarloOptions<'_>) -> bool {
     options.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
 }
 
-/// Runs `process` over `0..items` in parallel batches and merges the results in order, so the
-/// sums do not depend on the number of threads.
+/// Runs the units `units` of `prepared` in parallel batches and hands their sums to `sink` in unit
+/// order, so the sums do not depend on the number of threads.
 fn reduce_in_order(
-    items: usize,
-    rows: usize,
+    prepared: &Prepared<'_>,
+    units: std::ops::Range<usize>,
     options: &MonteCarloOptions<'_>,
-    process: impl Fn(usize) -> Result<Sums> + Sync,
-    samples_in: impl Fn(usize) -> usize,
-) -> Result<Sums> {
+    mut sink: impl FnMut(usize, MonteCarloSums),
+) -> Result<()> {
     let batch = 4 * rayon::current_num_threads().max(1);
-    let mut total = Sums::zeros(rows);
     let mut done = 0;
-    let mut start = 0;
-    while start < items {
+    let mut start = units.start;
+    while start < units.end {
         if cancelled(options) {
             return Err(SinsError::MonteCarloCancelled { done, runs: options.runs });
         }
-        let end = (start + batch).min(items);
-        let results: Vec<Result<Sums>> = (start..end).into_par_iter().map(&process).collect();
+        let end = (start + batch).min(units.end);
+        let results: Vec<Result<MonteCarloSums>> = (start..end).into_par_iter().map(&prepared.process).collect();
         for (i, r) in (start..end).zip(results) {
-            total.merge(r?);
-            done += samples_in(i);
+            sink(i, r?);
+            done += prepared.samples_in(i);
         }
         if let Some(progress) = options.progress {
             progress(done, options.runs);
         }
         start = end;
     }
-    Ok(total)
+    Ok(())
 }
 
 /// The Monte Carlo of the exact error: [`Problem::run_nonlinear`] for each of the first `runs`
@@ -592,7 +664,22 @@ pub fn exact_monte_carlo(
     rows: &Rows,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
-    const BLOCK: usize = 16;
+    prepare_exact(problem, mean, uncertainty, noise, rows, options)?.run(options)?.checked("the exact-error Monte Carlo")
+}
+
+/// Samples per block of [`exact_monte_carlo`].
+pub const EXACT_BLOCK: usize = 16;
+
+/// [`exact_monte_carlo`] made ready, by blocks of [`EXACT_BLOCK`] samples.
+pub(crate) fn prepare_exact<'a>(
+    problem: &'a Problem,
+    mean: &'a ArticleParameters,
+    uncertainty: &'a Uncertainty,
+    noise: &NoiseModel,
+    rows: &Rows,
+    options: &MonteCarloOptions<'a>,
+) -> Result<Prepared<'a>> {
+    const BLOCK: usize = EXACT_BLOCK;
     check_runs(options.runs)?;
     let grid = problem.validate()?;
     let rows = rows.resolve(grid.output_rows())?;
@@ -600,33 +687,34 @@ pub fn exact_monte_carlo(
     // The shift only steadies the sums: the linear model at the mean.
     let mean_run = mean.apply(problem)?.run_linear()?;
     let shift: Vec<Components> = rows.iter().map(|&r| row_components(&mean_run, r)).collect();
-    let keep = options.keep.min(options.runs);
-    let blocks = options.runs.div_ceil(BLOCK);
+    let (runs, seed) = (options.runs, options.seed);
+    let keep = options.keep.min(runs);
     // Without noise the samples differ only in their constant errors: the batch engine runs a
     // block of them in SIMD lanes, each equal bit for bit to its `run_nonlinear`.
     let engine = if plan.is_some() { None } else { ExactEngine::new(problem, &rows) };
-    let process = |b: usize| -> Result<Sums> {
+    let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
+    let process = move |b: usize| -> Result<MonteCarloSums> {
         let first = b * BLOCK;
-        let count = BLOCK.min(options.runs - first);
-        let mut sums = Sums::zeros(rows.len());
-        let samples = draw_samples(mean, uncertainty, options.seed, first, count)
+        let count = BLOCK.min(runs - first);
+        let mut sums = MonteCarloSums::zeros(unit_rows.len());
+        let samples = draw_samples(mean, uncertainty, seed, first, count)
             .iter()
             .map(|x| x.apply(problem))
             .collect::<Result<Vec<_>>>()?;
         let in_lanes = engine.as_ref().map(|e| e.run(&samples)).transpose()?;
         for (k, sample) in samples.iter().enumerate() {
             let components: Vec<Components> = match (&in_lanes, &plan) {
-                (Some(lanes), _) if lanes.computed[k] => (0..rows.len()).map(|i| lanes.components(k, i)).collect(),
+                (Some(lanes), _) if lanes.computed[k] => (0..unit_rows.len()).map(|i| lanes.components(k, i)).collect(),
                 (_, None) => {
                     let h = sample.run_nonlinear()?;
-                    rows.iter().map(|&r| row_components(&h, r)).collect()
+                    unit_rows.iter().map(|&r| row_components(&h, r)).collect()
                 }
                 (_, Some(plan)) => {
-                    let h = sample.run_nonlinear_with_noise(plan, options.seed, first + k)?;
-                    rows.iter().map(|&r| row_components(&h, r)).collect()
+                    let h = sample.run_nonlinear_with_noise(plan, seed, first + k)?;
+                    unit_rows.iter().map(|&r| row_components(&h, r)).collect()
                 }
             };
-            for (i, (s, c)) in shift.iter().zip(&components).enumerate() {
+            for (i, (s, c)) in unit_shift.iter().zip(&components).enumerate() {
                 sums.add_sample(i, c, s);
             }
             if first + k < keep {
@@ -635,9 +723,8 @@ pub fn exact_monte_carlo(
         }
         Ok(sums)
     };
-    let total = reduce_in_order(blocks, rows.len(), options, process, |b| BLOCK.min(options.runs - b * BLOCK))?;
     let t_s = rows.iter().map(|&r| mean_run.t_s[r]).collect();
-    total.finish(options.runs, options.seed, rows, t_s, &shift).checked("the exact-error Monte Carlo")
+    Ok(Prepared { runs, seed, rows, t_s, shift, unit: BLOCK, process: Box::new(process) })
 }
 
 /// The exact-error samples of a Monte Carlo in the batch engine's lanes
@@ -857,6 +944,31 @@ pub fn statistics_with_parts(
     rows: &Rows,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> Result<(Statistics, VarianceParts)> {
+    assemble(problem, uncertainty, noise, runs, seed, nonlinear_runs, rows, SumsSource::Compute(progress))
+}
+
+/// How many samples of each Monte Carlo the statistics keep for plots (the first ones).
+pub const KEPT_SAMPLES: usize = 50;
+
+/// Where the statistics take their Monte Carlo sums from.
+enum SumsSource<'a> {
+    /// Computed here, with this progress report.
+    Compute(Option<&'a (dyn Fn(usize, usize) + Sync)>),
+    /// Merged elsewhere from the units' sums ([`scenario_partial_sums`]).
+    Given { linear: Option<&'a MonteCarloSums>, exact: Option<&'a MonteCarloSums> },
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    problem: &Problem,
+    uncertainty: &Uncertainty,
+    noise: &NoiseModel,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    rows: &Rows,
+    source: SumsSource<'_>,
+) -> Result<(Statistics, VarianceParts)> {
     noise.validate()?;
     let mean = uncertainty.mean_for(problem)?;
     let sensitivity = Sensitivity::compute(problem)?;
@@ -876,28 +988,62 @@ pub fn statistics_with_parts(
     };
     let warnings = linearity_warnings(&full, uncertainty);
     let cancel = problem.cancel.as_deref();
-    let options = |runs| MonteCarloOptions { runs, seed, keep: 50, progress, cancel };
+    let progress = match &source {
+        SumsSource::Compute(progress) => *progress,
+        SumsSource::Given { .. } => None,
+    };
+    let options = |runs| MonteCarloOptions { runs, seed, keep: KEPT_SAMPLES, progress, cancel };
+    let (mut given_linear, mut given_exact) = match source {
+        SumsSource::Compute(_) => (None, None),
+        SumsSource::Given { linear, exact } => (Some(linear), Some(exact)),
+    };
+    // Computed here, or finished from the sums given (their rows checked).
+    let finish = |prepared: Prepared<'_>, given: Option<Option<MonteCarloSums>>, what: &str| -> Result<MonteCarlo> {
+        match given {
+            None => {
+                let n = prepared.runs;
+                prepared.run(&options(n))
+            }
+            Some(Some(total)) if total.first.len() == prepared.rows.len() && total.second.len() == prepared.rows.len() => {
+                Ok(prepared.finish(total))
+            }
+            Some(other) => Err(SinsError::Invalid {
+                field: format!("{what} sums"),
+                reason: match other {
+                    None => "missing: the statistics ask for this Monte Carlo".into(),
+                    Some(t) => format!("given for {} rows, the statistics evaluate {}", t.first.len(), prepared.rows.len()),
+                },
+            }),
+        }
+    };
+    let noise_nominal =
+        if runs > 0 && !noise.is_zero() { Some(crate::noise_monte_carlo::NominalSteps::compute(problem)?) } else { None };
     let monte_carlo = (runs > 0)
         .then(|| {
-            if noise.is_zero() {
-                monte_carlo(&sensitivity, &mean, uncertainty, rows, &options(runs))
-            } else {
-                let nominal = crate::noise_monte_carlo::NominalSteps::compute(problem)?;
-                crate::noise_monte_carlo::noise_monte_carlo(
+            let given = given_linear.take().map(|g| g.cloned());
+            if let Some(nominal) = &noise_nominal {
+                let prepared = crate::noise_monte_carlo::prepare_noise(
                     &sensitivity,
-                    &nominal,
+                    nominal,
                     &mean,
                     uncertainty,
                     noise,
                     rows,
                     &options(runs),
-                )?
-                .checked("the linear-model Monte Carlo")
+                )?;
+                finish(prepared, given, "linear")?.checked("the linear-model Monte Carlo")
+            } else {
+                let prepared = prepare_linear(&sensitivity, &mean, uncertainty, rows, &options(runs))?;
+                finish(prepared, given, "linear")?.checked("the linear-model Monte Carlo")
             }
         })
         .transpose()?;
     let nonlinear = (nonlinear_runs > 0)
-        .then(|| exact_monte_carlo(problem, &mean, uncertainty, noise, rows, &options(nonlinear_runs)))
+        .then(|| {
+            let given = given_exact.take().map(|g| g.cloned());
+            let prepared = prepare_exact(problem, &mean, uncertainty, noise, rows, &options(nonlinear_runs))?;
+            finish(prepared, given, "nonlinear")?.checked("the exact-error Monte Carlo")
+        })
         .transpose()?;
     let pick = |v: &[Components]| -> Vec<Components> { selected.iter().map(|&r| v[r]).collect() };
     let t_s: Vec<f64> = selected.iter().map(|&r| full.t_s[r]).collect();
@@ -940,6 +1086,104 @@ pub fn scenario_statistics_at(
     })?;
     let noise = scenario.noise_si()?;
     statistics_with_parts(&scenario.to_problem()?, &uncertainty, &noise, runs, seed, nonlinear_runs, rows, progress)
+}
+
+/// Which Monte Carlo of the statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sampling {
+    /// The linear model ([`monte_carlo`], with noise [`crate::noise_monte_carlo::noise_monte_carlo`]).
+    Linear,
+    /// The exact error ([`exact_monte_carlo`]).
+    Exact,
+}
+
+/// Samples per unit of a Monte Carlo of the statistics: [`CHUNK`] for the linear model without
+/// noise, [`crate::noise_monte_carlo::BLOCK`] with noise, [`EXACT_BLOCK`] for the exact error.
+#[must_use]
+pub fn unit_samples(sampling: Sampling, noise_is_zero: bool) -> usize {
+    match (sampling, noise_is_zero) {
+        (Sampling::Linear, true) => CHUNK,
+        (Sampling::Linear, false) => crate::noise_monte_carlo::BLOCK,
+        (Sampling::Exact, _) => EXACT_BLOCK,
+    }
+}
+
+/// The number of units of `runs` samples of `sampling` for `scenario` (its noise decides the
+/// linear model's unit).
+pub fn scenario_units(scenario: &Scenario, sampling: Sampling, runs: usize) -> Result<usize> {
+    let noise = scenario.noise_si()?;
+    Ok(runs.div_ceil(unit_samples(sampling, noise.is_zero())))
+}
+
+/// The sums of units `units` (a range of unit indices, [`scenario_units`] in all) of the Monte
+/// Carlo `sampling` of `runs` samples with `seed` that [`scenario_statistics_at`] runs for
+/// `scenario` at `rows`, one [`MonteCarloSums`] per unit in order, each with the samples it keeps
+/// for plots. Merged in unit order from zero ([`MonteCarloSums::merge`]) over every unit and given
+/// to [`scenario_statistics_from_sums`], they give [`scenario_statistics_at`]'s numbers bit for bit,
+/// however the units were split among processes or machines: a unit's samples and noise are those
+/// of their sample indices, whoever computes them.
+pub fn scenario_partial_sums(
+    scenario: &Scenario,
+    sampling: Sampling,
+    runs: usize,
+    seed: u64,
+    rows: &Rows,
+    units: std::ops::Range<usize>,
+) -> Result<Vec<MonteCarloSums>> {
+    let uncertainty = scenario.uncertainty_si()?.ok_or_else(no_uncertainty)?;
+    let noise = scenario.noise_si()?;
+    noise.validate()?;
+    let problem = scenario.to_problem()?;
+    let mean = uncertainty.mean_for(&problem)?;
+    let options = MonteCarloOptions { runs, seed, keep: KEPT_SAMPLES, progress: None, cancel: None };
+    match sampling {
+        Sampling::Linear => {
+            let sensitivity = Sensitivity::compute(&problem)?;
+            if noise.is_zero() {
+                prepare_linear(&sensitivity, &mean, &uncertainty, rows, &options)?.partials(units)
+            } else {
+                let nominal = crate::noise_monte_carlo::NominalSteps::compute(&problem)?;
+                let prepared = crate::noise_monte_carlo::prepare_noise(
+                    &sensitivity,
+                    &nominal,
+                    &mean,
+                    &uncertainty,
+                    &noise,
+                    rows,
+                    &options,
+                )?;
+                let sums = prepared.partials(units);
+                sums
+            }
+        }
+        Sampling::Exact => prepare_exact(&problem, &mean, &uncertainty, &noise, rows, &options)?.partials(units),
+    }
+}
+
+/// [`scenario_statistics_at`] with the Monte Carlos finished from their merged sums (every unit
+/// of [`scenario_partial_sums`] merged in unit order): `linear` for `runs > 0`, `exact` for
+/// `nonlinear_runs > 0`, each evaluated at `rows`. The covariance is computed here.
+#[allow(clippy::too_many_arguments)]
+pub fn scenario_statistics_from_sums(
+    scenario: &Scenario,
+    runs: usize,
+    seed: u64,
+    nonlinear_runs: usize,
+    rows: &Rows,
+    linear: Option<&MonteCarloSums>,
+    exact: Option<&MonteCarloSums>,
+) -> Result<(Statistics, VarianceParts)> {
+    let uncertainty = scenario.uncertainty_si()?.ok_or_else(no_uncertainty)?;
+    let noise = scenario.noise_si()?;
+    let problem = scenario.to_problem()?;
+    assemble(&problem, &uncertainty, &noise, runs, seed, nonlinear_runs, rows, SumsSource::Given { linear, exact })
+}
+
+fn no_uncertainty() -> SinsError {
+    SinsError::Invalid {
+        field: "uncertainty".into(),
+        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
+    }
 }
 
 /// The components written to the statistics CSV: all 12, `dx .. dgamma, phi_x .. phi_z`.
