@@ -577,7 +577,7 @@ fn check_count(value: usize, name: &str) -> PyResult<()> {
 
 /// The output times the statistics are evaluated at.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum StatsAt {
+pub(crate) enum StatsAt {
     /// Every output time (the default).
     All,
     /// The last output time.
@@ -587,7 +587,7 @@ enum StatsAt {
 }
 
 impl StatsAt {
-    fn parse(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    pub(crate) fn parse(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let Some(obj) = obj.filter(|o| !o.is_none()) else { return Ok(Self::All) };
         if let Ok(text) = obj.cast::<PyString>() {
             return match crate::convert::text_of(text, "at")?.as_str() {
@@ -610,7 +610,7 @@ impl StatsAt {
         Ok(Self::Seconds(t))
     }
 
-    fn name(self) -> String {
+    pub(crate) fn name(self) -> String {
         match self {
             Self::All => "all".to_owned(),
             Self::End => "end".to_owned(),
@@ -660,14 +660,19 @@ fn scenario_statistics_at(
     at: StatsAt,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> sins_core::Result<Statistics> {
-    let rows = match at {
-        StatsAt::All => Rows::All,
-        StatsAt::End => Rows::Last,
-        StatsAt::Seconds(t) => Rows::Indices(vec![output_row_nearest(&scenario.to_problem()?, t)?]),
-    };
+    let rows = stats_rows(scenario, at)?;
     let (statistics, _parts) =
         sins_core::statistics::scenario_statistics_at(scenario, runs, seed, nonlinear_runs, &rows, progress)?;
     Ok(statistics)
+}
+
+/// The output rows of `at` on `scenario`'s grid.
+pub(crate) fn stats_rows(scenario: &sins_core::Scenario, at: StatsAt) -> sins_core::Result<Rows> {
+    Ok(match at {
+        StatsAt::All => Rows::All,
+        StatsAt::End => Rows::Last,
+        StatsAt::Seconds(t) => Rows::Indices(vec![output_row_nearest(&scenario.to_problem()?, t)?]),
+    })
 }
 
 /// The panic payload that stops a computation from its progress callback (Ctrl-C, or an exception
@@ -744,6 +749,18 @@ pub(crate) fn statistics(
             return Err(reason.unwrap_or_else(|| failure.into()));
         }
     };
+    statistics_object(py, statistics, runs, nonlinear_runs, seed, at)
+}
+
+/// The Python object of `statistics` (its warnings issued as `SinsWarning`).
+pub(crate) fn statistics_object(
+    py: Python<'_>,
+    statistics: Statistics,
+    runs: usize,
+    nonlinear_runs: usize,
+    seed: u64,
+    at: StatsAt,
+) -> PyResult<PyStatistics> {
     crate::warn_all(py, &statistics.warnings)?;
     let (mc_mean, mc_sigma, samples) = monte_carlo_arrays(py, statistics.monte_carlo.as_ref())?;
     let (nl_mean, nl_sigma, nl_samples) = monte_carlo_arrays(py, statistics.nonlinear.as_ref())?;

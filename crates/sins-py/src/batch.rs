@@ -721,3 +721,71 @@ pub(crate) fn run_batch(
         rows,
     })
 }
+
+/// A `BatchResult` from rows computed elsewhere (`sins.run_batch` with `client=`: contiguous
+/// chunks of rows run by `run_batch` on Dask workers and concatenated in row order): the error
+/// arrays, `ok`, the failed rows (`(row, message)`, row indices of the whole batch) and the
+/// engine the chunks used, with the nominal flight (its views, times and warnings) of one run here.
+/// The arrays are taken as they are (the caller made them) and set read-only.
+#[pyfunction]
+#[pyo3(signature = (scenario, params, method, final_only, dr, dv, dangles, phi, ok, errors, engine))]
+#[allow(clippy::too_many_arguments, clippy::needless_pass_by_value)]
+pub(crate) fn _batch_from_parts(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    params: Bound<'_, PyAny>,
+    method: &str,
+    final_only: bool,
+    dr: Bound<'_, PyAny>,
+    dv: Bound<'_, PyAny>,
+    dangles: Bound<'_, PyAny>,
+    phi: Bound<'_, PyAny>,
+    ok: Bound<'_, PyAny>,
+    errors: Vec<(usize, String)>,
+    engine: String,
+) -> PyResult<BatchResult> {
+    let method = Method::parse(method)?;
+    let spec = scenario_arg(scenario)?;
+    let rows = params.len()?;
+    let nominal = py.detach(|| {
+        guarded(|| {
+            let mut nominal_problem = spec.to_problem()?;
+            nominal_problem.accelerometer = TriadErrors::ZERO;
+            nominal_problem.gyro = TriadErrors::ZERO;
+            nominal_problem.initial_errors = sins_core::InitialErrors::default();
+            if final_only {
+                nominal_problem.output_every = usize::MAX;
+            }
+            method.run(&nominal_problem)
+        })
+    })?;
+    let times = if final_only { 1 } else { nominal.len() };
+    let shape: Vec<usize> = if final_only { vec![rows, 3] } else { vec![rows, times, 3] };
+    for (name, array) in [("dr", &dr), ("dv", &dv), ("dangles", &dangles), ("phi", &phi)] {
+        let got: Vec<usize> = array.getattr("shape")?.extract()?;
+        if got != shape {
+            return Err(sins_error(format!("{name} has shape {got:?}, the batch's is {shape:?}")));
+        }
+    }
+    let (t, [r, v, angles, accel, rate]) = nominal_views(py, &nominal, final_only, &shape)?;
+    Ok(BatchResult {
+        t: readonly(vector(py, &t).into_any())?,
+        dr: readonly(dr)?,
+        dv: readonly(dv)?,
+        dangles: readonly(dangles)?,
+        phi: readonly(phi)?,
+        r,
+        v,
+        angles,
+        accel,
+        rate,
+        params: readonly(params)?,
+        ok: readonly(ok)?,
+        errors,
+        warnings: nominal.warnings.clone(),
+        method: method.name(),
+        final_only,
+        engine,
+        rows,
+    })
+}

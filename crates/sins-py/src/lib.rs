@@ -20,6 +20,7 @@ use std::time::Duration;
 mod analysis;
 mod batch;
 mod convert;
+mod distributed;
 mod result;
 mod scenario;
 
@@ -240,6 +241,10 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(result::run, m)?)?;
     m.add_function(wrap_pyfunction!(result::imu, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::_batch_from_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::_monte_carlo_units, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::_monte_carlo_partials, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::_statistics_from_sums, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::budget, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::statistics, m)?)?;

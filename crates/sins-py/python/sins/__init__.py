@@ -14,6 +14,10 @@ The numerics live in the Rust core (``sins-core``); this package is its Python f
   Monte Carlo (a :class:`Statistics`);
 - :func:`variance_budget` -- the variance of each error from each random constant and each noise
   process alone (a :class:`VarianceBudget`);
+- :func:`study` -- a trade study: many scenarios (paths and a grid of alternatives) checked against
+  the requirements and given their statistics, in this process or on a Dask cluster (a
+  :class:`StudyResult`); ``client=`` on :func:`statistics` and :func:`run_batch` spreads their
+  samples or rows over a ``dask.distributed.Client``'s workers, with the same numbers bit for bit;
 - :func:`check` -- the verdict on a requirements file, with the allocation (a :class:`Verdict`);
 - :func:`allan` -- sensor noise from a static record: the overlapping Allan deviation per axis and
   its fitted white noise, Gauss-Markov bias and random walk (an :class:`AllanResult`, with the
@@ -58,12 +62,12 @@ from sins._sins import (
     check,
     imu,
     run,
-    run_batch,
     sensitivity,
-    statistics,
     variance_budget,
 )
+from sins._distributed import run_batch, statistics
 from sins.allan import AllanResult, AllanUnavailable, allan
+from sins.study import StudyInterrupted, StudyResult, study
 
 __all__ = [
     "AllanResult",
@@ -81,6 +85,8 @@ __all__ = [
     "SinsError",
     "SinsWarning",
     "Statistics",
+    "StudyInterrupted",
+    "StudyResult",
     "VarianceBudget",
     "Verdict",
     "__version__",
@@ -94,5 +100,6 @@ __all__ = [
     "run_batch",
     "sensitivity",
     "statistics",
+    "study",
     "variance_budget",
 ]

@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``sins._sins`` (hand-written, checked by ``mypy.stubtest``)."""
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any, Final, Literal, TypedDict, final
 
 import numpy as np
@@ -527,3 +527,52 @@ def statistics(
 def check(scenario: Scenario | dict[str, Any], requirements: _Path | dict[str, Any]) -> Verdict:
     """The verdict on ``requirements``: a path (``os.PathLike``, or a ``str`` without a newline),
     TOML text (a ``str`` with a newline) or a dict ``{"requirement": [...]}``."""
+
+# The pieces of ``client=`` (``sins._distributed``): private, for the Dask tasks and the client.
+class _MonteCarloSums(TypedDict):
+    unit: int
+    first: NDArray[np.float64]
+    second: NDArray[np.float64]
+    kept: NDArray[np.float64]
+
+def _monte_carlo_units(
+    scenario: Scenario | dict[str, Any], sampling: Literal["linear", "nonlinear"], runs: int
+) -> tuple[int, int]:
+    """``(units, samples per unit)`` of a Monte Carlo of the statistics."""
+
+def _monte_carlo_partials(
+    scenario: Scenario | dict[str, Any],
+    sampling: Literal["linear", "nonlinear"],
+    runs: int,
+    seed: int,
+    at: Literal["all", "end"] | float | None,
+    start: int,
+    stop: int,
+) -> list[_MonteCarloSums]:
+    """The sums of units ``start..stop``, one dict per unit in order."""
+
+def _statistics_from_sums(
+    scenario: Scenario | dict[str, Any],
+    runs: int,
+    seed: int,
+    nonlinear_runs: int,
+    at: Literal["all", "end"] | float | None,
+    linear: Mapping[str, NDArray[np.float64]] | None,
+    nonlinear: Mapping[str, NDArray[np.float64]] | None,
+) -> Statistics:
+    """The statistics with their Monte Carlos finished from the merged sums of every unit."""
+
+def _batch_from_parts(
+    scenario: Scenario | dict[str, Any],
+    params: NDArray[np.float64],
+    method: _Method,
+    final_only: bool,
+    dr: NDArray[np.float64],
+    dv: NDArray[np.float64],
+    dangles: NDArray[np.float64],
+    phi: NDArray[np.float64],
+    ok: NDArray[np.bool_],
+    errors: list[tuple[int, str]],
+    engine: str,
+) -> BatchResult:
+    """A ``BatchResult`` from rows computed elsewhere, with the nominal of one run here."""

@@ -36,6 +36,13 @@ Subcommands:
     message in ``error``, listed on stderr; the good rows are all written. Exit 0 when every row
     ran, 1 when one did not.
 
+``sins study STUDY.toml --out DIR [--scheduler ADDRESS | --workers N]``
+    A trade study (:mod:`sins.study`, the file format in docs/STUDY.md): every case's final 3-sigma,
+    requirements verdicts and time in ``DIR/study.csv``, the cases against the limits in
+    ``DIR/study.png``; on a Dask ``LocalCluster`` of N workers (default: the cores) or a running
+    scheduler, in this process without Dask (``sins[dask]``). Exit 1 when a case failed or missed a
+    requirement; Ctrl-C writes the finished rows and exits 130.
+
 ``sins allan LOG.csv --out DIR``
     The overlapping Allan deviation of a static record (the flight CSV columns, any uniform rate)
     per axis and its fitted noise (white, Gauss-Markov bias, random walk; :mod:`sins.allan`):
@@ -1104,6 +1111,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_out(allan, "allan.csv and allan.png")
     _add_plots(allan, True, "allan.png")
     allan.set_defaults(handler=cmd_allan)
+
+    from sins import _study_cli  # the study command lives in its own module
+
+    _study_cli.add_parser(sub)
     return parser
 
 
