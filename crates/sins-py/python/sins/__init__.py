@@ -39,6 +39,7 @@ Conventions: SI units and radians; vectors in the inertial frame; angle triples 
 ``(psi, theta, gamma)`` = yaw, pitch, roll of the article's eq. (2); errors are computed minus true.
 """
 
+from sins._distributed import run_batch, statistics
 from sins._sins import (
     COMPONENTS,
     CSV_HEADER,
@@ -65,7 +66,6 @@ from sins._sins import (
     sensitivity,
     variance_budget,
 )
-from sins._distributed import run_batch, statistics
 from sins.allan import AllanResult, AllanUnavailable, allan
 from sins.study import StudyInterrupted, StudyResult, study
 

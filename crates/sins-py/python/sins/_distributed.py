@@ -176,9 +176,7 @@ def statistics(
         ]
         samples = [min(b * per_unit, n) - a * per_unit for a, b in ranges]
         sums[stage] = _fold(client, futures, stage, n, samples, progress)
-    return _sins._statistics_from_sums(
-        scenario, runs_n, seed_n, nonlinear_n, at, sums["linear"], sums["nonlinear"]
-    )
+    return _sins._statistics_from_sums(scenario, runs_n, seed_n, nonlinear_n, at, sums["linear"], sums["nonlinear"])
 
 
 def _batch_rows(scenario: Any, params: np.ndarray, method: str, final_only: bool) -> dict[str, Any]:

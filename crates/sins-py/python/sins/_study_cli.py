@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sins.cli import EXIT_NOT_MET, EXIT_OK, CliError, _add_out, _add_plots, _require_figures, _wrote, format_number
 from sins._output import OutputDir
+from sins.cli import EXIT_NOT_MET, EXIT_OK, CliError, _add_out, _add_plots, _require_figures, _wrote, format_number
 
 # The module, not the function sins.study that shadows its name in the package.
 study_module = importlib.import_module("sins.study")

@@ -29,7 +29,7 @@ from typing import Any, Callable
 
 from sins import _sins
 
-#: The sections whose alternatives name subsections (``[grid.alternatives.uncertainty.gyro.x]``).
+#: The sections whose alternatives may name subsections (``[grid.alternatives.uncertainty.gyro.x]``).
 NESTED_SECTIONS = {"uncertainty": ("accelerometer", "gyro", "initial_errors")}
 #: Sections an alternative replaces as a whole (a flight is one profile, not a mix of two).
 REPLACED_SECTIONS = ("flight",)
@@ -101,49 +101,80 @@ class Study:
 def _count(d: Mapping[str, Any], key: str) -> int:
     value = d.get(key, 0)
     if isinstance(value, bool) or not isinstance(value, int) or value < 0 or value == 1 and key != "seed":
-        raise StudyError(f"study.{key} = {value!r} is invalid: an integer >= 0 (a Monte Carlo needs at least 2 samples)")
+        raise StudyError(
+            f"study.{key} = {value!r} is invalid: an integer >= 0 (a Monte Carlo needs at least 2 samples)"
+        )
     return value
 
 
-def _merge(scenario: dict[str, Any], section: str, values: Mapping[str, Any]) -> None:
-    """``values`` into ``section`` (dotted) of a scenario dict: keys replaced, a flight whole."""
-    if section == TOP_LEVEL:
-        scenario.update(copy.deepcopy(dict(values)))
-        return
-    *parents, last = section.split(".")
-    node = scenario
-    for p in parents:
-        node = node.setdefault(p, {})
-        if not isinstance(node, dict):
-            raise StudyError(f"section [{section}]: {p} is not a table in the base scenario")
-    if section in REPLACED_SECTIONS or not isinstance(node.get(last), dict):
-        node[last] = copy.deepcopy(dict(values))
-    else:
-        node[last].update(copy.deepcopy(dict(values)))
+#: The scenario's sections: a dimension of the grid named after one holds that section's keys.
+SECTIONS = (
+    "accelerometer",
+    "gyro",
+    "initial",
+    "initial_errors",
+    "flight",
+    "gravity",
+    "uncertainty",
+    "uncertainty.accelerometer",
+    "uncertainty.gyro",
+    "uncertainty.initial_errors",
+)
+
+
+def _merge(scenario: dict[str, Any], values: Mapping[str, Any]) -> None:
+    """A partial scenario into a scenario dict: tables merged key by key, other values replaced,
+    and a flight replaced whole (a flight is one profile, not a mix of two)."""
+    for key, value in values.items():
+        here = scenario.get(key)
+        if isinstance(value, Mapping) and isinstance(here, dict) and key not in REPLACED_SECTIONS:
+            _merge(here, value)
+        else:
+            scenario[key] = copy.deepcopy(value)
+
+
+def _partial(dimension: str, values: Mapping[str, Any], sections: Sequence[str]) -> dict[str, Any]:
+    """The partial scenario of an alternative of ``dimension``: a section's keys under it (a
+    dotted section nested), the top-level keys for ``scenario``, else the alternative as given."""
+    if dimension == TOP_LEVEL:
+        return dict(values)
+    if dimension in sections:
+        out: dict[str, Any] = dict(values)
+        for part in reversed(dimension.split(".")):
+            out = {part: out}
+        return out
+    return dict(values)
 
 
 def _alternatives(table: Any, path: tuple[str, ...] = ()) -> list[tuple[str, list[tuple[str, dict[str, Any]]]]]:
-    """``[(section, [(name, values), ...]), ...]`` of ``[grid.alternatives]``, sections in file order."""
+    """``[(dimension, [(name, values), ...]), ...]`` of ``[grid.alternatives]``, in file order."""
     where = "grid.alternatives" + "".join(f".{p}" for p in path)
     if not isinstance(table, dict):
         raise StudyError(f"[{where}] must be a table")
     out: list[tuple[str, list[tuple[str, dict[str, Any]]]]] = []
     if not path:
-        for section, sub in table.items():
-            out.extend(_alternatives(sub, (section,)))
-        return out
-    section = ".".join(path)
-    nested = NESTED_SECTIONS.get(section, ())
+        # A dimension given both ways (`"uncertainty.gyro"` and `uncertainty.gyro`) is one.
+        merged: dict[str, list[tuple[str, dict[str, Any]]]] = {}
+        for dimension, sub in table.items():
+            for name, options in _alternatives(sub, (dimension,)):
+                known = {n for n, _ in merged.get(name, [])}
+                twice = [n for n, _ in options if n in known]
+                if twice:
+                    raise StudyError(f"[grid.alternatives.{name}.{twice[0]}] is given twice")
+                merged.setdefault(name, []).extend(options)
+        return list(merged.items())
+    dimension = ".".join(path)
+    nested = NESTED_SECTIONS.get(dimension, ())
     options: list[tuple[str, dict[str, Any]]] = []
     for name, values in table.items():
         if name in nested and isinstance(values, dict) and all(isinstance(v, dict) for v in values.values()):
             out.extend(_alternatives(values, (*path, name)))
             continue
         if not isinstance(values, dict):
-            raise StudyError(f"[{where}.{name}] must be a table of the section's keys, not {type(values).__name__}")
+            raise StudyError(f"[{where}.{name}] must be a table (the alternative's keys), not {type(values).__name__}")
         options.append((name, values))
     if options:
-        out.insert(0, (section, options))
+        out.insert(0, (dimension, options))
     return out
 
 
@@ -159,7 +190,7 @@ def _grid_cases(grid: Mapping[str, Any], folder: Path) -> list[Case]:
     if unknown:
         raise StudyError(f"[grid]: unknown key {unknown[0]!r} (the keys are base, name, alternatives)")
     if "base" not in grid or not isinstance(grid["base"], str):
-        raise StudyError("[grid]: base = \"path.toml\" (the base scenario, relative to the study file) is required")
+        raise StudyError('[grid]: base = "path.toml" (the base scenario, relative to the study file) is required')
     base_path = folder / grid["base"]
     base_name = str(grid.get("name", Path(grid["base"]).stem))
     sections = _alternatives(grid.get("alternatives", {}))
@@ -174,9 +205,10 @@ def _grid_cases(grid: Mapping[str, Any], folder: Path) -> list[Case]:
     for combo in combos:
         name = base_name + "".join(f"/{section}={option}" for section, option, _ in combo)
         d = copy.deepcopy(base_dict)
+        sections = [*SECTIONS, *(k for k, v in base_dict.items() if isinstance(v, dict))]
         try:
-            for section, option, values in combo:
-                _merge(d, section, values)
+            for section, _, values in combo:
+                _merge(d, _partial(section, values, sections))
             cases.append(Case(name, _sins.Scenario.from_dict(d, base_dir=str(base_path.parent))))
         except (StudyError, ValueError, TypeError) as e:
             which = ", ".join(f"[grid.alternatives.{s}.{n}]" for s, n, _ in combo)
@@ -205,11 +237,11 @@ def load(study: str | os.PathLike[str] | Mapping[str, Any], base_dir: str | os.P
         raise StudyError(f"study.{unknown[0]}: unknown key (the keys are {', '.join(STUDY_KEYS)})")
     at = head.get("at", "end")
     if not (at in ("all", "end") or (isinstance(at, (int, float)) and not isinstance(at, bool) and math.isfinite(at))):
-        raise StudyError(f"study.at = {at!r} is invalid: \"end\" (default), \"all\" or a time in s")
+        raise StudyError(f'study.at = {at!r} is invalid: "end" (default), "all" or a time in s')
     cases: list[Case] = []
     for i, entry in enumerate(head.get("scenario", [])):
         if not isinstance(entry, dict) or "path" not in entry:
-            raise StudyError(f"study.scenario[{i}] needs path = \"scenario.toml\" (and an optional name)")
+            raise StudyError(f'study.scenario[{i}] needs path = "scenario.toml" (and an optional name)')
         bad = [k for k in entry if k not in ("name", "path")]
         if bad:
             raise StudyError(f"study.scenario[{i}].{bad[0]}: unknown key (the keys are name, path)")
@@ -224,7 +256,7 @@ def load(study: str | os.PathLike[str] | Mapping[str, Any], base_dir: str | os.P
         raise StudyError(f"case {twice[0]!r} appears twice: give the scenarios distinct names")
     requirements: dict[str, Any] | None = None
     if "requirement" in data and "requirements" in head:
-        raise StudyError("give the requirements as [[requirement]] tables or as study.requirements = \"file\", not both")
+        raise StudyError('give the requirements as [[requirement]] tables or as study.requirements = "file", not both')
     if "requirement" in data:
         requirements = {"requirement": data["requirement"]}
     elif "requirements" in head:
@@ -361,7 +393,7 @@ def local_cluster(workers: int) -> Any:
         n_workers=workers,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",
         env={"RAYON_NUM_THREADS": "1"},
     )
 
@@ -455,7 +487,9 @@ def plot_study(result: StudyResult, title: str = "") -> Any:
         scale, unit = 1.0, ""
         if limit_key is None:
             component = value_key.removeprefix("3sigma_")
-            unit, scale = display_unit("m" if component[:2] in ("dx", "dy", "dz") else "m/s" if component.startswith("dv") else "rad")
+            unit, scale = display_unit(
+                "m" if component[:2] in ("dx", "dy", "dz") else "m/s" if component.startswith("dv") else "rad"
+            )
         values = [float(r.get(value_key, math.nan)) * scale for r in result.rows]
         colors = [
             "tab:gray"
