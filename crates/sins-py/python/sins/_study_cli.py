@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import os
 import sys
 import time
@@ -67,7 +66,11 @@ def add_parser(sub: Any) -> None:
 
 
 def _have_dask() -> bool:
-    return importlib.util.find_spec("dask") is not None and importlib.util.find_spec("distributed") is not None
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 class _CaseProgress:

@@ -182,7 +182,7 @@ def _scenario_case(name: str, path: Path) -> Case:
     try:
         return Case(name, _sins.Scenario.from_toml(str(path)))
     except (OSError, ValueError) as e:
-        return Case(name, error=f"{path}: {e}")
+        return Case(name, error=str(e) if str(path) in str(e) else f"{path}: {e}")
 
 
 def _grid_cases(grid: Mapping[str, Any], folder: Path) -> list[Case]:
@@ -200,7 +200,8 @@ def _grid_cases(grid: Mapping[str, Any], folder: Path) -> list[Case]:
         base_dict = base.to_dict()
     except (OSError, ValueError) as e:
         names = [base_name + "".join(f"/{s}={n}" for s, n, _ in combo) for combo in combos]
-        return [Case(n, error=f"{base_path}: {e}") for n in names]
+        message = str(e) if str(base_path) in str(e) else f"{base_path}: {e}"
+        return [Case(n, error=message) for n in names]
     cases = []
     for combo in combos:
         name = base_name + "".join(f"/{section}={option}" for section, option, _ in combo)
@@ -387,6 +388,8 @@ def _cell(value: Any) -> str:
 def local_cluster(workers: int) -> Any:
     """A ``dask.distributed.LocalCluster`` of ``workers`` processes of one thread each (each
     case's own threads: one per worker, ``RAYON_NUM_THREADS=1``, so the workers share the cores)."""
+    import logging
+
     from dask.distributed import LocalCluster
 
     return LocalCluster(
@@ -395,6 +398,8 @@ def local_cluster(workers: int) -> Any:
         processes=True,
         dashboard_address=":0",
         env={"RAYON_NUM_THREADS": "1"},
+        # The workers' own log lines (a task cancelled by Ctrl-C, say) are not the user's business.
+        silence_logs=logging.CRITICAL,
     )
 
 

@@ -1,0 +1,136 @@
+"""``sins study`` (issue 12): the study file's cases and errors, ``study.csv`` and ``study.png``, the
+same rows on a Dask ``LocalCluster`` and in this process without Dask, Ctrl-C keeping the finished
+rows. Run as a subprocess against the installed wheel."""
+
+from __future__ import annotations
+
+import csv
+import importlib
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from test_dask import write_study
+
+import sins
+
+study_module = importlib.import_module("sins.study")
+
+
+def run_cli(*args: str | Path, no_dask: bool = False) -> subprocess.CompletedProcess[str]:
+    code = (
+        "import sys\n"
+        + ("sys.modules['dask'] = None\n" if no_dask else "")
+        + ("from sins.cli import main\nsys.exit(main(sys.argv[1:]))")
+    )
+    cmd = [sys.executable, "-c", code, *map(str, args)]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def test_study_writes_one_row_per_case_the_same_with_and_without_dask(tmp_path: Path) -> None:
+    path = write_study(tmp_path)
+    on_cluster = run_cli("study", path, "--out", tmp_path / "cluster", "--workers", "2")
+    # Three cases fail (a missing file, an unknown key twice): exit 1, every other row written.
+    assert on_cluster.returncode == 1, on_cluster.stderr
+    assert "LocalCluster of 2 workers" in on_cluster.stderr
+    assert on_cluster.stderr.count("sins: case ") == 6 and "case 6/6" in on_cluster.stderr
+    rows = read_csv(tmp_path / "cluster" / "study.csv")
+    header = list(rows[0])
+    components = list(sins.COMPONENTS)
+    assert header[:4] == ["case", "status", "error", "seconds"]
+    assert header[4:16] == [f"3sigma_{c}" for c in components]
+    assert header[16:28] == [f"mc_3sigma_{c}" for c in components]
+    assert header[28:40] == [f"nl_3sigma_{c}" for c in components]
+    assert header[40:44] == [f"final position_{w}" for w in ("achieved", "limit", "margin", "verdict")]
+    assert len(header) == 48 and header[44].endswith("_achieved")
+    assert [r["status"] for r in rows] == ["ok", "error", "ok", "ok", "error", "error"]
+    assert "no_such_scenario.toml" in rows[1]["error"] and "bias_deg_hh" in rows[4]["error"]
+    assert rows[0]["final position_limit"] == "5.0" and rows[0]["final position_verdict"] in ("met", "not met")
+    assert (tmp_path / "cluster" / "study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    in_process = run_cli("study", path, "--out", tmp_path / "local", "--no-plot", no_dask=True)
+    assert in_process.returncode == 1, in_process.stderr
+    assert "Dask is not installed" in in_process.stderr and "same results" in in_process.stderr
+    again = read_csv(tmp_path / "local" / "study.csv")
+    # Every number as written (repr of the float): the same bits.
+    assert [{k: v for k, v in r.items() if k != "seconds"} for r in again] == [
+        {k: v for k, v in r.items() if k != "seconds"} for r in rows
+    ]
+    assert not (tmp_path / "local" / "study.png").exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[study]\nrunz = 3\n", "study.runz: unknown key"),
+        ("[study]\nruns = 1\n[[study.scenario]]\npath = 'base.toml'\n", "study.runs = 1 is invalid"),
+        ("[study]\n", "the study has no cases"),
+        ("[grid]\nbase = 'base.toml'\nalternative = 1\n", "[grid]: unknown key 'alternative'"),
+        ("[grid]\nbase = 'base.toml'\n[grid.alternatives.gyro]\nfast = 3\n", "[grid.alternatives.gyro.fast] must be"),
+        ("[[study.scenario]]\npath = 'base.toml'\n[[study.scenario]]\npath = 'base.toml'\n", "'base' appears twice"),
+        ("not toml [", "not valid TOML"),
+    ],
+)
+def test_a_bad_study_file_exits_2_naming_the_key(tmp_path: Path, text: str, message: str) -> None:
+    write_study(tmp_path)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text, encoding="utf-8")
+    proc = run_cli("study", bad, "--out", tmp_path / "out", "--no-plot", no_dask=True)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_grid_of_several_sections_names_its_cases_and_reaches_the_scenario(tmp_path: Path) -> None:
+    write_study(tmp_path)
+    spec = study_module.load(
+        {
+            "study": {"runs": 0},
+            "grid": {
+                "base": "base.toml",
+                "alternatives": {
+                    "imu": {
+                        "a": {"gyro": {"bias_deg_h": [7.0, 7.0, 7.0]}, "uncertainty": {"gyro": {"scale": [0.0] * 3}}},
+                        "b": {"accelerometer": {"scale": [0.0, 0.0, 0.0]}},
+                    },
+                    "scenario": {"short": {"duration_s": 2.0}},
+                },
+            },
+        },
+        base_dir=tmp_path,
+    )
+    assert [c.name for c in spec.cases] == ["base/imu=a/scenario=short", "base/imu=b/scenario=short"]
+    a = spec.cases[0].scenario.to_dict()
+    assert a["gyro"]["bias_deg_h"] == [7.0, 7.0, 7.0] and a["duration_s"] == 2.0
+    assert a["uncertainty"]["gyro"]["scale"] == [0.0] * 3 and a["uncertainty"]["gyro"]["bias_deg_h"] == [1.0] * 3
+    assert spec.cases[1].scenario.to_dict()["accelerometer"]["scale"] == [0.0, 0.0, 0.0]
+
+
+def test_ctrl_c_writes_the_finished_rows_and_exits_130(tmp_path: Path) -> None:
+    path = write_study(tmp_path, runs=0, nonlinear_runs=60000)  # about 2 s a case
+    code = "import sys\nfrom sins.cli import main\nsys.exit(main(sys.argv[1:]))"
+    args = [sys.executable, "-c", code, "study", str(path), "--out", str(tmp_path / "out"), "--workers", "2"]
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    lines = []
+    started = time.monotonic()
+    while time.monotonic() - started < 120:
+        line = proc.stderr.readline()
+        lines.append(line)
+        # The failed cases finish at once; stop after the first computed one.
+        if line.startswith("sins: case ") and "error" not in line:
+            break
+    proc.send_signal(signal.SIGINT)
+    _, rest = proc.communicate(timeout=60)
+    stderr = "".join(lines) + rest
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    rows = read_csv(tmp_path / "out" / "study.csv")
+    assert 1 <= len(rows) < 6 and any(r["status"] == "ok" for r in rows)
