@@ -1152,8 +1152,7 @@ pub fn scenario_partial_sums(
                     rows,
                     &options,
                 )?;
-                let sums = prepared.partials(units);
-                sums
+                prepared.partials(units)
             }
         }
         Sampling::Exact => prepare_exact(&problem, &mean, &uncertainty, &noise, rows, &options)?.partials(units),
