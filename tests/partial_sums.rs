@@ -2,8 +2,8 @@
 //! split in any way and merged in unit order, are those of one process bit for bit, for the linear
 //! model with and without noise and for the exact error, at every row and at the end.
 use sins::statistics::{
-    scenario_partial_sums, scenario_statistics_at, scenario_statistics_from_sums, scenario_units, MonteCarloSums,
-    Rows, Sampling, CHUNK,
+    scenario_partial_sums, scenario_statistics_at, scenario_statistics_from_sums, scenario_units, MonteCarloSums, Rows,
+    Sampling, CHUNK,
 };
 use sins::Scenario;
 

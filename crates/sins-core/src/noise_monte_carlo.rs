@@ -494,7 +494,8 @@ pub(crate) fn prepare_noise<'a>(
         let count = BLOCK.min(runs - first);
         let mut sums = MonteCarloSums::zeros(unit_rows.len());
         let constants = draw_samples(mean, uncertainty, seed, first, count);
-        let weighted = weights.as_ref().map(|w| weighted_samples(w, &sources, &active, &step_factors, seed, first, count));
+        let weighted =
+            weights.as_ref().map(|w| weighted_samples(w, &sources, &active, &step_factors, seed, first, count));
         let mut x = vec![[0.0; COMPONENT_COUNT]; unit_rows.len()];
         for (k, sample) in constants.iter().enumerate() {
             let p = sensitivity.map.exact(sample);

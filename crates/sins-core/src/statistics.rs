@@ -664,7 +664,9 @@ pub fn exact_monte_carlo(
     rows: &Rows,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
-    prepare_exact(problem, mean, uncertainty, noise, rows, options)?.run(options)?.checked("the exact-error Monte Carlo")
+    prepare_exact(problem, mean, uncertainty, noise, rows, options)?
+        .run(options)?
+        .checked("the exact-error Monte Carlo")
 }
 
 /// Samples per block of [`exact_monte_carlo`].
@@ -951,6 +953,7 @@ pub fn statistics_with_parts(
 pub const KEPT_SAMPLES: usize = 50;
 
 /// Where the statistics take their Monte Carlo sums from.
+#[derive(Clone, Copy)]
 enum SumsSource<'a> {
     /// Computed here, with this progress report.
     Compute(Option<&'a (dyn Fn(usize, usize) + Sync)>),
@@ -1004,23 +1007,30 @@ fn assemble(
                 let n = prepared.runs;
                 prepared.run(&options(n))
             }
-            Some(Some(total)) if total.first.len() == prepared.rows.len() && total.second.len() == prepared.rows.len() => {
+            Some(Some(total))
+                if total.first.len() == prepared.rows.len() && total.second.len() == prepared.rows.len() =>
+            {
                 Ok(prepared.finish(total))
             }
             Some(other) => Err(SinsError::Invalid {
                 field: format!("{what} sums"),
                 reason: match other {
                     None => "missing: the statistics ask for this Monte Carlo".into(),
-                    Some(t) => format!("given for {} rows, the statistics evaluate {}", t.first.len(), prepared.rows.len()),
+                    Some(t) => {
+                        format!("given for {} rows, the statistics evaluate {}", t.first.len(), prepared.rows.len())
+                    }
                 },
             }),
         }
     };
-    let noise_nominal =
-        if runs > 0 && !noise.is_zero() { Some(crate::noise_monte_carlo::NominalSteps::compute(problem)?) } else { None };
+    let noise_nominal = if runs > 0 && !noise.is_zero() {
+        Some(crate::noise_monte_carlo::NominalSteps::compute(problem)?)
+    } else {
+        None
+    };
     let monte_carlo = (runs > 0)
         .then(|| {
-            let given = given_linear.take().map(|g| g.cloned());
+            let given = given_linear.take().map(Option::<&MonteCarloSums>::cloned);
             if let Some(nominal) = &noise_nominal {
                 let prepared = crate::noise_monte_carlo::prepare_noise(
                     &sensitivity,
@@ -1040,7 +1050,7 @@ fn assemble(
         .transpose()?;
     let nonlinear = (nonlinear_runs > 0)
         .then(|| {
-            let given = given_exact.take().map(|g| g.cloned());
+            let given = given_exact.take().map(Option::<&MonteCarloSums>::cloned);
             let prepared = prepare_exact(problem, &mean, uncertainty, noise, rows, &options(nonlinear_runs))?;
             finish(prepared, given, "nonlinear")?.checked("the exact-error Monte Carlo")
         })

@@ -2,7 +2,7 @@
 //! number of units of a Monte Carlo, the sums of a range of units (computed on a worker, handed back
 //! as numpy arrays, which pickle), and the statistics finished from the sums merged in unit order
 //! on the client, bit for bit those of one process (`sins_core::statistics::scenario_partial_sums`).
-use crate::analysis::{stats_rows, statistics_object, PyStatistics, StatsAt};
+use crate::analysis::{statistics_object, stats_rows, PyStatistics, StatsAt};
 use crate::convert::array2;
 use crate::scenario::scenario_arg;
 use crate::{guarded, sins_error};
