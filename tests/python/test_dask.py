@@ -252,3 +252,11 @@ def test_a_worker_killed_mid_run_is_replaced_and_the_result_is_the_local_one() -
             c.wait_for_workers(2, timeout=30)
             assert killed[0][0] not in set(c.run(os.getpid).values())
     assert_same_statistics(local, result["stats"])
+
+
+def test_a_study_with_workers_starts_and_closes_its_own_cluster(tmp_path: Path) -> None:
+    path = write_study(tmp_path, runs=0, nonlinear_runs=0)
+    own = sins.study(path, workers=2)
+    assert own.engine.startswith("dask: ") and len(own) == 6
+    assert without_seconds(own.rows) == without_seconds(sins.study(path).rows)
+    assert "3sigma_dx" in own.rows[0] and "nl_3sigma_dx" not in own.columns

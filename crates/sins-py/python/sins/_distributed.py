@@ -93,7 +93,7 @@ def _whole(value: Any, name: str) -> int:
     """``value`` as ``sins.statistics`` takes a count (None: 0), with its messages."""
     if value is None:
         return 0
-    if isinstance(value, bool) or not (isinstance(value, int) or hasattr(value, "__index__")):
+    if not (isinstance(value, int) or hasattr(value, "__index__")):
         raise TypeError(f"{name} must be an integer, not {type(value).__name__} ({value})")
     n = operator.index(value)
     if not 0 <= n < 2**64:

@@ -305,12 +305,14 @@ def run_case(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", _sins.SinsWarning)
-            stats = _sins.statistics(scenario, runs, seed, nonlinear_runs, at=at)
+            # Without [uncertainty] and Monte Carlos, no statistics (value requirements only).
+            uncertain = runs or nonlinear_runs or "uncertainty" in scenario.to_dict()
+            stats = _sins.statistics(scenario, runs, seed, nonlinear_runs, at=at) if uncertain else None
             verdict = _sins.check(scenario, requirements) if requirements is not None else None
-        blocks = [("3sigma", stats.sigma)]
-        if stats.mc_sigma is not None:
+        blocks = [] if stats is None else [("3sigma", stats.sigma)]
+        if stats is not None and stats.mc_sigma is not None:
             blocks.append(("mc_3sigma", stats.mc_sigma))
-        if stats.nl_sigma is not None:
+        if stats is not None and stats.nl_sigma is not None:
             blocks.append(("nl_3sigma", stats.nl_sigma))
         for prefix, sigma in blocks:
             for k, c in enumerate(_sins.COMPONENTS):
@@ -359,13 +361,18 @@ class StudyResult:
         return f"StudyResult({len(self.rows)} of {self.cases} cases, {failed} failed, {self.engine})"
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Writes ``study.csv``: the :attr:`columns`, one line per case (numbers as Python's
-        ``repr``, which reads back to the same float; an absent number is empty)."""
-        with open(path, "w", newline="", encoding="utf-8") as f:
-            w = csv.writer(f, lineterminator="\n")
-            w.writerow(self.columns)
-            for r in self.rows:
-                w.writerow([_cell(r.get(c, "")) for c in self.columns])
+        """Writes ``study.csv`` (atomically): the :attr:`columns`, one line per case (numbers as
+        Python's ``repr``, which reads back to the same float; an absent number is empty)."""
+        from sins._output import atomic_write
+
+        def write(tmp: Path) -> None:
+            with open(tmp, "w", newline="", encoding="utf-8") as f:
+                w = csv.writer(f, lineterminator="\n")
+                w.writerow(self.columns)
+                for r in self.rows:
+                    w.writerow([_cell(r.get(c, "")) for c in self.columns])
+
+        atomic_write(Path(path), write)
 
     def to_pandas(self) -> Any:
         """A ``pandas.DataFrame`` of the rows, the columns of ``study.csv`` (needs pandas)."""
@@ -421,7 +428,13 @@ def study(
     spec = load(path_or_dict, base_dir=base_dir)
     started = time.perf_counter()
     if client is None and workers is not None:
-        from dask.distributed import Client
+        try:
+            from dask.distributed import Client
+        except ImportError as e:
+            raise ImportError(
+                f"sins.study(workers=...) needs Dask, which cannot be imported ({e}): install it with "
+                "`pip install 'sins[dask]'`, or run the study in this process (no workers, no client)"
+            ) from None
 
         with local_cluster(workers) as cluster, Client(cluster) as own:
             return _run(spec, own, progress, started)
