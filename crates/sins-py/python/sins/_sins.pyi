@@ -34,6 +34,10 @@ __all__ = [
     "sensitivity",
     "statistics",
     "variance_budget",
+    "_batch_from_parts",
+    "_monte_carlo_partials",
+    "_monte_carlo_units",
+    "_statistics_from_sums",
 ]
 
 __version__: Final[str]
