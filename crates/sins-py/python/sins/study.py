@@ -324,6 +324,7 @@ def run_case(
                 row[f"{stem}_limit"] = float(r["limit"])
                 row[f"{stem}_margin"] = float(r["margin"])
                 row[f"{stem}_verdict"] = "met" if r["met"] else "not met"
+                row[f"{stem}_unit"] = str(r["unit"])  # for the plot; not a column of study.csv
     except (ValueError, TypeError, OSError, RuntimeError) as e:
         row = {"case": name, "status": "error", "error": str(e)}
     row["seconds"] = time.perf_counter() - started
@@ -519,6 +520,11 @@ def plot_study(result: StudyResult, title: str = "") -> Any:
         ]
         y = list(range(len(names)))[::-1]
         ax.barh(y, values, color=colors, height=0.6)
+        if limit_key is not None:
+            unit = next((str(r[f"{label}_unit"]) for r in result.rows if f"{label}_unit" in r), "")
+        for yi, r in zip(y, result.rows):
+            if r["status"] != "ok":
+                ax.text(0.0, yi, " error", va="center", fontsize=7, color="tab:gray")
         limits = {float(r[limit_key]) for r in result.rows if limit_key is not None and limit_key in r}
         for limit in sorted(limits):
             ax.axvline(limit, color="k", lw=1.0, ls="--")
