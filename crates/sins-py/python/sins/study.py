@@ -486,8 +486,9 @@ def _run(spec: Study, client: Any, progress: Any, started: float) -> StudyResult
 
 def plot_study(result: StudyResult, title: str = "") -> Any:
     """The cases against the limits: one panel per requirement, its achieved value per case as a
-    bar (green met, red not, grey failed) and the limit as a dashed line; without requirements one
-    panel per position, velocity and angle component of the final 3-sigma (covariance)."""
+    bar (green met, red not; a failed case marked "error") and the limit as a dashed line; without
+    requirements one panel per position, velocity and angle component of the final 3-sigma
+    (covariance)."""
     from sins.plots import _new_figure, _suptitle, display_unit
 
     names = [r["case"] for r in result.rows]
