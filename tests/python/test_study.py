@@ -134,3 +134,16 @@ def test_ctrl_c_writes_the_finished_rows_and_exits_130(tmp_path: Path) -> None:
     assert "interrupted" in stderr and "Traceback" not in stderr
     rows = read_csv(tmp_path / "out" / "study.csv")
     assert 1 <= len(rows) < 6 and any(r["status"] == "ok" for r in rows)
+
+
+def test_the_example_study_has_its_nine_cases() -> None:
+    example = Path(__file__).resolve().parents[2] / "python" / "examples" / "study" / "study.toml"
+    spec = study_module.load(example)
+    assert [c.error for c in spec.cases] == [None] * 9
+    assert spec.cases[0].name == "launch/flight=article/imu=navigation"
+    assert (spec.runs, spec.nonlinear_runs, spec.seed, spec.at) == (2000, 2000, 1, "end")
+    steady = spec.cases[3].scenario.to_dict()
+    assert steady["flight"]["segment"][0]["duration_s"] == 66.0 and len(steady["flight"]["segment"]) == 1
+    assert steady["uncertainty"]["gyro"]["angle_random_walk_deg_rt_h"] == [0.002] * 3
+    assert steady["uncertainty"]["initial_errors"]["position_m"] == [1.0] * 3
+    assert [r["name"] for r in spec.requirements["requirement"]] == ["final position", "final velocity", "attitude"]
