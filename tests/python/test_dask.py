@@ -260,3 +260,35 @@ def test_a_study_with_workers_starts_and_closes_its_own_cluster(tmp_path: Path) 
     assert own.engine.startswith("dask: ") and len(own) == 6
     assert without_seconds(own.rows) == without_seconds(sins.study(path).rows)
     assert "3sigma_dx" in own.rows[0] and "nl_3sigma_dx" not in own.columns
+
+
+def test_sins_stats_on_a_cluster_writes_the_numbers_of_this_process(tmp_path: Path, client: Client) -> None:
+    import subprocess
+    import sys
+
+    uncertain(noise=True).to_toml(tmp_path / "s.toml")
+    command = [sys.executable, "-m", "sins", "stats", str(tmp_path / "s.toml"), "--runs", "300"]
+    command += ["--nonlinear-runs", "20", "--at", "end", "--no-plot", "--out"]
+    where = {
+        "local": [],
+        "scheduler": ["--scheduler", client.scheduler.address],
+        "workers": ["--workers", "2"],
+    }
+    written = {}
+    for name, extra in where.items():
+        proc = subprocess.run(
+            command + [str(tmp_path / name)] + extra, capture_output=True, text=True, timeout=300, check=False
+        )
+        assert proc.returncode == 0, proc.stderr
+        assert ("runs on the Dask" in proc.stderr or "runs on a Dask" in proc.stderr) == (name != "local"), proc.stderr
+        written[name] = (tmp_path / name / "stats.csv").read_text()
+    assert written["scheduler"] == written["local"] == written["workers"]
+    # Both options at once are refused by the parser.
+    proc = subprocess.run(
+        command + [str(tmp_path / "both"), "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert proc.returncode == 2 and "not allowed with argument" in proc.stderr

@@ -47,22 +47,58 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file (docs/STUDY.md)")
     _add_out(p, "study.csv and study.png")
+    add_cluster_options(p, "the cases", "default: the cores of this machine")
+    _add_plots(p, True, "study.png")
+    p.set_defaults(handler=cmd_study)
+
+
+def add_cluster_options(p: argparse.ArgumentParser, what: str, default_workers: str) -> None:
+    """``--scheduler ADDRESS`` and ``--workers N``, one or the other, on a command whose ``what``
+    runs on a Dask cluster."""
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="a running Dask scheduler (tcp://host:8786), whose workers run the cases",
+        help=f"a running Dask scheduler (tcp://host:8786), whose workers run {what}",
     )
     where.add_argument(
         "--workers",
         type=_workers,
         metavar="N",
         default=None,
-        help="worker processes of the LocalCluster started for the study (default: the cores of this machine)",
+        help=f"worker processes of a Dask LocalCluster started for {what} ({default_workers})",
     )
-    _add_plots(p, True, "study.png")
-    p.set_defaults(handler=cmd_study)
+
+
+def open_client(scheduler: str | None, workers: int | None, what: str) -> Any:
+    """A Dask client: connected to ``scheduler``, or on a LocalCluster of ``workers`` one-thread
+    processes (default: the cores), with a line on stderr saying where ``what`` runs; a
+    :class:`CliError` without Dask or when the scheduler does not answer."""
+    if not _have_dask():
+        flag = "--scheduler" if scheduler is not None else "--workers"
+        raise CliError(f"{flag} needs Dask, which is not installed: pip install 'sins[dask]'")
+    from dask.distributed import Client
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout=30)
+        except OSError as e:
+            raise CliError(f"--scheduler {scheduler}: cannot connect ({e})") from None
+        print(f"sins: {what} runs on the Dask scheduler {scheduler}", file=sys.stderr)
+        return client
+    n = workers or os.cpu_count() or 1
+    client = Client(study_module.local_cluster(n))
+    print(f"sins: {what} runs on a Dask LocalCluster of {n} workers", file=sys.stderr)
+    return client
+
+
+def close_client(client: Any, scheduler: str | None) -> None:
+    """Closes ``client``, and the LocalCluster it started (never a running scheduler's cluster)."""
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None and scheduler is None:
+        cluster.close()
 
 
 def _have_dask() -> bool:
@@ -114,19 +150,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         )
         client_cm: Any = None
     else:
-        from dask.distributed import Client
-
-        if args.scheduler is not None:
-            try:
-                client_cm = Client(args.scheduler, timeout=30)
-            except OSError as e:
-                raise CliError(f"--scheduler {args.scheduler}: cannot connect ({e})") from None
-            print(f"sins: the study runs on the Dask scheduler {args.scheduler}", file=sys.stderr)
-        else:
-            workers = args.workers or os.cpu_count() or 1
-            cluster = study_module.local_cluster(workers)
-            client_cm = Client(cluster)
-            print(f"sins: the study runs on a Dask LocalCluster of {workers} workers", file=sys.stderr)
+        client_cm = open_client(args.scheduler, args.workers, "the study")
     try:
         started = time.perf_counter()
         try:
@@ -136,10 +160,7 @@ def cmd_study(args: argparse.Namespace) -> int:
             interrupted = True
     finally:
         if client_cm is not None:
-            cluster = getattr(client_cm, "cluster", None)
-            client_cm.close()
-            if cluster is not None and args.scheduler is None:
-                cluster.close()
+            close_client(client_cm, args.scheduler)
     written = [od.write("study.csv", result.to_csv)]
     if args.plots and not interrupted:
         title = str(args.study)

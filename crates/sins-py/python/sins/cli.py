@@ -729,7 +729,8 @@ def cmd_stats(args: argparse.Namespace) -> int:
         estimate = estimate_stats_seconds(scenario, args.runs, args.nonlinear_runs, args.at, args.seed)
     except sins.SinsError as e:
         raise CliError(_at_message(e)) from None
-    if estimate > STATS_LIMIT_S and not args.force:
+    on_cluster = args.scheduler is not None or args.workers is not None
+    if estimate > STATS_LIMIT_S and not args.force and not on_cluster:
         asked = " ".join(
             f"{flag} {format_count(n)}"
             for flag, n in (("--runs", args.runs), ("--nonlinear-runs", args.nonlinear_runs))
@@ -741,10 +742,16 @@ def cmd_stats(args: argparse.Namespace) -> int:
             f"{STATS_LIMIT_S:g} s: pass --force to run it anyway, or fewer samples"
             + ("" if args.at == "end" else ", or --at end to evaluate the final time only")
         )
-    if estimate > 10.0:
+    if estimate > 10.0 and not on_cluster:
         print(f"sins: the statistics will take about {_human_duration(estimate)}", file=sys.stderr)
+    client = None
+    if on_cluster:
+        from sins import _study_cli
+
+        client = _study_cli.open_client(args.scheduler, args.workers, "the Monte Carlo")
     started = time.perf_counter()
     try:
+        # On a cluster the samples run on its workers, with the same numbers bit for bit.
         stats = sins.statistics(
             scenario,
             runs=args.runs,
@@ -752,9 +759,13 @@ def cmd_stats(args: argparse.Namespace) -> int:
             nonlinear_runs=args.nonlinear_runs,
             at=args.at,
             progress=Progress(),
+            client=client,
         )
     except sins.SinsError as e:
         raise CliError(_at_message(e)) from None
+    finally:
+        if client is not None:
+            _study_cli.close_client(client, args.scheduler)
     elapsed = time.perf_counter() - started
     for w in stats.warnings:
         print(f"sins: warning: {w}", file=sys.stderr)
@@ -1091,7 +1102,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Standard deviation of every error component against time by linear propagation "
         "(covariance) and, with --runs, by a seeded Monte Carlo of the linear model; with --nonlinear-runs "
         "also a Monte Carlo of the exact error: stats.csv and stats.png. A computation estimated to take more "
-        f"than {STATS_LIMIT_S:g} s is refused without --force.",
+        f"than {STATS_LIMIT_S:g} s is refused without --force (on this machine; not with --scheduler or "
+        "--workers, whose Dask workers run the samples with the same numbers, bit for bit).",
     )
     stats.add_argument(
         "scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file, with an [uncertainty] section"
@@ -1116,6 +1128,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="the output times evaluated: every one (default), the end, or the one nearest SECONDS",
     )
     _add_plots(stats, True, "stats.png")
+    from sins import _study_cli  # its cluster options: Dask is imported only when one is asked for
+
+    _study_cli.add_cluster_options(stats, "the Monte Carlo samples", "default without either: this process")
     stats.set_defaults(handler=cmd_stats)
 
     check = sub.add_parser(
