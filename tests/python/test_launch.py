@@ -72,6 +72,9 @@ def test_earth_fixed_errors_are_the_inertial_ones_turned_back_with_the_earth() -
     assert earth.final["downrange_m"] == earth.dx[-1] and earth.final["height_error_m"] == earth.dup[-1]
     assert abs(np.degrees(earth.latitude[0]) - 28.5) < 1e-12 and abs(earth.height[0] - 3.0) < 1e-6
     assert sins.run(sins.article_example()).earth is None
+    # Read-only, as every result array: an edit would not reach to_csv.
+    arrays = [getattr(earth, c) for c in sins.EarthErrors.columns] + [earth.latitude, earth.longitude, earth.height]
+    assert not any(a.flags.writeable for a in arrays)
 
 
 def test_on_the_pad_without_errors_nothing_moves() -> None:
@@ -129,6 +132,7 @@ def test_sensor_increments_add_up_to_the_segments(tmp_path: Path) -> None:
     d = launch()
     truth = sins.imu(d)
     assert truth.dv_m_s.shape == (len(truth.increment_t_s), 3) == truth.dtheta_rad.shape
+    assert not any(a.flags.writeable for a in (truth.increment_t_s, truth.dv_m_s, truth.dtheta_rad))
     # The climb's increments add up to its inputs times its length; the pad's to the pad's truth.
     climb = truth.increment_t_s > 60.0 + 1e-9
     np.testing.assert_allclose(truth.dv_m_s[climb].sum(axis=0), [300.0, 840.0, 0.0], rtol=1e-12)
