@@ -155,7 +155,13 @@ fn field_of(e: &SinsError) -> String {
 
 #[test]
 fn every_bad_noise_key_is_an_error_naming_it() {
-    let gyro_keys = ["angle_random_walk_deg_rt_h", "bias_instability_deg_h", "rate_random_walk_deg_h_rt_h"];
+    let gyro_keys = [
+        "angle_random_walk_deg_rt_h",
+        "angle_random_walk_deg_h_rt_hz",
+        "angle_random_walk_deg_s_rt_hz",
+        "bias_instability_deg_h",
+        "rate_random_walk_deg_h_rt_h",
+    ];
     let accel_keys = [
         "velocity_random_walk_m_s_rt_h",
         "velocity_random_walk_ug_rt_hz",
@@ -192,16 +198,17 @@ fn every_bad_noise_key_is_an_error_naming_it() {
         let key = if section == "gyro" { "angle_random_walk" } else { "velocity_random_walk" };
         assert!(e.to_string().contains(key), "{e}");
     }
-    // Both spellings of one key.
-    for (a, b) in [
-        ("velocity_random_walk_m_s_rt_h", "velocity_random_walk_ug_rt_hz"),
-        ("bias_instability_m_s2", "bias_instability_ug"),
+    // Two spellings of one key.
+    for (section, a, b) in [
+        ("accelerometer", "velocity_random_walk_m_s_rt_h", "velocity_random_walk_ug_rt_hz"),
+        ("accelerometer", "bias_instability_m_s2", "bias_instability_ug"),
+        ("gyro", "angle_random_walk_deg_rt_h", "angle_random_walk_deg_h_rt_hz"),
+        ("gyro", "angle_random_walk_deg_rt_h", "angle_random_walk_deg_s_rt_hz"),
+        ("gyro", "angle_random_walk_deg_h_rt_hz", "angle_random_walk_deg_s_rt_hz"),
     ] {
-        let e = noise_error(
-            "",
-            &format!("{a} = [1.0, 1.0, 1.0]\n{b} = [1.0, 1.0, 1.0]\nbias_correlation_s = [1.0, 1.0, 1.0]\n"),
-        );
-        assert_eq!(field_of(&e), format!("uncertainty.accelerometer.{a}"), "{e}");
+        let line = format!("{a} = [1.0, 1.0, 1.0]\n{b} = [1.0, 1.0, 1.0]\nbias_correlation_s = [1.0, 1.0, 1.0]\n");
+        let e = if section == "gyro" { noise_error(&line, "") } else { noise_error("", &line) };
+        assert_eq!(field_of(&e), format!("uncertainty.{section}.{a}"), "{e}");
         assert!(e.to_string().contains(b), "{e}");
     }
     // A correlation time without a bias instability is harmless; zero keys give no noise.
@@ -213,6 +220,46 @@ fn every_bad_noise_key_is_an_error_naming_it() {
     assert!(
         matches!(m.validate(), Err(SinsError::OutOfRange { ref field, .. }) if field == "noise.gyro.correlation_s[1]")
     );
+}
+
+#[test]
+fn a_correlation_time_may_be_zero_where_its_bias_instability_is_zero() {
+    // The block `sins allan` prints for an axis whose bias the record cannot see: sigma 0, T 0.
+    for (section, sigma_key) in [("gyro", "bias_instability_deg_h"), ("accelerometer", "bias_instability_m_s2")] {
+        let text = format!(
+            "[uncertainty.{section}]\n{sigma_key} = [0.0, 0.001, 0.0]\nbias_correlation_s = [0.0, 50.0, 0.0]\n"
+        );
+        let m = scenario(1.0, 0.1, 0.0, &text).noise_si().unwrap_or_else(|e| panic!("{section}: {e}"));
+        let triad = if section == "gyro" { m.gyro } else { m.accelerometer };
+        assert_eq!(triad.correlation_s, [0.0, 50.0, 0.0]);
+        assert!(m.validate().is_ok());
+        // All zero: no noise at all, and no error.
+        let zero =
+            format!("[uncertainty.{section}]\n{sigma_key} = [0.0, 0.0, 0.0]\nbias_correlation_s = [0.0, 0.0, 0.0]\n");
+        assert!(scenario(1.0, 0.1, 0.0, &zero).noise_si().unwrap().is_zero());
+        // Zero where the sigma is not, or negative anywhere, is refused naming the axis.
+        for (sigmas, times) in [("[0.0, 0.001, 0.0]", "[0.0, 0.0, 0.0]"), ("[0.0, 0.0, 0.0]", "[0.0, 0.0, -1.0]")] {
+            let line = format!("{sigma_key} = {sigmas}\nbias_correlation_s = {times}\n");
+            let e = if section == "gyro" { noise_error(&line, "") } else { noise_error("", &line) };
+            let axis = if times.contains('-') { 2 } else { 1 };
+            assert_eq!(field_of(&e), format!("uncertainty.{section}.bias_correlation_s[{axis}]"), "{e}");
+        }
+    }
+}
+
+#[test]
+fn angle_random_walk_as_a_rate_noise_density_in_either_datasheet_unit() {
+    // 1 deg/h/sqrt(Hz) is 1/60 deg/sqrt(h), 1 deg/s/sqrt(Hz) is 60 deg/sqrt(h) (two-sided
+    // densities): the same sigma_phi = N sqrt(t) as the deg/sqrt(h) key.
+    for (key, values, deg_rt_h) in [
+        ("angle_random_walk_deg_h_rt_hz", "[6.0, 12.0, 18.0]", [0.1, 0.2, 0.3]),
+        ("angle_random_walk_deg_s_rt_hz", "[0.005, 0.01, 0.02]", [0.3, 0.6, 1.2]),
+    ] {
+        let cov = total(&scenario(100.0, 0.1, 0.0, &format!("[uncertainty.gyro]\n{key} = {values}\n")));
+        for (axis, n) in deg_rt_h.iter().enumerate() {
+            check(&format!("{key} phi[{axis}]"), worst(&cov, 9 + axis, |t| n * DEG_RT_H * t.sqrt()));
+        }
+    }
 }
 
 #[test]
@@ -618,4 +665,94 @@ fn the_scenario_entry_points_give_the_same_numbers() {
         sins::variance_budget::scenario_variance_budget(&s, Some(99.0)),
         Err(SinsError::OutOfRange { ref field, .. }) if field == "at_s"
     ));
+}
+
+/// `var(int_0^t b)` of a stationary Gauss-Markov bias `(s, T)`: `2 s^2 T^2 (u - 1 + e^(-u))`,
+/// `u = t/T`, written without cancellation for small u.
+fn gauss_markov_integral_variance(s: f64, tc: f64, t: f64) -> f64 {
+    let u = t / tc;
+    2.0 * s * s * tc * tc * ((-u).exp_m1() + u)
+}
+
+/// `var(int_0^t (t - u) b(u) du)` (the double integral), `s^2 T^4 (2u^3 - 3u^2 + 6 - 6 e^(-u) (1 + u)) / 3`.
+fn gauss_markov_double_integral_variance(s: f64, tc: f64, t: f64) -> f64 {
+    let u = t / tc;
+    s * s * tc.powi(4) * (2.0 * u.powi(3) - 3.0 * u * u + 6.0 - 6.0 * (-u).exp() * (1.0 + u)) / 3.0
+}
+
+/// Step over correlation time, from a bias that is nearly constant over a step to one that is
+/// nearly white within it (the values near 2.8 are where RK4 on the bias state diverges).
+const STEP_OVER_CORRELATION: [f64; 11] = [0.01, 0.1, 0.5, 1.0, 2.0, 2.78, 2.86, 3.3, 5.0, 10.0, 100.0];
+
+#[test]
+fn a_gauss_markov_bias_is_exact_for_any_correlation_time_against_the_step() {
+    // Gravity off, at rest, A = I, 10 s at 0.01 s: phi is the integral of the gyro bias, dV that
+    // of the accelerometer's and dR its double integral, whatever T is against the step.
+    let (h, s_gyro, s_accel) = (0.01, 100.0 * DEG_H, 1e-3);
+    let mut worst = 0.0_f64;
+    for ratio in STEP_OVER_CORRELATION {
+        let tc = h / ratio;
+        let text = format!(
+            "[uncertainty.gyro]\nbias_instability_deg_h = [100.0, 0.0, 0.0]\nbias_correlation_s = [{tc:?}, 0.0, 0.0]\n\
+             [uncertainty.accelerometer]\nbias_instability_m_s2 = [0.0, 1e-3, 0.0]\nbias_correlation_s = [0.0, {tc:?}, 0.0]\n"
+        );
+        let cov = total(&scenario(10.0, h, 0.0, &text));
+        for (row, &t) in cov.covariance.t_s.iter().enumerate().skip(1) {
+            let sigma = &cov.covariance.sigma[row];
+            let expected = [
+                (9, gauss_markov_integral_variance(s_gyro, tc, t)),
+                (4, gauss_markov_integral_variance(s_accel, tc, t)),
+                (1, gauss_markov_double_integral_variance(s_accel, tc, t)),
+            ];
+            for (c, variance) in expected {
+                // dR's variance grows as t^6 near the start, beyond the degree RK4 integrates
+                // exactly (section 8: its truncation, 8e-6 at the 10th step, falls as h^4); and
+                // its closed form cancels below t/T ~ 0.5.
+                if c == 1 && (t < 100.0 * h || t / tc < 0.5) {
+                    continue;
+                }
+                let error = (sigma[c].powi(2) - variance).abs() / variance;
+                assert!(error < 1e-8, "h/T {ratio}, t {t}, component {c}: {} against {variance}", sigma[c].powi(2));
+                worst = worst.max(error);
+            }
+        }
+    }
+    println!("Gauss-Markov at h/T 0.01 .. 100: largest relative variance error {worst:.3e}");
+}
+
+#[test]
+fn the_gauss_markov_monte_carlo_is_unbiased_for_any_correlation_time() {
+    use sins::statistics::{MonteCarloOptions, Rows};
+    // The gyro bias on all three axes (independent): the pooled variance of phi at the end over
+    // 3 x 2000 samples against the closed form, within 3/sqrt(2 n) in sigma.
+    let (h, s, runs) = (0.01, 100.0 * DEG_H, 2000);
+    for ratio in [1.0, 2.0, 2.78, 10.0, 100.0] {
+        let tc = h / ratio;
+        let text = format!(
+            "[uncertainty.gyro]\nbias_instability_deg_h = [100.0, 100.0, 100.0]\nbias_correlation_s = [{tc:?}, {tc:?}, {tc:?}]\n"
+        );
+        let sc = scenario(10.0, h, 0.0, &text);
+        let problem = sc.to_problem().unwrap();
+        let uncertainty = sc.uncertainty_si().unwrap().unwrap();
+        let sensitivity = Sensitivity::compute(&problem).unwrap();
+        let nominal = sins::noise_monte_carlo::NominalSteps::compute(&problem).unwrap();
+        let options = MonteCarloOptions { runs, seed: 17, keep: runs, progress: None, cancel: None };
+        let mc = sins::noise_monte_carlo::noise_monte_carlo(
+            &sensitivity,
+            &nominal,
+            &uncertainty.mean_for(&problem).unwrap(),
+            &uncertainty,
+            &sc.noise_si().unwrap(),
+            &Rows::Last,
+            &options,
+        )
+        .unwrap();
+        let t = *sensitivity.t_s.last().unwrap();
+        let pooled: f64 = mc.samples.iter().map(|x| x[0][9].powi(2) + x[0][10].powi(2) + x[0][11].powi(2)).sum::<f64>()
+            / (3 * runs) as f64;
+        let ratio_sigma = (pooled / gauss_markov_integral_variance(s, tc, t)).sqrt();
+        let band = 3.0 / (2.0 * (3 * runs) as f64).sqrt();
+        println!("h/T {ratio}: Monte Carlo sigma / closed form {ratio_sigma:.4} (band {band:.4})");
+        assert!((ratio_sigma - 1.0).abs() < band, "h/T {ratio}: {ratio_sigma}");
+    }
 }

@@ -21,8 +21,8 @@
 //! - [`rk4`]: the fixed-step classic Runge-Kutta step they share;
 //! - [`angle_errors`]: the attitude errors (9) and the small rotation phi;
 //! - [`nonlinear`]: the exact error, two nonlinear runs, for validation;
-//! - [`noise`]: the random processes of the sensors (docs/METHOD.md section 8);
-//!   [`noise_covariance`]: their covariance along the nominal; [`variance_budget`]: the variance
+//! - [`noise`]: the random processes of the sensors (docs/METHOD.md section 8); [`bias_step`]:
+//!   a correlated bias over one RK4 step, exactly; [`noise_covariance`]: their covariance along the nominal; [`variance_budget`]: the variance
 //!   of every component from every independent source; [`noise_monte_carlo`]: the Monte Carlo
 //!   with the noise sampled on the RK4 grid; [`noise_nonlinear`]: the exact error with one
 //!   realisation of the noise;
@@ -37,6 +37,7 @@ pub mod angle_errors;
 pub mod article;
 pub mod attitude;
 pub mod batch;
+pub mod bias_step;
 pub mod budget;
 pub mod closure;
 pub mod earth_errors;

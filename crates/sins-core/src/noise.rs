@@ -13,7 +13,8 @@
 use crate::error::{Result, SinsError};
 use crate::scenario::{Scenario, UncertaintySpec};
 use crate::units::{
-    DEG_PER_H, DEG_PER_H_PER_RT_H, DEG_PER_RT_H, MICRO_G, MICRO_G_PER_RT_HZ, M_S2_PER_RT_H, M_S_PER_RT_H,
+    DEG_PER_H, DEG_PER_H_PER_RT_H, DEG_PER_H_PER_RT_HZ, DEG_PER_RT_H, DEG_PER_S_PER_RT_HZ, MICRO_G, MICRO_G_PER_RT_HZ,
+    M_S2_PER_RT_H, M_S_PER_RT_H,
 };
 
 /// Number of independent noise sources: 3 processes x 3 axes x 2 triads.
@@ -231,7 +232,9 @@ fn correlation_error(field: &str, v: f64) -> SinsError {
     SinsError::OutOfRange {
         field: field.into(),
         value: v,
-        reason: "a Gauss-Markov correlation time must be > 0 s where its bias instability is nonzero".into(),
+        reason:
+            "a Gauss-Markov correlation time is never negative, and must be > 0 s where its bias instability is nonzero"
+                .into(),
     }
 }
 
@@ -244,24 +247,27 @@ fn convert(field: &str, values: Option<[f64; 3]>, unit: f64) -> Result<Option<[f
     Ok(Some(values.map(|v| v * unit)))
 }
 
-/// One of two spellings of a key (an error naming both when both are given).
-fn one_of(
-    section: &str,
-    (a, a_values, a_unit): (&str, Option<[f64; 3]>, f64),
-    (b, b_values, b_unit): (&str, Option<[f64; 3]>, f64),
-) -> Result<[f64; 3]> {
-    if a_values.is_some() && b_values.is_some() {
+/// One of several spellings of a key, each `(key, values, unit)`: an error naming two of them
+/// when more than one is given.
+fn one_of(section: &str, spellings: &[(&str, Option<[f64; 3]>, f64)]) -> Result<[f64; 3]> {
+    let given: Vec<&str> = spellings.iter().filter(|(_, v, _)| v.is_some()).map(|(k, _, _)| *k).collect();
+    if let [first, second, ..] = given[..] {
         return Err(SinsError::Invalid {
-            field: format!("{section}.{a}"),
-            reason: format!("give {section}.{a} or {section}.{b}, not both"),
+            field: format!("{section}.{first}"),
+            reason: format!("give {section}.{first} or {section}.{second}, not both"),
         });
     }
-    let a_si = convert(&format!("{section}.{a}"), a_values, a_unit)?;
-    let b_si = convert(&format!("{section}.{b}"), b_values, b_unit)?;
-    Ok(a_si.or(b_si).unwrap_or_default())
+    for (key, values, unit) in spellings {
+        if let Some(si) = convert(&format!("{section}.{key}"), *values, *unit)? {
+            return Ok(si);
+        }
+    }
+    Ok([0.0; 3])
 }
 
-/// The Gauss-Markov pair: sigma (SI) and correlation times, checked together.
+/// The Gauss-Markov pair: sigma (SI) and correlation times, checked together. A correlation time
+/// is required (> 0) only where its sigma is nonzero; elsewhere it may be 0 or absent, as `sins allan`
+/// prints it for an axis whose bias the record cannot see.
 fn gauss_markov(section: &str, sigma_key: &str, sigma: [f64; 3], correlation: Option<[f64; 3]>) -> Result<[f64; 3]> {
     let key = format!("{section}.bias_correlation_s");
     let Some(t) = correlation else {
@@ -278,7 +284,7 @@ fn gauss_markov(section: &str, sigma_key: &str, sigma: [f64; 3], correlation: Op
         if !v.is_finite() {
             return Err(SinsError::NonFinite { field, value: *v });
         }
-        if *v <= 0.0 {
+        if *v < 0.0 || (*v == 0.0 && sigma[i] > 0.0) {
             return Err(correlation_error(&field, *v));
         }
     }
@@ -296,8 +302,14 @@ impl UncertaintySpec {
         let gyro_sigma =
             convert(&format!("{gs}.bias_instability_deg_h"), g.bias_instability_deg_h, DEG_PER_H)?.unwrap_or_default();
         let gyro = TriadNoise {
-            white: convert(&format!("{gs}.angle_random_walk_deg_rt_h"), g.angle_random_walk_deg_rt_h, DEG_PER_RT_H)?
-                .unwrap_or_default(),
+            white: one_of(
+                gs,
+                &[
+                    ("angle_random_walk_deg_rt_h", g.angle_random_walk_deg_rt_h, DEG_PER_RT_H),
+                    ("angle_random_walk_deg_h_rt_hz", g.angle_random_walk_deg_h_rt_hz, DEG_PER_H_PER_RT_HZ),
+                    ("angle_random_walk_deg_s_rt_hz", g.angle_random_walk_deg_s_rt_hz, DEG_PER_S_PER_RT_HZ),
+                ],
+            )?,
             bias_sigma: gyro_sigma,
             correlation_s: gauss_markov(gs, "bias_instability_deg_h", gyro_sigma, g.bias_correlation_s)?,
             random_walk: convert(
@@ -310,13 +322,17 @@ impl UncertaintySpec {
         let as_ = "uncertainty.accelerometer";
         let white = one_of(
             as_,
-            ("velocity_random_walk_m_s_rt_h", a.velocity_random_walk_m_s_rt_h, M_S_PER_RT_H),
-            ("velocity_random_walk_ug_rt_hz", a.velocity_random_walk_ug_rt_hz, MICRO_G_PER_RT_HZ),
+            &[
+                ("velocity_random_walk_m_s_rt_h", a.velocity_random_walk_m_s_rt_h, M_S_PER_RT_H),
+                ("velocity_random_walk_ug_rt_hz", a.velocity_random_walk_ug_rt_hz, MICRO_G_PER_RT_HZ),
+            ],
         )?;
         let accel_sigma = one_of(
             as_,
-            ("bias_instability_m_s2", a.bias_instability_m_s2, 1.0),
-            ("bias_instability_ug", a.bias_instability_ug, MICRO_G),
+            &[
+                ("bias_instability_m_s2", a.bias_instability_m_s2, 1.0),
+                ("bias_instability_ug", a.bias_instability_ug, MICRO_G),
+            ],
         )?;
         let sigma_key = if a.bias_instability_ug.is_some() { "bias_instability_ug" } else { "bias_instability_m_s2" };
         let accelerometer = TriadNoise {

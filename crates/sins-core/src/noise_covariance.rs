@@ -13,14 +13,23 @@
 //! random walk per axis and triad), `x' = F x + B n`, and its covariance obeys the Lyapunov
 //! equation `P' = F P + P F^T + B Q B^T`. It is integrated by the classic RK4 jointly with the
 //! nominal (so `A`, `W`, `G` are those of [`Problem::run_linear`]) on the run's grid, split steps
-//! included ([`crate::problem`]'s loop), so it converges at fourth order in the step.
+//! included ([`crate::problem`]'s loop), so it converges at fourth order in the step, for any
+//! correlation time (below).
+//!
+//! # The biases over a step
+//! A bias state is not integrated by RK4 (which is unstable for a correlation time below
+//! `h / 2.8` and wrong long before): over each step it enters as its exact projection on the
+//! step's straight lines, `b(t) = m0 + m1 l(t)` ([`crate::bias_step`]), the same numbers the Monte
+//! Carlo draws. At a step's start the cross-covariance of `x` with the bias, `P_xb`, and its
+//! variance give those of `(m0, m1, b1)` exactly (`alpha P_xb`, `alpha alpha^T P_bb + q h C`);
+//! RK4 then integrates the non-stiff `P_xx`, `P_x,m0`, `P_x,m1`, `P_x,b1` over the step, and its
+//! end is the next step's start (`P_xb = P_x,b1`, `P_bb = var b1`).
 //!
 //! # The structure used
 //! The biases are independent of each other, so of the bias-bias block only the diagonal is
-//! nonzero (`s^2` for a Gauss-Markov bias, `K^2 t` for a random walk, both integrated exactly by
-//! RK4), and each bias couples to `x` through one cross-covariance column; a white source adds
-//! `q c c^T` to one 3x3 block, `c` the column of `A` of its axis. The state is thus
-//! `P_xx` (9x9), the 9x12 cross block and 12 variances, fixed-size, on the stack.
+//! nonzero, and each bias couples to `x` through one cross-covariance column (three inside a
+//! step); a white source adds `q c c^T` to one 3x3 block, `c` the column of `A` of its axis. The
+//! state is thus `P_xx` (9x9), the 9x12 cross blocks and 12 variances, fixed-size, on the stack.
 //!
 //! # Mapping to the components
 //! `dA = skew(phi) A` gives the `dA` rows; the components then follow by
@@ -28,13 +37,13 @@
 //! random constants): `Sigma_c = C P C^T` with `C = R T`, `T` the map from `(phi, dV, dR)` to
 //! `(dV, dR, dA)`.
 use crate::attitude::skew;
+use crate::bias_step::BiasStep;
 use crate::error::{Result, SinsError};
-use crate::flight::BodyInputs;
 use crate::gravity::Gravity;
 use crate::navigation::{derivative_with_gravity, NavState};
 use crate::noise::{NoiseModel, SourceModel, Triad, BIAS_STATES, NOISE_SOURCES};
-use crate::problem::{integrate, Problem};
-use crate::rk4::OdeState;
+use crate::problem::{integrate_with, Problem};
+use crate::rk4::{rk4_step, OdeState};
 use crate::sensitivity::{
     component_rows, state_index, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT,
     MAX_SENSITIVITY_BYTES, STATE_ROWS,
@@ -58,29 +67,39 @@ pub mod noise_index {
     pub const DR: usize = 6;
 }
 
-/// What the propagation needs of each source, once.
+/// One bias state's coupling: the block row it drives (`PHI` or `DV`), its body axis, `1/T` and
+/// the PSD of its driving noise.
 #[derive(Debug, Clone, Copy)]
+struct BiasDrive {
+    state: usize,
+    row: usize,
+    axis: usize,
+    decay_per_s: f64,
+    psd: f64,
+}
+
+/// What the propagation needs of each source, once.
+#[derive(Debug, Clone)]
 struct Drive {
     /// White-noise PSD per axis, gyro and accelerometer.
     white_gyro: Vector3<f64>,
     white_accel: Vector3<f64>,
-    /// Per bias state: `(active, block row (PHI or DV), axis, 1/T, driving PSD)`.
-    biases: [(bool, usize, usize, f64, f64); BIAS_STATES],
+    /// The active bias states.
+    biases: Vec<BiasDrive>,
 }
 
 impl Drive {
     fn new(model: &NoiseModel) -> Self {
-        let mut d = Drive {
-            white_gyro: Vector3::zeros(),
-            white_accel: Vector3::zeros(),
-            biases: [(false, 0, 0, 0.0, 0.0); BIAS_STATES],
-        };
+        let mut d = Drive { white_gyro: Vector3::zeros(), white_accel: Vector3::zeros(), biases: Vec::new() };
         for s in model.sources() {
             let row = if s.triad == Triad::Gyro { noise_index::PHI } else { noise_index::DV };
             match s.bias_state {
                 None if s.triad == Triad::Gyro => d.white_gyro[s.axis] = s.psd,
                 None => d.white_accel[s.axis] = s.psd,
-                Some(b) => d.biases[b] = (s.is_active(), row, s.axis, s.decay_per_s, s.psd),
+                Some(state) if s.is_active() => {
+                    d.biases.push(BiasDrive { state, row, axis: s.axis, decay_per_s: s.decay_per_s, psd: s.psd });
+                }
+                Some(_) => {}
             }
         }
         d
@@ -97,7 +116,7 @@ impl Drive {
     }
 }
 
-/// The integrated covariance: `P_xx`, the cross-covariance of `x` with each bias, the biases'
+/// The covariance at a grid time: `P_xx`, the cross-covariance of `x` with each bias, the biases'
 /// variances.
 #[derive(Debug, Clone, Copy)]
 struct CovarianceState {
@@ -106,54 +125,114 @@ struct CovarianceState {
     bias: SVector<f64, BIAS_STATES>,
 }
 
-impl OdeState for CovarianceState {
-    #[inline]
-    fn add_scaled(&self, k: &Self, h: f64) -> Self {
-        Self { p: self.p + h * k.p, cross: self.cross + h * k.cross, bias: self.bias + h * k.bias }
-    }
-}
-
 impl CovarianceState {
     fn is_finite(&self) -> bool {
         (self.p.sum() + self.cross.sum() + self.bias.sum()).is_finite()
     }
+}
 
-    /// `P' = F P + P F^T + B Q B^T` for the nominal attitude `a`, `skew(A W)` and the gravity
-    /// gradient `g`, written block by block: `F` has only the rows
-    /// `dV' = -skew(A W) phi + G dR (+ A e_i b)`, `dR' = dV`, `phi' = (A e_i b)`, `b' = -b/T`.
+/// Cross-covariance columns of `x`, one per bias state.
+type Cross = SMatrix<f64, NOISE_STATE, BIAS_STATES>;
+
+/// The covariance inside a step (what RK4 integrates): `P_xx` and the cross-covariances of `x`
+/// with each bias's `m0`, `m1` and end value `b1` ([`crate::bias_step`]).
+#[derive(Debug, Clone, Copy)]
+struct StepCovariance {
+    p: NoiseStateCovariance,
+    m0: Cross,
+    m1: Cross,
+    end: Cross,
+}
+
+impl OdeState for StepCovariance {
     #[inline]
-    fn derivative(&self, a: &Matrix3<f64>, s: &Matrix3<f64>, g: &Matrix3<f64>, drive: &Drive) -> Self {
+    fn add_scaled(&self, k: &Self, h: f64) -> Self {
+        Self { p: self.p + h * k.p, m0: self.m0 + h * k.m0, m1: self.m1 + h * k.m1, end: self.end + h * k.end }
+    }
+}
+
+/// A step's constants: the covariance of `(m0, m1, b1)` of each bias state.
+type StepMoments = [[[f64; 3]; 3]; BIAS_STATES];
+
+impl CovarianceState {
+    /// The step's start: the cross-covariances with `(m0, m1, b1)` from `P_xb`, and their
+    /// covariance from the bias's variance (exact, [`BiasStep`]).
+    fn begin(&self, drive: &Drive, steps: &[BiasStep]) -> (StepCovariance, StepMoments) {
+        let mut out = StepCovariance { p: self.p, m0: Cross::zeros(), m1: Cross::zeros(), end: Cross::zeros() };
+        let mut moments = [[[0.0; 3]; 3]; BIAS_STATES];
+        for (b, step) in drive.biases.iter().zip(steps) {
+            let (c, v, a) = (self.cross.column(b.state), self.bias[b.state], step.alpha);
+            out.m0.set_column(b.state, &(a[0] * c));
+            out.m1.set_column(b.state, &(a[1] * c));
+            out.end.set_column(b.state, &(a[2] * c));
+            moments[b.state] =
+                std::array::from_fn(|i| std::array::from_fn(|j| a[i] * a[j] * v + step.covariance[i][j]));
+        }
+        (out, moments)
+    }
+
+    /// The step's end: the bias's end value is the next step's bias.
+    fn end(step: &StepCovariance, drive: &Drive, moments: &StepMoments) -> Self {
+        let mut out = Self { p: step.p, cross: Cross::zeros(), bias: SVector::zeros() };
+        for b in &drive.biases {
+            out.cross.set_column(b.state, &step.end.column(b.state));
+            out.bias[b.state] = moments[b.state][2][2];
+        }
+        out
+    }
+}
+
+impl StepCovariance {
+    /// `F y` for one column `y` of the error state: `dV' = -skew(A W) phi + G dR`, `dR' = dV`.
+    #[inline]
+    fn f_column(y: &SVector<f64, NOISE_STATE>, s: &Matrix3<f64>, g: &Matrix3<f64>) -> SVector<f64, NOISE_STATE> {
+        let mut out = SVector::<f64, NOISE_STATE>::zeros();
+        let dv = -s * y.fixed_rows::<3>(noise_index::PHI) + g * y.fixed_rows::<3>(noise_index::DR);
+        out.fixed_rows_mut::<3>(noise_index::DV).copy_from(&dv);
+        out.fixed_rows_mut::<3>(noise_index::DR).copy_from(&y.fixed_rows::<3>(noise_index::DV));
+        out
+    }
+
+    /// The derivative at a stage where the step's line is at `l` (-1 at the start, 0 in the middle,
+    /// 1 at the end), for the nominal attitude `a`, `s = skew(A W)` and the gravity gradient `g`:
+    /// with `beta = m0 + l m1` the bias in the step, `P_xx' = F P + P F^T + E Cov(beta, x) + ..`,
+    /// `P_x,y' = F P_x,y + E Cov(beta, y)` for `y` = `m0`, `m1`, `b1`.
+    #[inline]
+    fn derivative(
+        &self,
+        (a, s, g, l): (&Matrix3<f64>, &Matrix3<f64>, &Matrix3<f64>, f64),
+        drive: &Drive,
+        moments: &StepMoments,
+    ) -> Self {
         let p = &self.p;
         // X = F_xx P_xx + F_xb P_bx; then P_xx' = X + X^T + W.
         let mut x = NoiseStateCovariance::zeros();
         let dv_rows = -s * p.fixed_rows::<3>(noise_index::PHI) + g * p.fixed_rows::<3>(noise_index::DR);
         x.fixed_rows_mut::<3>(noise_index::DV).copy_from(&dv_rows);
         x.fixed_rows_mut::<3>(noise_index::DR).copy_from(&p.fixed_rows::<3>(noise_index::DV));
-        let mut cross = SMatrix::<f64, NOISE_STATE, BIAS_STATES>::zeros();
-        let mut bias = SVector::<f64, BIAS_STATES>::zeros();
-        for (b, &(active, row, axis, decay, psd)) in drive.biases.iter().enumerate() {
-            if !active {
-                continue;
-            }
-            let c = a.column(axis);
-            let xb = self.cross.column(b);
-            // F_xb P_bx: the bias enters its block row through A e_axis.
+        let mut out =
+            Self { p: NoiseStateCovariance::zeros(), m0: Cross::zeros(), m1: Cross::zeros(), end: Cross::zeros() };
+        for bias in &drive.biases {
+            let (b, row) = (bias.state, bias.row);
+            let c = a.column(bias.axis);
+            let m = &moments[b];
+            // Cov(x, beta) = P_x,m0 + l P_x,m1: the bias enters its block row through A e_axis.
+            let xb = self.m0.column(b) + l * self.m1.column(b);
             for i in 0..3 {
                 for j in 0..NOISE_STATE {
                     x[(row + i, j)] += c[i] * xb[j];
                 }
             }
-            // P_xb' = F_xx P_xb + F_xb P_bb + P_xb F_bb.
-            let phi = xb.fixed_rows::<3>(noise_index::PHI);
-            let dr = xb.fixed_rows::<3>(noise_index::DR);
-            let mut out = cross.column_mut(b);
-            out.fixed_rows_mut::<3>(noise_index::DV).copy_from(&(-s * phi + g * dr));
-            out.fixed_rows_mut::<3>(noise_index::DR).copy_from(&xb.fixed_rows::<3>(noise_index::DV));
-            for i in 0..3 {
-                out[row + i] += c[i] * self.bias[b];
+            for (target, source, k) in
+                [(&mut out.m0, &self.m0, 0), (&mut out.m1, &self.m1, 1), (&mut out.end, &self.end, 2)]
+            {
+                let mut column = Self::f_column(&source.column(b).into_owned(), s, g);
+                let beta_y = m[0][k] + l * m[1][k];
+                for i in 0..3 {
+                    column[row + i] += c[i] * beta_y;
+                }
+                target.set_column(b, &column);
             }
-            out -= decay * xb;
-            bias[b] = psd - 2.0 * decay * self.bias[b];
         }
         let mut dp = x + x.transpose();
         // B Q B^T of the white sources: A diag(q) A^T on the phi and dV blocks.
@@ -164,7 +243,24 @@ impl CovarianceState {
                 block += w;
             }
         }
-        Self { p: dp, cross, bias }
+        out.p = dp;
+        out
+    }
+}
+
+/// The bias steps of one step length, recomputed only when the length changes (split steps).
+struct StepCache {
+    h_s: f64,
+    steps: Vec<BiasStep>,
+}
+
+impl StepCache {
+    fn get(&mut self, h_s: f64, drive: &Drive) -> &[BiasStep] {
+        if h_s != self.h_s {
+            self.h_s = h_s;
+            self.steps = drive.biases.iter().map(|b| BiasStep::new(h_s, b.decay_per_s, b.psd)).collect();
+        }
+        &self.steps
     }
 }
 
@@ -201,15 +297,23 @@ impl NoiseCovariance {
         let gravity: Gravity = problem.gravity;
         let mut out =
             Self { t_s: Vec::with_capacity(rows), nominal_a: Vec::with_capacity(rows), p: Vec::with_capacity(rows) };
-        integrate(
+        let mut cache = StepCache { h_s: f64::NAN, steps: Vec::new() };
+        integrate_with(
             &grid,
             &problem.flight,
             (problem.initial_state(), Drive::initial(noise)),
-            |inputs| *inputs,
-            |(n, c): &(NavState, CovarianceState), inputs: &BodyInputs| {
-                let (g, gradient) = gravity.acceleration_and_gradient(&n.r_m);
-                let s = skew(&(n.a * inputs.accel_m_s2));
-                (derivative_with_gravity(n, inputs, &g), c.derivative(&n.a, &s, &gradient, &drive))
+            |(n, c): &mut (NavState, CovarianceState), step| {
+                let (inside, moments) = c.begin(&drive, cache.get(step.h_s, &drive));
+                // The step's line is at -1, 0 and 1 at its start, middle and end.
+                let [i0, i1, i2] = &step.inputs;
+                let stages = [(i0, -1.0), (i1, 0.0), (i2, 1.0)];
+                let (next_n, next_c) = rk4_step(&(*n, inside), step.h_s, &stages, |(n, c), &(inputs, l)| {
+                    let (g, gradient) = gravity.acceleration_and_gradient(&n.r_m);
+                    let s = skew(&(n.a * inputs.accel_m_s2));
+                    (derivative_with_gravity(n, inputs, &g), c.derivative((&n.a, &s, &gradient, l), &drive, &moments))
+                });
+                *n = next_n;
+                *c = CovarianceState::end(&next_c, &drive, &moments);
             },
             |(n, c)| n.is_finite() && c.is_finite(),
             problem.cancel.as_deref(),

@@ -7,11 +7,13 @@
 //! # The sampling rule, per RK4 step of length h (split steps included)
 //! - White noise of PSD `N^2`: one draw `N / sqrt(h) z` per step, held over the four stages
 //!   (independent draws per stage would give 10/36 of the variance).
-//! - Gauss-Markov bias `(s, T)`: `b(0) = s z`, stepped exactly between grid times,
-//!   `b+ = e^(-h/T) b + s sqrt(1 - e^(-2h/T)) z`; random walk `K`: `b(0) = 0`, `b+ = b + K sqrt(h) z`
-//!   (exact too). Inside the step a bias is the straight line between its ends (`b` at the first
-//!   stage, the mean at the two middle ones, `b+` at the last), which for the random walk is the
-//!   RK4 state with its driving noise held.
+//! - Gauss-Markov bias `(s, T)`: `b(0) = s z`; random walk `K`: `b(0) = 0`. Over each step three
+//!   draws give, exactly for any `h/T` ([`crate::bias_step`]), the bias's mean `m0` and first
+//!   Legendre moment `m1` over the step and its end value `b+` (the next step's start), jointly
+//!   Gaussian given its start; the four stages see `m0 - m1`, `m0`, `m0`, `m0 + m1`, the bias's
+//!   straight line over the step in the least-squares sense (for `h << T` the line between its
+//!   ends). Its integrals over the step, of `b` and of `t b`, are then exact: the Monte Carlo is
+//!   right for a correlation time far below the step, where the bias acts as white noise.
 //!
 //! # Reproducibility
 //! Sample `i`'s noise comes from xoshiro256++ whose state is drawn from `ChaCha8` keyed by the seed
@@ -19,6 +21,7 @@
 //! [`crate::statistics::draw_samples`]. Samples are processed in blocks of [`BLOCK`] and their sums
 //! merged in block order, so a seed gives bit-identical results whatever the number of threads.
 use crate::attitude::skew;
+use crate::bias_step::BiasStep;
 use crate::error::{Result, SinsError};
 use crate::error_model::ErrorState;
 use crate::navigation::{derivative_with_gravity, NavState};
@@ -137,30 +140,72 @@ impl NominalSteps {
     }
 }
 
-/// Per step: the factors of each active source's draw.
+/// The factors of each active source's draws over a step of one length.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct StepFactors {
-    /// White: `N / sqrt(h)`; Gauss-Markov: `s sqrt(1 - e^(-2h/T))`; random walk: `K sqrt(h)`.
-    scale: [f64; NOISE_SOURCES],
-    /// Gauss-Markov: `e^(-h/T)`.
-    decay: [f64; NOISE_SOURCES],
+    /// White: `N / sqrt(h)`.
+    white: [f64; NOISE_SOURCES],
+    /// A bias: the mean of `(m0, m1, b+)` per unit of its start value ([`BiasStep::alpha`]).
+    alpha: [[f64; 3]; NOISE_SOURCES],
+    /// A bias: the lower-triangular factor of their covariance given the start.
+    factor: [[[f64; 3]; 3]; NOISE_SOURCES],
 }
 
-fn factors(h: f64, sources: &[SourceModel; NOISE_SOURCES]) -> StepFactors {
-    let mut f = StepFactors { scale: [0.0; NOISE_SOURCES], decay: [1.0; NOISE_SOURCES] };
-    for (j, s) in sources.iter().enumerate() {
-        match s.process {
-            Process::White => f.scale[j] = s.psd.sqrt() / h.sqrt(),
-            Process::GaussMarkov => {
-                let e = (-h * s.decay_per_s).exp();
-                f.decay[j] = e;
-                // 1 - e^(-2x) without cancellation for small x.
-                f.scale[j] = s.sigma * (-(-2.0 * h * s.decay_per_s).exp_m1()).sqrt();
+impl StepFactors {
+    fn new(h: f64, sources: &[SourceModel; NOISE_SOURCES]) -> Self {
+        let mut f = Self {
+            white: [0.0; NOISE_SOURCES],
+            alpha: [[0.0; 3]; NOISE_SOURCES],
+            factor: [[[0.0; 3]; 3]; NOISE_SOURCES],
+        };
+        for (j, s) in sources.iter().enumerate() {
+            match s.process {
+                Process::White => f.white[j] = s.psd.sqrt() / h.sqrt(),
+                Process::GaussMarkov | Process::RandomWalk => {
+                    let step = BiasStep::new(h, s.decay_per_s, s.psd);
+                    f.alpha[j] = step.alpha;
+                    f.factor[j] = step.cholesky();
+                }
             }
-            Process::RandomWalk => f.scale[j] = s.psd.sqrt() * h.sqrt(),
         }
+        f
     }
-    f
+
+    /// Bias `j` over the step from its start value `b` and three standard normals `z`:
+    /// `(m0, m1, b+)`.
+    #[inline]
+    fn bias(&self, j: usize, b: f64, z: [f64; 3]) -> [f64; 3] {
+        let (a, l) = (&self.alpha[j], &self.factor[j]);
+        [
+            a[0] * b + l[0][0] * z[0],
+            a[1] * b + l[1][0] * z[0] + l[1][1] * z[1],
+            a[2] * b + l[2][0] * z[0] + l[2][1] * z[1] + l[2][2] * z[2],
+        ]
+    }
+}
+
+/// What sampling the noise needs, once per problem: the sources, the active ones, and the factors
+/// of every step (one set per distinct step length: the grid's and its split steps').
+#[derive(Debug, Clone)]
+pub(crate) struct SamplingPlan {
+    pub(crate) sources: [SourceModel; NOISE_SOURCES],
+    pub(crate) active: Vec<usize>,
+    factors: Vec<StepFactors>,
+    /// Per step, its entry in `factors`.
+    per_step: Vec<u32>,
+}
+
+impl SamplingPlan {
+    /// Number of steps planned.
+    pub(crate) fn steps(&self) -> usize {
+        self.per_step.len()
+    }
+
+    /// The factors of step `k`.
+    #[inline]
+    pub(crate) fn factors(&self, k: usize) -> &StepFactors {
+        &self.factors[self.per_step[k] as usize]
+    }
 }
 
 /// The noise stream of sample `i`: xoshiro256++ (Blackman and Vigna, 2019; passes `BigCrush`), whose
@@ -235,49 +280,56 @@ impl<'a> NoiseSampler<'a> {
     /// middle (the two middle stages) and end.
     #[inline]
     pub(crate) fn step(&mut self, f: &StepFactors) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
-        // Per triad: the held white noise and the bias at the step's start and end.
-        let (mut white, mut start, mut end) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2], [Vector3::zeros(); 2]);
+        // Per triad: the held value (white noise plus the biases' means) and the biases' slope.
+        let (mut held, mut slope) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2]);
         for &j in self.active {
             let s = &self.sources[j];
             let t = usize::from(s.triad == Triad::Accelerometer);
-            let z: f64 = self.rng.sample(StandardNormal);
-            match s.process {
-                Process::White => white[t][s.axis] += f.scale[j] * z,
-                Process::GaussMarkov | Process::RandomWalk => {
-                    let b = self.bias[j];
-                    let next = f.decay[j] * b + f.scale[j] * z;
-                    start[t][s.axis] += b;
-                    end[t][s.axis] += next;
-                    self.bias[j] = next;
-                }
+            if s.process == Process::White {
+                let z: f64 = self.rng.sample(StandardNormal);
+                held[t][s.axis] += f.white[j] * z;
+            } else {
+                let z: [f64; 3] = std::array::from_fn(|_| self.rng.sample(StandardNormal));
+                let [m0, m1, end] = f.bias(j, self.bias[j], z);
+                held[t][s.axis] += m0;
+                slope[t][s.axis] += m1;
+                self.bias[j] = end;
             }
         }
-        let u = |t: usize| [white[t] + start[t], white[t] + 0.5 * (start[t] + end[t]), white[t] + end[t]];
+        let u = |t: usize| [held[t] - slope[t], held[t], held[t] + slope[t]];
         (u(0), u(1))
     }
 }
 
-/// The sources, the active ones and every step's factors of `noise` on `nominal`'s steps.
-pub(crate) fn sampling_plan(
-    noise: &NoiseModel,
-    nominal: &NominalSteps,
-) -> ([SourceModel; NOISE_SOURCES], Vec<usize>, Vec<StepFactors>) {
+/// The sampling plan of `noise` on `nominal`'s steps.
+pub(crate) fn sampling_plan(noise: &NoiseModel, nominal: &NominalSteps) -> SamplingPlan {
     let sources = noise.sources();
     let active: Vec<usize> = (0..NOISE_SOURCES).filter(|&j| sources[j].is_active()).collect();
-    let step_factors: Vec<StepFactors> = nominal.steps.iter().map(|s| factors(s.h_s, &sources)).collect();
-    (sources, active, step_factors)
+    let mut lengths: std::collections::HashMap<u64, u32> = std::collections::HashMap::new();
+    let mut factors = Vec::new();
+    let per_step = nominal
+        .steps
+        .iter()
+        .map(|s| {
+            *lengths.entry(s.h_s.to_bits()).or_insert_with(|| {
+                factors.push(StepFactors::new(s.h_s, &sources));
+                u32::try_from(factors.len() - 1).expect("fewer distinct step lengths than steps")
+            })
+        })
+        .collect();
+    SamplingPlan { sources, active, factors, per_step }
 }
 
 /// The noise part of one sample at every output row it reaches: `(phi, dV, dR)` handed to `at`.
 fn one_sample(
     nominal: &NominalSteps,
     sampler: &mut NoiseSampler<'_>,
-    step_factors: &[StepFactors],
+    plan: &SamplingPlan,
     mut at: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>, &Vector3<f64>),
 ) {
     let (mut phi, mut dv, mut dr) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
-    for (step, f) in nominal.steps.iter().zip(step_factors) {
-        let (ug, ua) = sampler.step(f);
+    for (k, step) in nominal.steps.iter().enumerate() {
+        let (ug, ua) = sampler.step(plan.factors(k));
         (phi, dv, dr) = noise_step(step, (&phi, &dv, &dr), &ug, &ua);
         if let Some(row) = step.output_row {
             at(row, &phi, &dv, &dr);
@@ -286,16 +338,14 @@ fn one_sample(
 }
 
 /// The weights of every step's noise in `(phi, dV, dR)` at one output row: the RK4 steps are
-/// linear, `x+ = Phi x + Gamma u`, so the row's error is a fixed linear combination of the held
-/// white noise and the biases at the grid times (the discrete adjoint, built backwards from the
-/// row with the very steps [`one_sample`] takes: the same sums to rounding, at a third of the
-/// work per sample and step).
+/// linear, `x+ = Phi x + Gamma u`, so the row's error is a fixed linear combination of each step's
+/// held value (white noise plus the biases' means `m0`) and slope (the biases' `m1`) (the discrete
+/// adjoint, built backwards from the row with the very steps [`one_sample`] takes: the same sums to
+/// rounding, at a third of the work per sample and step).
 struct RowWeights {
-    /// Per step: columns 0..6 on the held white noise (gyro x, y, z, accelerometer x, y, z),
-    /// 6..12 on the biases (Gauss-Markov plus random walk, per triad and axis) at its start.
+    /// Per step: columns 0..6 on the held value (gyro x, y, z, accelerometer x, y, z), 6..12 on the
+    /// slope.
     input: Vec<SMatrix<f64, 9, 12>>,
-    /// On the biases at the end of the last step.
-    end: SMatrix<f64, 9, 6>,
 }
 
 fn pack((p, v, r): (Vector3<f64>, Vector3<f64>, Vector3<f64>)) -> SVector<f64, 9> {
@@ -304,12 +354,11 @@ fn pack((p, v, r): (Vector3<f64>, Vector3<f64>, Vector3<f64>)) -> SVector<f64, 9
 
 fn row_weights(nominal: &NominalSteps, row: usize) -> RowWeights {
     let steps = nominal.steps.iter().position(|s| s.output_row == Some(row)).map_or(0, |k| k + 1);
-    let mut out = RowWeights { input: vec![SMatrix::zeros(); steps], end: SMatrix::zeros() };
+    let mut out = RowWeights { input: vec![SMatrix::zeros(); steps] };
     let mut lambda = SMatrix::<f64, 9, 9>::identity();
     let (zero, zero3) = (Vector3::zeros(), [Vector3::zeros(); 3]);
     for k in (0..steps).rev() {
         let step = &nominal.steps[k];
-        let mut end = SMatrix::<f64, 9, 6>::zeros();
         for t in 0..2 {
             for axis in 0..3 {
                 // The step's response from rest to a unit input at its start, middle and end.
@@ -321,16 +370,8 @@ fn row_weights(nominal: &NominalSteps, row: usize) -> RowWeights {
                 });
                 let col = 3 * t + axis;
                 out.input[k].set_column(col, &(lambda * (g[0] + g[1] + g[2])));
-                out.input[k].set_column(6 + col, &(lambda * (g[0] + 0.5 * g[1])));
-                end.set_column(col, &(lambda * (0.5 * g[1] + g[2])));
+                out.input[k].set_column(6 + col, &(lambda * (g[2] - g[0])));
             }
-        }
-        // The bias at the end of step k is the one at the start of step k + 1.
-        if k + 1 == steps {
-            out.end = end;
-        } else {
-            let mut next = out.input[k + 1].fixed_columns_mut::<6>(6);
-            next += end;
         }
         let phi_k = SMatrix::<f64, 9, 9>::from_fn(|i, j| {
             let mut x = SVector::<f64, 9>::zeros();
@@ -350,18 +391,42 @@ struct Lane {
     rng: Xoshiro256PlusPlus,
 }
 
+impl Lane {
+    /// This step's inputs (the same draws in the same order as [`NoiseSampler::step`]), added to
+    /// the sample's error through the step's weights.
+    #[inline]
+    fn step(&mut self, input: &SMatrix<f64, 9, 12>, f: &StepFactors, slots: &[(usize, usize, bool)]) {
+        let mut u = SVector::<f64, 12>::zeros();
+        // A local copy keeps the generator's state in registers over the draws.
+        let mut rng = self.rng.clone();
+        for &(j, slot, white) in slots {
+            if white {
+                let z: f64 = rng.sample(StandardNormal);
+                u[slot] += f.white[j] * z;
+            } else {
+                let z: [f64; 3] = std::array::from_fn(|_| rng.sample(StandardNormal));
+                let [m0, m1, end] = f.bias(j, self.bias[j], z);
+                u[slot] += m0;
+                u[6 + slot] += m1;
+                self.bias[j] = end;
+            }
+        }
+        self.rng = rng;
+        self.x += input * u;
+    }
+}
+
 /// The noise part `(phi, dV, dR)` at the weights' row of samples `first .. first + count`, the
 /// same draws in the same order as [`one_sample`]; step by step across the samples, so that each
 /// step's weights are read once per block.
 fn weighted_samples(
     weights: &RowWeights,
-    sources: &[SourceModel; NOISE_SOURCES],
-    active: &[usize],
-    step_factors: &[StepFactors],
+    plan: &SamplingPlan,
     seed: u64,
     first: usize,
     count: usize,
 ) -> Vec<SVector<f64, 9>> {
+    let (sources, active) = (&plan.sources, &plan.active);
     let mut lanes: Vec<Lane> = (first..first + count)
         .map(|i| {
             let mut rng = noise_stream(seed, i);
@@ -374,69 +439,21 @@ fn weighted_samples(
             Lane { x: SVector::zeros(), bias, rng }
         })
         .collect();
-    let sum_biases = |bias: &[f64; NOISE_SOURCES]| {
-        let mut b = SVector::<f64, 6>::zeros();
-        for &j in active {
-            let s = &sources[j];
-            if s.process != Process::White {
-                b[3 * usize::from(s.triad == Triad::Accelerometer) + s.axis] += bias[j];
-            }
-        }
-        b
-    };
-    // Per active source: its slot among the 12 inputs (white 0..6, bias 6..12).
-    let slots: Vec<(usize, usize)> = active
+    // Per active source: its slot among the six held inputs, and whether it is white.
+    let slots: Vec<(usize, usize, bool)> = active
         .iter()
         .map(|&j| {
             let s = &sources[j];
-            let slot = 3 * usize::from(s.triad == Triad::Accelerometer) + s.axis;
-            (j, if s.process == Process::White { slot } else { 6 + slot })
+            (j, 3 * usize::from(s.triad == Triad::Accelerometer) + s.axis, s.process == Process::White)
         })
         .collect();
-    for (input, f) in weights.input.iter().zip(step_factors) {
-        // Two samples at a time: their generators are independent chains, which the processor
-        // overlaps (each sample's draws keep their order, so the results do not change).
-        let mut pairs = lanes.chunks_exact_mut(2);
-        for pair in &mut pairs {
-            let (first, second) = pair.split_at_mut(1);
-            let (a, b) = (&mut first[0], &mut second[0]);
-            let (mut ra, mut rb) = (a.rng.clone(), b.rng.clone());
-            let (mut ua, mut ub) = (SVector::<f64, 12>::zeros(), SVector::<f64, 12>::zeros());
-            for &(j, slot) in &slots {
-                let za: f64 = ra.sample(StandardNormal);
-                let zb: f64 = rb.sample(StandardNormal);
-                if slot < 6 {
-                    ua[slot] += f.scale[j] * za;
-                    ub[slot] += f.scale[j] * zb;
-                } else {
-                    ua[slot] += a.bias[j];
-                    ub[slot] += b.bias[j];
-                    a.bias[j] = f.decay[j] * a.bias[j] + f.scale[j] * za;
-                    b.bias[j] = f.decay[j] * b.bias[j] + f.scale[j] * zb;
-                }
-            }
-            (a.rng, b.rng) = (ra, rb);
-            a.x += input * ua;
-            b.x += input * ub;
-        }
-        for lane in pairs.into_remainder() {
-            let mut u = SVector::<f64, 12>::zeros();
-            // A local copy keeps the generator's state in registers over the draws.
-            let mut rng = lane.rng.clone();
-            for &(j, slot) in &slots {
-                let z: f64 = rng.sample(StandardNormal);
-                if slot < 6 {
-                    u[slot] += f.scale[j] * z;
-                } else {
-                    u[slot] += lane.bias[j];
-                    lane.bias[j] = f.decay[j] * lane.bias[j] + f.scale[j] * z;
-                }
-            }
-            lane.rng = rng;
-            lane.x += input * u;
+    for (k, input) in weights.input.iter().enumerate() {
+        let f = plan.factors(k);
+        for lane in &mut lanes {
+            lane.step(input, f, &slots);
         }
     }
-    lanes.iter().map(|lane| lane.x + weights.end * sum_biases(&lane.bias)).collect()
+    lanes.iter().map(|lane| lane.x).collect()
 }
 
 /// The Monte Carlo of the linear model with the random constants of `uncertainty` around `mean`
@@ -480,7 +497,7 @@ pub(crate) fn prepare_noise<'a>(
     for (i, &r) in rows.iter().enumerate() {
         slots[r].push(i);
     }
-    let (sources, active, step_factors) = sampling_plan(noise, nominal);
+    let plan = sampling_plan(noise, nominal);
     let mean_p = sensitivity.map.exact(mean);
     let shift: Vec<Components> = rows.iter().map(|&r| sensitivity.components(r, &mean_p)).collect();
     let extraction = sensitivity.attitude_extraction;
@@ -494,8 +511,7 @@ pub(crate) fn prepare_noise<'a>(
         let count = BLOCK.min(runs - first);
         let mut sums = MonteCarloSums::zeros(unit_rows.len());
         let constants = draw_samples(mean, uncertainty, seed, first, count);
-        let weighted =
-            weights.as_ref().map(|w| weighted_samples(w, &sources, &active, &step_factors, seed, first, count));
+        let weighted = weights.as_ref().map(|w| weighted_samples(w, &plan, seed, first, count));
         let mut x = vec![[0.0; COMPONENT_COUNT]; unit_rows.len()];
         for (k, sample) in constants.iter().enumerate() {
             let p = sensitivity.map.exact(sample);
@@ -518,8 +534,8 @@ pub(crate) fn prepare_noise<'a>(
                 let v = |o: usize| Vector3::new(x9[o], x9[o + 1], x9[o + 2]);
                 evaluate(unit_rows[0], &v(0), &v(3), &v(6), &mut x);
             } else {
-                let mut sampler = NoiseSampler::new(&sources, &active, seed, first + k);
-                one_sample(nominal, &mut sampler, &step_factors, |row, phi, dv, dr| {
+                let mut sampler = NoiseSampler::new(&plan.sources, &plan.active, seed, first + k);
+                one_sample(nominal, &mut sampler, &plan, |row, phi, dv, dr| {
                     if !slots[row].is_empty() {
                         evaluate(row, phi, dv, dr, &mut x);
                     }

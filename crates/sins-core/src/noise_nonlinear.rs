@@ -6,8 +6,8 @@
 //! Monte Carlo's sample of the same seed and index. The truth is driven by the true inputs.
 use crate::error::{Result, SinsError};
 use crate::flight::BodyInputs;
-use crate::noise::{NoiseModel, SourceModel, NOISE_SOURCES};
-use crate::noise_monte_carlo::{sampling_plan, NoiseSampler, NominalSteps, StepFactors};
+use crate::noise::NoiseModel;
+use crate::noise_monte_carlo::{sampling_plan, NoiseSampler, NominalSteps, SamplingPlan};
 use crate::problem::Problem;
 use crate::result::ErrorHistory;
 use nalgebra::Vector3;
@@ -16,9 +16,7 @@ use std::cell::RefCell;
 /// What the exact error with noise needs once per problem: the sources and every RK4 step's
 /// sampling factors (the steps of [`NominalSteps`]).
 pub struct NoisePlan {
-    sources: [SourceModel; NOISE_SOURCES],
-    active: Vec<usize>,
-    step_factors: Vec<StepFactors>,
+    sampling: SamplingPlan,
 }
 
 impl NoisePlan {
@@ -26,8 +24,7 @@ impl NoisePlan {
     pub fn new(problem: &Problem, noise: &NoiseModel) -> Result<Self> {
         noise.validate()?;
         let nominal = NominalSteps::compute(problem)?;
-        let (sources, active, step_factors) = sampling_plan(noise, &nominal);
-        Ok(Self { sources, active, step_factors })
+        Ok(Self { sampling: sampling_plan(noise, &nominal) })
     }
 }
 
@@ -46,7 +43,7 @@ impl Problem {
     pub fn run_nonlinear_with_noise(&self, plan: &NoisePlan, seed: u64, sample: usize) -> Result<ErrorHistory> {
         let sensors = self.sensor_errors();
         let cursor = RefCell::new(Cursor {
-            sampler: NoiseSampler::new(&plan.sources, &plan.active, seed, sample),
+            sampler: NoiseSampler::new(&plan.sampling.sources, &plan.sampling.active, seed, sample),
             step: 0,
             time: 0,
             noise: ([Vector3::zeros(); 3], [Vector3::zeros(); 3]),
@@ -56,9 +53,11 @@ impl Problem {
             let mut c = cursor.borrow_mut();
             if c.time == 0 {
                 // A plan of another problem: no noise past its steps; refused after the run.
-                c.noise = match plan.step_factors.get(c.step) {
-                    Some(f) => c.sampler.step(f),
-                    None => ([Vector3::zeros(); 3], [Vector3::zeros(); 3]),
+                c.noise = if c.step < plan.sampling.steps() {
+                    let f = plan.sampling.factors(c.step);
+                    c.sampler.step(f)
+                } else {
+                    ([Vector3::zeros(); 3], [Vector3::zeros(); 3])
                 };
                 c.step += 1;
             }
@@ -71,12 +70,12 @@ impl Problem {
             }
         };
         let history = self.run_exact(measured)?;
-        if cursor.borrow().step != plan.step_factors.len() {
+        if cursor.borrow().step != plan.sampling.steps() {
             return Err(SinsError::Invalid {
                 field: "noise plan".into(),
                 reason: format!(
                     "made for {} RK4 steps, the problem has {}: make it for this problem",
-                    plan.step_factors.len(),
+                    plan.sampling.steps(),
                     cursor.borrow().step
                 ),
             });

@@ -431,6 +431,10 @@ pub struct Verdict {
     pub allocation: Vec<Allocation>,
     /// The one multiple for every group at once.
     pub uniform: Allocation,
+    /// Where the spread of a `3sigma` requirement passes the linear model's validity (the rules of
+    /// [`crate::statistics::spread_warnings`]); the verdict then means little there.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 impl Verdict {
@@ -504,6 +508,41 @@ struct Evaluator<'a> {
 }
 
 impl Evaluator<'_> {
+    /// The variance of each component at evaluated row `ri` with the groups scaled by `scales`
+    /// (`None` without a 3-sigma requirement).
+    fn variance(&self, ri: usize, scales: &[f64; ALL_GROUPS]) -> Option<Components> {
+        self.variance_by_group.as_ref().map(|v| {
+            let mut var = [0.0; COMPONENT_COUNT];
+            for (c, by_group) in var.iter_mut().zip(&v[ri]) {
+                *c = by_group.iter().zip(scales).map(|(v, s)| v * s * s).sum();
+            }
+            // The noise: independent of the constants, its variance adds; linear in each
+            // source's PSD (and initial variance), so a group scaled by m has m^2 times it.
+            for (k, rows) in &self.noise_variance_by_group {
+                let s = scales[GROUP_COUNT + k];
+                for (c, n) in var.iter_mut().zip(&rows[ri]) {
+                    *c += n * s * s;
+                }
+            }
+            var
+        })
+    }
+
+    /// The statistics' validity warnings on the spread at the present sizes, over the evaluated
+    /// rows ([`crate::statistics::spread_warnings`]); none without a 3-sigma requirement.
+    fn warnings(&self, uncertainty: Option<&Uncertainty>, gravity: &crate::gravity::Gravity) -> Vec<String> {
+        let (Some(u), Some(_)) = (uncertainty, &self.variance_by_group) else { return Vec::new() };
+        let ones = [1.0; ALL_GROUPS];
+        let sigma: Vec<Components> =
+            (0..self.rows.len()).filter_map(|ri| self.variance(ri, &ones)).map(|v| v.map(f64::sqrt)).collect();
+        let t_s: Vec<f64> = self.rows.iter().map(|&r| self.sensitivity.t_s[r]).collect();
+        let positions: Vec<_> = self.rows.iter().map(|&r| self.sensitivity.nominal[r].r_m).collect();
+        let centre = (gravity.mu_m3_s2 > 0.0).then_some(gravity.earth_center_m);
+        let mut out = crate::statistics::parameter_warnings(u);
+        out.extend(crate::statistics::spread_warnings(&t_s, &sigma, centre.map(|c| (&positions[..], c))));
+        out
+    }
+
     /// `(achieved in the quantity's unit, time)` per requirement, with group `g` scaled by
     /// `scales[g]` (the groups of [`GROUPS`], then those of [`NOISE_GROUPS`]).
     fn achieved(&self, scales: &[f64; ALL_GROUPS]) -> Vec<(f64, f64)> {
@@ -518,21 +557,7 @@ impl Evaluator<'_> {
         let mut out = vec![(f64::NEG_INFINITY, self.sensitivity.t_s[last]); self.requirements.len()];
         for (ri, &row) in self.rows.iter().enumerate() {
             let mean = self.sensitivity.components(row, &p);
-            let variance = self.variance_by_group.as_ref().map(|v| {
-                let mut var = [0.0; COMPONENT_COUNT];
-                for (c, by_group) in var.iter_mut().zip(&v[ri]) {
-                    *c = by_group.iter().zip(scales).map(|(v, s)| v * s * s).sum();
-                }
-                // The noise: independent of the constants, its variance adds; linear in each
-                // source's PSD (and initial variance), so a group scaled by m has m^2 times it.
-                for (k, rows) in &self.noise_variance_by_group {
-                    let s = scales[GROUP_COUNT + k];
-                    for (c, n) in var.iter_mut().zip(&rows[ri]) {
-                        *c += n * s * s;
-                    }
-                }
-                var
-            });
+            let variance = self.variance(ri, scales);
             for ((r, o), target) in self.requirements.iter().zip(out.iter_mut()).zip(&self.targets) {
                 if target.is_some_and(|t| t != row) {
                     continue;
@@ -722,7 +747,8 @@ pub fn check_with_noise(
     allocation.extend(noise_groups.iter().map(|&k| evaluator.allocate(NOISE_GROUPS[k], &[GROUP_COUNT + k])));
     let all: Vec<usize> = sized.iter().copied().chain(noise_groups.iter().map(|k| GROUP_COUNT + k)).collect();
     let uniform = evaluator.allocate("uniform", &all);
-    Ok(Verdict { results, allocation, uniform })
+    let warnings = evaluator.warnings(uncertainty, &problem.gravity);
+    Ok(Verdict { results, allocation, uniform, warnings })
 }
 
 /// Per noise group of `groups`, per row of `rows`, the variance of each component from that

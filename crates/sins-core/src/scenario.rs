@@ -1034,7 +1034,8 @@ pub struct UncertaintyAccelerometerSpec {
     /// The same in ug; give one spelling only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bias_instability_ug: Option<[f64; 3]>,
-    /// Correlation time of the Gauss-Markov bias, s (required where its sigma is nonzero).
+    /// Correlation time of the Gauss-Markov bias, s (required where its sigma is nonzero; 0 allowed
+    /// where it is zero).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bias_correlation_s: Option<[f64; 3]>,
     /// Acceleration random walk, m/s^2/sqrt(h).
@@ -1059,10 +1060,19 @@ pub struct UncertaintyGyroSpec {
     /// Angle random walk (white noise on the rate), deg/sqrt(h).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub angle_random_walk_deg_rt_h: Option<[f64; 3]>,
+    /// The same as a rate noise density in deg/h/sqrt(Hz) (two-sided; 1 deg/h/sqrt(Hz) =
+    /// 1/60 deg/sqrt(h)); give one spelling only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_random_walk_deg_h_rt_hz: Option<[f64; 3]>,
+    /// The same in deg/s/sqrt(Hz), as MEMS datasheets give it (two-sided; 1 deg/s/sqrt(Hz) =
+    /// 60 deg/sqrt(h)); give one spelling only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_random_walk_deg_s_rt_hz: Option<[f64; 3]>,
     /// Bias instability: the sigma of a first-order Gauss-Markov bias, deg/h.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bias_instability_deg_h: Option<[f64; 3]>,
-    /// Correlation time of the Gauss-Markov bias, s (required where its sigma is nonzero).
+    /// Correlation time of the Gauss-Markov bias, s (required where its sigma is nonzero; 0 allowed
+    /// where it is zero).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bias_correlation_s: Option<[f64; 3]>,
     /// Rate random walk, deg/h/sqrt(h).

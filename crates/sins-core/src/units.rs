@@ -20,6 +20,12 @@ pub const PPM: f64 = 1e-6;
 pub const MICRO_G: f64 = STANDARD_GRAVITY_M_S2 * 1e-6;
 /// Angle random walk: one deg/sqrt(h) in rad/sqrt(s) (docs/METHOD.md section 8).
 pub const DEG_PER_RT_H: f64 = DEG / 60.0;
+/// Angle random walk as a datasheet's rate noise density: one deg/h/sqrt(Hz) in rad/sqrt(s), a
+/// two-sided density like [`MICRO_G_PER_RT_HZ`] (1 deg/h/sqrt(Hz) = 1/60 deg/sqrt(h)).
+pub const DEG_PER_H_PER_RT_HZ: f64 = DEG_PER_H;
+/// Angle random walk as a MEMS datasheet's rate noise density: one deg/s/sqrt(Hz) in rad/sqrt(s)
+/// (two-sided; 1 deg/s/sqrt(Hz) = 60 deg/sqrt(h)).
+pub const DEG_PER_S_PER_RT_HZ: f64 = DEG_PER_S;
 /// Velocity random walk: one m/s/sqrt(h) in m/s/sqrt(s).
 pub const M_S_PER_RT_H: f64 = 1.0 / 60.0;
 /// Velocity random walk: one ug/sqrt(Hz) in m/s/sqrt(s) (a two-sided density, the usual datasheet

@@ -9,7 +9,7 @@ use crate::noise::{NoiseModel, NOISE_SOURCES, NOISE_SOURCE_NAMES};
 use crate::noise_covariance::NoiseCovariance;
 use crate::problem::Problem;
 use crate::sensitivity::{component_rows, source_names, Components, Sensitivity, ARTICLE_PARAMETERS, COMPONENTS};
-use crate::statistics::{Propagation, Uncertainty};
+use crate::statistics::{parameter_warnings, spread_warnings, Propagation, Uncertainty};
 use std::io::Write;
 use std::path::Path;
 
@@ -25,6 +25,9 @@ pub struct VarianceBudget {
     pub total: Components,
     /// The time, s.
     pub t_s: f64,
+    /// Where the total spread passes the linear model's validity at that time (the rules of
+    /// [`crate::statistics::spread_warnings`] and [`crate::statistics::parameter_warnings`]).
+    pub warnings: Vec<String>,
 }
 
 impl VarianceBudget {
@@ -69,7 +72,13 @@ impl VarianceBudget {
             }
         }
         debug_assert_eq!(variance.len(), ARTICLE_PARAMETERS + NOISE_SOURCES);
-        Ok(Self { sources, variance, total, t_s: sensitivity.t_s[row] })
+        let t_s = sensitivity.t_s[row];
+        let gravity = &problem.gravity;
+        let centre = (gravity.mu_m3_s2 > 0.0).then_some(gravity.earth_center_m);
+        let position = [sensitivity.nominal[row].r_m];
+        let mut warnings = parameter_warnings(uncertainty);
+        warnings.extend(spread_warnings(&[t_s], &[total.map(f64::sqrt)], centre.map(|c| (&position[..], c))));
+        Ok(Self { sources, variance, total, t_s, warnings })
     }
 
     /// Writes `source,dx,..,phi_z` (variances: m^2, (m/s)^2, rad^2), one row per source, then

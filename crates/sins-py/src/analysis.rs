@@ -338,6 +338,10 @@ pub struct PyVarianceBudget {
     /// (12,): the variance with every source at once (the sum of `variance`).
     #[pyo3(get)]
     total: Py<PyAny>,
+    /// Where the total spread passes the linear model's validity at `t` (also issued as
+    /// `SinsWarning`).
+    #[pyo3(get)]
+    warnings: Vec<String>,
 }
 
 #[pymethods]
@@ -400,8 +404,10 @@ pub(crate) fn variance_budget(
             VarianceBudget::compute(&problem, &uncertainty, &noise, at_s)
         })
     })??;
+    crate::warn_all(py, &budget.warnings)?;
     let units = COMPONENT_UNITS.iter().map(|u| if *u == "m/s" { "(m/s)^2".to_owned() } else { format!("{u}^2") });
     Ok(PyVarianceBudget {
+        warnings: budget.warnings.clone(),
         t: budget.t_s,
         sources: budget.sources.clone(),
         components: strings(&COMPONENTS),
@@ -803,6 +809,10 @@ pub struct PyVerdict {
     /// The one multiple for every group at once (a dict as in `allocation`, group `uniform`).
     #[pyo3(get)]
     uniform: Py<PyAny>,
+    /// Where the spread of a `3sigma` requirement passes the linear model's validity (also issued
+    /// as `SinsWarning`).
+    #[pyo3(get)]
+    warnings: Vec<String>,
 }
 
 fn allocation_dict<'py>(py: Python<'py>, a: &Allocation, verdict: &Verdict) -> PyResult<Bound<'py, PyDict>> {
@@ -910,6 +920,7 @@ pub(crate) fn check(
     let scenario = scenario_arg(scenario)?;
     let requirements = requirements_arg(requirements)?;
     let verdict = py.detach(move || guarded(|| check_scenario(&scenario, &requirements)))?;
+    crate::warn_all(py, &verdict.warnings)?;
     let results = PyList::empty(py);
     for r in &verdict.results {
         let d = PyDict::new(py);
@@ -937,6 +948,7 @@ pub(crate) fn check(
         results: results.into_any().unbind(),
         allocation: allocation.into_any().unbind(),
         uniform: allocation_dict(py, &verdict.uniform, &verdict)?.into_any().unbind(),
+        warnings: verdict.warnings.clone(),
         verdict,
     })
 }

@@ -475,6 +475,9 @@ class VarianceBudget:
     @property
     def total(self) -> NDArray[np.float64]:
         """(12,): every source at once."""
+    @property
+    def warnings(self) -> list[str]:
+        """Where the total spread passes the linear model's validity at ``t``."""
     def ranked(self, component: str) -> list[tuple[str, float]]:
         """``(source, share of the total variance)``, largest first."""
     def to_csv(self, path: _Path) -> None:
@@ -572,6 +575,9 @@ class Verdict:
     def allocation(self) -> list[_Allocation]: ...
     @property
     def uniform(self) -> _Allocation: ...
+    @property
+    def warnings(self) -> list[str]:
+        """Where the spread of a ``3sigma`` requirement passes the linear model's validity."""
     def to_json(self) -> str:
         """The verdict as JSON (``check.json``)."""
     def __str__(self) -> str:
