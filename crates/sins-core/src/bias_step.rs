@@ -169,14 +169,15 @@ mod tests {
 
     #[test]
     fn the_two_forms_meet_at_the_switch_and_the_limits_are_right() {
-        // At the switch both forms give the same numbers to rounding (each is exact).
+        // At the switch both forms give the same numbers to rounding (each is exact; the
+        // cancellation of either costs about two digits there).
         let (a1, c1) = moments_small(SERIES_BELOW);
         let (a2, c2) = moments_large(SERIES_BELOW);
         for i in 0..3 {
             assert!((a1[i] - a2[i]).abs() < 1e-14, "{i}");
         }
         for i in 0..6 {
-            assert!((c1[i] - c2[i]).abs() < 1e-14 * c2[i].abs(), "{i} {} {}", c1[i], c2[i]);
+            assert!((c1[i] - c2[i]).abs() < 1e-13 * c2[i].abs(), "{i} {} {}", c1[i], c2[i]);
         }
         // x = 0: a random walk (Brownian functionals): var m0 = 1/3, cov(m0, m1) = 1/4,
         // cov(m0, b1) = 1/2, var m1 = 3/10, cov(m1, b1) = 1/2, var b1 = 1 (per q h).
