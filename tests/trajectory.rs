@@ -412,3 +412,84 @@ fn the_sensor_truth_on_the_step_grid_reads_back_as_a_flight_csv() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Gaussian draws of unit sigma, reproducible: splitmix64 into Box-Muller.
+struct Gaussian(u64);
+
+impl Gaussian {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn next(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (2.0 * PI * v).cos()
+    }
+}
+
+/// The quarter orbit at ~10 Hz with its positions changed by `spoil`, and the RMS of the derived
+/// specific force over the pieces at u = 0, 1/4, 1/2, 3/4 (free fall: the truth is 0, so this is
+/// its error), with the run's trajectory report.
+fn spoiled_orbit(spoil: &mut dyn FnMut(f64) -> f64) -> (f64, sins::trajectory::TrajectoryFit) {
+    let orbit = Orbit::new();
+    let intervals = 14_570;
+    let dt = orbit.quarter_s() / intervals as f64;
+    let t: Vec<f64> = (0..=intervals).map(|k| k as f64 * dt).collect();
+    let r: Vec<[f64; 3]> = t.iter().map(|&t| orbit.position_m(t).map(&mut *spoil).into()).collect();
+    let q: Vec<[f64; 4]> = t.iter().map(|&t| quaternion(&orbit.dcm(t))).collect();
+    let trajectory = Arc::new(Trajectory::new(&t, &r, AttitudeSamples::Quaternions(&q)).unwrap());
+    let flight = TrajectoryFlight { trajectory: Arc::clone(&trajectory), gravity: Gravity::geocentric() };
+    let (mut sum, mut count, mut cursor) = (0.0, 0.0, 0);
+    for k in 0..intervals {
+        for u in [0.0, 0.25, 0.5, 0.75] {
+            sum += flight.inputs(&mut cursor, (k as f64 + u) * dt).accel_m_s2.norm_squared();
+            count += 1.0;
+        }
+    }
+    let p = Problem::from_trajectory(trajectory, Gravity::geocentric(), 10.0, dt);
+    (f64::sqrt(sum / count), p.trajectory_fit().expect("a trajectory flight reports its fit"))
+}
+
+#[test]
+fn rounded_or_noisy_trajectory_samples_are_measured_and_warned_about() {
+    let step_m = 0.01;
+    let mut gaussian = Gaussian(17);
+    let cases: [(&str, f64, Box<dyn FnMut(f64) -> f64>); 3] = [
+        ("clean", 0.0, Box::new(|x| x)),
+        // As `%.2f` writes them: rounding to 1 cm, sigma q / sqrt(12).
+        ("rounded to 1 cm", step_m / 12f64.sqrt(), Box::new(|x: f64| format!("{x:.2}").parse().unwrap())),
+        ("1 cm of white noise", step_m, Box::new(move |x| x + step_m * gaussian.next())),
+    ];
+    for (name, sigma_m, mut spoil) in cases {
+        let (w_rms, fit) = spoiled_orbit(&mut *spoil);
+        let warnings = fit.warnings();
+        println!(
+            "orbit at 10 Hz, {name}: sample noise {:.3e} m (put in {sigma_m:.3e}), attitude {:.3e} rad, implied \
+             accel noise {:.3e} m/s^2 against the measured W error {w_rms:.3e} m/s^2 (RMS), signal {:.3e} m/s^2, \
+             rate noise {:.3e} rad/s",
+            fit.noise.position_m,
+            fit.noise.attitude_rad,
+            fit.noise.accel_m_s2,
+            fit.accel_signal_m_s2,
+            fit.noise.rate_rad_s
+        );
+        // The signal: the orbit's gravity, mu / r^2 (the fit's |R''|, free fall: W = 0).
+        let g = MU_EARTH_M3_S2 / 7.0e6_f64.powi(2);
+        if sigma_m == 0.0 {
+            assert!(warnings.is_empty(), "{warnings:?}");
+            assert!(fit.noise.position_m < 1e-8 && fit.noise.accel_m_s2 < 1e-5, "{fit:?}");
+            assert!((fit.accel_signal_m_s2 - g).abs() < 1e-6 * g, "{fit:?}");
+        } else {
+            let within_2 = |a: f64, b: f64| a / b < 2.0 && b / a < 2.0;
+            assert!(within_2(fit.noise.position_m, sigma_m), "{name}: {fit:?}");
+            // The implied noise against what the samples' noise did to W, measured.
+            assert!(within_2(fit.noise.accel_m_s2, w_rms), "{name}: {fit:?} against {w_rms:e}");
+            assert_eq!(warnings.len(), 1, "{warnings:?}");
+            assert!(warnings[0].contains("flight.position_m") && warnings[0].contains("smooth"), "{warnings:?}");
+        }
+    }
+}

@@ -105,7 +105,7 @@ def test_a_bad_row_raises_naming_the_row_and_parameter(flight_scenario: sins.Sce
 def test_a_row_with_an_absurd_error_raises_naming_the_row_and_the_parameter(flight_scenario: sins.Scenario) -> None:
     params = np.zeros((6, 24))
     params[5, 3] = 1e300  # accelerometer.scale.x: no sensor has that error (it used to overflow the run)
-    with pytest.raises(sins.SinsError, match=r"params row 5: accelerometer\.scale\[0\] = 1e300 is invalid"):
+    with pytest.raises(sins.SinsError, match=r"params row 5: accelerometer\.scale\.x \(column 3\) = 1e300 is invalid"):
         sins.run_batch(flight_scenario, params)
 
 
@@ -117,7 +117,7 @@ def test_on_error_report_keeps_the_good_rows(flight_scenario: sins.Scenario) -> 
     np.testing.assert_array_equal(batch.ok, [True, True, False, True, False, True])
     assert [row for row, _ in batch.errors] == [2, 4]
     assert "gyro.bias.y" in batch.errors[0][1]
-    assert "accelerometer.scale[0]" in batch.errors[1][1]
+    assert "accelerometer.scale.x (column 3)" in batch.errors[1][1]
     for name in ERRORS:
         stacked = getattr(batch, name)
         assert np.isnan(stacked[[2, 4]]).all(), name

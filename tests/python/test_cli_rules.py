@@ -243,21 +243,25 @@ def test_batch_keeps_the_good_rows_and_reports_the_bad_ones(scenario: Path, tmp_
     not_a_number[3] = "abc"
     nan = [0.0] * 24
     nan[5] = "nan"
-    params = _params_csv(tmp_path / "p.csv", [good, not_a_number, good[:5], nan, good])
+    absurd = [0.0] * 24
+    absurd[3] = 1e300  # read, then refused by its run
+    params = _params_csv(tmp_path / "p.csv", [good, not_a_number, good[:5], nan, good, absurd])
     assert main("batch", scenario, "--params", params, "--out", tmp_path / "o") == 1
     captured = capsys.readouterr()
     with (tmp_path / "o" / "batch.csv").open(newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == 5
+    assert len(rows) == 6
     errors = [r["error"] for r in rows]
     assert errors[0] == errors[4] == ""
     assert errors[1] == "line 3: accelerometer.scale.x = 'abc' is not a number"
     assert errors[2] == "line 4: 5 fields; the header has 24"
-    assert errors[3].startswith("accelerometer.scale.z (column 5) is not finite")
+    # Every bad row names its line, as its column is spelt in the header.
+    assert errors[3].startswith("line 5: accelerometer.scale.z (column 5) is not finite")
+    assert errors[5].startswith("line 7: accelerometer.scale.x (column 3) = 1e300 is invalid")
     assert np.isfinite(float(rows[4]["dx"])) and np.isnan(float(rows[1]["dx"]))
-    for row in (1, 2, 3):
-        assert f"sins: params row {row}: " in captured.err
-    assert "3 ran, 2 bad" not in captured.out and "2 ran, 3 bad" in captured.out
+    for row in (1, 2, 3, 5):
+        assert f"sins: params row {row}: line {row + 2}: " in captured.err
+    assert "2 ran, 4 bad" in captured.out
 
 
 @pytest.mark.parametrize(

@@ -1151,3 +1151,60 @@ def test_memory_error_while_numpy_reads_params_is_not_sins_error() -> None:
 
     with pytest.raises(MemoryError):
         sins.run_batch(BATCH_SCENARIO, NoMemory())
+
+
+# --- issue 17: a string where a number goes, and batch rows named as their columns -------------
+
+NUMBER_BASE: dict[str, Any] = {"duration_s": 1.0, "step_s": 0.1, "flight": {"segment": [{"duration_s": 1.0}]}}
+
+
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        ({"launch": {"latitude_deg": "x", "longitude_deg": 0.0, "azimuth_deg": 0.0}}, "launch.latitude_deg"),
+        ({"duration_s": "long"}, "duration_s"),
+        ({"accelerometer": {"scale": [0.0, "a", 0.0]}}, "accelerometer.scale[1]"),
+        ({"gravity": {"mu_m3_s2": "big"}}, "gravity.mu_m3_s2"),
+    ],
+)
+def test_a_string_where_a_number_goes_says_a_number(change: dict[str, Any], key: str) -> None:
+    d = {**NUMBER_BASE, **change}
+    with pytest.raises(sins.SinsError) as e:
+        sins.Scenario.from_dict(d)
+    assert str(e.value).startswith(f"{key}: ") and "expected a number" in str(e.value), str(e.value)
+    assert "f64" not in str(e.value)
+
+
+@pytest.mark.parametrize("as_text", [False, True])
+def test_a_requirement_with_a_string_limit_says_a_number(as_text: bool) -> None:
+    requirements: Any = (
+        '[[requirement]]\nquantity = "dx"\nlimit = "a"\n'
+        if as_text
+        else {"requirement": [{"quantity": "dx", "limit": "a"}]}
+    )
+    with pytest.raises(sins.SinsError) as e:
+        sins.check(sins.Scenario.from_dict(NUMBER_BASE), requirements)
+    assert "requirement[0].limit" in str(e.value) and "expected a number" in str(e.value), str(e.value)
+    assert "f64" not in str(e.value)
+
+
+@pytest.mark.parametrize(
+    "column, value, name",
+    [
+        (3, 1e300, "accelerometer.scale.x"),
+        (5, -2e3, "accelerometer.scale.z"),
+        (12, 1e7, "gyro.bias.x"),
+        (23, 2e3, "gyro.nonorthogonality.phi6"),
+    ],
+)
+def test_a_batch_row_refused_by_its_run_names_the_column(column: int, value: float, name: str) -> None:
+    params = np.zeros((3, 24))
+    params[2, column] = value
+    assert sins.PARAMETER_NAMES[column] == name
+    scenario = sins.Scenario.from_dict(NUMBER_BASE)
+    with pytest.raises(sins.SinsError) as e:
+        sins.run_batch(scenario, params)
+    assert str(e.value).startswith(f"params row 2: {name} (column {column}) = "), str(e.value)
+    assert "[" not in str(e.value).split(" is invalid")[0]
+    batch = sins.run_batch(scenario, params, on_error="report")
+    assert [row for row, _ in batch.errors] == [2] and batch.errors[0][1].startswith(f"{name} (column {column})")

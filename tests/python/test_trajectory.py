@@ -4,8 +4,10 @@ derived from smooth curves through them (docs/METHOD.md section 9)."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -175,3 +177,112 @@ def test_the_nominal_closure_is_reported_where_many_runs_share_it(tmp_path: Path
     assert proc.returncode == 0, proc.stderr
     assert "sins: trajectory closure:" in proc.stderr
     assert "sins: warning:" in proc.stderr and "leaves it by" in proc.stderr
+
+
+# --- trajectories from noisy or rounded samples (issue 17) -------------------------------------
+
+MU_M3_S2, ORBIT_RADIUS_M, ORBIT_HZ = 3.986004418e14, 7.0e6, 10.0
+
+
+def write_orbit(folder: Path, spoil: Any, fmt: str = "%.17g") -> Path:
+    """A circular orbit of 7000 km sampled at 10 Hz for 600 s, in free fall about a geocentric
+    point mass (its specific force is 0), as a trajectory CSV with its positions changed by
+    ``spoil`` and written with ``fmt``; and a scenario reading it. Returns the scenario's path."""
+    n = np.sqrt(MU_M3_S2 / ORBIT_RADIUS_M**3)
+    t = np.arange(0, 6001) / ORBIT_HZ
+    position = ORBIT_RADIUS_M * np.column_stack([np.cos(n * t), np.zeros_like(t), np.sin(n * t)])
+    rows = np.column_stack([t, spoil(position), np.zeros((len(t), 3))])
+    folder.mkdir(parents=True, exist_ok=True)
+    fmts = ["%.17g"] + [fmt] * 3 + ["%.17g"] * 3
+    header = "t_s,x_m,y_m,z_m,psi_deg,theta_deg,gamma_deg"
+    np.savetxt(folder / "orbit.csv", rows, fmt=fmts, delimiter=",", header=header, comments="")
+    (folder / "s.toml").write_text(
+        'duration_s = 590.0\nstep_s = 0.05\n[gravity]\nearth_center_m = [0.0, 0.0, 0.0]\n'
+        '[flight]\ntrajectory_csv = "orbit.csv"\n'
+    )
+    return folder / "s.toml"
+
+
+def imu_of(scenario: Path) -> tuple[sins.Imu, list[str]]:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", sins.SinsWarning)
+        imu = sins.imu(sins.Scenario.from_toml(scenario))
+    return imu, [str(w.message) for w in caught]
+
+
+def rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum(a**2, axis=1))))
+
+
+STEP_M, SIGMA_M = 0.01, 0.01
+
+
+@pytest.mark.parametrize(
+    "case, spoil, fmt, sigma_m",
+    [
+        ("clean", lambda r: r, "%.17g", 0.0),
+        # Written to 1 cm (%.2f): the rounding's sigma is q / sqrt(12).
+        ("rounded", lambda r: r, "%.2f", STEP_M / np.sqrt(12.0)),
+        ("noisy", lambda r: r + np.random.default_rng(5).normal(0.0, SIGMA_M, r.shape), "%.17g", SIGMA_M),
+    ],
+)
+def test_noisy_or_rounded_samples_are_measured_and_warned_about(
+    tmp_path: Path, case: str, spoil: Any, fmt: str, sigma_m: float
+) -> None:
+    imu, caught = imu_of(write_orbit(tmp_path, spoil, fmt))
+    fit = imu.trajectory_fit
+    assert fit is not None and fit["fit"] == "interpolant" and fit["samples"] == 6001
+    assert fit["residual_position_m"] < 1e-6 and fit["residual_attitude_rad"] < 1e-12
+    g = MU_M3_S2 / ORBIT_RADIUS_M**2
+    # Free fall: the derived W should be 0, so what it holds is the samples' noise passed through.
+    w_error = rms(imu.accel_m_s2)
+    if sigma_m == 0.0:
+        assert caught == [] and imu.warnings == []
+        assert fit["sample_noise_position_m"] < 1e-8 and fit["accel_noise_ratio"] < 1e-6
+        assert fit["accel_signal_m_s2"] == pytest.approx(g, rel=1e-6)
+        return
+    assert 0.5 < fit["sample_noise_position_m"] / sigma_m < 2.0, fit
+    assert 0.5 < fit["implied_accel_noise_m_s2"] / w_error < 2.0, (fit, w_error)
+    assert fit["accel_noise_ratio"] > fit["warning_ratio"] == 0.01
+    assert len(caught) == 1 and caught == imu.warnings
+    assert str(tmp_path / "orbit.csv") in caught[0] and "smooth" in caught[0]
+    said = re.search(r"scatter about a smooth curve by (\S+) m .* specific force as (\S+) m/s\^2", caught[0])
+    assert said is not None, caught[0]
+    assert float(said[1]) == pytest.approx(fit["sample_noise_position_m"], rel=1e-2)
+    assert float(said[2]) == pytest.approx(fit["implied_accel_noise_m_s2"], rel=1e-2)
+
+
+def test_sins_imu_and_sins_run_report_the_fit(tmp_path: Path) -> None:
+    scenario = write_orbit(tmp_path, lambda r: r, "%.2f")
+    imu = [sys.executable, "-m", "sins", "imu", str(scenario), "--out", str(tmp_path / "imu")]
+    proc = subprocess.run(imu, capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert "sins: trajectory samples (6001" in proc.stderr
+    assert "sins: warning: " in proc.stderr and "orbit.csv: the position samples scatter" in proc.stderr
+    run = [sys.executable, "-m", "sins", "run", str(scenario), "--out", str(tmp_path / "run")]
+    proc = subprocess.run(run, capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    fit = summary["trajectory_fit"]
+    assert 0.5 < fit["sample_noise_position_m"] / (STEP_M / np.sqrt(12.0)) < 2.0
+    assert any("the position samples scatter" in w for w in summary["warnings"])
+    assert "max_position_gap_m" in summary["closure"]  # the old keys stay
+
+
+def test_a_log_smoothed_as_the_readme_shows_gives_the_flight_back(tmp_path: Path) -> None:
+    savgol_filter = pytest.importorskip("scipy.signal").savgol_filter
+    noisy = write_orbit(tmp_path / "noisy", lambda r: r + np.random.default_rng(5).normal(0.0, SIGMA_M, r.shape))
+    noisy_imu, _ = imu_of(noisy)
+
+    # The README's recipe: a Savitzky-Golay filter (a least-squares quintic over a sliding 20 s
+    # window), written at full precision.
+    def smooth(position: np.ndarray) -> np.ndarray:
+        noisy_position = position + np.random.default_rng(5).normal(0.0, SIGMA_M, position.shape)
+        return np.asarray(savgol_filter(noisy_position, window_length=201, polyorder=5, axis=0))
+
+    smoothed_imu, caught = imu_of(write_orbit(tmp_path / "smoothed", smooth))
+    g = MU_M3_S2 / ORBIT_RADIUS_M**2
+    before, after = rms(noisy_imu.accel_m_s2), rms(smoothed_imu.accel_m_s2)
+    print(f"free-fall W error (RMS): 1 cm noise {before:.3e} m/s^2, smoothed {after:.3e} m/s^2")
+    assert caught == [] and smoothed_imu.warnings == []
+    assert after < 1e-3 * g and after < before / 1000

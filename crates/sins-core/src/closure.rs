@@ -133,3 +133,16 @@ impl crate::Problem {
         Ok(watch.finish())
     }
 }
+
+impl crate::Problem {
+    /// For a trajectory flight, what its samples do to the derived sensor truth (their scatter
+    /// about a smooth curve and the noise it puts into `W` and `omega`,
+    /// [`crate::trajectory::TrajectoryFit`]); `None` for other flights.
+    #[must_use]
+    pub fn trajectory_fit(&self) -> Option<crate::trajectory::TrajectoryFit> {
+        match &self.flight {
+            Flight::Trajectory(t) => Some(t.fit()),
+            _ => None,
+        }
+    }
+}

@@ -387,6 +387,8 @@ impl Problem {
         history.warnings.extend(linearity.warnings());
         history.closure = closure.finish();
         history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
+        history.trajectory_fit = self.trajectory_fit();
+        history.warnings.extend(history.trajectory_fit.iter().flat_map(crate::trajectory::TrajectoryFit::warnings));
         history.earth = self.earth_errors(&history);
         Ok(history)
     }

@@ -45,6 +45,9 @@ pub struct ErrorHistory {
     /// For a trajectory flight, how closely the integrated nominal reproduces the trajectory
     /// (docs/METHOD.md section 9); `None` for other flights.
     pub closure: Option<crate::closure::Closure>,
+    /// For a trajectory flight, the scatter of its samples and the noise it puts into the derived
+    /// sensor truth (docs/METHOD.md section 9); `None` for other flights.
+    pub trajectory_fit: Option<crate::trajectory::TrajectoryFit>,
     /// For a run from a launch site, the errors in the Earth-fixed frame at the output times
     /// (docs/METHOD.md section 9); `None` otherwise.
     pub earth: Option<crate::earth_errors::EarthErrors>,
@@ -106,6 +109,7 @@ impl ErrorHistory {
             max_abs_t_s: [f64::NAN; ERROR_COLUMNS],
             warnings: Vec::new(),
             closure: None,
+            trajectory_fit: None,
             earth: None,
         }
     }

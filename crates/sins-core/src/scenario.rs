@@ -970,7 +970,7 @@ pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
             format!("{} data row(s) after the header; a trajectory needs at least {MIN_TRAJECTORY_SAMPLES}", t.len()),
         ));
     }
-    let trajectory = fit_csv_rows(&t, &r, &attitude, attitude_width == 4, lines, &err)?;
+    let trajectory = fit_csv_rows(&t, &r, &attitude, attitude_width == 4, lines, &err)?.with_source(csv.shown.clone());
     Ok(match initial_velocity_m_s {
         Some(v) => trajectory.with_initial_velocity(v),
         None => trajectory,

@@ -80,6 +80,161 @@ pub struct Trajectory {
     pieces: Vec<Piece>,
     end_s: f64,
     initial_velocity_m_s: Vector3<f64>,
+    noise: SampleNoise,
+    /// The largest gap between the fit and its own samples, in position (m) and attitude (rad).
+    residual: (f64, f64),
+    /// What the samples came from, for messages (the CSV's path, or the inline arrays).
+    source: String,
+}
+
+/// How far the samples scatter about a smooth curve, estimated from the samples themselves, and
+/// what that scatter becomes in the derived sensor truth (docs/METHOD.md section 9).
+///
+/// The fit interpolates: it passes through every sample (its residual there is zero by
+/// construction), so it follows any noise or rounding of the samples and its second derivative
+/// amplifies it by about `1/dt^2`. The scatter is estimated from the sixth divided differences of
+/// seven consecutive samples, normalised to unit noise gain: they annihilate every polynomial of
+/// degree 5, so a smooth flight leaves almost nothing in them (`dt^6 R^(6)`) and white noise of
+/// sigma `s` leaves sigma `s`. The median of their `|value|`, over 0.6745 (the median of `|N(0, 1)|`),
+/// is robust to a few places where the flight itself changes abruptly.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SampleNoise {
+    /// The sigma of the position samples about a smooth curve, m: the largest over the three axes.
+    pub position_m: f64,
+    /// The same for the attitude samples (each component of the rotation vector), rad.
+    pub attitude_rad: f64,
+    /// The RMS error of the fitted `R''` (and so of `W`, in magnitude) that white noise of the
+    /// estimated sigma on each axis gives through the fit's own weights, over the pieces at
+    /// `u = 0, 1/4, 1/2, 3/4`, m/s^2.
+    pub accel_m_s2: f64,
+    /// The RMS error of the fitted body rate at the samples from white attitude noise of the
+    /// estimated sigma (the weights of the knot rates), rad/s.
+    pub rate_rad_s: f64,
+}
+
+/// Fewest samples for an estimate of the scatter: one window of seven (six give no redundancy).
+const NOISE_WINDOW: usize = 7;
+/// The median of `|N(0, 1)|`: a robust sigma is the median of `|x|` over it.
+const HALF_NORMAL_MEDIAN: f64 = 0.674_489_750_196_081_7;
+
+/// The weights of the sixth divided difference of seven samples at `x`, scaled to unit Euclidean
+/// norm: `sum_j c_j p(x_j) = 0` for every polynomial `p` of degree 5, and white noise of sigma `s`
+/// gives sigma `s`.
+fn annihilator(x: &[f64; NOISE_WINDOW]) -> [f64; NOISE_WINDOW] {
+    let mut c: [f64; NOISE_WINDOW] =
+        std::array::from_fn(|j| 1.0 / (0..NOISE_WINDOW).filter(|&i| i != j).map(|i| x[j] - x[i]).product::<f64>());
+    let norm = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+    for v in &mut c {
+        *v /= norm;
+    }
+    c
+}
+
+/// The robust sigma of `values` (median of `|v|` over [`HALF_NORMAL_MEDIAN`]); 0 for none.
+fn robust_sigma(values: &mut [f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let middle = values.len() / 2;
+    let (_, median, _) = values.select_nth_unstable_by(middle, |a, b| a.abs().total_cmp(&b.abs()));
+    median.abs() / HALF_NORMAL_MEDIAN
+}
+
+/// The per-axis sigmas of the scatter of `samples` about a smooth curve (see [`SampleNoise`]):
+/// each window of seven is taken relative to its middle sample, which keeps the rounding of the
+/// sums below that of the samples.
+fn scatter_per_axis(t_s: &[f64], samples: &[Vector3<f64>]) -> [f64; 3] {
+    let windows = samples.len().saturating_sub(NOISE_WINDOW - 1);
+    let mut per_axis: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(windows));
+    for k in 0..windows {
+        let mid = k + NOISE_WINDOW / 2;
+        let c = annihilator(&std::array::from_fn(|j| t_s[k + j] - t_s[mid]));
+        let d: Vector3<f64> = (0..NOISE_WINDOW).map(|j| c[j] * (samples[k + j] - samples[mid])).sum();
+        for (axis, values) in per_axis.iter_mut().enumerate() {
+            values.push(d[axis]);
+        }
+    }
+    per_axis.map(|mut v| robust_sigma(&mut v))
+}
+
+/// The root-mean-square gain of the fitted `R''` to white noise of unit sigma on one axis's
+/// samples, 1/s^2: the fit is linear in the samples, so on each piece `R''(t) = sum_m g_m(t) x_m`
+/// over the samples of its two stencils, and the noise's variance is `sum_m g_m^2`; averaged over
+/// the pieces at `u = 0, 1/4, 1/2, 3/4`.
+fn accel_noise_gain(t_s: &[f64]) -> f64 {
+    let n = t_s.len();
+    let factorial = [1.0, 1.0, 2.0, 6.0, 24.0, 120.0];
+    let mut sum_squares = 0.0;
+    let mut points = 0.0;
+    for k in 0..n - 1 {
+        let (near, far) = (stencil_start(k, n), stencil_start(k + 1, n));
+        let coefficients = |j0: usize| {
+            let w = fornberg_weights(&std::array::from_fn(|j| t_s[j0 + j] - t_s[k]), 0.0);
+            move |m: usize| -> [f64; 6] {
+                if (j0..j0 + STENCIL).contains(&m) {
+                    std::array::from_fn(|p| w[m - j0][p] / factorial[p])
+                } else {
+                    [0.0; 6]
+                }
+            }
+        };
+        let (p_of, q_of) = (coefficients(near), coefficients(far));
+        let inverse_length = 1.0 / (t_s[k + 1] - t_s[k]);
+        for u in [0.0, 0.25, 0.5, 0.75] {
+            let tau = u / inverse_length;
+            let beta = blend(u, inverse_length);
+            for m in near..far + STENCIL {
+                let (p, q) = (p_of(m), q_of(m));
+                let d: [f64; 6] = std::array::from_fn(|i| q[i] - p[i]);
+                let (p, d) = (horner(&p, tau), horner(&d, tau));
+                let g = p[2] + beta[2] * d[0] + 2.0 * beta[1] * d[1] + beta[0] * d[2];
+                sum_squares += g * g;
+            }
+            points += 1.0;
+        }
+    }
+    (sum_squares / points).sqrt()
+}
+
+/// The root-mean-square gain of the knot rates to white noise of unit sigma on one component of
+/// the attitude samples' rotation vectors, 1/s (the first-derivative weights of each knot's stencil).
+fn rate_noise_gain(t_s: &[f64]) -> f64 {
+    let n = t_s.len();
+    let sum_squares: f64 = (0..n)
+        .map(|k| {
+            let j0 = stencil_start(k, n);
+            let w = fornberg_weights(&std::array::from_fn(|j| t_s[j0 + j] - t_s[k]), 0.0);
+            w.iter().map(|wj| wj[1] * wj[1]).sum::<f64>()
+        })
+        .sum();
+    (sum_squares / n as f64).sqrt()
+}
+
+/// The [`SampleNoise`] of a trajectory's samples.
+fn sample_noise(t_s: &[f64], position_m: &[[f64; 3]], dcm: &[Matrix3<f64>]) -> SampleNoise {
+    let positions: Vec<Vector3<f64>> = position_m.iter().map(|r| Vector3::from(*r)).collect();
+    let position = scatter_per_axis(t_s, &positions);
+    // The attitudes as rotation vectors relative to each window's middle sample: a window of
+    // seven turns by at most 90 deg (the 30 deg limit between samples), so they are unique.
+    let windows = t_s.len().saturating_sub(NOISE_WINDOW - 1);
+    let mut per_axis: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(windows));
+    for k in 0..windows {
+        let mid = k + NOISE_WINDOW / 2;
+        let c = annihilator(&std::array::from_fn(|j| t_s[k + j] - t_s[mid]));
+        let d: Vector3<f64> =
+            (0..NOISE_WINDOW).map(|j| c[j] * rotation_log(&(dcm[mid].transpose() * dcm[k + j]))).sum();
+        for (axis, values) in per_axis.iter_mut().enumerate() {
+            values.push(d[axis]);
+        }
+    }
+    let attitude = per_axis.map(|mut v| robust_sigma(&mut v));
+    let norm = |s: [f64; 3]| s.iter().map(|v| v * v).sum::<f64>().sqrt();
+    SampleNoise {
+        position_m: position.iter().copied().fold(0.0, f64::max),
+        attitude_rad: attitude.iter().copied().fold(0.0, f64::max),
+        accel_m_s2: accel_noise_gain(t_s) * norm(position),
+        rate_rad_s: rate_noise_gain(t_s) * norm(attitude),
+    }
 }
 
 /// The weights of the derivatives 0..=5 at `z` of the polynomial through `(x_j, f_j)`
@@ -342,7 +497,57 @@ impl Trajectory {
             })
             .collect();
         let initial_velocity_m_s = Vector3::from_fn(|c, _| local_polynomial(t_s, position_m, c, 0, 0)[1]);
-        Ok(Self { pieces, end_s: t_s[n - 1], initial_velocity_m_s })
+        let mut fit = Self {
+            pieces,
+            end_s: t_s[n - 1],
+            initial_velocity_m_s,
+            noise: sample_noise(t_s, position_m, &dcm),
+            residual: (0.0, 0.0),
+            source: "the inline trajectory (flight.position_m)".into(),
+        };
+        // An interpolant: zero at every sample but for rounding; measured, not assumed.
+        let mut cursor = 0;
+        for (k, (t, r)) in t_s.iter().zip(position_m).enumerate() {
+            let p = fit.point(&mut cursor, *t);
+            fit.residual.0 = fit.residual.0.max((p.r_m - Vector3::from(*r)).norm());
+            fit.residual.1 = fit.residual.1.max(rotation_log(&(dcm[k].transpose() * p.a)).norm());
+        }
+        Ok(fit)
+    }
+
+    /// Names what the samples came from in messages (a CSV file's path).
+    #[must_use]
+    pub fn with_source(mut self, source: impl Into<String>) -> Self {
+        self.source = source.into();
+        self
+    }
+
+    /// What the samples came from: the CSV's path, or the inline arrays.
+    #[must_use]
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The scatter of the samples about a smooth curve and what it becomes in the fit's
+    /// derivatives ([`SampleNoise`]).
+    #[must_use]
+    pub fn sample_noise(&self) -> SampleNoise {
+        self.noise
+    }
+
+    /// The RMS over the samples (all but the last) of the fitted `|R''|` and of the specific
+    /// force's magnitude `|R'' - g(R)|` under `gravity`, m/s^2.
+    #[must_use]
+    pub fn acceleration_rms(&self, gravity: &Gravity) -> (f64, f64) {
+        let (mut kinematic, mut specific) = (0.0, 0.0);
+        for p in &self.pieces {
+            let r = Vector3::from_fn(|c, _| p.position[c][0][0]);
+            let accel = Vector3::from_fn(|c, _| 2.0 * p.position[c][0][2]);
+            kinematic += accel.norm_squared();
+            specific += (accel - gravity.acceleration(&r)).norm_squared();
+        }
+        let count = self.pieces.len() as f64;
+        ((kinematic / count).sqrt(), (specific / count).sqrt())
     }
 
     /// Replaces the fitted initial velocity `R'(t0)` by a given one (m/s, inertial): a simulation's
@@ -449,6 +654,86 @@ impl TrajectoryFlight {
             accel_m_s2: p.a.transpose() * (p.accel_m_s2 - self.gravity.acceleration(&p.r_m)),
             rate_rad_s: p.rate_rad_s,
         }
+    }
+}
+
+/// The implied acceleration noise of the fit, as a fraction of the flight's own acceleration,
+/// above which a run warns: past it the derived specific force is no longer the flight's to 1 %,
+/// and the error terms proportional to it (scale factors, non-orthogonalities) are off in
+/// proportion.
+pub const SAMPLE_NOISE_WARNING_RATIO: f64 = 0.01;
+/// Implied acceleration noise below which a run never warns, m/s^2 (about 0.1 ug, below the bias
+/// and noise of any navigation accelerometer): a flight with next to no acceleration (a straight
+/// line without gravity) would otherwise compare the rounding of its samples with nothing.
+pub const SAMPLE_NOISE_FLOOR_M_S2: f64 = 1e-6;
+
+/// What a trajectory's samples do to the sensor truth derived from them: their scatter about a
+/// smooth curve and the noise it puts into `W` and `omega`, against the flight's acceleration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryFit {
+    /// What the samples came from: the CSV's path, or the inline arrays.
+    pub source: String,
+    /// Number of samples.
+    pub samples: usize,
+    /// The estimated scatter and its effect on the fit's derivatives.
+    pub noise: SampleNoise,
+    /// The largest gap between the fit and its samples, m: the fit interpolates them, so this is
+    /// rounding (the scatter is [`SampleNoise::position_m`]).
+    pub residual_position_m: f64,
+    /// The same in attitude (the rotation angle of `A_sample^T A_fit`), rad.
+    pub residual_attitude_rad: f64,
+    /// The flight's acceleration: the larger of the RMS over the samples of the fitted `|R''|`
+    /// and of the specific force `|W| = |R'' - g(R)|`, m/s^2.
+    pub accel_signal_m_s2: f64,
+}
+
+impl TrajectoryFlight {
+    /// The [`TrajectoryFit`] of this flight, its signal under the flight's gravity.
+    #[must_use]
+    pub fn fit(&self) -> TrajectoryFit {
+        let (kinematic, specific) = self.trajectory.acceleration_rms(&self.gravity);
+        TrajectoryFit {
+            source: self.trajectory.source().to_owned(),
+            samples: self.trajectory.len(),
+            noise: self.trajectory.sample_noise(),
+            residual_position_m: self.trajectory.residual.0,
+            residual_attitude_rad: self.trajectory.residual.1,
+            accel_signal_m_s2: kinematic.max(specific),
+        }
+    }
+}
+
+impl TrajectoryFit {
+    /// The implied acceleration noise over the flight's acceleration (0 when both are 0).
+    #[must_use]
+    pub fn accel_noise_ratio(&self) -> f64 {
+        if self.noise.accel_m_s2 == 0.0 {
+            0.0
+        } else {
+            self.noise.accel_m_s2 / self.accel_signal_m_s2
+        }
+    }
+
+    /// The warning of [`SAMPLE_NOISE_WARNING_RATIO`] (above [`SAMPLE_NOISE_FLOOR_M_S2`]), naming
+    /// the source and the numbers.
+    #[must_use]
+    pub fn warnings(&self) -> Vec<String> {
+        let ratio = self.accel_noise_ratio();
+        if ratio <= SAMPLE_NOISE_WARNING_RATIO || self.noise.accel_m_s2 <= SAMPLE_NOISE_FLOOR_M_S2 {
+            return Vec::new();
+        }
+        vec![format!(
+            "{}: the position samples scatter about a smooth curve by {:.2e} m (sigma, from their sixth differences; \
+             a rounding step q gives q/sqrt(12)), which the fit, an interpolant, passes on to the derived specific \
+             force as {:.2e} m/s^2 (RMS), {:.1} % of the flight's acceleration ({:.3e} m/s^2 RMS; more than {} %): \
+             write the samples at full precision, or smooth them first (README, \"Trajectories from logs\")",
+            self.source,
+            self.noise.position_m,
+            self.noise.accel_m_s2,
+            100.0 * ratio,
+            self.accel_signal_m_s2,
+            100.0 * SAMPLE_NOISE_WARNING_RATIO
+        )]
     }
 }
 

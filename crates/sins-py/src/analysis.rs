@@ -875,9 +875,9 @@ fn requirements_arg(obj: &Bound<'_, PyAny>) -> PyResult<Requirements> {
         let path = e.path().to_string();
         let inner = e.into_inner();
         if path == "." {
-            sins_error(format!("requirements{origin}: {}", inner.message()))
+            sins_error(format!("requirements{origin}: {}", sins_core::error::in_user_words(inner.message())))
         } else {
-            sins_error(format!("requirements{origin}: {path}: {}", inner.message()))
+            sins_error(format!("requirements{origin}: {path}: {}", sins_core::error::in_user_words(inner.message())))
         }
     })?;
     requirements.validate().map_err(|e| sins_error(format!("requirements{origin}: {e}")))?;

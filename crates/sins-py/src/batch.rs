@@ -419,7 +419,7 @@ impl Job {
         result.err().map(|failure| {
             *ok = false;
             out.fill(f64::NAN);
-            (index, failure.to_string())
+            (index, in_parameter_names(&failure.to_string()))
         })
     }
 
@@ -451,6 +451,26 @@ impl Job {
             })
             .collect()
     }
+}
+
+/// A row's error in the words of its columns: the core names a row's sensor errors as a
+/// scenario's keys (`accelerometer.scale[2]`, `gyro.nonorthogonality[0]`, from
+/// `TriadErrors::validate`), the params array by `PARAMETER_NAMES` (`accelerometer.scale.z`) and
+/// column index, as [`check_row`] does.
+fn in_parameter_names(message: &str) -> String {
+    let mut out = message.to_owned();
+    for (c, name) in parameter_names().iter().enumerate() {
+        let (triad, j) = (if c < 12 { "accelerometer" } else { "gyro" }, c % 12);
+        let (quantity, i) = match j {
+            0..3 => ("bias", j),
+            3..6 => ("scale", j - 3),
+            _ => ("nonorthogonality", j - 6),
+        };
+        for key in [format!("{triad}.{quantity}[{i}]"), format!("{triad}[{j}]")] {
+            out = out.replace(&key, &format!("{name} (column {c})"));
+        }
+    }
+    out
 }
 
 /// The first non-finite entry of a row, as an error message naming the parameter.

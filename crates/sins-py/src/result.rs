@@ -61,6 +61,15 @@ pub struct RunResult {
     /// `max_attitude_gap_rad`, `attitude_gap_t_s`; None for other flights.
     #[pyo3(get)]
     closure: Option<Py<PyDict>>,
+    /// For a trajectory flight, what its samples do to the derived sensor truth
+    /// (docs/METHOD.md section 9): a dict with `source`, `samples`, `fit` ("interpolant"),
+    /// `residual_position_m`, `residual_attitude_rad` (the fit against its samples),
+    /// `sample_noise_position_m`, `sample_noise_attitude_rad` (their scatter about a smooth curve,
+    /// estimated from their sixth differences), `implied_accel_noise_m_s2`,
+    /// `implied_rate_noise_rad_s` (what that scatter puts into W and omega, RMS),
+    /// `accel_signal_m_s2`, `accel_noise_ratio` and `warning_ratio`; None for other flights.
+    #[pyo3(get)]
+    trajectory_fit: Option<Py<PyDict>>,
     /// For a run from a `[launch]` site, the errors in the Earth-fixed frame (`EarthErrors`);
     /// None otherwise.
     #[pyo3(get)]
@@ -87,6 +96,7 @@ impl RunResult {
             warnings: h.warnings.clone(),
             method: method.name(),
             closure: h.closure.map(|c| closure_dict(py, &c)).transpose()?,
+            trajectory_fit: h.trajectory_fit.as_ref().map(|f| fit_dict(py, f)).transpose()?,
             earth: h.earth.as_ref().map(|e| Py::new(py, PyEarthErrors::new(py, e.clone())?)).transpose()?,
             history,
         })
@@ -103,6 +113,24 @@ fn closure_dict(py: Python<'_>, c: &sins_core::closure::Closure) -> PyResult<Py<
     Ok(d.unbind())
 }
 
+/// The trajectory's fit report as the dict of `Result.trajectory_fit`.
+pub(crate) fn fit_dict(py: Python<'_>, f: &sins_core::trajectory::TrajectoryFit) -> PyResult<Py<PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("source", &f.source)?;
+    d.set_item("samples", f.samples)?;
+    d.set_item("fit", "interpolant")?;
+    d.set_item("residual_position_m", f.residual_position_m)?;
+    d.set_item("residual_attitude_rad", f.residual_attitude_rad)?;
+    d.set_item("sample_noise_position_m", f.noise.position_m)?;
+    d.set_item("sample_noise_attitude_rad", f.noise.attitude_rad)?;
+    d.set_item("implied_accel_noise_m_s2", f.noise.accel_m_s2)?;
+    d.set_item("implied_rate_noise_rad_s", f.noise.rate_rad_s)?;
+    d.set_item("accel_signal_m_s2", f.accel_signal_m_s2)?;
+    d.set_item("accel_noise_ratio", f.accel_noise_ratio())?;
+    d.set_item("warning_ratio", sins_core::trajectory::SAMPLE_NOISE_WARNING_RATIO)?;
+    Ok(d.unbind())
+}
+
 /// For a trajectory flight, how closely the nominal that the scenario's derived inputs fly
 /// reproduces the trajectory (the dict of `Result.closure`, with the same numbers), its warnings
 /// issued as `SinsWarning`; None for other flights. What integrates many runs along one nominal
@@ -114,11 +142,13 @@ pub(crate) fn closure(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<O
         guarded(|| {
             let mut problem = scenario.to_problem()?;
             problem.cancel = Some(Arc::clone(cancel));
-            problem.nominal_closure()
+            Ok((problem.nominal_closure()?, problem.trajectory_fit()))
         })
     })??;
-    let Some(c) = found else { return Ok(None) };
+    let (Some(c), fit) = found else { return Ok(None) };
     crate::warn_all(py, &c.warnings())?;
+    // And what the samples do to the derived inputs, which every run along this nominal shares.
+    crate::warn_all(py, &fit.map(|f| f.warnings()).unwrap_or_default())?;
     closure_dict(py, &c).map(Some)
 }
 
@@ -340,6 +370,14 @@ pub struct PyImu {
     /// Absolute angular rate omega, rad/s, (T, 3).
     #[pyo3(get)]
     rate_rad_s: Py<PyAny>,
+    /// For a trajectory flight, what its samples do to the derived sensor truth (the dict of
+    /// `Result.trajectory_fit`); None for other flights.
+    #[pyo3(get)]
+    trajectory_fit: Option<Py<PyDict>>,
+    /// Warnings about the sensor truth (also issued as `SinsWarning`): trajectory samples whose
+    /// scatter puts noise above `warning_ratio` of the flight's acceleration into W.
+    #[pyo3(get)]
+    warnings: Vec<String>,
 }
 
 #[pymethods]
@@ -369,10 +407,16 @@ impl PyImu {
 #[pyfunction]
 pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu> {
     let scenario = scenario_arg(scenario)?;
-    let (truth, increments) = py
-        .detach(|| scenario.to_problem().and_then(|p| Ok((p.sensor_truth()?, p.sensor_increments()?))))
+    let (truth, increments, fit) = py
+        .detach(|| {
+            scenario.to_problem().and_then(|p| Ok((p.sensor_truth()?, p.sensor_increments()?, p.trajectory_fit())))
+        })
         .map_err(|e| crate::core_error(&e))?;
+    let warnings = fit.as_ref().map(sins_core::trajectory::TrajectoryFit::warnings).unwrap_or_default();
+    crate::warn_all(py, &warnings)?;
     Ok(PyImu {
+        trajectory_fit: fit.as_ref().map(|f| fit_dict(py, f)).transpose()?,
+        warnings,
         increment_t_s: readonly(vector(py, &increments.t_s).into_any())?,
         dv_m_s: readonly(vectors(py, &increments.dv_m_s)?.into_any())?,
         dtheta_rad: readonly(vectors(py, &increments.dtheta_rad)?.into_any())?,

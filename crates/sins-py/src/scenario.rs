@@ -48,7 +48,9 @@ pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf
         // The path of serde_path_to_error (with list indices), and toml's bare message.
         let path = e.path().to_string();
         let inner = e.into_inner();
-        let message = if path == "." { inner.message().to_owned() } else { format!("{path}: {}", inner.message()) };
+        // In the user's words, as a TOML file's errors are (`expected a number`, not `f64`).
+        let said = sins_core::error::in_user_words(inner.message());
+        let message = if path == "." { said } else { format!("{path}: {said}") };
         core_error(&SinsError::Parse { message })
     })?;
     let [t, accel, rate, position, attitude, quaternion] = arrays;

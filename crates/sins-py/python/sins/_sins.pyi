@@ -167,6 +167,13 @@ class Result:
         over every step: ``max_position_gap_m``, ``position_gap_t_s``, ``max_attitude_gap_rad``,
         ``attitude_gap_t_s``; None for other flights."""
     @property
+    def trajectory_fit(self) -> dict[str, float | int | str] | None:
+        """For a trajectory flight, what its samples do to the derived sensor truth: ``source``,
+        ``samples``, ``fit`` ("interpolant"), ``residual_position_m``, ``residual_attitude_rad``,
+        ``sample_noise_position_m``, ``sample_noise_attitude_rad``, ``implied_accel_noise_m_s2``,
+        ``implied_rate_noise_rad_s``, ``accel_signal_m_s2``, ``accel_noise_ratio``,
+        ``warning_ratio``; None for other flights."""
+    @property
     def earth(self) -> EarthErrors | None:
         """For a run from a ``[launch]`` site, the errors in the Earth-fixed frame; None otherwise."""
     @property
@@ -318,6 +325,14 @@ class Imu:
     @property
     def dtheta_rad(self) -> NDArray[np.float64]:
         """Angle increment int omega dt over each step, body axes, rad, (K, 3)."""
+    @property
+    def trajectory_fit(self) -> dict[str, float | int | str] | None:
+        """For a trajectory flight, what its samples do to the derived sensor truth (the dict of
+        ``Result.trajectory_fit``); None for other flights."""
+    @property
+    def warnings(self) -> list[str]:
+        """Warnings about the sensor truth (also issued as ``SinsWarning``): trajectory samples
+        whose scatter puts noise above ``warning_ratio`` of the flight's acceleration into W."""
     def to_csv(self, path: _Path) -> None:
         """Writes imu.csv (t_s,ax_m_s2,..,wz_rad_s), the flight CSV format sins reads."""
     def to_increments_csv(self, path: _Path) -> None:

@@ -390,6 +390,9 @@ def execute(
     if primary.closure is not None:
         # A trajectory flight: how closely the nominal reproduces it (docs/METHOD.md section 9).
         summary["closure"] = dict(primary.closure)
+    if primary.trajectory_fit is not None:
+        # What the trajectory's samples put into the derived inputs (docs/METHOD.md section 9).
+        summary["trajectory_fit"] = dict(primary.trajectory_fit)
     if primary.earth is not None:
         summary["earth"] = summarize_earth(primary)
     if compare_with_article:
@@ -407,6 +410,8 @@ def execute(
 
     if primary.closure is not None:
         _print_closure(primary.closure)
+    if primary.trajectory_fit is not None:
+        _print_fit(primary.trajectory_fit)
     found = list(dict.fromkeys(str(w) for r in results.values() for w in r.warnings))
     for w in found:
         print(f"sins: warning: {w}", file=sys.stderr)
@@ -430,6 +435,16 @@ def _print_closure(c: dict[str, float]) -> None:
     print(
         f"sins: trajectory closure: {c['max_position_gap_m']:.3e} m at t = {c['position_gap_t_s']:g} s, "
         f"{c['max_attitude_gap_rad']:.3e} rad at t = {c['attitude_gap_t_s']:g} s",
+        file=sys.stderr,
+    )
+
+
+def _print_fit(f: dict[str, Any]) -> None:
+    print(
+        f"sins: trajectory samples ({f['samples']}, {f['source']}): scatter {f['sample_noise_position_m']:.3e} m, "
+        f"{f['sample_noise_attitude_rad']:.3e} rad; implied noise {f['implied_accel_noise_m_s2']:.3e} m/s^2 "
+        f"({100 * f['accel_noise_ratio']:.3g} % of the flight's {f['accel_signal_m_s2']:.3e} m/s^2), "
+        f"{f['implied_rate_noise_rad_s']:.3e} rad/s",
         file=sys.stderr,
     )
 
@@ -498,7 +513,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_imu(args: argparse.Namespace) -> int:
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
     od.check(["imu.csv", "imu_increments.csv"])
-    truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)))
+    with warnings.catch_warnings():
+        # Printed below from truth.warnings, with the fit's numbers.
+        warnings.simplefilter("ignore", sins.SinsWarning)
+        truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)))
+    if truth.trajectory_fit is not None:
+        _print_fit(truth.trajectory_fit)
+    for w in truth.warnings:
+        print(f"sins: warning: {w}", file=sys.stderr)
     _wrote([od.write("imu.csv", truth.to_csv), od.write("imu_increments.csv", truth.to_increments_csv)])
     od.finish()
     return EXIT_OK
@@ -859,10 +881,11 @@ def cmd_check(args: argparse.Namespace) -> int:
 # Batch
 
 
-def read_params_csv(path: Path) -> tuple[np.ndarray, dict[int, str]]:
+def read_params_csv(path: Path) -> tuple[np.ndarray, dict[int, str], list[int]]:
     """The (N, 24) rows of a parameters CSV (a header with the names of ``sins.PARAMETER_NAMES``
-    in any order, SI units) and the rows that cannot be read, ``{row: message}`` (those rows are
-    NaN). A bad header (an unknown or missing name) is an error naming it."""
+    in any order, SI units), the rows that cannot be read, ``{row: message}`` (those rows are
+    NaN), and the file line of each row. A bad header (an unknown or missing name) is an error
+    naming it."""
     names = list(sins.PARAMETER_NAMES)
     try:
         with path.open(newline="", encoding="utf-8") as f:
@@ -902,7 +925,7 @@ def read_params_csv(path: Path) -> tuple[np.ndarray, dict[int, str]]:
                 bad[i] = f"line {number}: {header[column]} = {text!r} is not a number"
                 break
         rows.append(values if i not in bad else nan_row)
-    return np.array(rows, dtype=float).reshape(len(rows), len(names)), bad
+    return np.array(rows, dtype=float).reshape(len(rows), len(names)), bad, [number for number, _ in data]
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
@@ -911,13 +934,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
     od.check(["batch.csv"] + (["batch.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
     report_closure(scenario)
-    params, unreadable = read_params_csv(args.params)
+    params, unreadable, lines = read_params_csv(args.params)
     batch = sins.run_batch(scenario, params, method=args.method, on_error="report", final_only=True)
-    failed = {row: message for row, message in batch.errors}
+    # Every bad row names its line of the file, as an unreadable one does.
+    failed = {row: f"line {lines[row]}: {message}" for row, message in batch.errors}
     failed.update(unreadable)  # the reason a row could not be read, not the NaN it became
     for w in batch.warnings:
         print(f"sins: warning: {w}", file=sys.stderr)
-    written = [od.write("batch.csv", lambda tmp: _batch_csv(batch, unreadable, tmp))]
+    written = [od.write("batch.csv", lambda tmp: _batch_csv(batch, failed, tmp))]
     for shown, (row, message) in enumerate(sorted(failed.items())):
         if shown == 10:
             print(
@@ -936,18 +960,18 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return EXIT_OK if not failed else EXIT_NOT_MET
 
 
-def _batch_csv(batch: Any, unreadable: dict[int, str], path: Path) -> None:
-    """``batch.to_csv``, with the reason a row could not be read in its ``error`` column (the
-    batch itself saw only the NaN the row became)."""
+def _batch_csv(batch: Any, failed: dict[int, str], path: Path) -> None:
+    """``batch.to_csv``, with each bad row's message naming its line of the params file in its
+    ``error`` column (for a row that could not be read, why: the batch saw only the NaN it became)."""
     batch.to_csv(path)
-    if not unreadable:
+    if not failed:
         return
     with path.open(newline="", encoding="utf-8") as f:
         lines = list(csv.reader(f))
     for line in lines[1:]:
         row = int(line[0])
-        if row in unreadable:
-            line[-1] = unreadable[row]
+        if row in failed:
+            line[-1] = failed[row]
     with path.open("w", newline="", encoding="utf-8") as f:
         csv.writer(f, lineterminator="\n").writerows(lines)
 
