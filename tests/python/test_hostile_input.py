@@ -809,6 +809,17 @@ def sensor_section(draw: Any) -> dict[str, Any]:
     }
 
 
+def as_columns(message: str) -> str:
+    """A scenario's message about its sensor errors (``accelerometer.scale[2]``) as a batch row
+    names them: by their ``PARAMETER_NAMES`` column (``accelerometer.scale.z (column 5)``)."""
+
+    def column(m: re.Match[str]) -> str:
+        c = (0 if m[1] == "accelerometer" else 12) + {"bias": 0, "scale": 3, "nonorthogonality": 6}[m[2]] + int(m[3])
+        return f"{NAMES[c]} (column {c})"
+
+    return re.sub(r"(accelerometer|gyro)\.(bias|scale|nonorthogonality)\[(\d)\]", column, message)
+
+
 @hypothesis_settings(80)
 @given(
     sensors=st.lists(sensor_section(), min_size=1, max_size=6),
@@ -838,7 +849,7 @@ def test_report_keeps_the_good_rows_and_names_the_bad_ones(
             assert f"{NAMES[c]} (column {c}) is not finite" in failed[i], failed[i]
         elif single[0] == "error":  # the same row run alone fails: reported with its reason
             assert not batch.ok[i]
-            assert failed[i] == single[1]
+            assert failed[i] == as_columns(single[1])
         else:
             assert batch.ok[i], failed.get(i)
             for name in BATCH_ERRORS:
@@ -1171,7 +1182,7 @@ def test_a_string_where_a_number_goes_says_a_number(change: dict[str, Any], key:
     d = {**NUMBER_BASE, **change}
     with pytest.raises(sins.SinsError) as e:
         sins.Scenario.from_dict(d)
-    assert str(e.value).startswith(f"{key}: ") and "expected a number" in str(e.value), str(e.value)
+    assert f"{key}: invalid type: string" in str(e.value) and "expected a number" in str(e.value), str(e.value)
     assert "f64" not in str(e.value)
 
 

@@ -236,6 +236,7 @@ def test_noisy_or_rounded_samples_are_measured_and_warned_about(
     g = MU_M3_S2 / ORBIT_RADIUS_M**2
     # Free fall: the derived W should be 0, so what it holds is the samples' noise passed through.
     w_error = rms(imu.accel_m_s2)
+    print(f"{case}: W error {w_error:.3e} m/s^2 RMS, {np.abs(imu.accel_m_s2).max():.3e} at most; fit {fit}")
     if sigma_m == 0.0:
         assert caught == [] and imu.warnings == []
         assert fit["sample_noise_position_m"] < 1e-8 and fit["accel_noise_ratio"] < 1e-6
@@ -269,20 +270,27 @@ def test_sins_imu_and_sins_run_report_the_fit(tmp_path: Path) -> None:
     assert "max_position_gap_m" in summary["closure"]  # the old keys stay
 
 
+def readme_smooth() -> Any:
+    """The ``smooth`` function of the README's recipe for logs, as written there."""
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    block = next(b for b in re.findall(r"```python\n(.*?)```", readme, flags=re.S) if "def smooth(" in b)
+    namespace: dict[str, Any] = {}
+    exec(compile(block, "README.md, the smoothing recipe", "exec"), namespace)
+    return namespace["smooth"]
+
+
 def test_a_log_smoothed_as_the_readme_shows_gives_the_flight_back(tmp_path: Path) -> None:
-    savgol_filter = pytest.importorskip("scipy.signal").savgol_filter
-    noisy = write_orbit(tmp_path / "noisy", lambda r: r + np.random.default_rng(5).normal(0.0, SIGMA_M, r.shape))
-    noisy_imu, _ = imu_of(noisy)
+    pytest.importorskip("scipy.interpolate")
+    smooth = readme_smooth()
 
-    # The README's recipe: a Savitzky-Golay filter (a least-squares quintic over a sliding 20 s
-    # window), written at full precision.
-    def smooth(position: np.ndarray) -> np.ndarray:
-        noisy_position = position + np.random.default_rng(5).normal(0.0, SIGMA_M, position.shape)
-        return np.asarray(savgol_filter(noisy_position, window_length=201, polyorder=5, axis=0))
+    def noisy(position: np.ndarray) -> np.ndarray:
+        return position + np.random.default_rng(5).normal(0.0, SIGMA_M, position.shape)
 
-    smoothed_imu, caught = imu_of(write_orbit(tmp_path / "smoothed", smooth))
+    t = np.arange(6001) / ORBIT_HZ
+    noisy_imu, _ = imu_of(write_orbit(tmp_path / "noisy", noisy))
+    smoothed_imu, caught = imu_of(write_orbit(tmp_path / "smoothed", lambda r: smooth(t, noisy(r))))
     g = MU_M3_S2 / ORBIT_RADIUS_M**2
     before, after = rms(noisy_imu.accel_m_s2), rms(smoothed_imu.accel_m_s2)
     print(f"free-fall W error (RMS): 1 cm noise {before:.3e} m/s^2, smoothed {after:.3e} m/s^2")
     assert caught == [] and smoothed_imu.warnings == []
-    assert after < 1e-3 * g and after < before / 1000
+    assert after < 1e-4 * g and after < before / 1e4

@@ -132,8 +132,9 @@ pub(crate) fn fit_dict(py: Python<'_>, f: &sins_core::trajectory::TrajectoryFit)
 }
 
 /// For a trajectory flight, how closely the nominal that the scenario's derived inputs fly
-/// reproduces the trajectory (the dict of `Result.closure`, with the same numbers), its warnings
-/// issued as `SinsWarning`; None for other flights. What integrates many runs along one nominal
+/// reproduces the trajectory (the dict of `Result.closure`, with the same numbers), its warnings,
+/// and those of the samples' noise (`Result.trajectory_fit`), issued as `SinsWarning`; None for
+/// other flights. What integrates many runs along one nominal
 /// (`run_batch`, `statistics`, `budget`, `check`) reports this one.
 #[pyfunction]
 pub(crate) fn closure(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<Option<Py<PyDict>>> {

@@ -345,8 +345,8 @@ def imu(scenario: Scenario | dict[str, Any]) -> Imu:
 
 def closure(scenario: Scenario | dict[str, Any]) -> dict[str, float] | None:
     """For a trajectory flight, how closely the nominal its derived inputs fly reproduces the
-    trajectory (the dict of ``Result.closure``), its warnings issued as ``SinsWarning``; None for
-    other flights."""
+    trajectory (the dict of ``Result.closure``), its warnings, and those of the samples' noise
+    (``Result.trajectory_fit``), issued as ``SinsWarning``; None for other flights."""
 
 def run_batch(
     scenario: Scenario | dict[str, Any],
