@@ -436,9 +436,9 @@ impl Gaussian {
 /// its error), with the run's trajectory report.
 fn spoiled_orbit(spoil: &mut dyn FnMut(f64) -> f64) -> (f64, sins::trajectory::TrajectoryFit) {
     let orbit = Orbit::new();
-    let intervals = 14_570;
-    let dt = orbit.quarter_s() / intervals as f64;
-    let t: Vec<f64> = (0..=intervals).map(|k| k as f64 * dt).collect();
+    let intervals = 14_570_u32;
+    let dt = orbit.quarter_s() / f64::from(intervals);
+    let t: Vec<f64> = (0..=intervals).map(|k| f64::from(k) * dt).collect();
     let r: Vec<[f64; 3]> = t.iter().map(|&t| orbit.position_m(t).map(&mut *spoil).into()).collect();
     let q: Vec<[f64; 4]> = t.iter().map(|&t| quaternion(&orbit.dcm(t))).collect();
     let trajectory = Arc::new(Trajectory::new(&t, &r, AttitudeSamples::Quaternions(&q)).unwrap());
@@ -446,7 +446,7 @@ fn spoiled_orbit(spoil: &mut dyn FnMut(f64) -> f64) -> (f64, sins::trajectory::T
     let (mut sum, mut count, mut cursor) = (0.0, 0.0, 0);
     for k in 0..intervals {
         for u in [0.0, 0.25, 0.5, 0.75] {
-            sum += flight.inputs(&mut cursor, (k as f64 + u) * dt).accel_m_s2.norm_squared();
+            sum += flight.inputs(&mut cursor, (f64::from(k) + u) * dt).accel_m_s2.norm_squared();
             count += 1.0;
         }
     }
@@ -454,11 +454,14 @@ fn spoiled_orbit(spoil: &mut dyn FnMut(f64) -> f64) -> (f64, sins::trajectory::T
     (f64::sqrt(sum / count), p.trajectory_fit().expect("a trajectory flight reports its fit"))
 }
 
+/// A change of each position coordinate.
+type Spoil = Box<dyn FnMut(f64) -> f64>;
+
 #[test]
 fn rounded_or_noisy_trajectory_samples_are_measured_and_warned_about() {
     let step_m = 0.01;
     let mut gaussian = Gaussian(17);
-    let cases: [(&str, f64, Box<dyn FnMut(f64) -> f64>); 3] = [
+    let cases: [(&str, f64, Spoil); 3] = [
         ("clean", 0.0, Box::new(|x| x)),
         // As `%.2f` writes them: rounding to 1 cm, sigma q / sqrt(12).
         ("rounded to 1 cm", step_m / 12f64.sqrt(), Box::new(|x: f64| format!("{x:.2}").parse().unwrap())),
