@@ -278,6 +278,37 @@ def test_check_exits_0_when_met_and_1_when_not(scenario: Path, tmp_path: Path) -
     assert "allocation" in verdict and "uniform" in verdict
 
 
+#: Every noise process, so the allocation lists every noise group (the longest name: 38 characters).
+NOISE = """
+[uncertainty.accelerometer]
+bias_m_s2 = [0.01, 0.01, 0.01]
+velocity_random_walk_m_s_rt_h = [0.05, 0.05, 0.05]
+bias_instability_m_s2 = [1e-4, 1e-4, 1e-4]
+bias_correlation_s = [100.0, 100.0, 100.0]
+acceleration_random_walk_m_s2_rt_h = [1e-3, 1e-3, 1e-3]
+
+[uncertainty.gyro]
+bias_deg_h = [1.0, 1.0, 1.0]
+angle_random_walk_deg_rt_h = [0.1, 0.1, 0.1]
+bias_instability_deg_h = [0.5, 0.5, 0.5]
+bias_correlation_s = [100.0, 100.0, 100.0]
+rate_random_walk_deg_h_rt_h = [0.5, 0.5, 0.5]
+"""
+
+
+def test_the_allocation_table_keeps_its_columns_with_long_group_names(tmp_path: Path) -> None:
+    noisy = write(tmp_path / "n.toml", SCENARIO + '[uncertainty]\ndistribution = "normal"\n' + NOISE)
+    req = write(tmp_path / "r.toml", '[[requirement]]\nquantity = "position_error_norm"\nlimit = 1e4\nbasis = "3sigma"\n')
+    proc = exits(run_module("check", noisy, "--requirements", req, "--out", tmp_path / "o"), 0)
+    table = proc.stdout[proc.stdout.index("allocation:") :].splitlines()[1:]
+    rows = [line for line in table if line.startswith("  ")]
+    groups = [line.split()[0] for line in rows]
+    assert "accelerometer.acceleration_random_walk" in groups and "uniform" in groups, proc.stdout
+    # Each value starts in one column, after the longest group's name and a space.
+    starts = {len(line) - len(line[len(group) + 2 :].lstrip()) for line, group in zip(rows, groups)}
+    assert starts == {2 + max(map(len, groups)) + 1}, proc.stdout
+
+
 def test_check_bad_input_exits_2(scenario: Path, uncertain: Path, tmp_path: Path) -> None:
     bad = write(tmp_path / "bad.toml", '[[requirement]]\nquantity = "range"\nlimit = 1.0\n')
     assert (

@@ -10,6 +10,7 @@ import csv
 import io
 import json
 import re
+import time
 from pathlib import Path
 from typing import Any
 
@@ -135,21 +136,45 @@ def test_plots_and_no_plot_together_are_refused(scenario: Path, tmp_path: Path) 
 # --- 18. the cost of sins stats, progress, --method both, relative figures, numbers -----------------
 
 
-def test_stats_refuses_a_monte_carlo_past_the_limit_without_force(scenario: Path, tmp_path: Path, capsys: Any) -> None:
+def test_stats_refuses_a_monte_carlo_past_the_limit_without_no_time_limit(
+    scenario: Path, tmp_path: Path, capsys: Any
+) -> None:
     assert main("stats", scenario, "--out", tmp_path / "o", "--runs", "1000000000000") == 2
     err = capsys.readouterr().err
-    assert "--runs 1000000000000 would take about" in err and "--force" in err and "600 s" in err
+    assert "--runs 1000000000000 would take about" in err and "--no-time-limit" in err and "600 s" in err
+    assert "--force" not in err
     assert not (tmp_path / "o" / "stats.csv").exists()
 
 
-def test_stats_runs_past_the_limit_with_force(
+def test_stats_runs_past_the_limit_with_no_time_limit_and_not_with_force(
     scenario: Path, tmp_path: Path, capsys: Any, monkeypatch: Any
 ) -> None:
     monkeypatch.setattr(cli, "STATS_LIMIT_S", 1e-6)
     monkeypatch.setattr(cli, "CALIBRATE_ABOVE_RUNS", 10)
     assert main("stats", scenario, "--out", tmp_path / "o", "--runs", "1000", "--no-plot") == 2
-    assert "--force" in capsys.readouterr().err
-    assert main("stats", scenario, "--out", tmp_path / "o", "--runs", "1000", "--no-plot", "--force") == 0
+    assert "--no-time-limit" in capsys.readouterr().err
+    # --force is for files only: it no longer lifts the time limit.
+    assert main("stats", scenario, "--out", tmp_path / "o", "--runs", "1000", "--no-plot", "--force") == 2
+    assert main("stats", scenario, "--out", tmp_path / "o", "--runs", "1000", "--no-plot", "--no-time-limit") == 0
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        main("stats", "--help")
+    help_text = " ".join(capsys.readouterr().out.split())
+    force_help = help_text[help_text.index("--force ") : help_text.index("--runs N")]
+    assert "overwrite files" in force_help and "time" not in force_help
+    assert "--no-time-limit run a computation estimated to take more than 600 s" in help_text
+
+
+def test_the_stats_time_estimate_does_not_follow_the_load_of_the_machine(scenario: Path, monkeypatch: Any) -> None:
+    # A loaded machine stretches the wall time of the calibration (here 4 times, as 8 programs
+    # on 2 cores do) but not its CPU time: the estimate, and so the refusal, stays.
+    s = sins.Scenario.from_toml(str(scenario))
+    monkeypatch.setattr(cli, "CALIBRATE_ABOVE_RUNS", 10)
+    idle = [cli.estimate_stats_seconds(s, 100_000, 0, "all", 0) for _ in range(3)]
+    real = time.perf_counter
+    monkeypatch.setattr(time, "perf_counter", lambda: 4.0 * real())
+    loaded = [cli.estimate_stats_seconds(s, 100_000, 0, "all", 0) for _ in range(3)]
+    assert 0.5 < min(loaded) / min(idle) < 2.0, (idle, loaded)
 
 
 def test_progress_on_a_non_terminal_prints_lines_as_it_goes() -> None:
@@ -203,7 +228,9 @@ def test_numbers_print_in_shortest_form_and_zero_as_0(tmp_path: Path, capsys: An
     path.write_text(VERTICAL, encoding="utf-8")
     assert main("run", path, "--out", tmp_path / "o") == 0
     assert main("budget", path, "--out", tmp_path / "b", "--no-plot", "--at", "0.1") == 0
-    out = capsys.readouterr().out
+    # The numbers, not the paths: pytest's first temporary folder is .../pytest-0/, whose "-0" is
+    # no signed zero.
+    out = capsys.readouterr().out.replace(str(tmp_path), "TMP")
     assert "t_end = 0.3 s" in out and "t = 0.1 s" in out
     assert not re.findall(r"(?<![\d.])[-+]0(?:\.0*)?(?![\d.e])", out), "a signed zero is printed"
 

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 import sins
@@ -162,6 +163,7 @@ def test_a_failed_summary_write_leaves_the_earlier_summary_intact(
     out = tmp_path / "run"
     assert main("run", scenario, "--out", out) == 0
     before = (out / "summary.json").read_bytes()
+    errors_before = (out / "errors.csv").read_bytes()
     real = Path.write_text
 
     def half_then_full_disk(self: Path, text: str, *args: Any, **kwargs: Any) -> int:
@@ -174,11 +176,14 @@ def test_a_failed_summary_write_leaves_the_earlier_summary_intact(
     scenario.write_text(SMALL.replace("0.01, 0.0, 0.0]", "0.02, 0.0, 0.0]"), encoding="utf-8")
     capsys.readouterr()
     assert main("run", scenario, "--out", out) == 2
-    assert "No space left on device" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "No space left on device" in err
     assert (out / "summary.json").read_bytes() == before
+    # errors.csv, written before the failure, is not put in place either: the earlier run whole.
+    assert (out / "errors.csv").read_bytes() == errors_before
+    assert "summary.json" in err and ".tmp" not in err
     no_temporary_files(out)
     monkeypatch.undo()
-    # errors.csv was replaced (atomically) before the failure and is recorded: no --force needed.
     assert main("run", scenario, "--out", out) == 0
 
 
@@ -247,7 +252,9 @@ def test_a_full_disk_leaves_the_earlier_csvs_and_toml_intact(tmp_path: Path) -> 
         f"import sys; from sins import cli; sys.exit(cli.main(['example', '--out', {str(out)!r}]))", 50_000, tmp_path
     )
     assert proc.returncode == 2, proc.stderr
-    assert "errors.csv" in proc.stderr and "Traceback" not in proc.stderr
+    # The file being written, not its temporary file.
+    assert f"sins: error: {out / 'errors.csv'}: " in proc.stderr, proc.stderr
+    assert ".tmp" not in proc.stderr and "Traceback" not in proc.stderr
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     # The Python API's writers, the same way.
     code = (
@@ -261,3 +268,93 @@ def test_a_full_disk_leaves_the_earlier_csvs_and_toml_intact(tmp_path: Path) -> 
     assert "errors.csv" in proc.stdout and "scenario.toml" in proc.stdout, proc.stdout
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     no_temporary_files(out)
+
+
+# --- issue 17, item 5: an interrupted or failed rerun leaves the earlier complete set -------------
+
+UNCERTAIN = (
+    SMALL
+    + """
+[uncertainty]
+distribution = "normal"
+[uncertainty.accelerometer]
+bias_m_s2 = [0.01, 0.01, 0.01]
+"""
+)
+
+
+def _allan_log(path: Path, seed: int) -> None:
+    """A static record: white noise on every axis, 20 Hz for 500 s."""
+    rng = np.random.default_rng(seed)
+    n = 10_000
+    t = np.arange(n) / 20.0
+    accel = rng.normal(0.0, 1e-3, (n, 3)) + [0.0, 9.81, 0.0]
+    rate = rng.normal(0.0, 1e-4, (n, 3))
+    header = "t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s"
+    np.savetxt(path, np.column_stack([t, accel, rate]), delimiter=",", header=header, comments="")
+
+
+def _command(name: str, folder: Path, rerun: bool) -> list[str]:
+    """The command line of ``name`` on small inputs; the ``rerun``'s inputs (a harder push, another
+    record, another method) give other files."""
+    scenario = folder / "s.toml"
+    push = "[21.0, 0.0, 0.0]" if rerun else "[20.0, 0.0, 0.0]"
+    scenario.write_text(UNCERTAIN.replace("[20.0, 0.0, 0.0]", push), encoding="utf-8")
+    req = folder / "req.toml"
+    req.write_text('[[requirement]]\nquantity = "dx"\nlimit = 1000.0\n', encoding="utf-8")
+    params = folder / "params.csv"
+    row = ",".join(["0.01"] + ["0.0"] * (len(sins.PARAMETER_NAMES) - 1))
+    params.write_text(",".join(sins.PARAMETER_NAMES) + "\n" + f"{row}\n" * 3, encoding="utf-8")
+    log = folder / "log.csv"
+    if name == "allan":
+        _allan_log(log, 2 if rerun else 1)
+    return {
+        "run": ["run", str(scenario), "--method", "both"],
+        "imu": ["imu", str(scenario)],
+        "budget": ["budget", str(scenario), "--no-plot"],
+        "stats": ["stats", str(scenario), "--runs", "50", "--no-plot"],
+        "check": ["check", str(scenario), "--requirements", str(req), "--plots"],
+        "batch": ["batch", str(scenario), "--params", str(params), "--plots"],
+        "example": ["example", "--method", "both" if rerun else "linear"],
+        "allan": ["allan", str(log), "--no-plot"],
+    }[name]
+
+
+#: Runs sins.cli.main with a real SIGINT sent to this process as file number sys.argv[1] of the
+#: command is about to be written (the earlier ones written already): Ctrl-C in mid-command.
+INTERRUPT_AT_FILE = """
+import os, signal, sys
+from sins import _output, cli
+write = _output.OutputDir.write
+calls = []
+def interrupted(self, name, fn):
+    calls.append(name)
+    if len(calls) == int(sys.argv[1]):
+        os.kill(os.getpid(), signal.SIGINT)
+    return write(self, name, fn)
+_output.OutputDir.write = interrupted
+sys.exit(cli.main(sys.argv[2:]))
+"""
+
+
+@pytest.mark.parametrize("command", ["run", "imu", "budget", "stats", "check", "batch", "example", "allan"])
+def test_ctrl_c_in_a_rerun_leaves_the_earlier_complete_results(command: str, tmp_path: Path) -> None:
+    if command == "allan":
+        pytest.importorskip("allantools")
+        pytest.importorskip("scipy")
+    out = tmp_path / "out"
+    assert main(*_command(command, tmp_path, rerun=False), "--out", out) in (0, 1)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    args = [*_command(command, tmp_path, rerun=True), "--out", str(out)]
+    # The example's first two files (scenario.toml, errors.csv) are the same in both runs.
+    at = "3" if command == "example" else "2"
+    proc = subprocess.run(
+        [sys.executable, "-c", INTERRUPT_AT_FILE, at, *args], capture_output=True, text=True, timeout=300, check=False
+    )
+    assert proc.returncode == 130, proc.stderr
+    assert "interrupted" in proc.stderr and "Traceback" not in proc.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before, "the earlier results changed"
+    no_temporary_files(out)
+    # The rerun, not interrupted, replaces them all (no --force: the folder is still sins's).
+    assert main(*args) in (0, 1)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} != before

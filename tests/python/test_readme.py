@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import csv
 import re
+import shlex
 from pathlib import Path
 
 import pytest
+
+import sins
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 
@@ -28,3 +32,57 @@ def test_readme_python_block_runs(
         out = capsys.readouterr().out
         assert "max |dx|" in out
         assert (tmp_path / "errors.csv").read_text().startswith("t,dx,dy,dz,")
+
+
+ROOT = README.parent
+#: A placeholder the reader replaces (SCENARIO.toml, REQ.toml, PARAMS.csv, LOG.csv), not a file.
+PLACEHOLDER = re.compile(r"^[A-Z_]+\.[a-z]+$")
+
+
+def command_lines() -> list[str]:
+    """The commands of the README's shell blocks (```bash, ```sh and plain ```), comments cut."""
+    commands, language = [], None
+    for line in README.read_text(encoding="utf-8").splitlines():
+        if line.startswith("```"):
+            language = line[3:].strip() if language is None else None  # an opening or a closing fence
+        elif language in ("bash", "sh", ""):
+            command = line.split(" #", 1)[0].strip()
+            if re.match(r"(sins|bash|python|RAYON_NUM_THREADS=1 dask) ", command):
+                commands.append(command)
+    return commands
+
+
+def test_every_file_a_readme_command_names_is_in_the_repository() -> None:
+    commands = command_lines()
+    assert any(c.startswith("sins study ") for c in commands) and any(c.startswith("sins batch ") for c in commands)
+    missing = []
+    for command in commands:
+        words = shlex.split(command)
+        for flag, word in zip(["", *words], words):
+            if flag == "--out" or PLACEHOLDER.match(word) or word.startswith("-") or "://" in word:
+                continue  # a folder the command makes, a placeholder, a flag, an address
+            if "/" in word or re.search(r"\.(toml|csv|py)$", word):
+                if not (ROOT / word).exists():
+                    missing.append(f"{word} (in `{command}`)")
+    assert not missing, missing
+
+
+def test_the_shipped_example_scenario_and_params_run() -> None:
+    examples = ROOT / "python" / "examples"
+    scenario = sins.Scenario.from_toml(str(examples / "scenario.toml"))
+    # What `sins example` writes as scenario.toml: the article's example.
+    assert scenario.to_dict() == sins.article_example().to_dict()
+    with (examples / "params.csv").open(newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and set(rows[0]) == set(sins.PARAMETER_NAMES)
+    table = dict(zip(sins.PARAMETER_NAMES, scenario.sensor_parameters()))
+    assert {k: float(v) for k, v in rows[0].items()} == pytest.approx(table, rel=1e-15, abs=0.0)
+
+
+def test_the_readme_lists_every_key_of_the_final_errors_on_the_ground() -> None:
+    text = " ".join(README.read_text(encoding="utf-8").split())
+    listed = text[text.index("`summary.json`'s `earth`: the final") :].split(". The run also prints them")[0]
+    keys = set(re.findall(r"`([a-z_]+)`", listed)) - {"earth"}
+    result = sins.run(sins.Scenario.from_toml(str(ROOT / "python" / "examples" / "launch.toml")))
+    assert result.earth is not None
+    assert keys == set(result.earth.final), sorted(set(result.earth.final) ^ keys)

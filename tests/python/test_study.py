@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import importlib
+import re
 import signal
 import subprocess
 import sys
@@ -55,6 +56,12 @@ def test_study_writes_one_row_per_case_the_same_with_and_without_dask(tmp_path: 
     assert "no_such_scenario.toml" in rows[1]["error"] and "bias_deg_hh" in rows[4]["error"]
     assert rows[0]["final position_limit"] == "5.0" and rows[0]["final position_verdict"] in ("met", "not met")
     assert (tmp_path / "cluster" / "study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The time of each case's line counts from the study's start, as its closing total does.
+    so_far = [float(m) for m in re.findall(r"; ([\d.]+) s so far\)", on_cluster.stderr)]
+    closing = re.search(r"6 of 6 cases in ([\d.]+) s", on_cluster.stdout)
+    assert closing is not None, on_cluster.stdout
+    total = float(closing.group(1))
+    assert len(so_far) == 6 and so_far == sorted(so_far) and so_far[-1] <= total + 0.05, (so_far, total)
 
     in_process = run_cli("study", path, "--out", tmp_path / "local", "--no-plot", no_dask=True)
     assert in_process.returncode == 1, in_process.stderr
@@ -113,10 +120,16 @@ def test_a_grid_of_several_sections_names_its_cases_and_reaches_the_scenario(tmp
     assert spec.cases[1].scenario.to_dict()["accelerometer"]["scale"] == [0.0, 0.0, 0.0]
 
 
-def test_ctrl_c_writes_the_finished_rows_and_exits_130(tmp_path: Path) -> None:
+def test_ctrl_c_in_a_rerun_keeps_the_earlier_study_and_writes_the_finished_rows_beside_it(tmp_path: Path) -> None:
     path = write_study(tmp_path, runs=0, nonlinear_runs=60000)  # about 2 s a case
+    out = tmp_path / "out"
+    # The complete study first (three cases fail by design: exit 1).
+    complete = run_cli("study", path, "--out", out, "--workers", "2")
+    assert complete.returncode == 1, complete.stderr
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert len(read_csv(out / "study.csv")) == 6 and "study.png" in before
     code = "import sys\nfrom sins.cli import main\nsys.exit(main(sys.argv[1:]))"
-    args = [sys.executable, "-c", code, "study", str(path), "--out", str(tmp_path / "out"), "--workers", "2"]
+    args = [sys.executable, "-c", code, "study", str(path), "--out", str(out), "--workers", "2"]
     proc = subprocess.Popen(args, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     assert proc.stderr is not None
     lines = []
@@ -131,9 +144,17 @@ def test_ctrl_c_writes_the_finished_rows_and_exits_130(tmp_path: Path) -> None:
     _, rest = proc.communicate(timeout=60)
     stderr = "".join(lines) + rest
     assert proc.returncode == 130, stderr
-    assert "interrupted" in stderr and "Traceback" not in stderr
-    rows = read_csv(tmp_path / "out" / "study.csv")
+    assert "interrupted" in stderr and "Traceback" not in stderr and "removed" not in stderr
+    assert "the earlier study.csv and study.png kept" in stderr
+    # The earlier complete study as it was, the finished rows of this one beside it.
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name in before} == before
+    rows = read_csv(out / "study_interrupted.csv")
     assert 1 <= len(rows) < 6 and any(r["status"] == "ok" for r in rows)
+    # The next complete study replaces both (no --force: they are sins's).
+    again = run_cli("study", path, "--out", out, "--no-plot", no_dask=True)
+    assert again.returncode == 1, again.stderr
+    assert "study_interrupted.csv" in again.stderr and "removed the earlier run's" in again.stderr
+    assert not (out / "study_interrupted.csv").exists() and len(read_csv(out / "study.csv")) == 6
 
 
 def test_the_example_study_has_its_nine_cases() -> None:
@@ -147,3 +168,50 @@ def test_the_example_study_has_its_nine_cases() -> None:
     assert steady["uncertainty"]["gyro"]["angle_random_walk_deg_rt_h"] == [0.002] * 3
     assert steady["uncertainty"]["initial_errors"]["position_m"] == [1.0] * 3
     assert [r["name"] for r in spec.requirements["requirement"]] == ["final position", "final velocity", "attitude"]
+
+
+# --- issue 17: the Python API's checks are the command line's ---------------------------------------
+
+#: sins.study(path, workers=...) in a fresh Python, with a timeout: workers=0 used to hang for ever.
+STUDY_WITH_WORKERS = """
+import sys, sins
+try:
+    sins.study(sys.argv[1], workers=eval(sys.argv[2]))
+except (TypeError, sins.SinsError) as e:
+    print(type(e).__name__, e)
+"""
+
+
+@pytest.mark.parametrize(
+    ("workers", "error"),
+    [
+        ("0", "SinsError workers = 0 is invalid: at least 1 worker"),
+        ("-2", "SinsError workers = -2 is invalid: at least 1 worker"),
+        ("1.5", "TypeError workers = 1.5 is not an integer (a float)"),
+        ("True", "TypeError workers = True is not an integer (a bool)"),
+        ("'2'", "TypeError workers = '2' is not an integer (a str)"),
+    ],
+)
+def test_sins_study_refuses_a_worker_count_as_the_command_line_does(tmp_path: Path, workers: str, error: str) -> None:
+    path = write_study(tmp_path, runs=0, nonlinear_runs=0)
+    proc = subprocess.run(
+        [sys.executable, "-c", STUDY_WITH_WORKERS, str(path), workers],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert proc.stdout.strip() == error, proc.stdout + proc.stderr
+    if workers.lstrip("-").isdigit():
+        cli = run_cli("study", path, "--out", tmp_path / "o", "--workers", workers)
+        assert cli.returncode == 2 and f"argument --workers: {workers} is invalid: at least 1 worker" in cli.stderr
+
+
+def test_a_bad_study_file_is_a_sins_error_exported_as_sins_study_error(tmp_path: Path) -> None:
+    assert issubclass(sins.StudyError, sins.SinsError) and issubclass(sins.StudyError, ValueError)
+    assert "StudyError" in sins.__all__ and sins.StudyError is study_module.StudyError
+    with pytest.raises(sins.SinsError, match="study.bogus: unknown key"):
+        sins.study({"study": {"bogus": 1}})
+    with pytest.raises(sins.StudyError, match="not valid TOML"):
+        (tmp_path / "bad.toml").write_text("[study\n", encoding="utf-8")
+        sins.study(tmp_path / "bad.toml")

@@ -468,14 +468,18 @@ impl fmt::Display for Verdict {
             )?;
         }
         writeln!(f, "allocation: the largest multiple of each group's present size meeting every requirement")?;
-        for a in self.allocation.iter().chain(std::iter::once(&self.uniform)) {
+        // As wide as the longest group's name (a noise group's reaches 38 characters), so the
+        // values stay in one column.
+        let groups = self.allocation.iter().chain(std::iter::once(&self.uniform));
+        let group_width = groups.clone().map(|a| a.group.len()).max().unwrap_or(0).max(32);
+        for a in groups {
             let value = match a.status {
                 AllocationStatus::Limited => format!("{:.4}", a.multiple),
                 AllocationStatus::Unbounded => format!(">= {MAX_MULTIPLE}"),
                 AllocationStatus::Infeasible => "none (the others alone fail)".to_owned(),
             };
             let binding = a.binding.map(|i| format!("  (binding: {})", self.results[i].name)).unwrap_or_default();
-            writeln!(f, "  {:<32} {value}{binding}", a.group)?;
+            writeln!(f, "  {:<group_width$} {value}{binding}", a.group)?;
         }
         Ok(())
     }

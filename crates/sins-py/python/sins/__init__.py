@@ -16,7 +16,8 @@ The numerics live in the Rust core (``sins-core``); this package is its Python f
   process alone (a :class:`VarianceBudget`);
 - :func:`study` -- a trade study: many scenarios (paths and a grid of alternatives) checked against
   the requirements and given their statistics, in this process or on a Dask cluster (a
-  :class:`StudyResult`); ``client=`` on :func:`statistics` and :func:`run_batch` spreads their
+  :class:`StudyResult`; a study file that cannot be read raises :exc:`StudyError`, a
+  :exc:`SinsError`); ``client=`` on :func:`statistics` and :func:`run_batch` spreads their
   samples or rows over a ``dask.distributed.Client``'s workers, with the same numbers bit for bit;
 - :func:`check` -- the verdict on a requirements file, with the allocation (a :class:`Verdict`);
 - :func:`allan` -- sensor noise from a static record: the overlapping Allan deviation per axis and
@@ -69,7 +70,7 @@ from sins._sins import (
     variance_budget,
 )
 from sins.allan import AllanResult, AllanUnavailable, allan
-from sins.study import StudyInterrupted, StudyResult, study
+from sins.study import StudyError, StudyInterrupted, StudyResult, study
 
 __all__ = [
     "AllanResult",
@@ -88,6 +89,7 @@ __all__ = [
     "SinsError",
     "SinsWarning",
     "Statistics",
+    "StudyError",
     "StudyInterrupted",
     "StudyResult",
     "VarianceBudget",

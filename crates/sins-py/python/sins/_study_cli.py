@@ -4,7 +4,8 @@ stderr per finished case. ``--workers N`` (default: the cores of this machine) s
 ``LocalCluster`` of N one-thread worker processes; ``--scheduler`` connects to a running scheduler
 (``dask scheduler`` and ``dask worker ADDRESS`` on the machines). Without Dask installed the study
 runs in this process, with the same numbers, and says so. Ctrl-C cancels the cases not finished,
-writes the finished rows and exits 130. Exit 0 when every case ran and met every requirement, 1
+writes the finished rows to ``DIR/study_interrupted.csv`` (``study.csv`` and ``study.png`` stay the
+last complete study's) and exits 130. Exit 0 when every case ran and met every requirement, 1
 when one failed or did not, 2 for bad input."""
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ def _workers(text: str) -> int:
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is invalid: at least 1 worker")
+        raise argparse.ArgumentTypeError(f"{value} {study_module.WORKERS_INVALID}")
     return value
 
 
@@ -110,10 +111,11 @@ def _have_dask() -> bool:
 
 
 class _CaseProgress:
-    """One line on stderr per finished case."""
+    """One line on stderr per finished case, with the time since ``started`` (the study's start,
+    the one its closing total counts from)."""
 
-    def __init__(self) -> None:
-        self.started = time.perf_counter()
+    def __init__(self, started: float) -> None:
+        self.started = started
 
     def __call__(self, row: dict[str, Any], done: int, total: int) -> None:
         if row["status"] != "ok":
@@ -130,15 +132,19 @@ class _CaseProgress:
         )
 
 
+#: Where an interrupted study writes its finished rows: study.csv and study.png stay the last
+#: complete study's.
+INTERRUPTED_CSV = "study_interrupted.csv"
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     _require_figures(args.plots, True, "study.png")
     od = OutputDir(args.out, force=args.force, inputs=[args.study])
-    od.check(["study.csv"] + (["study.png"] if args.plots else []))
+    od.check(["study.csv", INTERRUPTED_CSV] + (["study.png"] if args.plots else []))
     try:
         spec = study_module.load(args.study)
     except study_module.StudyError as e:
         raise CliError(str(e)) from None
-    progress = _CaseProgress()
     interrupted = False
     if not _have_dask():
         if args.scheduler is not None:
@@ -148,33 +154,41 @@ def cmd_study(args: argparse.Namespace) -> int:
             "results",
             file=sys.stderr,
         )
-        client_cm: Any = None
-    else:
-        client_cm = open_client(args.scheduler, args.workers, "the study")
+    # The study's time, of its cases and of the closing total, counts from here: the cluster's
+    # start included, as sins.study(workers=N) counts it.
+    started = time.perf_counter()
+    client_cm = open_client(args.scheduler, args.workers, "the study") if _have_dask() else None
     try:
-        started = time.perf_counter()
         try:
-            result = study_module._run(spec, client_cm, progress, started)
+            result = study_module._run(spec, client_cm, _CaseProgress(started), started)
         except study_module.StudyInterrupted as e:
             result = e.result
             interrupted = True
     finally:
         if client_cm is not None:
             close_client(client_cm, args.scheduler)
-    written = [od.write("study.csv", result.to_csv)]
-    if args.plots and not interrupted:
-        title = str(args.study)
-        written.append(od.write("study.png", lambda tmp: study_module.save_study(tmp, result, title=title)))
+    if interrupted:
+        # The finished rows beside the earlier complete study, which stays as it was.
+        written = [od.write(INTERRUPTED_CSV, result.to_csv)]
+    else:
+        written = [od.write("study.csv", result.to_csv)]
+        if args.plots:
+            title = str(args.study)
+            written.append(od.write("study.png", lambda tmp: study_module.save_study(tmp, result, title=title)))
     failed = [r for r in result.rows if r["status"] != "ok"]
     not_met = [r for r in result.rows if any(v == "not met" for k, v in r.items() if k.endswith("_verdict"))]
     print(
         f"{args.study}: {len(result.rows)} of {result.cases} cases in {result.seconds:.2f} s ({result.engine}): "
         f"{len(failed)} failed, {len(not_met)} not meeting every requirement"
     )
+    od.finish(keep_earlier=interrupted)
     _wrote(written)
     if interrupted:
-        od.finish()
-        print(f"sins: interrupted: {len(result.rows)} finished cases written to study.csv", file=sys.stderr)
+        kept = [n for n in ("study.csv", "study.png") if od.path(n).is_file()]
+        print(
+            f"sins: interrupted: {len(result.rows)} finished cases written to {od.path(INTERRUPTED_CSV)}"
+            + (f"; the earlier {' and '.join(kept)} kept" if kept else ""),
+            file=sys.stderr,
+        )
         return 130
-    od.finish()
     return EXIT_OK if not failed and not not_met else EXIT_NOT_MET

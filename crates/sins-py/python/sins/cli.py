@@ -22,8 +22,8 @@ Subcommands:
     The statistics for the scenario's ``[uncertainty]``: ``DIR/stats.csv`` (``t``, ``sigma_*`` of
     the covariance, ``mean_*``, and with runs ``mc_mean_*``, ``mc_sigma_*``, with nonlinear runs
     ``nl_mean_*``, ``nl_sigma_*``) and ``DIR/stats.png``; progress lines on stderr. A Monte Carlo
-    estimated (by a short calibration) to take more than :data:`STATS_LIMIT_S` is refused without
-    ``--force``.
+    estimated (by a short calibration, on CPU time) to take more than :data:`STATS_LIMIT_S` is
+    refused without ``--no-time-limit``.
 
 ``sins check SCENARIO.toml --requirements REQ.toml --out DIR``
     The verdict on the requirements: ``DIR/check.json`` and a printed table (``--plots``:
@@ -41,7 +41,8 @@ Subcommands:
     requirements verdicts and time in ``DIR/study.csv``, the cases against the limits in
     ``DIR/study.png``; on a Dask ``LocalCluster`` of N workers (default: the cores) or a running
     scheduler, in this process without Dask (``sins[dask]``). Exit 1 when a case failed or missed a
-    requirement; Ctrl-C writes the finished rows and exits 130.
+    requirement; Ctrl-C writes the finished rows to ``DIR/study_interrupted.csv`` (the earlier
+    ``study.csv`` and ``study.png`` kept) and exits 130.
 
 ``sins allan LOG.csv --out DIR``
     The overlapping Allan deviation of a static record (the flight CSV columns, any uniform rate)
@@ -52,7 +53,8 @@ Subcommands:
 
 Every command takes ``--plots`` / ``--no-plot``: ``budget``, ``stats`` and ``allan`` draw their
 figure by default, the others only with ``--plots``. Every command writes into ``--out DIR`` atomically
-(temporary file, then rename), never overwrites a file there that sins did not write or that
+(temporary files, renamed into place together when the command completes: a failed or interrupted
+command leaves the earlier run's files as they were), never overwrites a file there that sins did not write or that
 changed since (``--force`` does), and removes the files an earlier command wrote there and this one
 did not (``DIR/.sins-run.json`` records what sins wrote), so a folder holds one run's results.
 
@@ -68,6 +70,7 @@ import csv
 import importlib
 import json
 import math
+import os
 import re
 import sys
 import time
@@ -79,8 +82,8 @@ from typing import Any, Callable, Literal
 import numpy as np
 
 import sins
-from sins._output import OutputDir, OutputError
-from sins.plots import PlotsUnavailable
+from sins._output import OutputDir, OutputError, discard_unfinished
+from sins.plots import TOP_INVALID, PlotsUnavailable
 
 #: The error columns of ``errors.csv`` that ``summary.json`` reports, with their units, in order.
 ERROR_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -115,7 +118,7 @@ EXAMPLE_BUDGET_COMPONENTS = ("dx", "dz", "dtheta")
 #: navigation (a vertical launch ends with |x| ~ 1e-9 m and dx/x ~ 1e13 %).
 RELATIVE_MIN_FRACTION = 0.01
 
-#: ``sins stats`` refuses, without ``--force``, a computation estimated to take longer, s.
+#: ``sins stats`` refuses, without ``--no-time-limit``, a computation estimated to take longer, s.
 STATS_LIMIT_S = 600.0
 #: Above this many samples ``sins stats`` times a small calibration before the real run.
 CALIBRATE_ABOVE_RUNS = 20_000
@@ -490,8 +493,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = sins.Scenario.from_toml(str(args.scenario))
     od.check(run_names(args.method, args.plots, earth=has_launch_site(scenario)))
     _, written = execute(scenario, od, args.method, args.plots, compare_with_article=False, title=str(args.scenario))
-    _wrote(written)
     od.finish()
+    _wrote(written)
     return EXIT_OK
 
 
@@ -499,8 +502,9 @@ def cmd_imu(args: argparse.Namespace) -> int:
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
     od.check(["imu.csv", "imu_increments.csv"])
     truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)))
-    _wrote([od.write("imu.csv", truth.to_csv), od.write("imu_increments.csv", truth.to_increments_csv)])
+    written = [od.write("imu.csv", truth.to_csv), od.write("imu_increments.csv", truth.to_increments_csv)]
     od.finish()
+    _wrote(written)
     return EXIT_OK
 
 
@@ -530,8 +534,8 @@ def cmd_example(args: argparse.Namespace) -> int:
         written.append(
             od.write("budget.png", lambda tmp: plots.save_budget(tmp, budget, title="The article's example"))
         )
-    _wrote(written)
     od.finish()
+    _wrote(written)
     return EXIT_OK
 
 
@@ -583,7 +587,7 @@ def _at_message(e: Exception) -> str:
 def cmd_budget(args: argparse.Namespace) -> int:
     _require_figures(args.plots, True, "budget.png")
     if args.top < 1:
-        raise CliError(f"--top {args.top} is invalid: must be >= 1")
+        raise CliError(f"--top {args.top} {TOP_INVALID}")
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
     od.check(["budget.csv", "budget_groups.csv", "influence.csv"] + (["budget.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
@@ -603,8 +607,8 @@ def cmd_budget(args: argparse.Namespace) -> int:
         from sins import plots
 
         written.append(od.write("budget.png", lambda tmp: plots.save_budget(tmp, budget, title=str(args.scenario))))
-    _wrote(written)
     od.finish()
+    _wrote(written)
     return EXIT_OK
 
 
@@ -687,32 +691,50 @@ def _human_duration(seconds: float) -> str:
     return f"{seconds:.3g} s"
 
 
+def _parallel_threads() -> int:
+    """The threads the Monte Carlo runs on: ``RAYON_NUM_THREADS``, else the cores this process
+    may use."""
+    try:
+        threads = int(os.environ.get("RAYON_NUM_THREADS", "0"))
+    except ValueError:
+        threads = 0
+    if threads > 0:
+        return threads
+    affinity = getattr(os, "sched_getaffinity", None)
+    return max(1, len(affinity(0)) if affinity is not None else os.cpu_count() or 1)
+
+
+def _cpu_seconds(call: Callable[[], Any]) -> tuple[Any, float]:
+    """``call()`` and its CPU time over every thread of this process, s: unlike the wall time, it
+    does not grow when other programs load the machine."""
+    started = time.process_time()
+    value = call()
+    return value, time.process_time() - started
+
+
 def estimate_stats_seconds(scenario: Any, runs: int, nonlinear_runs: int, at: str | float, seed: int) -> float:
-    """The wall time ``sins.statistics`` would take, s, from timings on this machine: the
+    """The wall time ``sins.statistics`` would take on an idle machine, s, from CPU timings: the
     covariance alone, a linear Monte Carlo of a few samples (about a million sample-rows at most,
     so the calibration itself stays short) scaled to ``runs``, and an exact-error Monte Carlo of 64
-    samples scaled to ``nonlinear_runs``. Small computations are not timed (0 is returned for them)."""
+    samples scaled to ``nonlinear_runs``, the samples' CPU time shared by the threads they run on.
+    CPU time, not wall time: the estimate (and so the refusal) does not change with the load of
+    the machine. Small computations are not timed (0 is returned for them)."""
     if runs <= CALIBRATE_ABOVE_RUNS and nonlinear_runs <= 200:
         return 0.0
-    started = time.perf_counter()
-    base = sins.statistics(scenario, seed=seed, at=at)
-    base_s = time.perf_counter() - started
+    base, base_s = _cpu_seconds(lambda: sins.statistics(scenario, seed=seed, at=at))
     estimate = base_s
+    threads = _parallel_threads()
     if runs > CALIBRATE_ABOVE_RUNS:
         rows = len(base)
         sample = int(min(4096, max(2, 1_000_000 // max(rows, 1))))
-        started = time.perf_counter()
-        sins.statistics(scenario, runs=sample, seed=seed, at=at)
-        per_sample_s = max(time.perf_counter() - started - base_s, 1e-9) / sample
-        estimate += per_sample_s * runs
+        _, cpu_s = _cpu_seconds(lambda: sins.statistics(scenario, runs=sample, seed=seed, at=at))
+        estimate += max(cpu_s - base_s, 1e-9) / sample * runs / threads
     if nonlinear_runs > 200:
         # A few exact-error samples, timed as the Monte Carlo runs them (in the batch engine's
         # SIMD lanes without noise, one by one with it), on every core.
         sample = 64
-        started = time.perf_counter()
-        sins.statistics(scenario, nonlinear_runs=sample, seed=seed, at=at)
-        per_sample_s = max(time.perf_counter() - started - base_s, 1e-9) / sample
-        estimate += per_sample_s * nonlinear_runs
+        _, cpu_s = _cpu_seconds(lambda: sins.statistics(scenario, nonlinear_runs=sample, seed=seed, at=at))
+        estimate += max(cpu_s - base_s, 1e-9) / sample * nonlinear_runs / threads
     return estimate
 
 
@@ -730,7 +752,7 @@ def cmd_stats(args: argparse.Namespace) -> int:
     except sins.SinsError as e:
         raise CliError(_at_message(e)) from None
     on_cluster = args.scheduler is not None or args.workers is not None
-    if estimate > STATS_LIMIT_S and not args.force and not on_cluster:
+    if estimate > STATS_LIMIT_S and not args.no_time_limit and not on_cluster:
         asked = " ".join(
             f"{flag} {format_count(n)}"
             for flag, n in (("--runs", args.runs), ("--nonlinear-runs", args.nonlinear_runs))
@@ -739,7 +761,7 @@ def cmd_stats(args: argparse.Namespace) -> int:
         raise CliError(
             f"{asked} would take about "
             f"{_human_duration(estimate)} on this machine (timed on a few samples), more than the limit of "
-            f"{STATS_LIMIT_S:g} s: pass --force to run it anyway, or fewer samples"
+            f"{STATS_LIMIT_S:g} s: pass --no-time-limit to run it anyway, or fewer samples"
             + ("" if args.at == "end" else ", or --at end to evaluate the final time only")
         )
     if estimate > 10.0 and not on_cluster:
@@ -786,8 +808,8 @@ def cmd_stats(args: argparse.Namespace) -> int:
         written.append(
             od.write("variance_budget.png", lambda tmp: plots.save_variance_budget(tmp, variance, title=title))
         )
-    _wrote(written)
     od.finish()
+    _wrote(written)
     return EXIT_OK
 
 
@@ -850,8 +872,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         from sins import plots
 
         written.append(od.write("check.png", lambda tmp: plots.save_check(tmp, verdict, title=str(args.scenario))))
-    _wrote(written)
     od.finish()
+    _wrote(written)
     return EXIT_OK if verdict.all_met else EXIT_NOT_MET
 
 
@@ -931,8 +953,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         from sins import plots
 
         written.append(od.write("batch.png", lambda tmp: plots.save_batch(tmp, batch, title=str(args.scenario))))
-    _wrote(written)
     od.finish()
+    _wrote(written)
     return EXIT_OK if not failed else EXIT_NOT_MET
 
 
@@ -983,8 +1005,8 @@ def cmd_allan(args: argparse.Namespace) -> int:
         from sins import plots
 
         written.append(od.write("allan.png", lambda tmp: plots.save_allan(tmp, result, title=str(args.log))))
-    _wrote(written)
     od.finish()
+    _wrote(written)
     return EXIT_OK
 
 
@@ -1102,7 +1124,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Standard deviation of every error component against time by linear propagation "
         "(covariance) and, with --runs, by a seeded Monte Carlo of the linear model; with --nonlinear-runs "
         "also a Monte Carlo of the exact error: stats.csv and stats.png. A computation estimated to take more "
-        f"than {STATS_LIMIT_S:g} s is refused without --force (on this machine; not with --scheduler or "
+        f"than {STATS_LIMIT_S:g} s (timed on CPU time, so whatever the load) is refused without --no-time-limit "
+        "(on this machine; not with --scheduler or "
         "--workers, whose Dask workers run the samples with the same numbers, bit for bit).",
     )
     stats.add_argument(
@@ -1126,6 +1149,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="all",
         metavar="all|end|SECONDS",
         help="the output times evaluated: every one (default), the end, or the one nearest SECONDS",
+    )
+    stats.add_argument(
+        "--no-time-limit",
+        action="store_true",
+        help=f"run a computation estimated to take more than {STATS_LIMIT_S:g} s (refused otherwise); "
+        "--force only overwrites files",
     )
     _add_plots(stats, True, "stats.png")
     from sins import _study_cli  # its cluster options: Dask is imported only when one is asked for
@@ -1201,6 +1230,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("sins: interrupted", file=sys.stderr)
         return 130
+    finally:
+        # A command that failed or was interrupted leaves the earlier run's files as they were.
+        discard_unfinished()
     return EXIT_ERROR
 
 

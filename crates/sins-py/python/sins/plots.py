@@ -50,6 +50,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sins import _counts
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -345,6 +347,10 @@ def _grid(count: int) -> tuple[int, int]:
     return max(1, math.ceil(count / max(cols, 1))), max(cols, 1)
 
 
+#: Why a number of sources shown below 1 is refused (the words of ``sins budget --top``).
+TOP_INVALID = "is invalid: must be >= 1"
+
+
 def plot_budget(
     budget: Any,
     components: Sequence[str] = ANALYSIS_COMPONENTS,
@@ -355,6 +361,7 @@ def plot_budget(
     error at ``budget.t``, as signed horizontal bars ranked by magnitude (largest at the top),
     coloured by triad (accelerometer, gyro, initial errors), in m, m/s or deg; the panel's title
     gives the total (every source at once) and the sum of all contributions."""
+    top = _counts.at_least_one(top, "top", TOP_INVALID)
     rows, cols = _grid(len(components))
     fig, axes = _new_figure(rows, cols, (5.2 * cols, 3.1 * rows))
     from matplotlib.patches import Patch
@@ -405,6 +412,7 @@ def plot_variance_budget(
     ``budget.t`` from single independent sources (random constants and noise processes), ranked
     (largest at the top), coloured by triad; the noise processes hatched. The panel's title gives
     the total 1-sigma (m, m/s or deg)."""
+    top = _counts.at_least_one(top, "top", TOP_INVALID)
     rows, cols = _grid(len(components))
     fig, axes = _new_figure(rows, cols, (5.2 * cols, 3.1 * rows))
     from matplotlib.patches import Patch

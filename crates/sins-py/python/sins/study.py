@@ -27,7 +27,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Callable
 
-from sins import _sins
+from sins import _counts, _sins
 
 #: The sections whose alternatives may name subsections (``[grid.alternatives.uncertainty.gyro.x]``).
 NESTED_SECTIONS = {"uncertainty": ("accelerometer", "gyro", "initial_errors")}
@@ -39,8 +39,9 @@ TOP_LEVEL = "scenario"
 STUDY_KEYS = ("runs", "nonlinear_runs", "seed", "at", "requirements", "scenario")
 
 
-class StudyError(ValueError):
-    """A study file that cannot be read (its cases' own failures are rows, not this)."""
+class StudyError(_sins.SinsError):
+    """A study file that cannot be read (its cases' own failures are rows, not this): a
+    :class:`sins.SinsError`, so a ``ValueError``, exported as ``sins.StudyError``."""
 
 
 class StudyInterrupted(KeyboardInterrupt):
@@ -96,6 +97,17 @@ class Study:
         self.nonlinear_runs = nonlinear_runs
         self.seed = seed
         self.at = at
+
+
+def worker_count(value: Any, name: str = "workers") -> int:
+    """``value`` as a number of worker processes, at least 1: a ``TypeError`` for what is not an
+    integer (a bool, a float, a string), a :class:`sins.SinsError` below 1, with the words of
+    ``sins study --workers``."""
+    return _counts.at_least_one(value, name, WORKERS_INVALID)
+
+
+#: Why a worker count below 1 is refused (the command line's words too).
+WORKERS_INVALID = "is invalid: at least 1 worker"
 
 
 def _count(d: Mapping[str, Any], key: str) -> int:
@@ -424,8 +436,12 @@ def study(
     ``workers``: without a client, a ``LocalCluster`` of that many one-thread worker processes
     started for the study and closed after it (needs ``sins[dask]``); neither: the cases one after
     the other in this process (each on all its cores). The numbers are the same either way.
+    ``workers`` below 1 is a :class:`sins.SinsError`, a non-integer (a bool, a float) a
+    ``TypeError``; a study file that cannot be read is a :class:`StudyError`.
     ``progress(row, done, total)`` is called as each case finishes. Ctrl-C cancels the cases not
     finished and raises :class:`StudyInterrupted` with the finished rows."""
+    if workers is not None:
+        workers = worker_count(workers)
     spec = load(path_or_dict, base_dir=base_dir)
     started = time.perf_counter()
     if client is None and workers is not None:
