@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import sins
+from sins import plots
 from conftest import ARTICLE_SENSORS, flight_dict
 
 
@@ -52,6 +53,15 @@ WRONG_TYPES: list[tuple[str, Callable[[sins.Scenario, sins.Result], Any], str]] 
         lambda s, r: sins.run_batch(s, np.zeros((1, 24)), progress=3),
         "progress must be a callable",
     ),  # type: ignore[arg-type]
+    ("statistics runs bool", lambda s, r: sins.statistics(s, runs=True), "runs must be an integer, not bool"),
+    ("statistics seed bool", lambda s, r: sins.statistics(s, seed=False), "seed must be an integer, not bool"),
+    ("batch params str", lambda s, r: sins.run_batch(s, "x"), "params must be an .N, 24. array of numbers"),  # type: ignore[arg-type]
+    ("batch params dict", lambda s, r: sins.run_batch(s, {}), "params must be .* not dict"),  # type: ignore[arg-type]
+    ("batch params text", lambda s, r: sins.run_batch(s, np.array([["x"] * 24])), "params must be .* dtype <U1"),
+    ("study workers float", lambda s, r: sins.study({}, workers=1.5), r"workers must be an integer, not float \(1.5\)"),  # type: ignore[arg-type]
+    ("study workers bool", lambda s, r: sins.study({}, workers=True), r"workers must be an integer, not bool \(True\)"),
+    ("plot top float", lambda s, r: plots.plot_budget(sins.budget(s), top=2.5), r"top must be an integer, not float \(2.5\)"),  # type: ignore[arg-type]
+    ("plot top bool", lambda s, r: plots.plot_variance_budget(None, top=False), r"top must be an integer, not bool \(False\)"),
     ("setter str", lambda s, r: setattr(copy.copy(s), "duration_s", "1"), "duration_s must be a number"),
     (
         "base_dir int",
@@ -80,6 +90,12 @@ WRONG_VALUES: list[tuple[str, Callable[[sins.Scenario, sins.Result], Any], str]]
     ("dict value", lambda s, r: sins.Scenario.from_dict({"duration_s": "long"}), "duration_s"),
     ("output_every 0", lambda s, r: setattr(copy.copy(s), "output_every", 0), "output_every"),
     ("missing file", lambda s, r: sins.Scenario.from_toml("/nonexistent/s.toml"), "s.toml"),
+    ("batch params 1-D", lambda s, r: sins.run_batch(s, [0.0] * 24), "params has shape"),
+    # The words of sins study --workers 0 and sins budget --top 0 (checked before anything runs).
+    ("study workers 0", lambda s, r: sins.study({}, workers=0), "^workers = 0 is invalid: at least 1 worker$"),
+    ("study workers -3", lambda s, r: sins.study({}, workers=-3), "^workers = -3 is invalid: at least 1 worker$"),
+    ("plot top 0", lambda s, r: plots.plot_budget(None, top=0), "^top = 0 is invalid: must be >= 1$"),
+    ("plot top -1", lambda s, r: plots.plot_variance_budget(None, top=-1), "^top = -1 is invalid: must be >= 1$"),
 ]
 
 

@@ -160,9 +160,9 @@ def test_stats_runs_past_the_limit_with_no_time_limit_and_not_with_force(
     with pytest.raises(SystemExit):
         main("stats", "--help")
     help_text = " ".join(capsys.readouterr().out.split())
-    force_help = help_text[help_text.index("--force ") : help_text.index("--runs N")]
-    assert "overwrite files" in force_help and "time" not in force_help
-    assert "--no-time-limit run a computation estimated to take more than 600 s" in help_text
+    force_help = help_text.split("--force overwrite files", 1)[1].split(" --", 1)[0]
+    assert "time" not in force_help and "limit" not in force_help, force_help
+    assert "--no-time-limit run a computation estimated to take more than" in help_text
 
 
 def test_the_stats_time_estimate_does_not_follow_the_load_of_the_machine(scenario: Path, monkeypatch: Any) -> None:

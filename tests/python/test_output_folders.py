@@ -296,14 +296,15 @@ def _allan_log(path: Path, seed: int) -> None:
 
 def _command(name: str, folder: Path, rerun: bool) -> list[str]:
     """The command line of ``name`` on small inputs; the ``rerun``'s inputs (a harder push, another
-    record, another method) give other files."""
+    seed, limit, parameters, record or method) give other files."""
     scenario = folder / "s.toml"
     push = "[21.0, 0.0, 0.0]" if rerun else "[20.0, 0.0, 0.0]"
     scenario.write_text(UNCERTAIN.replace("[20.0, 0.0, 0.0]", push), encoding="utf-8")
     req = folder / "req.toml"
-    req.write_text('[[requirement]]\nquantity = "dx"\nlimit = 1000.0\n', encoding="utf-8")
+    limit = "2000.0" if rerun else "1000.0"
+    req.write_text(f'[[requirement]]\nquantity = "dx"\nlimit = {limit}\n', encoding="utf-8")
     params = folder / "params.csv"
-    row = ",".join(["0.01"] + ["0.0"] * (len(sins.PARAMETER_NAMES) - 1))
+    row = ",".join(["0.03" if rerun else "0.01"] + ["0.0"] * (len(sins.PARAMETER_NAMES) - 1))
     params.write_text(",".join(sins.PARAMETER_NAMES) + "\n" + f"{row}\n" * 3, encoding="utf-8")
     log = folder / "log.csv"
     if name == "allan":
@@ -312,11 +313,11 @@ def _command(name: str, folder: Path, rerun: bool) -> list[str]:
         "run": ["run", str(scenario), "--method", "both"],
         "imu": ["imu", str(scenario)],
         "budget": ["budget", str(scenario), "--no-plot"],
-        "stats": ["stats", str(scenario), "--runs", "50", "--no-plot"],
+        "stats": ["stats", str(scenario), "--runs", "50", "--seed", "1" if rerun else "0", "--no-plot"],
         "check": ["check", str(scenario), "--requirements", str(req), "--plots"],
         "batch": ["batch", str(scenario), "--params", str(params), "--plots"],
         "example": ["example", "--method", "both" if rerun else "linear"],
-        "allan": ["allan", str(log), "--no-plot"],
+        "allan": ["allan", str(log)],
     }[name]
 
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import csv
+import math
 import re
 import shlex
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import sins
@@ -73,10 +75,17 @@ def test_the_shipped_example_scenario_and_params_run() -> None:
     # What `sins example` writes as scenario.toml: the article's example.
     assert scenario.to_dict() == sins.article_example().to_dict()
     with (examples / "params.csv").open(newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    assert len(rows) == 4 and set(rows[0]) == set(sins.PARAMETER_NAMES)
-    table = dict(zip(sins.PARAMETER_NAMES, scenario.sensor_parameters()))
-    assert {k: float(v) for k, v in rows[0].items()} == pytest.approx(table, rel=1e-15, abs=0.0)
+        rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    assert len(rows) == 4 and list(rows[0]) == list(sins.PARAMETER_NAMES)
+    # The article's table in SI: 0.01 m/s^2, 1 %, 1 arcmin, 1 deg/h, 1 %, 1 arcmin.
+    arcmin, deg_h = math.pi / 180.0 / 60.0, math.pi / 180.0 / 3600.0
+    table = [0.01] * 3 + [0.01] * 3 + [arcmin] * 6 + [deg_h] * 3 + [0.01] * 3 + [arcmin] * 6
+    gyro = [name.startswith("gyro.") for name in sins.PARAMETER_NAMES]
+    expected = [table, [v / 2 for v in table], [v * 2 for v in table], [-v if g else v for v, g in zip(table, gyro)]]
+    for row, values in zip(rows, expected):
+        assert list(row.values()) == pytest.approx(values, rel=1e-15, abs=0.0)
+    batch = sins.run_batch(scenario, np.array([list(r.values()) for r in rows]), final_only=True)
+    assert batch.dr[0] == pytest.approx(sins.run(scenario).dr[-1], rel=1e-9)
 
 
 def test_the_readme_lists_every_key_of_the_final_errors_on_the_ground() -> None:

@@ -187,9 +187,9 @@ except (TypeError, sins.SinsError) as e:
     [
         ("0", "SinsError workers = 0 is invalid: at least 1 worker"),
         ("-2", "SinsError workers = -2 is invalid: at least 1 worker"),
-        ("1.5", "TypeError workers = 1.5 is not an integer (a float)"),
-        ("True", "TypeError workers = True is not an integer (a bool)"),
-        ("'2'", "TypeError workers = '2' is not an integer (a str)"),
+        ("1.5", "TypeError workers must be an integer, not float (1.5)"),
+        ("True", "TypeError workers must be an integer, not bool (True)"),
+        ("'2'", "TypeError workers must be an integer, not str ('2')"),
     ],
 )
 def test_sins_study_refuses_a_worker_count_as_the_command_line_does(tmp_path: Path, workers: str, error: str) -> None:

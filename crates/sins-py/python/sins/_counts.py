@@ -12,7 +12,7 @@ from sins import _sins
 def at_least_one(value: Any, name: str, why: str) -> int:
     """``value`` as an integer >= 1; below 1 the error says ``{name} = {value} {why}``."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise TypeError(f"{name} = {value!r} is not an integer (a {type(value).__name__})")
+        raise TypeError(f"{name} must be an integer, not {type(value).__name__} ({value!r})")
     if value < 1:
         raise _sins.SinsError(f"{name} = {value} {why}")
     return value

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import operator
 import uuid
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from typing import Any, Callable
 
 import numpy as np
@@ -147,6 +147,10 @@ def statistics(
     tasks of contiguous units of samples, and the result is the one without it, bit for bit (the
     samples come from streams of the seed and the sample index; the sums are merged in the local
     run's order). Without it, the threads of this process."""
+    for name, value in (("runs", runs), ("seed", seed), ("nonlinear_runs", nonlinear_runs)):
+        # A bool is an int to Python and would run as 0 or 1: refused, as the command line would.
+        if isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"{name} must be an integer, not bool ({value})")
     if client is None:
         return _sins.statistics(scenario, runs, seed, nonlinear_runs, at=at, progress=progress)
     runs_n, seed_n, nonlinear_n = _whole(runs, "runs"), _whole(seed, "seed"), _whole(nonlinear_runs, "nonlinear_runs")
@@ -177,6 +181,21 @@ def statistics(
         samples = [min(b * per_unit, n) - a * per_unit for a, b in ranges]
         sums[stage] = _fold(client, futures, stage, n, samples, progress)
     return _sins._statistics_from_sums(scenario, runs_n, seed_n, nonlinear_n, at, sums["linear"], sums["nonlinear"])
+
+
+def _check_params_type(params: Any) -> None:
+    """A ``TypeError`` naming ``params`` for what is no array of numbers at all (a string, a dict, a
+    set, a scalar, None, an array of text); a wrong shape or a non-finite entry stays a
+    ``SinsError`` (a wrong value)."""
+    if isinstance(params, np.ndarray):
+        if params.dtype.kind not in "USV":
+            return
+        what = f"an array of dtype {params.dtype}"
+    elif params is None or isinstance(params, (str, bytes, Mapping, set, frozenset, int, float, complex)):
+        what = type(params).__name__
+    else:
+        return
+    raise TypeError(f"params must be an (N, 24) array of numbers (a numpy array or a list of rows), not {what}")
 
 
 def _batch_rows(scenario: Any, params: np.ndarray, method: str, final_only: bool) -> dict[str, Any]:
@@ -211,6 +230,7 @@ def run_batch(
     are concatenated in row order: the result is the one without it, bit for bit (``engine``
     included); a failed row keeps its index in the whole batch. Without it, the threads of this
     process."""
+    _check_params_type(params)
     if client is None:
         return _sins.run_batch(
             scenario, params, method=method, progress=progress, on_error=on_error, final_only=final_only

@@ -658,8 +658,9 @@ def _count(text: str) -> int:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is negative")
+    if not 0 <= value < 2**64:
+        # The words of sins.statistics(runs=-1).
+        raise argparse.ArgumentTypeError(f"{value} is invalid: must be an integer from 0 to 2**64 - 1")
     return value
 
 
