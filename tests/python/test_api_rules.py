@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import sins
-from sins import plots
 from conftest import ARTICLE_SENSORS, flight_dict
+from sins import plots
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +60,8 @@ WRONG_TYPES: list[tuple[str, Callable[[sins.Scenario, sins.Result], Any], str]] 
     ("batch params text", lambda s, r: sins.run_batch(s, np.array([["x"] * 24])), "params must be .* dtype <U1"),
     ("study workers float", lambda s, r: sins.study({}, workers=1.5), r"workers must be an integer, not float \(1.5\)"),  # type: ignore[arg-type]
     ("study workers bool", lambda s, r: sins.study({}, workers=True), r"workers must be an integer, not bool \(True\)"),
-    ("plot top float", lambda s, r: plots.plot_budget(sins.budget(s), top=2.5), r"top must be an integer, not float \(2.5\)"),  # type: ignore[arg-type]
-    ("plot top bool", lambda s, r: plots.plot_variance_budget(None, top=False), r"top must be an integer, not bool \(False\)"),
+    ("plot top float", lambda s, r: plots.plot_budget(None, top=2.5), r"top must be an integer, not float \(2.5\)"),  # type: ignore[arg-type]
+    ("plot top bool", lambda s, r: plots.plot_variance_budget(None, top=False), r"top must be an integer, not bool"),
     ("setter str", lambda s, r: setattr(copy.copy(s), "duration_s", "1"), "duration_s must be a number"),
     (
         "base_dir int",

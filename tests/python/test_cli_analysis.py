@@ -298,7 +298,7 @@ rate_random_walk_deg_h_rt_h = [0.5, 0.5, 0.5]
 
 def test_the_allocation_table_keeps_its_columns_with_long_group_names(tmp_path: Path) -> None:
     noisy = write(tmp_path / "n.toml", SCENARIO + '[uncertainty]\ndistribution = "normal"\n' + NOISE)
-    req = write(tmp_path / "r.toml", '[[requirement]]\nquantity = "position_error_norm"\nlimit = 1e4\nbasis = "3sigma"\n')
+    req = write(tmp_path / "r.toml", '[[requirement]]\nquantity = "position_error_norm"\nlimit = 1e4\nbasis = "3sigma"')
     proc = exits(run_module("check", noisy, "--requirements", req, "--out", tmp_path / "o"), 0)
     table = proc.stdout[proc.stdout.index("allocation:") :].splitlines()[1:]
     rows = [line for line in table if line.startswith("  ")]

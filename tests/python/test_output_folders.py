@@ -295,11 +295,11 @@ def _allan_log(path: Path, seed: int) -> None:
 
 
 def _command(name: str, folder: Path, rerun: bool) -> list[str]:
-    """The command line of ``name`` on small inputs; the ``rerun``'s inputs (a harder push, another
-    seed, limit, parameters, record or method) give other files."""
+    """The command line of ``name`` on small inputs; the ``rerun``'s inputs (a harder push and a
+    larger bias, another seed, limit, parameters, record or method) give other files."""
     scenario = folder / "s.toml"
-    push = "[21.0, 0.0, 0.0]" if rerun else "[20.0, 0.0, 0.0]"
-    scenario.write_text(UNCERTAIN.replace("[20.0, 0.0, 0.0]", push), encoding="utf-8")
+    text = UNCERTAIN.replace("[20.0, 0.0, 0.0]", "[21.0, 0.0, 0.0]").replace("[0.01, 0.0, 0.0]", "[0.02, 0.0, 0.0]")
+    scenario.write_text(text if rerun else UNCERTAIN, encoding="utf-8")
     req = folder / "req.toml"
     limit = "2000.0" if rerun else "1000.0"
     req.write_text(f'[[requirement]]\nquantity = "dx"\nlimit = {limit}\n', encoding="utf-8")
@@ -347,8 +347,9 @@ def test_ctrl_c_in_a_rerun_leaves_the_earlier_complete_results(command: str, tmp
     assert main(*_command(command, tmp_path, rerun=False), "--out", out) in (0, 1)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     args = [*_command(command, tmp_path, rerun=True), "--out", str(out)]
-    # The example's first two files (scenario.toml, errors.csv) are the same in both runs.
-    at = "3" if command == "example" else "2"
+    # The example's first two files (scenario.toml, errors.csv) are the same in both runs: the
+    # third, errors_nonlinear.csv, is the first the rerun changes.
+    at = "4" if command == "example" else "2"
     proc = subprocess.run(
         [sys.executable, "-c", INTERRUPT_AT_FILE, at, *args], capture_output=True, text=True, timeout=300, check=False
     )

@@ -147,7 +147,8 @@ def test_ctrl_c_in_a_rerun_keeps_the_earlier_study_and_writes_the_finished_rows_
     assert "interrupted" in stderr and "Traceback" not in stderr and "removed" not in stderr
     assert "the earlier study.csv and study.png kept" in stderr
     # The earlier complete study as it was, the finished rows of this one beside it.
-    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name in before} == before
+    results = {name: data for name, data in before.items() if name != ".sins-run.json"}
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name in results} == results
     rows = read_csv(out / "study_interrupted.csv")
     assert 1 <= len(rows) < 6 and any(r["status"] == "ok" for r in rows)
     # The next complete study replaces both (no --force: they are sins's).
