@@ -57,7 +57,7 @@ WRONG_TYPES: list[tuple[str, Callable[[sins.Scenario, sins.Result], Any], str]] 
     ("statistics seed bool", lambda s, r: sins.statistics(s, seed=False), "seed must be an integer, not bool"),
     ("batch params str", lambda s, r: sins.run_batch(s, "x"), "params must be an .N, 24. array of numbers"),  # type: ignore[arg-type]
     ("batch params dict", lambda s, r: sins.run_batch(s, {}), "params must be .* not dict"),  # type: ignore[arg-type]
-    ("batch params text", lambda s, r: sins.run_batch(s, np.array([["x"] * 24])), "params must be .* dtype <U1"),
+    ("batch params None", lambda s, r: sins.run_batch(s, None), "params must be .* not NoneType"),  # type: ignore[arg-type]
     ("study workers float", lambda s, r: sins.study({}, workers=1.5), r"workers must be an integer, not float \(1.5\)"),  # type: ignore[arg-type]
     ("study workers bool", lambda s, r: sins.study({}, workers=True), r"workers must be an integer, not bool \(True\)"),
     ("plot top float", lambda s, r: plots.plot_budget(None, top=2.5), r"top must be an integer, not float \(2.5\)"),  # type: ignore[arg-type]
@@ -91,6 +91,8 @@ WRONG_VALUES: list[tuple[str, Callable[[sins.Scenario, sins.Result], Any], str]]
     ("output_every 0", lambda s, r: setattr(copy.copy(s), "output_every", 0), "output_every"),
     ("missing file", lambda s, r: sins.Scenario.from_toml("/nonexistent/s.toml"), "s.toml"),
     ("batch params 1-D", lambda s, r: sins.run_batch(s, [0.0] * 24), "params has shape"),
+    # An array of text is an array, of the wrong dtype: a wrong value.
+    ("batch params text", lambda s, r: sins.run_batch(s, np.array([["x"] * 24])), "params must be .* dtype <U1"),
     # The words of sins study --workers 0 and sins budget --top 0 (checked before anything runs).
     ("study workers 0", lambda s, r: sins.study({}, workers=0), "^workers = 0 is invalid: at least 1 worker$"),
     ("study workers -3", lambda s, r: sins.study({}, workers=-3), "^workers = -3 is invalid: at least 1 worker$"),

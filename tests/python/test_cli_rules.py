@@ -165,6 +165,17 @@ def test_stats_runs_past_the_limit_with_no_time_limit_and_not_with_force(
     assert "--no-time-limit run a computation estimated to take more than" in help_text
 
 
+def test_a_negative_count_reads_the_same_on_the_command_line_and_in_python(
+    scenario: Path, tmp_path: Path, capsys: Any
+) -> None:
+    with pytest.raises(SystemExit):
+        main("stats", scenario, "--out", tmp_path / "o", "--runs", "-1")
+    assert "argument --runs: -1 is invalid: must be an integer from 0 to 2**64 - 1" in capsys.readouterr().err
+    with pytest.raises(sins.SinsError) as refused:
+        sins.statistics(sins.Scenario.from_toml(str(scenario)), runs=-1)
+    assert str(refused.value) == "runs = -1 is invalid: must be an integer from 0 to 2**64 - 1"
+
+
 def test_the_stats_time_estimate_does_not_follow_the_load_of_the_machine(scenario: Path, monkeypatch: Any) -> None:
     # A loaded machine stretches the wall time of the calibration (here 4 times, as 8 programs
     # on 2 cores do) but not its CPU time: the estimate, and so the refusal, stays.

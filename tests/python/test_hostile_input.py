@@ -437,8 +437,8 @@ def test_params_broadcast_rows_give_the_copied_batch(data: Any) -> None:
 
 @hypothesis_settings(100)
 @given(data=st.data())
-def test_params_of_a_wrong_dtype_or_shape_raise_naming_params(data: Any) -> None:
-    kind = data.draw(st.sampled_from(["dtype", "shape", "other"]))
+def test_params_of_a_wrong_dtype_shape_or_type_raise_naming_params(data: Any) -> None:
+    kind = data.draw(st.sampled_from(["dtype", "shape", "other", "type"]))
     if kind == "dtype":
         dtype = data.draw(st.sampled_from(BAD_DTYPES))
         source = np.arange(48).reshape(2, 24) if np.dtype(dtype).kind in "mM" else np.zeros((2, 24))
@@ -448,8 +448,14 @@ def test_params_of_a_wrong_dtype_or_shape_raise_naming_params(data: Any) -> None
             st.sampled_from([(), (24,), (0,), (3, 0), (3, 23), (3, 25), (2, 3, 24), (24, 3), (1, 1, 1, 24)])
         )
         params = np.zeros(shape)
+    elif kind == "other":
+        params = data.draw(st.sampled_from([[[0.0] * 24, [0.0] * 23], [[None] * 24]]))
     else:
-        params = data.draw(st.sampled_from([None, "0" * 24, {"a": 1}, [[0.0] * 24, [0.0] * 23], [[None] * 24]]))
+        # No array at all: a wrong type (issue 17).
+        params = data.draw(st.sampled_from([None, "0" * 24, {"a": 1}, 5, 2.5]))
+        with pytest.raises(TypeError, match="^params must be an"):
+            sins.run_batch(BATCH_SCENARIO, params)
+        return
     got = outcome(lambda: sins.run_batch(BATCH_SCENARIO, params))
     assert got[0] == "error", got
     assert got[1].startswith("params "), got[1]

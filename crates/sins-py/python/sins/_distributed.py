@@ -184,18 +184,14 @@ def statistics(
 
 
 def _check_params_type(params: Any) -> None:
-    """A ``TypeError`` naming ``params`` for what is no array of numbers at all (a string, a dict, a
-    set, a scalar, None, an array of text); a wrong shape or a non-finite entry stays a
+    """A ``TypeError`` naming ``params`` for what is no array at all (a string, a dict, a set, a
+    scalar, None); an array of the wrong dtype or shape, or with a non-finite entry, stays a
     ``SinsError`` (a wrong value)."""
-    if isinstance(params, np.ndarray):
-        if params.dtype.kind not in "USV":
-            return
-        what = f"an array of dtype {params.dtype}"
-    elif params is None or isinstance(params, (str, bytes, Mapping, set, frozenset, int, float, complex)):
-        what = type(params).__name__
-    else:
-        return
-    raise TypeError(f"params must be an (N, 24) array of numbers (a numpy array or a list of rows), not {what}")
+    if params is None or isinstance(params, (str, bytes, Mapping, set, frozenset, int, float, complex)):
+        raise TypeError(
+            "params must be an (N, 24) array of numbers (a numpy array or a list of rows), "
+            f"not {type(params).__name__}"
+        )
 
 
 def _batch_rows(scenario: Any, params: np.ndarray, method: str, final_only: bool) -> dict[str, Any]:
