@@ -689,7 +689,7 @@ fn a_gauss_markov_bias_is_exact_for_any_correlation_time_against_the_step() {
     // Gravity off, at rest, A = I, 10 s at 0.01 s: phi is the integral of the gyro bias, dV that
     // of the accelerometer's and dR its double integral, whatever T is against the step.
     let (h, s_gyro, s_accel) = (0.01, 100.0 * DEG_H, 1e-3);
-    let mut worst = 0.0_f64;
+    let mut worst = [0.0_f64; 2];
     for ratio in STEP_OVER_CORRELATION {
         let tc = h / ratio;
         let text = format!(
@@ -705,19 +705,30 @@ fn a_gauss_markov_bias_is_exact_for_any_correlation_time_against_the_step() {
                 (1, gauss_markov_double_integral_variance(s_accel, tc, t)),
             ];
             for (c, variance) in expected {
-                // dR's variance grows as t^6 near the start, beyond the degree RK4 integrates
-                // exactly (section 8: its truncation, 8e-6 at the 10th step, falls as h^4); and
-                // its closed form cancels below t/T ~ 0.5.
-                if c == 1 && (t < 100.0 * h || t / tc < 0.5) {
+                // dR's closed form cancels below t/T ~ 0.5.
+                if c == 1 && t / tc < 0.5 {
                     continue;
                 }
+                // phi and dV are the bias's integral over the steps, exact by construction. dR's
+                // variance takes RK4's truncation of the in-step covariance (of degree 5 in the
+                // step's time): per step a fixed fraction of that step's own share, so at most
+                // 0.25 (h/t)^2 of the total (measured: 8.5e-6 at h/T = 0.01, 0.017 at 1, 0.24 at 100).
                 let error = (sigma[c].powi(2) - variance).abs() / variance;
-                assert!(error < 1e-8, "h/T {ratio}, t {t}, component {c}: {} against {variance}", sigma[c].powi(2));
-                worst = worst.max(error);
+                let tolerance = if c == 1 { 0.3 * (h / t).powi(2) } else { 1e-9 };
+                assert!(
+                    error < tolerance,
+                    "h/T {ratio}, t {t}, component {c}: {} against {variance}",
+                    sigma[c].powi(2)
+                );
+                let scaled = if c == 1 { error * (t / h).powi(2) } else { error };
+                worst[usize::from(c == 1)] = worst[usize::from(c == 1)].max(scaled);
             }
         }
     }
-    println!("Gauss-Markov at h/T 0.01 .. 100: largest relative variance error {worst:.3e}");
+    println!(
+        "Gauss-Markov at h/T 0.01 .. 100: largest relative variance error of phi and dV {:.3e}, of dR {:.3e} (h/t)^2",
+        worst[0], worst[1]
+    );
 }
 
 #[test]

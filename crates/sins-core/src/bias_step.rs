@@ -13,8 +13,7 @@
 //! `e^(-x s)` over the step; `scripts/bias_step_moments.py` derives them with sympy and checks them
 //! with mpmath). The RK4 stages see `m0 - m1`, `m0`, `m0`, `m0 + m1`: for `h << T` that is the bias's
 //! straight line between its ends, and for any `h/T` the integrals of `b` and of `t b` over the step
-//! are exact, so the error model's response to the bias keeps the fourth order of RK4 while the
-//! bias itself is never integrated by it (which fails for `h > 2.8 T`).
+//! are exact, while the bias itself is never integrated by RK4 (which fails for `h > 2.8 T`).
 //!
 //! The same numbers drive the covariance ([`crate::noise_covariance`]) and the sampling
 //! ([`crate::noise_monte_carlo`]), so the Monte Carlo's sample covariance tends to the computed one.
