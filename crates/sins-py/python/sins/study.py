@@ -292,6 +292,7 @@ def columns(study: Study, requirement_stems: Sequence[str]) -> list[str]:
         out.extend(f"{prefix}_{c}" for c in _sins.COMPONENTS)
     for stem in requirement_stems:
         out.extend(f"{stem}_{what}" for what in ("achieved", "limit", "margin", "verdict"))
+    out.append("warnings")
     return out
 
 
@@ -307,7 +308,8 @@ def run_case(
 ) -> dict[str, Any]:
     """One case's row (a Dask task, or a call in this process): the final 3-sigma of every
     component (covariance, and the Monte Carlos run), every requirement's achieved value, limit,
-    margin and verdict, and the wall time; a failure is a row with status ``error``."""
+    margin and verdict, the validity warnings (``warnings``, joined by "; ") and the wall time; a
+    failure is a row with status ``error``."""
     import warnings
 
     started = time.perf_counter()
@@ -337,6 +339,10 @@ def run_case(
                 row[f"{stem}_margin"] = float(r["margin"])
                 row[f"{stem}_verdict"] = "met" if r["met"] else "not met"
                 row[f"{stem}_unit"] = str(r["unit"])  # for the plot; not a column of study.csv
+        # The statistics' and the verdict's validity warnings (a spread past the linear model's
+        # reach), issued as SinsWarning in a single call, kept in the case's row here.
+        found = [*(stats.warnings if stats is not None else []), *(verdict.warnings if verdict is not None else [])]
+        row["warnings"] = "; ".join(dict.fromkeys(str(w) for w in found))
     except (ValueError, TypeError, OSError, RuntimeError) as e:
         row = {"case": name, "status": "error", "error": str(e)}
     row["seconds"] = time.perf_counter() - started
