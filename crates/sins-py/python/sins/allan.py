@@ -94,6 +94,8 @@ STATIC_RATE_DEG_S = 1.0
 #: The magnitude of the record's mean rate at most this, deg/s (Earth's rate is 0.004 deg/s: above
 #: this the record turns, or its gyro bias is beyond any sensor worth an Allan analysis).
 MEAN_RATE_DEG_S = 5.0
+#: A given averaging time within this many samples of a whole number of them is that number.
+TAU_TOLERANCE = 1e-3
 #: The longest averaging time is at most this fraction of the record (Stable32's stop ratio for oadev).
 MAX_TAU_FRACTION = 0.25
 #: A process is kept only where its variance reaches this share of the fitted total at some tau ...
@@ -101,14 +103,23 @@ VISIBLE_FRACTION = 0.05
 #: ... and either the fit gives it to at most this relative standard error ...
 RESOLVED_REL_ERROR = 0.5
 #: ... or the fit without it is worse by at least this chi-square (in the fit's scale: the reduced
-#: chi-square when above 1, times CORRELATION_INFLATION^2): 3 sigma for one parameter.
+#: chi-square when above 1, times CORRELATION_INFLATION^2): 3 sigma for one parameter ...
 DROP_CHI2 = 9.0
+#: ... or, without it, another parameter moves by more than this many of its standard errors
+#: (the data need it: the others would absorb it).
+DROP_SHIFT = 1.0
 #: The fit's covariance scaled by this (squared) for the correlation of the overlapping octave
 #: clusters: on 120 axis-fits of synthetic 4 h records at 10 Hz (white + Gauss-Markov T = 100 s +
 #: random walk), the 68th percentile of |fitted - true| / stderr was 1.3 (N, K) to 1.5 (s, T).
 CORRELATION_INFLATION = 1.5
 #: The two-sided probability of the confidence bounds of each cluster (1 sigma).
 CONFIDENCE = 0.6826894921370859
+#: The correlation times at which the fit is profiled (from the shortest tau to 4 times the longest).
+PROFILE_POINTS = 24
+#: The one-sided probability of each cluster's upper limit that bounds a process not resolved.
+BOUND_CONFIDENCE = 0.95
+#: Steps within this fraction of the smallest one from a whole multiple of it are on its grid.
+QUANTUM_TOLERANCE = 1e-3
 
 _DEG = math.pi / 180.0
 #: SI per scenario-key unit (docs/METHOD.md section 8).
@@ -118,6 +129,10 @@ RAD_PER_S_RT_S_PER_DEG_H_RT_H = _DEG / 3600.0 / 60.0
 SI_PER_PER_RT_H = 1.0 / 60.0  # m/s/sqrt(h) -> m/s/sqrt(s), m/s^2/sqrt(h) -> m/s^2/sqrt(s)
 
 _CSV_ACCEL = ("t_s", "ax_m_s2", "ay_m_s2", "az_m_s2")
+#: The process of each parameter (N; s and T; K), their names in the warnings.
+_OWNER = np.array([0, 1, 1, 2])
+_PARAMETERS = ("N", "s", "T", "K")
+_PROCESS_NAMES = ("white noise", "the Gauss-Markov bias", "the random walk")
 
 
 class AllanUnavailable(ImportError):
@@ -306,8 +321,8 @@ def _read(log: Any) -> _Record:
     )
 
 
-def _check(record: _Record) -> float:
-    """Checks length, times and stillness; returns the rate, Hz."""
+def _check(record: _Record, gravity_removed: bool) -> float:
+    """Checks length, times and stillness (gravity measured, or removed); returns the rate, Hz."""
     t, data, columns = record.t, record.data, record.columns
     n = len(t)
     if n < MIN_SAMPLES:
@@ -349,28 +364,49 @@ def _check(record: _Record) -> float:
 
     accel = means[:, :3]
     magnitude = np.linalg.norm(accel, axis=1)
-    k = int(np.argmax(np.abs(magnitude - G0_M_S2)))
-    if abs(magnitude[k] - G0_M_S2) > STATIC_ACCEL_M_S2:
+    reference = 0.0 if gravity_removed else G0_M_S2
+    named = "0" if gravity_removed else f"g = {G0_M_S2} m/s^2"
+    overall = float(np.linalg.norm(data[:, :3].mean(axis=0)))
+    if abs(overall - reference) > STATIC_ACCEL_M_S2:
+        # the whole record is off, not one stretch of it: named at its first line
+        if not gravity_removed and overall <= STATIC_ACCEL_M_S2:
+            why = (
+                "gravity looks removed (a gravity-compensated record): say so with gravity_removed=True "
+                "(sins allan --gravity-removed)"
+            )
+        elif gravity_removed and abs(overall - G0_M_S2) <= STATIC_ACCEL_M_S2:
+            why = "the record measures gravity: gravity_removed is for a record with gravity taken out"
+        else:
+            why = "not a static record (a sensor at rest measures gravity)"
+        raise record.error(
+            0,
+            f"{columns[1]}..{columns[3]}",
+            f"the record's mean specific force has |a| = {overall:.4g} m/s^2, more than {STATIC_ACCEL_M_S2:g} m/s^2 "
+            f"from {named}: {why}",
+        )
+    k = int(np.argmax(np.abs(magnitude - reference)))
+    if abs(magnitude[k] - reference) > STATIC_ACCEL_M_S2:
         i, span = where_window(k)
         raise record.error(
             i,
             f"{columns[1]}..{columns[3]}",
             f"the mean specific force over {span} has |a| = {magnitude[k]:.4g} m/s^2, more than "
-            f"{STATIC_ACCEL_M_S2:g} m/s^2 from g = {G0_M_S2} m/s^2: not a static record (a sensor at rest "
-            "measures gravity)",
+            f"{STATIC_ACCEL_M_S2:g} m/s^2 from {named}: not a static record (a sensor at rest "
+            + ("with gravity removed measures about 0)" if gravity_removed else "measures gravity)"),
         )
-    direction = accel.mean(axis=0)
-    direction /= np.linalg.norm(direction)
-    tilt = np.degrees(np.arccos(np.clip(accel @ direction / magnitude, -1.0, 1.0)))
-    k = int(np.argmax(tilt))
-    if tilt[k] > STATIC_TILT_DEG:
-        i, span = where_window(k)
-        raise record.error(
-            i,
-            f"{columns[1]}..{columns[3]}",
-            f"the specific force over {span} points {tilt[k]:.3g} deg away from the record's mean direction, more "
-            f"than {STATIC_TILT_DEG:g} deg: the sensor moved; not a static record",
-        )
+    if not gravity_removed:  # the direction of gravity: the sensor did not tilt
+        direction = accel.mean(axis=0)
+        direction /= np.linalg.norm(direction)
+        tilt = np.degrees(np.arccos(np.clip(accel @ direction / magnitude, -1.0, 1.0)))
+        k = int(np.argmax(tilt))
+        if tilt[k] > STATIC_TILT_DEG:
+            i, span = where_window(k)
+            raise record.error(
+                i,
+                f"{columns[1]}..{columns[3]}",
+                f"the specific force over {span} points {tilt[k]:.3g} deg away from the record's mean direction, "
+                f"more than {STATIC_TILT_DEG:g} deg: the sensor moved; not a static record",
+            )
     rates = means[:, 3:]
     mean_rate = data[:, 3:].mean(axis=0)
     if np.linalg.norm(mean_rate) > MEAN_RATE_DEG_S * _DEG:
@@ -466,6 +502,7 @@ class AllanResult:
     samples: int
     source: str | None = None
     fitted: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))  # (6, 4) as fitted
+    warnings: tuple[str, ...] = ()
 
     @property
     def duration_s(self) -> float:
@@ -621,6 +658,14 @@ def _taus(taus: Any, n: int, rate_hz: float) -> np.ndarray:
                 f"taus[{i}] = {float(v)!r} s is outside {1 / rate_hz:.6g}..{top / rate_hz:.6g} s (one sample to "
                 f"{MAX_TAU_FRACTION:g} of the record)"
             )
+        # a cluster is whole samples: refused rather than moved to a tau the caller did not ask for
+        if abs(v * rate_hz - m) > TAU_TOLERANCE:
+            below, above = math.floor(v * rate_hz), math.ceil(v * rate_hz)
+            nearest = " or ".join(f"{k / rate_hz:.6g} s" for k in (below, above) if 1 <= k <= top)
+            raise SinsError(
+                f"taus[{i}] = {float(v)!r} s is {v * rate_hz:.6g} samples at {rate_hz:.6g} Hz; an averaging time is a "
+                f"whole number of samples (here {nearest})"
+            )
     return np.unique(np.round(values * rate_hz).astype(np.int64))
 
 
@@ -632,17 +677,25 @@ def _alpha(tau: np.ndarray, var: np.ndarray) -> np.ndarray:
     return np.clip(np.round(-1.0 - mu), -2, 0).astype(int)
 
 
-def allan(log: Any, *, taus: Any = None) -> AllanResult:
+def allan(log: Any, *, taus: Any = None, gravity_removed: bool = False) -> AllanResult:
     """The overlapping Allan deviation of each axis of a static record and its fitted noise
     model (white noise, first-order Gauss-Markov bias, random walk): see the module's doc.
 
     ``log`` is a path (``str`` or ``os.PathLike``) to a CSV in the flight format
     (``t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s`` or ``wx_deg_s,..``; ``#`` lines and
     blank lines skipped), or a dict with ``t_s`` (T,), ``accel_m_s2`` (T, 3) and ``rate_rad_s``
-    (or ``rate_deg_s``) (T, 3). ``taus``: the averaging times, s (rounded to whole samples; default
-    the octaves 1, 2, 4, .. samples up to a quarter of the record)."""
+    (or ``rate_deg_s``) (T, 3). ``taus``: the averaging times, s (each a whole number of samples,
+    else refused; default the octaves 1, 2, 4, .. samples up to a quarter of the record).
+    ``gravity_removed``: the record's specific force has gravity taken out (a gravity-compensated
+    record, |a| near 0 instead of g at rest).
+
+    What the fit could not do is in :attr:`AllanResult.warnings`: a process the curve shows but
+    the record cannot resolve (and how far the others moved without it), samples quantised as
+    coarsely as their noise."""
     record = _read(log)
-    rate_hz = _check(record)
+    if not isinstance(gravity_removed, bool):
+        raise TypeError(f"gravity_removed must be a bool, not {type(gravity_removed).__name__}")
+    rate_hz = _check(record, gravity_removed)
     allantools, optimize, special, stats = _require()
     n = len(record.t)
     ms = _taus(taus, n, rate_hz)
@@ -659,27 +712,29 @@ def allan(log: Any, *, taus: Any = None) -> AllanResult:
     fits = np.zeros((6, 4))
     stderr = np.full((6, 4), np.inf)
     resolved = np.zeros((6, 3), dtype=bool)
+    warnings: list[str] = []
     for a in range(6):
         alpha = _alpha(tau, adev[:, a] ** 2)
         edf[:, a] = [allantools.edf_greenhall(int(al), 2, int(m), n + 1, overlapping=True) for al, m in zip(alpha, ms)]
-        fits[a], stderr[a], resolved[a], model = _fit(tau, adev[:, a], edf[:, a], optimize, special)
+        fits[a], stderr[a], resolved[a], model, dropped = _fit(tau, adev[:, a], edf[:, a], optimize, special)
         if model is not None:  # the EDF of the fitted curve's noise type, and a second fit
             alpha2 = _alpha(tau, model)
             if np.any(alpha2 != alpha):
                 edf[:, a] = [
                     allantools.edf_greenhall(int(al), 2, int(m), n + 1, overlapping=True) for al, m in zip(alpha2, ms)
                 ]
-                fits[a], stderr[a], resolved[a], _ = _fit(tau, adev[:, a], edf[:, a], optimize, special)
+                fits[a], stderr[a], resolved[a], _, dropped = _fit(tau, adev[:, a], edf[:, a], optimize, special)
+        warnings += [f"{AXES[a]}: {note}" for note in dropped]
+        quantum = _quantum(record.data[:, a])
+        if quantum is not None:
+            warnings.append(f"{AXES[a]}: {quantum}" + ("" if resolved[a, 0] else "; white noise N is not resolved"))
     chi = stats.chi2
     low = adev * np.sqrt(edf / chi.ppf(0.5 + CONFIDENCE / 2.0, edf))
     high = adev * np.sqrt(edf / chi.ppf(0.5 - CONFIDENCE / 2.0, edf))
-    upper = np.column_stack(
-        [
-            np.min(high * np.sqrt(tau)[:, None], axis=0),
-            np.min(high, axis=0) / 0.617,
-            np.min(high * np.sqrt(3.0 / tau)[:, None], axis=0),
-        ]
-    )
+    limit = adev * np.sqrt(edf / chi.ppf(1.0 - BOUND_CONFIDENCE, edf))
+    upper = _bounds(tau, limit)
+    # a bound is what the curve allows: never below what the fit found in it
+    upper = np.maximum(upper, np.where(resolved, fits[:, [0, 1, 3]], 0.0))
     white = np.where(resolved[:, 0], fits[:, 0], 0.0)
     gm_sigma = np.where(resolved[:, 1], fits[:, 1], 0.0)
     gm_time = np.where(resolved[:, 1], fits[:, 2], 0.0)
@@ -701,6 +756,41 @@ def allan(log: Any, *, taus: Any = None) -> AllanResult:
         samples=int(n),
         source=record.source,
         fitted=_frozen(fits),
+        warnings=tuple(warnings),
+    )
+
+
+def _bounds(tau: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """(6, 3): the largest N, s and K whose curve alone stays at or under ``limit`` (K, 6) at every
+    cluster; for s, the largest over every correlation time T from the shortest to the longest tau
+    (a bias with T outside them looks like white noise or a random walk, bounded by their lines)."""
+    times = np.geomspace(tau[0], tau[-1], 400)
+    shape = np.stack([gauss_markov_avar(tau, 1.0, time) for time in times])  # (T, K): s = 1
+    out = np.empty((limit.shape[1], 3))
+    for a in range(limit.shape[1]):
+        c = limit[:, a]
+        out[a, 0] = np.min(c * np.sqrt(tau))
+        out[a, 1] = np.max(np.min(c[None, :] / np.sqrt(shape), axis=1))
+        out[a, 2] = np.min(c * np.sqrt(3.0 / tau))
+    return out
+
+
+def _quantum(x: np.ndarray) -> str | None:
+    """A warning when the samples sit on a grid (quantised) as coarse as the deviation of one
+    sample: then the short-tau Allan deviation is the quantiser's, not the sensor's white noise."""
+    steps = np.diff(x)
+    moved = np.abs(steps[steps != 0.0])
+    if moved.size == 0:
+        return "every sample is the same value: nothing to fit, every process reported 0"
+    quantum = float(np.min(moved))
+    on_grid = np.abs(moved / quantum - np.round(moved / quantum)) <= QUANTUM_TOLERANCE
+    per_sample = float(np.std(steps)) / math.sqrt(2.0)
+    if not np.all(on_grid) or quantum < per_sample:
+        return None
+    return (
+        f"the values are quantised to {quantum:.3g} (every step between samples a multiple of it), as coarse as the "
+        f"deviation of one sample ({per_sample:.3g}); the short averaging times measure the quantiser, not the "
+        "sensor's white noise"
     )
 
 
@@ -712,7 +802,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 def _fit(
     tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, optimize: Any, special: Any
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, list[str]]:
     """(N, s, T, K), their standard errors, which processes the record resolves, and the fitted
     Allan variance at every tau (None when the axis has too few usable clusters).
 
@@ -722,7 +812,7 @@ def _fit(
     without it, fit the clusters less than :data:`DROP_CHI2` worse (chi-square, in the fit's own
     scale); the one whose removal costs least goes first. The processes left are the resolved ones."""
     use = np.isfinite(dev) & (dev > 0.0) & np.isfinite(edf) & (edf > 0.0)
-    none = (np.zeros(4), np.full(4, np.inf), np.zeros(3, dtype=bool), None)
+    none = (np.zeros(4), np.full(4, np.inf), np.zeros(3, dtype=bool), None, [])
     if np.count_nonzero(use) < 5:
         return none  # a constant column (or nearly): nothing to fit
     t, y, nu = tau[use], dev[use] ** 2, edf[use]
@@ -739,7 +829,7 @@ def _fit(
         ]
     )
     lo = np.array([hi[0] * 1e-6, hi[1] * 1e-6, t[0], hi[3] * 1e-6])
-    owner = np.array([0, 1, 1, 2])  # the process of each parameter: N; s and T; K
+    owner = _OWNER
 
     def first_guess(k: int) -> np.ndarray:
         return np.array(
@@ -749,10 +839,11 @@ def _fit(
     def solve(active: np.ndarray, guesses: list[np.ndarray]) -> tuple[Any, np.ndarray]:
         """The best least-squares fit of the active processes over the starting points."""
         free = active[owner]
+        held = np.zeros(4)
         lb, ub = np.log(lo[free]), np.log(hi[free])
 
         def residuals(x: np.ndarray) -> np.ndarray:
-            p = np.zeros(4)
+            p = held.copy()
             p[free] = np.exp(x)
             model = np.sum(_parts(t, p), axis=0)
             return (np.log(np.maximum(model, np.finfo(float).tiny)) + bias - ly) * weight
@@ -764,9 +855,58 @@ def _fit(
             if best is None or r.cost < best.cost:
                 best = r
         assert best is not None
-        p = np.zeros(4)
+        p = held.copy()
         p[free] = np.exp(best.x)
         return best, p
+
+    def held_fit(active: np.ndarray, time_s: float) -> tuple[float, np.ndarray]:
+        """The fit of the active processes with T held at ``time_s`` (cost, (N, s, T, K)): the
+        variances are then linear in N^2, s^2, K^2, so it starts from their linear least squares
+        (relative, >= 0) and has an exact Jacobian."""
+        shapes = np.stack([1.0 / t, gauss_markov_avar(t, 1.0, time_s), t / 3.0], axis=1)[:, active]
+        top = np.array([hi[0], hi[1], hi[3]])[active]
+        bottom = np.array([lo[0], lo[1], lo[3]])[active]
+        squares, _ = optimize.nnls(shapes / y[:, None], np.ones_like(y))
+        x0 = np.clip(0.5 * np.log(np.maximum(squares, bottom**2)), np.log(bottom) + 1e-9, np.log(top) - 1e-9)
+
+        def residuals(x: np.ndarray) -> np.ndarray:
+            return (np.log(shapes @ np.exp(2.0 * x)) + bias - ly) * weight
+
+        def jacobian(x: np.ndarray) -> np.ndarray:
+            each = shapes * np.exp(2.0 * x)[None, :]
+            return 2.0 * each / np.sum(each, axis=1, keepdims=True) * weight[:, None]
+
+        r = optimize.least_squares(residuals, x0, jac=jacobian, bounds=(np.log(bottom), np.log(top)), method="trf")
+        values = np.zeros(3)
+        values[active] = np.exp(r.x)
+        return float(r.cost), np.array([values[0], values[1], time_s, values[2]])
+
+    def profile(active: np.ndarray) -> list[tuple[float, np.ndarray]]:
+        """The fit at every correlation time of the grid (cost, parameters): its global minimum,
+        and how far the parameters go over the correlation times the data do not reject."""
+        return [held_fit(active, float(time_s)) for time_s in np.geomspace(lo[2], hi[2], PROFILE_POINTS)]
+
+    def best_fit(active: np.ndarray) -> tuple[Any, np.ndarray, list[tuple[float, np.ndarray]]]:
+        """The fit of the active processes from the best point of the T profile (and afresh)."""
+        if not active[1]:
+            fit, q = solve(active, [first_guess(0)])
+            return fit, q, []
+        curve = profile(active)
+        start = min(curve, key=lambda point: point[0])[1]
+        fit, q = solve(active, [start, first_guess(0)])
+        return fit, q, curve
+
+    def profile_floor(fit: Any, p: np.ndarray, active: np.ndarray, curve: list[tuple[float, np.ndarray]]) -> np.ndarray:
+        """A third of the largest move of each ln p over the correlation times that fit the clusters
+        within DROP_CHI2 (3 sigma) of the best: the standard error is at least that, whatever the
+        curvature at the best fit says (a second minimum, a flat valley)."""
+        floor = np.zeros(4)
+        scale = scale_of(fit, active)
+        for cost, q in curve:
+            if 2.0 * (cost - fit.cost) / scale <= DROP_CHI2:
+                ok = (q > 0) & (p > 0)
+                floor[ok] = np.maximum(floor[ok], np.abs(np.log(q[ok]) - np.log(p[ok])) / 3.0)
+        return floor
 
     def scale_of(fit: Any, active: np.ndarray) -> float:
         dof = max(len(t) - int(np.count_nonzero(active[owner])), 1)
@@ -786,8 +926,10 @@ def _fit(
         return rel
 
     active = np.ones(3, dtype=bool)
-    best, p = solve(active, [first_guess(k) for k in range(0, len(t), 2)])
-    rel = relative_errors(best, active)
+    best, p, curve = best_fit(active)
+    rel = np.maximum(relative_errors(best, active), profile_floor(best, p, active, curve))
+    full_p = p.copy()
+    notes: list[str] = []
     while np.count_nonzero(active) > 1:
         parts = _parts(t, p)
         share = np.max(parts / np.sum(parts, axis=0), axis=1)
@@ -799,17 +941,51 @@ def _fit(
             fewer[proc] = False
             fit, q = solve(fewer, [p.copy(), first_guess(0)])  # from the fit with it, and afresh
             worse = 2.0 * (fit.cost - best.cost) / scale
-            if share[proc] < VISIBLE_FRACTION or worse < DROP_CHI2:
-                trials.append((share[proc] >= VISIBLE_FRACTION, worse, int(proc), fit, q))
+            # how far the others move without it, in their standard errors (of ln p) with it
+            kept = fewer[owner] & (p > 0) & (q > 0)
+            moved = np.abs(np.log(q[kept]) - np.log(p[kept])) / rel[kept]
+            shift = float(np.max(moved)) if moved.size else 0.0
+            invisible = share[proc] < VISIBLE_FRACTION
+            if invisible or (worse < DROP_CHI2 and shift <= DROP_SHIFT):
+                trials.append((not invisible, worse, int(proc), fit, q, float(share[proc])))
         if not trials:
             break
         trials.sort(key=lambda trial: (trial[0], trial[1]))
-        _, _, proc, best, p = trials[0]
+        visible, _, proc, best, q, seen = trials[0]
+        if visible:
+            notes.append(_drop_note(int(proc), seen, rel, p, q, active))
         active[proc] = False
-        rel = relative_errors(best, active)
-    # delta method: the standard error of p from that of ln p (small relative errors)
+        if active[1]:  # the profile over T again, without the process dropped
+            best, q, curve = best_fit(active)
+        else:
+            curve = []
+        p = q
+        rel = np.maximum(relative_errors(best, active), profile_floor(best, p, active, curve))
+    # What the dropped processes did to the others is part of their error: the move from the fit
+    # with every process, added in quadrature (0 when nothing was dropped).
+    free = active[owner] & np.isfinite(rel) & (full_p > 0) & (p > 0)
+    rel[free] = np.hypot(rel[free], np.log(p[free]) - np.log(full_p[free]))
+    # delta method: the standard error of p from that of ln p
     finite = np.isfinite(rel)
     err = np.full(4, np.inf)
     err[finite] = p[finite] * rel[finite]
     model = np.sum(_parts(tau, p), axis=0)
-    return p, err, active.copy(), model
+    return p, err, active.copy(), model, notes
+
+
+def _drop_note(proc: int, share: float, rel: np.ndarray, p: np.ndarray, q: np.ndarray, active: np.ndarray) -> str:
+    """What dropping a process that the curve shows did: its share, its precision in the fit that
+    had it, and how far the others moved without it (in their standard errors with it)."""
+    own = [j for j in range(4) if _OWNER[j] == proc]
+    precision = max(rel[j] for j in own)
+    moves = [
+        f"{_PARAMETERS[j]} {100.0 * (q[j] / p[j] - 1.0):+.3g} % ({abs(math.log(q[j] / p[j])) / rel[j]:.2g} sigma)"
+        for j in range(4)
+        if active[_OWNER[j]] and _OWNER[j] != proc and p[j] > 0 and q[j] > 0 and math.isfinite(rel[j])
+    ]
+    given = f"+- {100.0 * precision:.2g} %" if math.isfinite(precision) else "undetermined"
+    return (
+        f"{_PROCESS_NAMES[proc]} (up to {100.0 * share:.2g} % of the Allan variance) is not resolved ({given} in the "
+        f"fit with it) and is reported 0; without it {', '.join(moves) or 'nothing else moved'}: their standard "
+        "errors include the move"
+    )

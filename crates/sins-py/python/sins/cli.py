@@ -43,12 +43,13 @@ Subcommands:
     scheduler, in this process without Dask (``sins[dask]``). Exit 1 when a case failed or missed a
     requirement; Ctrl-C writes the finished rows and exits 130.
 
-``sins allan LOG.csv --out DIR``
+``sins allan LOG.csv --out DIR [--gravity-removed]``
     The overlapping Allan deviation of a static record (the flight CSV columns, any uniform rate)
     per axis and its fitted noise (white, Gauss-Markov bias, random walk; :mod:`sins.allan`):
     ``DIR/allan.csv`` and ``DIR/allan.png``; prints the fitted parameters and the
-    ``[uncertainty.gyro]`` / ``[uncertainty.accelerometer]`` block to paste into a scenario. Needs
-    the extra ``sins[allan]`` (allantools, scipy).
+    ``[uncertainty.gyro]`` / ``[uncertainty.accelerometer]`` block to paste into a scenario, and a
+    warning for each process the record shows but cannot resolve and for samples quantised as
+    coarsely as their noise. Needs the extra ``sins[allan]`` (allantools, scipy).
 
 Every command takes ``--plots`` / ``--no-plot``: ``budget``, ``stats`` and ``allan`` draw their
 figure by default, the others only with ``--plots``. Every command writes into ``--out DIR`` atomically
@@ -967,7 +968,7 @@ def cmd_allan(args: argparse.Namespace) -> int:
         raise CliError(str(e).replace("sins.allan needs", "sins allan needs")) from None
     od = OutputDir(args.out, force=args.force, inputs=[args.log])
     od.check(["allan.csv"] + (["allan.png"] if args.plots else []))
-    result = allan_module.allan(args.log)
+    result = allan_module.allan(args.log, gravity_removed=args.gravity_removed)
     written = [od.write("allan.csv", result.to_csv)]
     print(
         f"{args.log}: overlapping Allan deviation, {result.samples} samples at {result.rate_hz:.6g} Hz "
@@ -976,6 +977,8 @@ def cmd_allan(args: argparse.Namespace) -> int:
     )
     print("Fitted noise (+- 1-sigma standard error; 0 (<= bound): not resolved by this record)")
     print(result.table())
+    for warning in result.warnings:
+        print(f"warning: {warning}")
     print()
     print(result.uncertainty_toml().rstrip("\n"))
     print()
@@ -1174,6 +1177,11 @@ def build_parser() -> argparse.ArgumentParser:
         "[uncertainty.*] block to paste into a scenario. Needs allantools and scipy (pip install 'sins[allan]').",
     )
     allan.add_argument("log", type=Path, metavar="LOG.csv", help="the static record")
+    allan.add_argument(
+        "--gravity-removed",
+        action="store_true",
+        help="the record's specific force has gravity taken out (|a| near 0 at rest, not g)",
+    )
     _add_out(allan, "allan.csv and allan.png")
     _add_plots(allan, True, "allan.png")
     allan.set_defaults(handler=cmd_allan)
