@@ -147,6 +147,8 @@ def test_pure_white_noise_gives_n_and_nothing_else(white: Any) -> None:
     # the other processes are reported 0, with upper bounds the measured curve allows
     assert np.all(white.gm_sigma == 0) and np.all(white.gm_time_s == 0) and np.all(white.random_walk == 0)
     ub = white.upper_bound
+    # a bound is what the curve allows, so never below what the fit found in it
+    assert np.all(ub[:, 0] >= white.white), (ub[:, 0], white.white)
     longest = white.tau_s[-1]
     # (the white curve at the longest tau, raised to the upper 68 % bound of those few clusters)
     assert np.all(ub[:, 1] < 2.5 * TRUTH["N"] / math.sqrt(longest) / 0.617)
@@ -169,9 +171,133 @@ def test_an_offset_and_degrees_per_second_columns_change_nothing(tmp_path: Path)
     assert np.allclose(sins.allan(dict(log, rate_deg_s=log.pop("rate_rad_s") / DEG)).adev, base.adev, rtol=1e-12)
 
 
-def test_given_taus_are_rounded_to_whole_samples(white: Any) -> None:
-    r = sins.allan(white_log(n=4096, seed=5), taus=[0.1, 0.42, 10.0])
+def test_given_taus_are_whole_samples_and_others_are_refused() -> None:
+    log = white_log(n=4096, seed=5)
+    r = sins.allan(log, taus=[0.1, 0.4, 10.0])
     assert list(r.tau_s) == pytest.approx([0.1, 0.4, 10.0])
+    # 0.15 s at 10 Hz is 1.5 samples: refused, not quietly moved to 0.2 s
+    with pytest.raises(sins.SinsError, match=r"taus\[1\] = 0.15 s is 1.5 samples at 10 Hz; .*whole number of samples "
+                       r"\(here 0.1 s or 0.2 s\)"):
+        sins.allan(log, taus=[0.1, 0.15])
+
+
+# --------------------------------------------------------------------------------------------
+# What a record cannot resolve: over seeds, against the truth
+
+
+#: The sensor of issue 17: the Gauss-Markov bias's hump (at 1.89 T = 570 s) near the random walk's
+#: rise, in 3 h: the two slow processes are hard to tell apart, and the fit must say how hard.
+HARD = {"N": 1.27 * SIGMA, "s": SIGMA, "T": np.full(6, 300.0), "K": 0.04 * SIGMA}
+HARD_SEEDS = (11, 12, 13)
+
+
+@pytest.fixture(scope="module")
+def hard() -> list[Any]:
+    """3 h at 10 Hz of the hard sensor, three seeds: 18 axis fits."""
+    return [
+        sins.allan(synthesize(108_000, 10.0, HARD["N"], HARD["s"], HARD["T"], HARD["K"], seed=seed))
+        for seed in HARD_SEEDS
+    ]
+
+
+def test_standard_errors_cover_the_truth_over_seeds(hard: list[Any]) -> None:
+    """The error of every reported parameter in its own standard errors, of ln p (the fit's
+    parameters are logs, stderr / value their standard deviation): a spread near 1 and the truth
+    within 3 of them (one case in the lot allowed beyond, 0.3 % of a normal law's)."""
+    z: dict[str, list[float]] = {name: [] for name in TRUTH}
+    for r in hard:
+        fitted = {"N": r.white, "s": r.gm_sigma, "T": r.gm_time_s, "K": r.random_walk}
+        for j, name in enumerate(("N", "s", "T", "K")):
+            kept = r.resolved[:, (0, 1, 1, 2)[j]]
+            value, err = fitted[name][kept], r.stderr[kept, j]
+            z[name] += list(np.log(value / HARD[name][kept]) / (err / value))
+    every = np.concatenate([np.array(v) for v in z.values()])
+    assert len(z["N"]) == 18 and len(z["s"]) >= 12, {k: len(v) for k, v in z.items()}
+    for name, values in z.items():
+        if len(values) >= 6:
+            assert math.sqrt(np.mean(np.square(values))) <= 1.3, (name, np.round(values, 2))
+    assert np.count_nonzero(np.abs(every) > 3.0) <= 1, {k: np.round(v, 2) for k, v in z.items()}
+
+
+def test_a_bound_is_below_the_truth_only_at_its_confidence_rate(hard: list[Any]) -> None:
+    """Every process reported 0 has a bound (each cluster's one-sided 95 % upper limit; for the
+    Gauss-Markov sigma, over every T from the shortest to the longest tau): here every process is
+    there, so a bound below its truth may happen in 5 % of the cases: one allowed."""
+    below, unresolved = 0, 0
+    for r in hard:
+        truth = np.column_stack([HARD["N"], HARD["s"], HARD["K"]])
+        missing = ~r.resolved
+        unresolved += int(np.count_nonzero(missing))
+        below += int(np.count_nonzero(missing & (r.upper_bound < truth)))
+        assert np.all(r.upper_bound >= np.column_stack([r.white, r.gm_sigma, r.random_walk]))
+    assert below <= max(1, round(0.05 * unresolved)), (below, unresolved)
+
+
+def test_a_dropped_process_is_said_with_what_it_did_to_the_others(
+    hard: list[Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    said = [w for r in hard for w in r.warnings if "is not resolved" in w]
+    assert said, "no fit of the hard sensor dropped a process it shows"
+    names = {"white noise": 0, "the Gauss-Markov bias": 1, "the random walk": 2}
+    for r in hard:
+        for w in r.warnings:
+            if "is not resolved" not in w:
+                continue
+            axis, rest = w.split(": ", 1)
+            process = next(p for name, p in names.items() if rest.startswith(name))
+            assert not r.resolved[AXES.index(axis), process], w
+            assert "reported 0; without it " in rest and "sigma)" in rest and "standard errors include the move" in rest
+    # the command prints them
+    seed = HARD_SEEDS[next(i for i, r in enumerate(hard) if any("is not resolved" in w for w in r.warnings))]
+    path = write_csv(
+        tmp_path / "hard.csv", synthesize(108_000, 10.0, HARD["N"], HARD["s"], HARD["T"], HARD["K"], seed=seed)
+    )
+    assert cli.main(["allan", str(path), "--out", str(tmp_path / "out"), "--no-plot"]) == 0
+    printed = capsys.readouterr().out
+    assert "warning: " in printed and "is not resolved" in printed
+
+
+AXES = ("ax", "ay", "az", "wx", "wy", "wz")
+
+#: A still sensor for 10 s, to run the pasted block through the statistics.
+STILL = """
+duration_s = 10.0
+step_s = 0.01
+output_every = 100
+
+[initial]
+attitude_deg = [0.0, 0.0, 0.0]
+velocity_m_s = [0.0, 0.0, 0.0]
+
+[[flight.segment]]
+duration_s = 10.0
+accel_m_s2 = [0.0, 0.0, 0.0]
+rate_deg_s = [0.0, 0.0, 0.0]
+
+[uncertainty]
+distribution = "normal"
+"""
+
+
+@pytest.mark.parametrize("which", ["white", "full"])
+def test_the_printed_block_is_taken_by_sins_stats(
+    which: str, request: pytest.FixtureRequest, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The block of a white-noise record (every bias 0, T 0) and of one with every process resolved,
+    from uncertainty_toml() into sins.statistics and from the command's output into sins stats."""
+    result = request.getfixturevalue(which)
+    scenario = sins.Scenario.from_toml_str(STILL + "\n" + result.uncertainty_toml())
+    stats = sins.statistics(scenario, at="end")
+    assert stats is not None
+    log = synthesize(18_000, 10.0, TRUTH["N"], TRUTH["s"] if which == "full" else np.zeros(6), TRUTH["T"],
+                     np.zeros(6), seed=21)
+    path = write_csv(tmp_path / "static.csv", log)
+    assert cli.main(["allan", str(path), "--out", str(tmp_path / "allan"), "--no-plot"]) == 0
+    printed = capsys.readouterr().out
+    block = printed[printed.index("# Fitted by sins allan") : printed.index("wrote ")]
+    toml_path = tmp_path / "still.toml"
+    toml_path.write_text(STILL + "\n" + block, encoding="utf-8")
+    assert cli.main(["stats", str(toml_path), "--out", str(tmp_path / "stats"), "--no-plot"]) == 0, capsys.readouterr()
 
 
 # --------------------------------------------------------------------------------------------
@@ -294,8 +420,6 @@ def _moved(log: dict[str, np.ndarray], what: str) -> dict[str, np.ndarray]:
         rate[600:630, 1] += 10.0 * DEG
     elif what == "spinning":  # 6 deg/s all along
         rate[:, 2] += 6.0 * DEG
-    elif what == "no gravity":
-        accel[:, 2] -= G
     elif what == "accelerating":
         accel[300:320, 2] += 3.0
     return dict(log, accel_m_s2=accel, rate_rad_s=rate)
@@ -308,7 +432,6 @@ def _moved(log: dict[str, np.ndarray], what: str) -> dict[str, np.ndarray]:
          r"\(t = [\d.]+..[\d.]+ s\) points 15 deg away from the record's mean direction, more than 5 deg"),
         ("turning", r"index 6[01]0, column rate_rad_s\[:, 1\]: the mean rate over the samples 6[01]0..6[01]9"),
         ("spinning", r"column rate_rad_s\[:, 2\]: the record's mean rate is 6 deg/s, more than 5 deg/s"),
-        ("no gravity", r"has \|a\| = 0.00\d+ m/s\^2, more than 1 m/s\^2 from g"),
         ("accelerating", r"index 3[01]0, column accel_m_s2.*\|a\| = 12.8"),
     ],
 )
@@ -317,6 +440,43 @@ def test_a_record_that_is_not_static_is_refused(what: str, message: str) -> None
     with pytest.raises(sins.SinsError, match=message) as e:
         sins.allan(_moved(log, what))
     assert "not a static record" in str(e.value)
+
+
+def test_a_gravity_compensated_record_is_named_at_its_first_line_and_accepted_when_said(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    lines, log = _csv_text()
+    compensated = dict(log, accel_m_s2=log["accel_m_s2"] - [0.0, 0.0, G])
+    path = write_csv(tmp_path / "compensated.csv", compensated)  # line 1 a comment, 2 the header
+    with pytest.raises(sins.SinsError, match=r"compensated.csv: line 3, column ax_m_s2..az_m_s2: the record's mean "
+                       r"specific force has \|a\| = 0.0\d+ m/s\^2, .*gravity looks removed.*gravity_removed=True "
+                       r"\(sins allan --gravity-removed\)"):
+        sins.allan(path)
+    base = sins.allan(log)
+    said = sins.allan(path, gravity_removed=True)
+    assert np.allclose(said.adev, base.adev, rtol=1e-6)
+    # a record with gravity said to have none is refused the other way round
+    with pytest.raises(sins.SinsError, match=r"line 3, .*\|a\| = 9.8\d* m/s\^2, more than 1 m/s\^2 from 0: the record "
+                       "measures gravity"):
+        sins.allan(write_csv(tmp_path / "plain.csv", log), gravity_removed=True)
+    with pytest.raises(TypeError, match="gravity_removed must be a bool"):
+        sins.allan(log, gravity_removed="yes")
+    # and the command line
+    assert cli.main(["allan", str(path), "--out", str(tmp_path / "a"), "--no-plot"]) == 2
+    assert "--gravity-removed" in capsys.readouterr().err
+    assert cli.main(["allan", str(path), "--out", str(tmp_path / "b"), "--no-plot", "--gravity-removed"]) == 0
+
+
+def test_samples_quantised_as_coarsely_as_their_noise_are_warned() -> None:
+    log = white_log(n=8000, seed=6)
+    coarse = dict(log, accel_m_s2=np.round(log["accel_m_s2"] / 0.01) * 0.01)  # 0.01 m/s^2 steps, noise 0.004
+    r = sins.allan(coarse)
+    quantised = [w for w in r.warnings if "quantised" in w]
+    assert [w.split(":")[0] for w in quantised] == ["ax", "ay", "az"], r.warnings
+    assert "quantised to 0.01 " in quantised[0]
+    # a fine grid (a 1e-7 LSB under a 4e-3 noise) is the sensor's noise, not the quantiser's
+    fine = dict(log, accel_m_s2=np.round(log["accel_m_s2"] / 1e-7) * 1e-7)
+    assert not [w for w in sins.allan(fine).warnings if "quantised" in w]
 
 
 @pytest.mark.parametrize(

@@ -19,30 +19,37 @@ algorithm, ``allantools.edf_greenhall``, for the noise type of the local slope) 
 variance ``sigma^2 chi2_nu / nu``, whose log has the standard deviation ``sqrt(trigamma(nu/2))``
 and the bias ``digamma(nu/2) - ln(nu/2)`` (a few tenths at the longest taus, where ``nu`` is a
 few): the residual of a cluster is ``(ln model + bias - ln measured) / sqrt(trigamma(nu/2))``. The
-parameters are fitted as logs (so they stay positive) with ``scipy.optimize.least_squares``,
-started from the white-noise line through the first cluster, the random-walk line through the
-last, and a Gauss-Markov hump at every second measured tau (the best fit is kept), then refitted
-once with the EDF of the fitted curve's slope. N and K are the fitted lines' values at
-``tau = 1 s`` and ``tau = 3 s``, never the measured curve there.
+parameters are fitted as logs (so they stay positive) with ``scipy.optimize.least_squares``. The
+fit is first *profiled* over the correlation time: at each of :data:`PROFILE_POINTS` values of T
+from the shortest tau to 4 times the longest, the variances are linear in ``N^2, s^2, K^2`` (a
+non-negative linear start, then the log fit); the best of them starts the fit with T free. Then
+it is refitted once with the EDF of the fitted curve's slope. N and K are the fitted lines' values
+at ``tau = 1 s`` and ``tau = 3 s``, never the measured curve there.
 
 **What the data cannot see.** The three processes are fitted together, then dropped one at a
 time (backward elimination): a process can go when its fitted curve never reaches
 :data:`VISIBLE_FRACTION` of the fitted total, or when the fit gives it to no better than
-:data:`RESOLVED_REL_ERROR` relative standard error (for the Gauss-Markov process: s or T) *and* the
-others, fitted again without it, fit the clusters less than :data:`DROP_CHI2` worse (chi-square in
-the fit's own scale); the one whose removal costs least goes first. The processes left are
-*resolved* (:attr:`AllanResult.resolved`); a dropped one is reported as **0** (``T = 0`` with
-``s = 0``), and :attr:`AllanResult.upper_bound` gives the largest value the measured curve allows
-(variances add, so no process's curve can rise above the upper 68 % confidence of any cluster; for
-the Gauss-Markov sigma this holds for a correlation time whose hump, at ``1.89 T``, lies in the
-measured range); the printed block names them in comments. A process kept because the fit needs
-it may still be poorly determined: its standard error says how well.
+:data:`RESOLVED_REL_ERROR` relative standard error (for the Gauss-Markov process: s or T) *and*
+the others, fitted again without it, fit the clusters less than :data:`DROP_CHI2` worse
+(chi-square in the fit's own scale) *and* move by at most :data:`DROP_SHIFT` of their standard
+errors (else the data need it: the others would absorb it); the one whose removal costs least
+goes first. The processes left are *resolved* (:attr:`AllanResult.resolved`); a dropped one is
+reported as **0** (``T = 0`` with ``s = 0``), and :attr:`AllanResult.upper_bound` gives the
+largest value the measured curve allows: the largest whose curve alone stays at or under every
+cluster's one-sided :data:`BOUND_CONFIDENCE` upper limit (for the Gauss-Markov sigma, the largest
+over every T from the shortest to the longest tau), and never below a fitted value. A dropped
+process that made :data:`WARN_SHARE` of the curve somewhere, or whose removal moved another
+parameter by more than :data:`WARN_SHIFT` of its standard error, is named in
+:attr:`AllanResult.warnings`, with how far the others moved.
 
 **Accuracy.** Every fitted parameter comes with a standard error (:attr:`AllanResult.stderr`,
-1-sigma): the covariance of the weighted fit, ``(J^T J)^-1`` in the log parameters, scaled by the
-reduced chi-square when above 1, and then by :data:`CORRELATION_INFLATION`, because neighbouring
-octave clusters of the overlapping estimate share their data and are not independent (measured
-on synthetic records, see ``tests/python/test_allan.py``).
+1-sigma, of ``ln p`` times ``p``): the covariance of the weighted fit, ``(J^T J)^-1`` in the log
+parameters, scaled by the reduced chi-square when above 1 and by :data:`CORRELATION_INFLATION`
+(neighbouring octave clusters share their data), and at least a third of the largest move of the
+parameter along the T profile within :data:`DROP_CHI2` of the best (a second minimum, a flat
+valley: what the curvature at the best fit cannot see); where a process was dropped, the move of
+the others without it is added in quadrature. Measured on synthetic records in
+``tests/python/test_allan.py``.
 
 **Input.** At least :data:`MIN_SAMPLES` samples; times strictly increasing and uniform (every step
 within :data:`STEP_TOLERANCE` of the median step: the Allan deviation needs one rate); every value
@@ -108,6 +115,10 @@ DROP_CHI2 = 9.0
 #: ... or, without it, another parameter moves by more than this many of its standard errors
 #: (the data need it: the others would absorb it).
 DROP_SHIFT = 1.0
+#: A dropped process is warned of when its curve made at least this share of the fitted total at
+#: some tau, or when the others moved by more than this many standard errors without it.
+WARN_SHARE = 0.5
+WARN_SHIFT = 0.5
 #: The fit's covariance scaled by this (squared) for the correlation of the overlapping octave
 #: clusters: on 120 axis-fits of synthetic 4 h records at 10 Hz (white + Gauss-Markov T = 100 s +
 #: random walk), the 68th percentile of |fitted - true| / stderr was 1.3 (N, K) to 1.5 (s, T).
@@ -483,7 +494,11 @@ class AllanResult:
     - ``random_walk``: K, m/s^2/sqrt(s) and rad/s/sqrt(s) (the random-walk line's value at tau = 3 s);
     - ``stderr``: (6, 4) 1-sigma standard errors of (N, s, T, K) (``inf`` where not determined);
     - ``resolved``: (6, 3) bool, white / Gauss-Markov / random walk seen by the data (else reported 0);
-    - ``upper_bound``: (6, 3) the largest N, s, K the measured curve allows (for the unresolved).
+    - ``upper_bound``: (6, 3) the largest N, s, K the measured curve allows (for the unresolved;
+      never below a fitted value);
+    - ``warnings``: what the fit could not do, one line each, starting with the axis: a process
+      the curve shows but the record cannot resolve (and how far the others moved without it),
+      samples quantised as coarsely as their noise.
     """
 
     tau_s: np.ndarray
@@ -917,10 +932,16 @@ def _fit(
         free = active[owner]
         rel = np.full(4, np.inf)
         if len(t) > np.count_nonzero(free):
+            # columns scaled to unit length, so that a parameter the clusters barely see (a
+            # process at the floor of its range) does not swamp the others' precision
+            norms = np.linalg.norm(fit.jac, axis=0)
+            if np.any(norms == 0.0):
+                return rel
             try:
-                cov = np.linalg.inv(fit.jac.T @ fit.jac) * scale_of(fit, active)
+                unit = np.linalg.inv((fit.jac / norms).T @ (fit.jac / norms))
             except np.linalg.LinAlgError:
                 return rel
+            cov = unit / np.outer(norms, norms) * scale_of(fit, active)
             if np.all(np.isfinite(cov)):
                 rel[free] = np.sqrt(np.maximum(np.diag(cov), 0.0))
         return rel
@@ -929,6 +950,7 @@ def _fit(
     best, p, curve = best_fit(active)
     rel = np.maximum(relative_errors(best, active), profile_floor(best, p, active, curve))
     full_p = p.copy()
+    carried = np.zeros(4)
     notes: list[str] = []
     while np.count_nonzero(active) > 1:
         parts = _parts(t, p)
@@ -947,13 +969,16 @@ def _fit(
             shift = float(np.max(moved)) if moved.size else 0.0
             invisible = share[proc] < VISIBLE_FRACTION
             if invisible or (worse < DROP_CHI2 and shift <= DROP_SHIFT):
-                trials.append((not invisible, worse, int(proc), fit, q, float(share[proc])))
+                trials.append((not invisible, worse, int(proc), fit, q, float(share[proc]), shift))
         if not trials:
             break
         trials.sort(key=lambda trial: (trial[0], trial[1]))
-        visible, _, proc, best, q, seen = trials[0]
-        if visible:
+        visible, _, proc, best, q, seen, shift = trials[0]
+        if seen >= WARN_SHARE or shift > WARN_SHIFT:  # the curve showed it, or the others took some of it
             notes.append(_drop_note(int(proc), seen, rel, p, q, active))
+        if visible:  # the others' precision with it is what the data give: no better without it
+            known = np.isfinite(rel)
+            carried[known] = np.maximum(carried[known], rel[known])
         active[proc] = False
         if active[1]:  # the profile over T again, without the process dropped
             best, q, curve = best_fit(active)
@@ -962,9 +987,10 @@ def _fit(
         p = q
         rel = np.maximum(relative_errors(best, active), profile_floor(best, p, active, curve))
     # What the dropped processes did to the others is part of their error: the move from the fit
-    # with every process, added in quadrature (0 when nothing was dropped).
+    # with every process, added in quadrature (0 when nothing was dropped), and no less than their
+    # error in the fit that had a process the curve showed.
     free = active[owner] & np.isfinite(rel) & (full_p > 0) & (p > 0)
-    rel[free] = np.hypot(rel[free], np.log(p[free]) - np.log(full_p[free]))
+    rel[free] = np.maximum(np.hypot(rel[free], np.log(p[free]) - np.log(full_p[free])), carried[free])
     # delta method: the standard error of p from that of ln p
     finite = np.isfinite(rel)
     err = np.full(4, np.inf)
