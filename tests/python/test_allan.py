@@ -36,6 +36,7 @@ allan_module = importlib.import_module("sins.allan")
 G = 9.80665
 DEG = math.pi / 180.0
 HEADER = "t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s"
+AXES = ("ax", "ay", "az", "wx", "wy", "wz")
 
 #: The synthetic sensor, SI per axis (ax, ay, az, wx, wy, wz): a Gauss-Markov sigma s, white noise
 #: N = 1.27 s sqrt(s) (its line meets the hump at a sixth of its height), T = 100 s, and a random
@@ -149,10 +150,17 @@ def test_pure_white_noise_gives_n_and_nothing_else(white: Any) -> None:
     ub = white.upper_bound
     # a bound is what the curve allows, so never below what the fit found in it
     assert np.all(ub[:, 0] >= white.white), (ub[:, 0], white.white)
-    longest = white.tau_s[-1]
-    # (the white curve at the longest tau, raised to the upper 68 % bound of those few clusters)
-    assert np.all(ub[:, 1] < 2.5 * TRUTH["N"] / math.sqrt(longest) / 0.617)
-    assert np.all(ub[:, 2] < 2.5 * TRUTH["N"] * math.sqrt(3.0) / longest)
+    # The bounds' definition, computed here: each cluster's one-sided 95 % upper limit from its EDF;
+    # K: the largest whose line stays under it; s: for some T between the shortest and the longest
+    # tau the hump of the bound stays under it, and 1 % more rises above it for every such T.
+    stats = pytest.importorskip("scipy.stats")
+    limit = white.adev * np.sqrt(white.edf / stats.chi2.ppf(0.05, white.edf))
+    assert np.allclose(ub[:, 2], np.min(limit * np.sqrt(3.0 / white.tau_s)[:, None], axis=0), rtol=1e-9)
+    times = np.geomspace(white.tau_s[0], white.tau_s[-1], 3000)
+    for a in range(6):
+        humps = np.array([np.sqrt(allan_module.gauss_markov_avar(white.tau_s, 1.0, time)) for time in times])
+        fits = np.all(ub[a, 1] * 0.999 * humps <= limit[:, a], axis=1)
+        assert fits.any() and not np.all(ub[a, 1] * 1.01 * humps <= limit[:, a], axis=1).any(), a
     text = white.uncertainty_toml()
     assert "# the Gauss-Markov bias: not resolved on x, y, z" in text
     assert "# rate_random_walk_deg_h_rt_h: not resolved on x, y, z" in text
@@ -256,8 +264,6 @@ def test_a_dropped_process_is_said_with_what_it_did_to_the_others(
     printed = capsys.readouterr().out
     assert "warning: " in printed and "is not resolved" in printed
 
-
-AXES = ("ax", "ay", "az", "wx", "wy", "wz")
 
 #: A still sensor for 10 s, to run the pasted block through the statistics.
 STILL = """

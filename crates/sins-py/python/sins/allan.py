@@ -973,12 +973,13 @@ def _fit(
         if not trials:
             break
         trials.sort(key=lambda trial: (trial[0], trial[1]))
-        visible, _, proc, best, q, seen, shift = trials[0]
+        _, _, proc, best, q, seen, shift = trials[0]
         if seen >= WARN_SHARE or shift > WARN_SHIFT:  # the curve showed it, or the others took some of it
             notes.append(_drop_note(int(proc), seen, rel, p, q, active))
-        if visible:  # the others' precision with it is what the data give: no better without it
-            known = np.isfinite(rel)
-            carried[known] = np.maximum(carried[known], rel[known])
+        # the slow processes' precision with it is what the data give: no better without it (N
+        # is fixed by the first clusters, which a slow process barely touches)
+        known = np.isfinite(rel) & (owner > 0)
+        carried[known] = np.maximum(carried[known], rel[known])
         active[proc] = False
         if active[1]:  # the profile over T again, without the process dropped
             best, q, curve = best_fit(active)
@@ -987,8 +988,8 @@ def _fit(
         p = q
         rel = np.maximum(relative_errors(best, active), profile_floor(best, p, active, curve))
     # What the dropped processes did to the others is part of their error: the move from the fit
-    # with every process, added in quadrature (0 when nothing was dropped), and no less than their
-    # error in the fit that had a process the curve showed.
+    # with every process, added in quadrature (0 when nothing was dropped), and for s, T and K no
+    # less than their error in the fits that had the dropped processes.
     free = active[owner] & np.isfinite(rel) & (full_p > 0) & (p > 0)
     rel[free] = np.maximum(np.hypot(rel[free], np.log(p[free]) - np.log(full_p[free])), carried[free])
     # delta method: the standard error of p from that of ln p
