@@ -150,11 +150,12 @@ def test_pure_white_noise_gives_n_and_nothing_else(white: Any) -> None:
     ub = white.upper_bound
     # a bound is what the curve allows, so never below what the fit found in it
     assert np.all(ub[:, 0] >= white.white), (ub[:, 0], white.white)
-    # The bounds' definition, computed here: each cluster's one-sided 95 % upper limit from its EDF;
+    # The bounds' definition, computed here: each cluster's upper limit from its EDF, 95 % for all
+    # K clusters together (Bonferroni: 1 - 0.05 / K each);
     # K: the largest whose line stays under it; s: for some T between the shortest and the longest
     # tau the hump of the bound stays under it, and 1 % more rises above it for every such T.
     stats = pytest.importorskip("scipy.stats")
-    limit = white.adev * np.sqrt(white.edf / stats.chi2.ppf(0.05, white.edf))
+    limit = white.adev * np.sqrt(white.edf / stats.chi2.ppf(0.05 / len(white.tau_s), white.edf))
     assert np.allclose(ub[:, 2], np.min(limit * np.sqrt(3.0 / white.tau_s)[:, None], axis=0), rtol=1e-9)
     times = np.geomspace(white.tau_s[0], white.tau_s[-1], 3000)
     for a in range(6):
@@ -228,9 +229,9 @@ def test_standard_errors_cover_the_truth_over_seeds(hard: list[Any]) -> None:
 
 
 def test_a_bound_is_below_the_truth_only_at_its_confidence_rate(hard: list[Any]) -> None:
-    """Every process reported 0 has a bound (each cluster's one-sided 95 % upper limit; for the
-    Gauss-Markov sigma, over every T from the shortest to the longest tau): here every process is
-    there, so a bound below its truth may happen in 5 % of the cases: one allowed."""
+    """Every process reported 0 has a bound (the clusters' upper limits, 95 % for all of them
+    together; for the Gauss-Markov sigma, over every T from the shortest to the longest tau): here
+    every process is there, so a bound below its truth may happen in at most 5 % of the cases."""
     below, unresolved = 0, 0
     for r in hard:
         truth = np.column_stack([HARD["N"], HARD["s"], HARD["K"]])

@@ -36,7 +36,7 @@ errors (else the data need it: the others would absorb it); the one whose remova
 goes first. The processes left are *resolved* (:attr:`AllanResult.resolved`); a dropped one is
 reported as **0** (``T = 0`` with ``s = 0``), and :attr:`AllanResult.upper_bound` gives the
 largest value the measured curve allows: the largest whose curve alone stays at or under every
-cluster's one-sided :data:`BOUND_CONFIDENCE` upper limit (for the Gauss-Markov sigma, the largest
+cluster's upper limit, simultaneous at :data:`BOUND_CONFIDENCE` (for the Gauss-Markov sigma, the largest
 over every T from the shortest to the longest tau), and never below a fitted value. A dropped
 process that made :data:`WARN_SHARE` of the curve somewhere, or whose removal moved another
 parameter by more than :data:`WARN_SHIFT` of its standard error, is named in
@@ -127,7 +127,8 @@ CORRELATION_INFLATION = 1.5
 CONFIDENCE = 0.6826894921370859
 #: The correlation times at which the fit is profiled (from the shortest tau to 4 times the longest).
 PROFILE_POINTS = 24
-#: The one-sided probability of each cluster's upper limit that bounds a process not resolved.
+#: The probability that the upper limits which bound a process not resolved hold at every cluster
+#: together (each cluster's one-sided limit at 1 - (1 - this) / K for K clusters).
 BOUND_CONFIDENCE = 0.95
 #: Steps within this fraction of the smallest one from a whole multiple of it are on its grid.
 QUANTUM_TOLERANCE = 1e-3
@@ -746,7 +747,9 @@ def allan(log: Any, *, taus: Any = None, gravity_removed: bool = False) -> Allan
     chi = stats.chi2
     low = adev * np.sqrt(edf / chi.ppf(0.5 + CONFIDENCE / 2.0, edf))
     high = adev * np.sqrt(edf / chi.ppf(0.5 - CONFIDENCE / 2.0, edf))
-    limit = adev * np.sqrt(edf / chi.ppf(1.0 - BOUND_CONFIDENCE, edf))
+    # simultaneous over the clusters (Bonferroni): whichever cluster binds, a bound is below the
+    # truth with probability at most 1 - BOUND_CONFIDENCE
+    limit = adev * np.sqrt(edf / chi.ppf((1.0 - BOUND_CONFIDENCE) / k_count, edf))
     upper = _bounds(tau, limit)
     # a bound is what the curve allows: never below what the fit found in it
     upper = np.maximum(upper, np.where(resolved, fits[:, [0, 1, 3]], 0.0))
