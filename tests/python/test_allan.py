@@ -286,7 +286,18 @@ distribution = "normal"
 """
 
 
-@pytest.mark.parametrize("which", ["white", "full"])
+@pytest.mark.parametrize(
+    "which",
+    [
+        # The Rust side refuses T = 0 even where the bias instability is 0 until the fix of issue 17
+        # item 7 is merged from main ("Item 7 ..."); strict, so that its merge turns this into a pass.
+        pytest.param(
+            "white",
+            marks=pytest.mark.xfail(raises=sins.SinsError, strict=True, reason="issue 17 item 7 not merged yet"),
+        ),
+        "full",
+    ],
+)
 def test_the_printed_block_is_taken_by_sins_stats(
     which: str, request: pytest.FixtureRequest, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
