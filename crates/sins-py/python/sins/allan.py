@@ -830,9 +830,8 @@ def _fit(
     without it, fit the clusters less than :data:`DROP_CHI2` worse (chi-square, in the fit's own
     scale); the one whose removal costs least goes first. The processes left are the resolved ones."""
     use = np.isfinite(dev) & (dev > 0.0) & np.isfinite(edf) & (edf > 0.0)
-    none = (np.zeros(4), np.full(4, np.inf), np.zeros(3, dtype=bool), None, [])
-    if np.count_nonzero(use) < 5:
-        return none  # a constant column (or nearly): nothing to fit
+    if np.count_nonzero(use) < 5:  # a constant column (or nearly): nothing to fit
+        return np.zeros(4), np.full(4, np.inf), np.zeros(3, dtype=bool), None, []
     t, y, nu = tau[use], dev[use] ** 2, edf[use]
     weight = 1.0 / np.sqrt(special.polygamma(1, nu / 2.0))
     bias = special.digamma(nu / 2.0) - np.log(nu / 2.0)
@@ -961,7 +960,8 @@ def _fit(
         loose = np.array([rel[0], max(rel[1], rel[2]), rel[3]]) > RESOLVED_REL_ERROR
         scale = scale_of(best, active)
         trials = []
-        for proc in np.flatnonzero(active & (loose | (share < VISIBLE_FRACTION))):
+        for candidate in np.flatnonzero(active & (loose | (share < VISIBLE_FRACTION))):
+            proc = int(candidate)
             fewer = active.copy()
             fewer[proc] = False
             fit, q = solve(fewer, [p.copy(), first_guess(0)])  # from the fit with it, and afresh
@@ -972,13 +972,13 @@ def _fit(
             shift = float(np.max(moved)) if moved.size else 0.0
             invisible = share[proc] < VISIBLE_FRACTION
             if invisible or (worse < DROP_CHI2 and shift <= DROP_SHIFT):
-                trials.append((not invisible, worse, int(proc), fit, q, float(share[proc]), shift))
+                trials.append((not invisible, worse, proc, fit, q, float(share[proc]), shift))
         if not trials:
             break
         trials.sort(key=lambda trial: (trial[0], trial[1]))
         _, _, proc, best, q, seen, shift = trials[0]
         if seen >= WARN_SHARE or shift > WARN_SHIFT:  # the curve showed it, or the others took some of it
-            notes.append(_drop_note(int(proc), seen, rel, p, q, active))
+            notes.append(_drop_note(proc, seen, rel, p, q, active))
         # the slow processes' precision with it is what the data give: no better without it (N
         # is fixed by the first clusters, which a slow process barely touches)
         known = np.isfinite(rel) & (owner > 0)
@@ -1013,7 +1013,7 @@ def _drop_note(proc: int, share: float, rel: np.ndarray, p: np.ndarray, q: np.nd
         for j in range(4)
         if active[_OWNER[j]] and _OWNER[j] != proc and p[j] > 0 and q[j] > 0 and math.isfinite(rel[j])
     ]
-    given = f"+- {100.0 * precision:.2g} %" if math.isfinite(precision) else "undetermined"
+    given = f"+- {100.0 * precision:.3g} %" if math.isfinite(precision) else "undetermined"
     return (
         f"{_PROCESS_NAMES[proc]} (up to {100.0 * share:.2g} % of the Allan variance) is not resolved ({given} in the "
         f"fit with it) and is reported 0; without it {', '.join(moves) or 'nothing else moved'}: their standard "
