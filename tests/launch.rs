@@ -339,3 +339,37 @@ fn launch_scenario_reads_back_as_written() {
     let sins::GravityModel::J2(term) = p.gravity.model else { panic!("j2 expected") };
     assert!((term.polar_axis - p.launch.unwrap().polar_axis()).norm() == 0.0);
 }
+
+#[test]
+fn statistics_of_a_long_pad_hold_warn_where_their_spread_means_little() {
+    // Two hours on the pad with tactical white noise: the vertical channel diverges (the gravity
+    // gradient), and 3 sigma of |dR| passes 0.1 of the distance to the Earth's centre, the rule a
+    // run warns by. The statistics, the variance budget and a 3-sigma check say so; an hour's
+    // tenth does not.
+    let noise =
+        "[uncertainty]\ndistribution = \"normal\"\n[uncertainty.gyro]\nangle_random_walk_deg_rt_h = [0.1, 0.1, 0.1]\n\
+                 [uncertainty.accelerometer]\nvelocity_random_walk_m_s_rt_h = [0.05, 0.05, 0.05]\n";
+    let requirements = sins::requirements::Requirements::from_toml_str(
+        "[[requirement]]\nquantity = \"dy\"\nat = \"end\"\nlimit = 1e9\nbasis = \"3sigma\"\n",
+    )
+    .unwrap();
+    for (hold_s, warned) in [(7200.0, true), (360.0, false)] {
+        let mut s = pad_scenario(45.0, 30.0, hold_s, 0.0, noise);
+        s.step_s = 1.0;
+        let stats = sins::statistics::scenario_statistics(&s, 0, 1, 0).unwrap();
+        let last = stats.covariance.sigma.len() - 1;
+        let sigma = &stats.covariance.sigma[last];
+        let dr = (sigma[0].powi(2) + sigma[1].powi(2) + sigma[2].powi(2)).sqrt();
+        // The distance to the Earth's centre at the pad, from the ellipsoid (independent of the run).
+        let site_ecef = Geodetic { latitude_rad: 45.0 * DEG, longitude_rad: 10.0 * DEG, height_m: 100.0 }.to_ecef();
+        println!("hold {hold_s} s: 3 sigma |dR| = {:.4e} m = {:.3} of |R - c|", 3.0 * dr, 3.0 * dr / site_ecef.norm());
+        assert_eq!(3.0 * dr / site_ecef.norm() > 0.1, warned, "the case is on the side of the rule it tests");
+        let says = |w: &[String]| w.iter().any(|w| w.contains("position error |dR|") && w.contains("Earth's centre"));
+        assert_eq!(says(&stats.warnings), warned, "statistics: {:?}", stats.warnings);
+        let budget = sins::variance_budget::scenario_variance_budget(&s, None).unwrap();
+        assert_eq!(says(&budget.warnings), warned, "variance budget: {:?}", budget.warnings);
+        let verdict = sins::requirements::check_scenario(&s, &requirements).unwrap();
+        assert_eq!(says(&verdict.warnings), warned, "check: {:?}", verdict.warnings);
+        assert!(verdict.to_json_string().unwrap().contains("\"warnings\""));
+    }
+}
