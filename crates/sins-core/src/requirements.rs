@@ -432,8 +432,9 @@ pub struct Verdict {
     /// The one multiple for every group at once.
     pub uniform: Allocation,
     /// Where the spread of a `3sigma` requirement passes the linear model's validity (the rules of
-    /// [`crate::statistics::spread_warnings`]); the verdict then means little there.
-    #[serde(default)]
+    /// [`crate::statistics::spread_warnings`]); the verdict then means little there. In
+    /// `check.json` only when there is one (a verdict without keeps its released form).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
 }
 
