@@ -370,6 +370,7 @@ fn statistics_of_a_long_pad_hold_warn_where_their_spread_means_little() {
         assert_eq!(says(&budget.warnings), warned, "variance budget: {:?}", budget.warnings);
         let verdict = sins::requirements::check_scenario(&s, &requirements).unwrap();
         assert_eq!(says(&verdict.warnings), warned, "check: {:?}", verdict.warnings);
-        assert!(verdict.to_json_string().unwrap().contains("\"warnings\""));
+        // check.json carries them, and keeps its released form without any.
+        assert_eq!(verdict.to_json_string().unwrap().contains("\"warnings\""), warned);
     }
 }
