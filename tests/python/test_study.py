@@ -51,7 +51,9 @@ def test_study_writes_one_row_per_case_the_same_with_and_without_dask(tmp_path: 
     assert header[16:28] == [f"mc_3sigma_{c}" for c in components]
     assert header[28:40] == [f"nl_3sigma_{c}" for c in components]
     assert header[40:44] == [f"final position_{w}" for w in ("achieved", "limit", "margin", "verdict")]
-    assert len(header) == 48 and header[44].endswith("_achieved")
+    assert len(header) == 49 and header[44].endswith("_achieved")
+    # The validity warnings last (a tactical study's spreads stay inside the linear model's reach).
+    assert header[48] == "warnings" and all(r["warnings"] == "" for r in rows)
     assert [r["status"] for r in rows] == ["ok", "error", "ok", "ok", "error", "error"]
     assert "no_such_scenario.toml" in rows[1]["error"] and "bias_deg_hh" in rows[4]["error"]
     assert rows[0]["final position_limit"] == "5.0" and rows[0]["final position_verdict"] in ("met", "not met")

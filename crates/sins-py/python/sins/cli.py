@@ -892,6 +892,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     print(str(verdict).rstrip("\n"))
     met = sum(1 for r in verdict.results if r["met"])
     print(f"{met} of {len(verdict.results)} requirements met" + ("" if verdict.all_met else ": NOT ALL MET"))
+    for w in verdict.warnings:
+        print(f"sins: warning: {w}", file=sys.stderr)
     if args.plots:
         from sins import plots
 
