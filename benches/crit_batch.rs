@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rayon::prelude::*;
 use sins::batch::{BatchOut, ExactBatch, LinearBatch, SimdPath, SuperposedBatch};
-use sins::problem::SENSOR_PARAMETERS;
+use sins::run::SENSOR_PARAMETERS;
 use sins::Problem;
 use std::hint::black_box;
 

@@ -5,11 +5,11 @@
 //! - a 10 000-sample Monte Carlo of the final errors with the noise sampled per RK4 step
 //!   (target: 2 s on this 2-core machine).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sins::noise_covariance::NoiseCovariance;
-use sins::noise_monte_carlo::{noise_monte_carlo, NominalSteps};
-use sins::sensitivity::Sensitivity;
-use sins::statistics::{MonteCarloOptions, Rows};
-use sins::variance_budget::VarianceBudget;
+use sins::analysis::NoiseCovariance;
+use sins::analysis::VarianceBudget;
+use sins::analysis::{noise_monte_carlo, NominalSteps};
+use sins::analysis::{MonteCarloOptions, Rows};
+use sins::run::Sensitivity;
 use std::hint::black_box;
 
 /// A tactical-grade IMU's datasheet noise on every axis.

@@ -1,8 +1,8 @@
 //! The inner loop: one RK4 step of the error model (8) with the nominal navigation equations and a
 //! tabulated flight, and a whole 66 s flight of the article's example at h = 1 ms.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sins::error_model::{joint_derivative, joint_rk4_step};
-use sins::rk4::rk4_step;
+use sins::model::rk4_step;
+use sins::model::{joint_derivative, joint_rk4_step};
 use sins::{Flight, FlightTable, Problem};
 use std::hint::black_box;
 

@@ -3,8 +3,8 @@
 //! - a Monte Carlo of 1 000 000 samples of the final errors through `S_final` (target: < 10 s);
 //! - the nonlinear Monte Carlo, per run-step (a run-step is one RK4 step of one sample).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sins::sensitivity::Sensitivity;
-use sins::statistics::{monte_carlo, nonlinear_monte_carlo, MonteCarloOptions, Rows, Uncertainty, UncertaintySpec};
+use sins::analysis::{monte_carlo, nonlinear_monte_carlo, MonteCarloOptions, Rows, Uncertainty, UncertaintySpec};
+use sins::run::Sensitivity;
 use sins::Problem;
 use std::hint::black_box;
 use std::time::{Duration, Instant};

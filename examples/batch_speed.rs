@@ -2,7 +2,7 @@
 //! loaded machine (task-clock counts this process's own CPU time, whatever else runs):
 //! `RAYON_NUM_THREADS=1 perf stat -e task-clock target/release/examples/batch_speed linear avx512 2048`.
 use sins::batch::{BatchOut, ExactBatch, LinearBatch, SimdPath, SuperposedBatch};
-use sins::problem::SENSOR_PARAMETERS;
+use sins::run::SENSOR_PARAMETERS;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -8,7 +8,7 @@ mod common;
 use common::tumbling_flight;
 use nalgebra::Vector3;
 use sins::batch::{BatchOut, ExactBatch, LinearBatch, SimdPath, SuperposedBatch};
-use sins::problem::SENSOR_PARAMETERS;
+use sins::run::SENSOR_PARAMETERS;
 use sins::{AttitudeError, AttitudeExtraction, ErrorHistory, Gravity, Problem};
 
 /// A small deterministic generator (`SplitMix64`), so the rows are the same on every run.
@@ -301,8 +301,8 @@ fn mismatched_outputs_are_refused() {
 
 #[test]
 fn the_exact_error_monte_carlo_in_lanes_equals_one_run_per_sample() {
-    use sins::noise::NoiseModel;
-    use sins::statistics::{draw_samples, exact_monte_carlo, MonteCarloOptions, Rows};
+    use sins::analysis::{draw_samples, exact_monte_carlo, MonteCarloOptions, Rows};
+    use sins::model::NoiseModel;
     let text = "duration_s = 30.0\nstep_s = 0.05\noutput_every = 7\n[initial]\nattitude_deg = [10.0, 60.0, -20.0]\n\
         [flight]\n[[flight.segment]]\nduration_s = 30.0\naccel_m_s2 = [20.0, 1.0, -2.0]\nrate_deg_s = [3.0, -2.0, 5.0]\n\
         [uncertainty]\ndistribution = \"normal\"\n[uncertainty.gyro]\nbias_deg_h = [1.0, 2.0, 3.0]\nscale = [1e-3, 1e-3, 1e-3]\n\

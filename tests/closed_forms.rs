@@ -3,7 +3,7 @@
 mod common;
 
 use nalgebra::Vector3;
-use sins::attitude::dcm_from_angles;
+use sins::model::dcm_from_angles;
 use sins::units::DEG;
 use sins::{
     AttitudeError, AttitudeExtraction, BodyInputs, Flight, Gravity, InitialAttitude, Problem, Segment, Segments,

@@ -4,7 +4,7 @@
 //! scalar runs, and a point-mass scenario's results do not depend on whether the model is named.
 use nalgebra::{Matrix3, Vector3};
 use sins::batch::{ExactBatch, LinearBatch, SuperposedBatch};
-use sins::gravity::{EQUATORIAL_RADIUS_M, J2_EARTH, MU_EARTH_M3_S2};
+use sins::model::{EQUATORIAL_RADIUS_M, J2_EARTH, MU_EARTH_M3_S2};
 use sins::{BodyInputs, Flight, Gravity, Problem, Scenario, SinsError};
 use std::f64::consts::PI;
 
@@ -233,7 +233,7 @@ fn a_j2_scenario_reads_back_as_written() {
 fn point_mass_named_or_default_gives_the_same_bits() {
     let article = sins::article::article_example();
     let mut named = article.clone();
-    named.gravity.model = sins::scenario::GravityModelName::PointMass;
+    named.gravity.model = sins::io::GravityModelName::PointMass;
     let text = article.to_toml_string().unwrap().replace("[gravity]\n", "[gravity]\nmodel = \"point_mass\"\n");
     assert!(text.contains("model = \"point_mass\""));
     let from_text = Scenario::from_toml_str(&text).unwrap();

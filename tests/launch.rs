@@ -2,8 +2,8 @@
 //! the WGS84 ellipsoid, the vehicle held on the pad, the errors in the Earth-fixed frame, the sensor
 //! increments, and the bad inputs.
 use nalgebra::{Matrix3, Vector3};
-use sins::attitude::dcm_from_angles;
-use sins::launch::{Geodetic, LaunchSite, EARTH_RATE_RAD_S, WGS84_A_M, WGS84_E2, WGS84_F};
+use sins::flight::{Geodetic, LaunchSite, EARTH_RATE_RAD_S, WGS84_A_M, WGS84_E2, WGS84_F};
+use sins::model::dcm_from_angles;
 use sins::units::DEG;
 use sins::{BodyInputs, ErrorHistory, Flight, Problem, Scenario, SinsError};
 use std::fmt::Write;
@@ -90,7 +90,7 @@ fn vehicle_on_the_pad_at_45_deg_turns_with_the_earth() {
         let frame = problem.launch.unwrap();
         // On the pad at rest: the inertial velocity is the Earth's.
         let expected_v = EARTH_RATE_RAD_S
-            * (sins::launch::prime_vertical_radius_m(45.0 * DEG) + 100.0)
+            * (sins::flight::prime_vertical_radius_m(45.0 * DEG) + 100.0)
             * (45.0 * DEG).cos()
             * Vector3::new((30.0 * DEG).sin(), 0.0, (30.0 * DEG).cos());
         assert!((problem.velocity_m_s - expected_v).norm() < 1e-10, "{}", problem.velocity_m_s);
@@ -229,7 +229,7 @@ fn initial_velocity_is_relative_to_the_earth() {
                 [[flight.segment]]\nduration_s = 1.0\n";
     let p = Scenario::from_toml_str(text).unwrap().to_problem().unwrap();
     // Due east: X points east; the pad moves east at Omega (N + h) cos B.
-    let pad = EARTH_RATE_RAD_S * sins::launch::prime_vertical_radius_m(-20.0 * DEG) * (20.0 * DEG).cos();
+    let pad = EARTH_RATE_RAD_S * sins::flight::prime_vertical_radius_m(-20.0 * DEG) * (20.0 * DEG).cos();
     assert!((p.velocity_m_s - Vector3::new(pad, 100.0, 0.0)).norm() < 1e-10, "{}", p.velocity_m_s);
     // Without [launch] the velocity is inertial, as before.
     let plain = Scenario::from_toml_str(
@@ -349,14 +349,14 @@ fn statistics_of_a_long_pad_hold_warn_where_their_spread_means_little() {
     let noise =
         "[uncertainty]\ndistribution = \"normal\"\n[uncertainty.gyro]\nangle_random_walk_deg_rt_h = [0.1, 0.1, 0.1]\n\
                  [uncertainty.accelerometer]\nvelocity_random_walk_m_s_rt_h = [0.05, 0.05, 0.05]\n";
-    let requirements = sins::requirements::Requirements::from_toml_str(
+    let requirements = sins::analysis::Requirements::from_toml_str(
         "[[requirement]]\nquantity = \"dy\"\nat = \"end\"\nlimit = 1e9\nbasis = \"3sigma\"\n",
     )
     .unwrap();
     for (hold_s, warned) in [(7200.0, true), (360.0, false)] {
         let mut s = pad_scenario(45.0, 30.0, hold_s, 0.0, noise);
         s.step_s = 1.0;
-        let stats = sins::statistics::scenario_statistics(&s, 0, 1, 0).unwrap();
+        let stats = sins::analysis::scenario_statistics(&s, 0, 1, 0).unwrap();
         let last = stats.covariance.sigma.len() - 1;
         let sigma = &stats.covariance.sigma[last];
         let dr = (sigma[0].powi(2) + sigma[1].powi(2) + sigma[2].powi(2)).sqrt();
@@ -366,9 +366,9 @@ fn statistics_of_a_long_pad_hold_warn_where_their_spread_means_little() {
         assert_eq!(3.0 * dr / site_ecef.norm() > 0.1, warned, "the case is on the side of the rule it tests");
         let says = |w: &[String]| w.iter().any(|w| w.contains("position error |dR|") && w.contains("Earth's centre"));
         assert_eq!(says(&stats.warnings), warned, "statistics: {:?}", stats.warnings);
-        let budget = sins::variance_budget::scenario_variance_budget(&s, None).unwrap();
+        let budget = sins::analysis::scenario_variance_budget(&s, None).unwrap();
         assert_eq!(says(&budget.warnings), warned, "variance budget: {:?}", budget.warnings);
-        let verdict = sins::requirements::check_scenario(&s, &requirements).unwrap();
+        let verdict = sins::analysis::check_scenario(&s, &requirements).unwrap();
         assert_eq!(says(&verdict.warnings), warned, "check: {:?}", verdict.warnings);
         // check.json carries them, and keeps its released form without any.
         assert_eq!(verdict.to_json_string().unwrap().contains("\"warnings\""), warned);

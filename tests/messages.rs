@@ -2,10 +2,10 @@
 //! lines as an editor shows them, no serde internals, absurd sizes refused up front naming the key;
 //! and the file formats that go with them (`at` in seconds, `rate_deg_s` inline, phi columns,
 //! `binding` names).
-use sins::budget::budget;
+use sins::analysis::budget;
+use sins::analysis::scenario_statistics;
+use sins::analysis::{check_scenario, At, Requirements};
 use sins::error::short;
-use sins::requirements::{check_scenario, At, Requirements};
-use sins::statistics::scenario_statistics;
 use sins::{FlightTable, Problem, Scenario, SinsError};
 use std::path::{Path, PathBuf};
 
@@ -88,7 +88,7 @@ fn a_missing_relative_csv_names_the_path_as_written_and_resolved() {
 fn a_header_only_csv_names_the_file() {
     let dir = folder("header-only");
     std::fs::write(dir.join("f.csv"), "t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s\n").unwrap();
-    let m = message(&sins::scenario::read_flight_csv(&dir.join("f.csv")).unwrap_err());
+    let m = message(&sins::io::read_flight_csv(&dir.join("f.csv")).unwrap_err());
     assert!(m.contains("f.csv") && m.contains("at least 2"), "{m}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -100,7 +100,7 @@ const HEADER: &str = "t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s\n";
 /// `(line, column)` of the CSV error for `text`, and its message.
 fn csv_error(dir: &Path, text: &str) -> (usize, String, String) {
     std::fs::write(dir.join("f.csv"), text).unwrap();
-    match sins::scenario::read_flight_csv(&dir.join("f.csv")).unwrap_err() {
+    match sins::io::read_flight_csv(&dir.join("f.csv")).unwrap_err() {
         e @ SinsError::Csv { .. } => {
             let SinsError::Csv { row, ref column, .. } = e else { unreachable!() };
             (row, column.clone(), message(&e))
@@ -347,7 +347,7 @@ fn budget_and_stats_tables_have_the_phi_columns() {
     );
     let s = Scenario::from_toml_str(&text).unwrap();
     let b = budget(&s.to_problem().unwrap(), None).unwrap();
-    let components = sins::sensitivity::COMPONENTS.map(str::to_owned);
+    let components = sins::run::COMPONENTS.map(str::to_owned);
     for (write, first) in [
         (Box::new(|out: &mut Vec<u8>| b.write_csv(out).is_ok()) as Box<dyn Fn(&mut Vec<u8>) -> bool>, "source"),
         (Box::new(|out: &mut Vec<u8>| b.write_groups_csv(out).is_ok()), "group"),

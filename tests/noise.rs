@@ -1,9 +1,9 @@
 //! Sensor noise (docs/METHOD.md section 8): the covariance against closed forms, with the scenario
 //! keys in datasheet units parsed from TOML (so the unit conversions are tested too); its order of
 //! convergence; the variance budget; the Monte Carlo against the covariance; bad input.
-use sins::noise::NoiseModel;
-use sins::noise_covariance::{total_covariance, NoiseCovariance, TotalCovariance};
-use sins::sensitivity::Sensitivity;
+use sins::analysis::{total_covariance, NoiseCovariance, TotalCovariance};
+use sins::model::NoiseModel;
+use sins::run::Sensitivity;
 use sins::{Scenario, SinsError};
 use std::f64::consts::PI;
 
@@ -292,7 +292,7 @@ const ARTICLE_CONSTANTS: &str = "bias_m_s2 = [0.01, 0.01, 0.01]\nscale = [0.01, 
 /// The article's example with `[uncertainty]` replaced by `text` after `distribution`.
 fn article_with(text: &str) -> Scenario {
     let mut s = sins::article::article_example();
-    let u: sins::scenario::UncertaintySpec = toml::from_str(&format!("distribution = \"normal\"\n{text}")).unwrap();
+    let u: sins::io::UncertaintySpec = toml::from_str(&format!("distribution = \"normal\"\n{text}")).unwrap();
     s.uncertainty = Some(u);
     s
 }
@@ -317,7 +317,7 @@ fn the_variance_budget_sums_to_the_total() {
     let problem = s.to_problem().unwrap();
     let uncertainty = s.uncertainty_si().unwrap().unwrap();
     let noise = s.noise_si().unwrap();
-    let budget = sins::variance_budget::VarianceBudget::compute(&problem, &uncertainty, &noise, None).unwrap();
+    let budget = sins::analysis::VarianceBudget::compute(&problem, &uncertainty, &noise, None).unwrap();
     assert_eq!(budget.sources.len(), 51);
     assert_eq!(budget.sources[33], "gyro.angle_random_walk.x");
     assert_eq!(budget.sources[50], "accelerometer.acceleration_random_walk.z");
@@ -388,23 +388,23 @@ fn the_noise_covariance_converges_at_fourth_order() {
 /// problem, its statistics inputs and the noise covariance at the output rows.
 struct NoiseOnly {
     sensitivity: Sensitivity,
-    nominal: sins::noise_monte_carlo::NominalSteps,
-    mean: sins::sensitivity::ArticleParameters,
-    uncertainty: sins::statistics::Uncertainty,
+    nominal: sins::analysis::NominalSteps,
+    mean: sins::run::ArticleParameters,
+    uncertainty: sins::analysis::Uncertainty,
     noise: NoiseModel,
     covariance: NoiseCovariance,
 }
 
 fn noise_only() -> NoiseOnly {
     let mut s = article_with(&tactical_text(false));
-    s.accelerometer = sins::scenario::AccelerometerSpec::default();
-    s.gyro = sins::scenario::GyroSpec::default();
+    s.accelerometer = sins::io::AccelerometerSpec::default();
+    s.gyro = sins::io::GyroSpec::default();
     let problem = s.to_problem().unwrap();
     let uncertainty = s.uncertainty_si().unwrap().unwrap();
     let noise = s.noise_si().unwrap();
     NoiseOnly {
         sensitivity: Sensitivity::compute(&problem).unwrap(),
-        nominal: sins::noise_monte_carlo::NominalSteps::compute(&problem).unwrap(),
+        nominal: sins::analysis::NominalSteps::compute(&problem).unwrap(),
         mean: uncertainty.mean_for(&problem).unwrap(),
         uncertainty,
         covariance: NoiseCovariance::compute(&problem, &noise).unwrap(),
@@ -414,12 +414,12 @@ fn noise_only() -> NoiseOnly {
 
 #[test]
 fn the_noise_monte_carlo_agrees_with_the_covariance() {
-    use sins::statistics::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, Rows};
     let n = noise_only();
     let runs = 4000;
     let options = MonteCarloOptions { runs, seed: 2018, keep: runs, progress: None, cancel: None };
     let started = std::time::Instant::now();
-    let mc = sins::noise_monte_carlo::noise_monte_carlo(
+    let mc = sins::analysis::noise_monte_carlo(
         &n.sensitivity,
         &n.nominal,
         &n.mean,
@@ -436,8 +436,8 @@ fn the_noise_monte_carlo_agrees_with_the_covariance() {
     let mut ratios = Vec::new();
     for c in 0..12 {
         let ratio = mc.sigma[0][c] / stats.covariance.sigma[last][c];
-        ratios.push(format!("{} {ratio:.4}", sins::sensitivity::COMPONENTS[c]));
-        assert!((ratio - 1.0).abs() < bound, "{}: {ratio} outside 1 +- {bound}", sins::sensitivity::COMPONENTS[c]);
+        ratios.push(format!("{} {ratio:.4}", sins::run::COMPONENTS[c]));
+        assert!((ratio - 1.0).abs() < bound, "{}: {ratio} outside 1 +- {bound}", sins::run::COMPONENTS[c]);
     }
     // The mean normalised error squared of (phi, dV, dR) is 9, within 3 of its standard errors.
     let p_inv = n.covariance.p[last].try_inverse().unwrap();
@@ -459,13 +459,13 @@ fn the_noise_monte_carlo_agrees_with_the_covariance() {
 
 #[test]
 fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
-    use sins::statistics::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, Rows};
     let n = noise_only();
     let options = MonteCarloOptions { runs: 300, seed: 7, keep: 3, progress: None, cancel: None };
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            sins::noise_monte_carlo::noise_monte_carlo(
+            sins::analysis::noise_monte_carlo(
                 &n.sensitivity,
                 &n.nominal,
                 &n.mean,
@@ -486,11 +486,11 @@ fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
 #[test]
 fn the_weighted_and_the_stepped_monte_carlo_see_the_same_samples() {
     // One row takes the weighted sum, two the samples stepped forward: the same draws.
-    use sins::statistics::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, Rows};
     let n = noise_only();
     let options = MonteCarloOptions { runs: 200, seed: 3, keep: 200, progress: None, cancel: None };
     let mc = |rows: Rows| {
-        sins::noise_monte_carlo::noise_monte_carlo(
+        sins::analysis::noise_monte_carlo(
             &n.sensitivity,
             &n.nominal,
             &n.mean,
@@ -572,7 +572,7 @@ fn sigma_at_every_step_contains_the_output_rows() {
     let problem = s.to_problem().unwrap();
     let uncertainty = s.uncertainty_si().unwrap().unwrap();
     let noise = s.noise_si().unwrap();
-    let dense = sins::noise_covariance::total_covariance_every_step(&problem, &uncertainty, &noise).unwrap();
+    let dense = sins::analysis::total_covariance_every_step(&problem, &uncertainty, &noise).unwrap();
     let rows = total(&s);
     assert_eq!(dense.covariance.t_s.len(), 401);
     assert_eq!(rows.covariance.t_s.len(), 81);
@@ -587,23 +587,23 @@ fn sigma_at_every_step_contains_the_output_rows() {
 
 #[test]
 fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
-    use sins::statistics::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, Rows};
     let mut s = article_with(&tactical_text(true));
     s.step_s = 0.1;
-    s.accelerometer = sins::scenario::AccelerometerSpec::default();
-    s.gyro = sins::scenario::GyroSpec::default();
+    s.accelerometer = sins::io::AccelerometerSpec::default();
+    s.gyro = sins::io::GyroSpec::default();
     let problem = s.to_problem().unwrap();
     let uncertainty = s.uncertainty_si().unwrap().unwrap();
     let noise = s.noise_si().unwrap();
     let mean = uncertainty.mean_for(&problem).unwrap();
     let sensitivity = Sensitivity::compute(&problem).unwrap();
-    let nominal = sins::noise_monte_carlo::NominalSteps::compute(&problem).unwrap();
+    let nominal = sins::analysis::NominalSteps::compute(&problem).unwrap();
     let stats =
         total_covariance(&sensitivity, &mean, &uncertainty, &NoiseCovariance::compute(&problem, &noise).unwrap())
             .unwrap();
     let runs = 4000;
     let rows = vec![sensitivity.len() / 2, sensitivity.last()];
-    let mc = sins::noise_monte_carlo::noise_monte_carlo(
+    let mc = sins::analysis::noise_monte_carlo(
         &sensitivity,
         &nominal,
         &mean,
@@ -630,12 +630,12 @@ fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
 #[test]
 fn the_statistics_include_the_noise_and_no_longer_warn_that_they_leave_it_out() {
     let s = turning(TACTICAL);
-    let stats = sins::statistics::scenario_statistics(&s, 0, 0, 0).unwrap();
+    let stats = sins::analysis::scenario_statistics(&s, 0, 0, 0).unwrap();
     assert!(stats.warnings.iter().all(|w| !w.contains("sensor noise")), "{:?}", stats.warnings);
     assert_eq!(stats.covariance, total(&s).covariance);
     // A bad noise key fails the statistics too, naming it.
     let bad = turning("[uncertainty.gyro]\nbias_instability_deg_h = [1.0, 1.0, 1.0]\n");
-    match sins::statistics::scenario_statistics(&bad, 0, 0, 0) {
+    match sins::analysis::scenario_statistics(&bad, 0, 0, 0) {
         Err(SinsError::Invalid { field, .. }) => assert_eq!(field, "uncertainty.gyro.bias_correlation_s"),
         other => panic!("{other:?}"),
     }
@@ -644,10 +644,10 @@ fn the_statistics_include_the_noise_and_no_longer_warn_that_they_leave_it_out() 
 #[test]
 fn the_scenario_entry_points_give_the_same_numbers() {
     let s = turning(TACTICAL);
-    assert_eq!(sins::noise_covariance::scenario_total_covariance(&s, false).unwrap(), total(&s));
-    let dense = sins::noise_covariance::scenario_total_covariance(&s, true).unwrap();
+    assert_eq!(sins::analysis::scenario_total_covariance(&s, false).unwrap(), total(&s));
+    let dense = sins::analysis::scenario_total_covariance(&s, true).unwrap();
     assert_eq!(dense.covariance.t_s.len(), 401);
-    let budget = sins::variance_budget::scenario_variance_budget(&s, Some(20.0)).unwrap();
+    let budget = sins::analysis::scenario_variance_budget(&s, Some(20.0)).unwrap();
     assert!((budget.t_s - 20.0).abs() < 1e-9, "{}", budget.t_s);
     let row = dense.covariance.t_s.iter().position(|t| *t == budget.t_s).unwrap();
     for c in 0..12 {
@@ -657,12 +657,12 @@ fn the_scenario_entry_points_give_the_same_numbers() {
     let mut bare = s.clone();
     bare.uncertainty = None;
     assert!(matches!(
-        sins::noise_covariance::scenario_total_covariance(&bare, false),
+        sins::analysis::scenario_total_covariance(&bare, false),
         Err(SinsError::Invalid { ref field, .. }) if field == "uncertainty"
     ));
-    assert!(sins::variance_budget::scenario_variance_budget(&bare, None).is_err());
+    assert!(sins::analysis::scenario_variance_budget(&bare, None).is_err());
     assert!(matches!(
-        sins::variance_budget::scenario_variance_budget(&s, Some(99.0)),
+        sins::analysis::scenario_variance_budget(&s, Some(99.0)),
         Err(SinsError::OutOfRange { ref field, .. }) if field == "at_s"
     ));
 }
@@ -733,7 +733,7 @@ fn a_gauss_markov_bias_is_exact_for_any_correlation_time_against_the_step() {
 
 #[test]
 fn the_gauss_markov_monte_carlo_is_unbiased_for_any_correlation_time() {
-    use sins::statistics::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, Rows};
     // The gyro bias on all three axes (independent): the pooled variance of phi at the end over
     // 3 x 2000 samples against the closed form, within 3/sqrt(2 n) in sigma.
     let (h, s, runs) = (0.01, 100.0 * DEG_H, 2000);
@@ -746,9 +746,9 @@ fn the_gauss_markov_monte_carlo_is_unbiased_for_any_correlation_time() {
         let problem = sc.to_problem().unwrap();
         let uncertainty = sc.uncertainty_si().unwrap().unwrap();
         let sensitivity = Sensitivity::compute(&problem).unwrap();
-        let nominal = sins::noise_monte_carlo::NominalSteps::compute(&problem).unwrap();
+        let nominal = sins::analysis::NominalSteps::compute(&problem).unwrap();
         let options = MonteCarloOptions { runs, seed: 17, keep: runs, progress: None, cancel: None };
-        let mc = sins::noise_monte_carlo::noise_monte_carlo(
+        let mc = sins::analysis::noise_monte_carlo(
             &sensitivity,
             &nominal,
             &uncertainty.mean_for(&problem).unwrap(),

@@ -3,7 +3,7 @@
 mod common;
 
 use nalgebra::Vector3;
-use sins::attitude::orthogonality_error;
+use sins::model::orthogonality_error;
 use sins::units::DEG;
 use sins::{AttitudeError, InitialAttitude, Problem};
 

@@ -1,7 +1,7 @@
 //! The Monte Carlo sums by unit (issue 12): the statistics computed from the sums of their units,
 //! split in any way and merged in unit order, are those of one process bit for bit, for the linear
 //! model with and without noise and for the exact error, at every row and at the end.
-use sins::statistics::{
+use sins::analysis::{
     scenario_partial_sums, scenario_statistics_at, scenario_statistics_from_sums, scenario_units, MonteCarloSums, Rows,
     Sampling, CHUNK,
 };

@@ -18,11 +18,11 @@
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence};
-use sins::attitude::{angles_from_dcm, dcm_from_angles, orthogonality_error, wrap_pi};
-use sins::error_model::{joint_derivative, ErrorState, SensorErrors};
-use sins::navigation::NavState;
-use sins::rk4::rk4_step;
-use sins::sensor::AffineError;
+use sins::model::rk4_step;
+use sins::model::AffineError;
+use sins::model::NavState;
+use sins::model::{angles_from_dcm, dcm_from_angles, orthogonality_error, wrap_pi};
+use sins::model::{joint_derivative, ErrorState, SensorErrors};
 use sins::units::{DEG, DEG_PER_H};
 use sins::{AttitudeError, BodyInputs, ErrorHistory, Flight, InitialAttitude, Problem, Segment, Segments, TriadErrors};
 

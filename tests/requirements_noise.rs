@@ -3,8 +3,8 @@
 //! groups (`gyro.angle_random_walk` .. `accelerometer.acceleration_random_walk`). Each test holds
 //! the verdict to numbers independent of `requirements.rs`: closed forms, the covariance APIs of
 //! `noise_covariance`, a dense run, and the verdicts recorded before the noise (bit for bit).
-use sins::noise_covariance::{scenario_total_covariance, TotalCovariance};
-use sins::requirements::{check_scenario, AllocationStatus, Requirements, Verdict, NOISE_GROUPS};
+use sins::analysis::{check_scenario, AllocationStatus, Requirements, Verdict, NOISE_GROUPS};
+use sins::analysis::{scenario_total_covariance, TotalCovariance};
 use sins::units::DEG;
 use sins::{article, Scenario};
 

@@ -2,8 +2,8 @@
 //! parameter set (RK4 of a linear system is linear, so to rounding), and the budget built on them
 //! must add up where the model is linear and show where it is not.
 use nalgebra::Vector3;
-use sins::budget::{budget, influence_coefficients, Budget};
-use sins::sensitivity::{
+use sins::analysis::{budget, influence_coefficients, Budget};
+use sins::run::{
     linear_parameters, source_names, ArticleParameters, AttitudeParametrization, ParameterMap, Sensitivity, COMPONENTS,
 };
 use sins::units::{ARCMIN, DEG, DEG_PER_H};

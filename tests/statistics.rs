@@ -1,12 +1,12 @@
 //! Statistics of the errors (linear propagation and Monte Carlo through the sensitivities, the
 //! nonlinear Monte Carlo) and the requirements verdict built on them.
 use nalgebra::Vector3;
-use sins::requirements::{check, check_with_uncertainty, AllocationStatus, Requirements};
-use sins::sensitivity::{Sensitivity, COMPONENTS, GROUPS};
-use sins::statistics::{
+use sins::analysis::{check, check_with_uncertainty, AllocationStatus, Requirements};
+use sins::analysis::{
     covariance, draw_samples, monte_carlo, nonlinear_monte_carlo, statistics, Distribution, MonteCarloOptions, Rows,
     Uncertainty, UncertaintySpec,
 };
+use sins::run::{Sensitivity, COMPONENTS, GROUPS};
 use sins::units::DEG;
 use sins::{AttitudeError, BodyInputs, Flight, InitialAttitude, Problem, Scenario, SinsError, TriadErrors};
 
@@ -122,7 +122,7 @@ fn nonlinear_monte_carlo_agrees_with_the_linear_one_for_the_articles_table() {
     let mut scenario = sins::article::article_example();
     scenario.uncertainty = Some(article_table(Distribution::Normal));
     if let Some(u) = scenario.uncertainty.as_mut() {
-        u.initial_errors = sins::scenario::InitialErrorsSpec::default();
+        u.initial_errors = sins::io::InitialErrorsSpec::default();
     }
     // A coarser step than the example's keeps the test quick; both runs share the grid.
     scenario.step_s = 0.1;
@@ -162,7 +162,7 @@ fn uncertainty_section_parses_checks_and_round_trips() {
     assert_eq!(back, s);
     // A zero initial attitude error takes the uncertainty's parametrization.
     let mean = u.mean_for(&s.to_problem().unwrap()).unwrap();
-    assert_eq!(mean.attitude, sins::sensitivity::AttitudeParametrization::Rotation);
+    assert_eq!(mean.attitude, sins::run::AttitudeParametrization::Rotation);
 
     let base = "duration_s = 10.0\nstep_s = 0.1\n[flight]\n[[flight.segment]]\nduration_s = 10.0\n";
     for (extra, what) in [
@@ -195,7 +195,7 @@ fn uncertainty_section_parses_checks_and_round_trips() {
         Err(SinsError::Invalid { .. })
     ));
     assert!(matches!(
-        sins::statistics::scenario_statistics(&Scenario::from_toml_str(base).unwrap(), 0, 0, 0),
+        sins::analysis::scenario_statistics(&Scenario::from_toml_str(base).unwrap(), 0, 0, 0),
         Err(SinsError::Invalid { .. })
     ));
 }

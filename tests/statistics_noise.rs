@@ -1,14 +1,14 @@
 //! The statistics with the sensor noise (issue 9): the covariance is the total of the random
 //! constants and the noise, the linear Monte Carlo samples both, the exact-error Monte Carlo drives
 //! the SINS by the same noise realisations; without noise everything is as before, bit for bit.
-use sins::noise::NoiseModel;
-use sins::noise_covariance::{total_covariance, NoiseCovariance};
-use sins::noise_monte_carlo::{noise_monte_carlo, NominalSteps};
-use sins::sensitivity::{Sensitivity, COMPONENTS};
-use sins::statistics::{
+use sins::analysis::{
     covariance, draw_samples, exact_monte_carlo, linearity_warnings, monte_carlo, scenario_statistics,
     scenario_statistics_at, statistics, statistics_with, MonteCarloOptions, Rows,
 };
+use sins::analysis::{noise_monte_carlo, NominalSteps};
+use sins::analysis::{total_covariance, NoiseCovariance};
+use sins::model::NoiseModel;
+use sins::run::{Sensitivity, COMPONENTS};
 use sins::Scenario;
 
 const TACTICAL: &str = "[uncertainty.gyro]\nangle_random_walk_deg_rt_h = [0.15, 0.15, 0.15]\n\
@@ -160,15 +160,15 @@ fn the_noise_can_push_three_sigma_of_phi_past_the_linearity_limit() {
 
 /// The article's example at step 0.1 s with zero present sensor errors and only the noise
 /// `noise` (scaled by `scale`), its problem, uncertainty and noise model.
-fn article_noise(scale: f64) -> (sins::Problem, sins::statistics::Uncertainty, NoiseModel) {
+fn article_noise(scale: f64) -> (sins::Problem, sins::analysis::Uncertainty, NoiseModel) {
     let mut s = sins::article::article_example();
-    let u: sins::scenario::UncertaintySpec =
+    let u: sins::io::UncertaintySpec =
         toml::from_str(&format!("distribution = \"normal\"\n{}", TACTICAL.replace("[uncertainty.", "["))).unwrap();
     s.uncertainty = Some(u);
     s.step_s = 0.1;
     s.output_every = 10;
-    s.accelerometer = sins::scenario::AccelerometerSpec::default();
-    s.gyro = sins::scenario::GyroSpec::default();
+    s.accelerometer = sins::io::AccelerometerSpec::default();
+    s.gyro = sins::io::GyroSpec::default();
     let mut noise = s.noise_si().unwrap();
     for t in [&mut noise.gyro, &mut noise.accelerometer] {
         for a in 0..3 {

@@ -3,11 +3,11 @@
 //! nalgebra RK4 of (7) and (8) written here from the equations (explicit skew matrices, the gravity
 //! gradient as a matrix), to 1e-13 relative, on random states, inputs and sensor errors.
 use nalgebra::{Matrix3, Vector3};
-use sins::attitude::dcm_from_angles;
-use sins::error_model::{joint_derivative, joint_rk4_step, DrivenInputs, ErrorState, SensorErrors};
-use sins::navigation::NavState;
-use sins::rk4::rk4_step;
-use sins::sensor::AffineError;
+use sins::model::dcm_from_angles;
+use sins::model::rk4_step;
+use sins::model::AffineError;
+use sins::model::NavState;
+use sins::model::{joint_derivative, joint_rk4_step, DrivenInputs, ErrorState, SensorErrors};
 use sins::{BodyInputs, Gravity};
 
 /// A small deterministic generator (xorshift64*), uniform in [-1, 1).

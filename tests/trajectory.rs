@@ -3,9 +3,9 @@
 mod common;
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use sins::attitude::{angles_from_dcm, dcm_from_angles, rotation_log};
-use sins::gravity::MU_EARTH_M3_S2;
-use sins::trajectory::{AttitudeSamples, Trajectory, TrajectoryFlight};
+use sins::flight::{AttitudeSamples, Trajectory, TrajectoryFlight};
+use sins::model::MU_EARTH_M3_S2;
+use sins::model::{angles_from_dcm, dcm_from_angles, rotation_log};
 use sins::{BodyInputs, Flight, Gravity, InitialAttitude, Problem, SinsError};
 use std::f64::consts::PI;
 use std::fmt::Write;
@@ -404,7 +404,7 @@ fn the_sensor_truth_on_the_step_grid_reads_back_as_a_flight_csv() {
     }
     let dir = folder("imu");
     truth.to_csv_file(&dir.join("imu.csv")).unwrap();
-    let table = sins::scenario::read_flight_csv(&dir.join("imu.csv")).unwrap();
+    let table = sins::io::read_flight_csv(&dir.join("imu.csv")).unwrap();
     let flight = Flight::Table(table);
     for (i, &t) in truth.t_s.iter().enumerate() {
         let back = flight.sample(t);
@@ -434,7 +434,7 @@ impl Gaussian {
 /// The quarter orbit at ~10 Hz with its positions changed by `spoil`, and the RMS of the derived
 /// specific force over the pieces at u = 0, 1/4, 1/2, 3/4 (free fall: the truth is 0, so this is
 /// its error), with the run's trajectory report.
-fn spoiled_orbit(spoil: &mut dyn FnMut(f64) -> f64) -> (f64, sins::trajectory::TrajectoryFit) {
+fn spoiled_orbit(spoil: &mut dyn FnMut(f64) -> f64) -> (f64, sins::flight::TrajectoryFit) {
     let orbit = Orbit::new();
     let intervals = 14_570_u32;
     let dt = orbit.quarter_s() / f64::from(intervals);

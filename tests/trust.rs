@@ -2,11 +2,11 @@
 //! each test replays the reported case and holds the result to something independent of the code
 //! path that was wrong (a dense run, the DCM of eq. (2) built here, a convergence order).
 use nalgebra::Vector3;
-use sins::attitude::dcm_from_angles;
-use sins::requirements::{check_with_uncertainty, Requirements};
-use sins::statistics::{
+use sins::analysis::{check_with_uncertainty, Requirements};
+use sins::analysis::{
     monte_carlo, nonlinear_monte_carlo, statistics, Distribution, MonteCarloOptions, Rows, Uncertainty,
 };
+use sins::model::dcm_from_angles;
 use sins::units::DEG;
 use sins::{article, ErrorHistory, Problem, Scenario, SinsError};
 use std::sync::atomic::AtomicBool;
@@ -221,7 +221,7 @@ fn errors_beyond_the_linear_model_are_warned() {
     let u = Uncertainty {
         distribution: Distribution::Normal,
         spread_si,
-        attitude: Some(sins::sensitivity::AttitudeParametrization::Angles),
+        attitude: Some(sins::run::AttitudeParametrization::Angles),
     };
     let stats = statistics(&turning_problem(), &u, 0, 1, 0, None).unwrap();
     assert!(stats.warnings.iter().any(|w| w.contains("3 sigma of the attitude error")), "{:?}", stats.warnings);
@@ -250,7 +250,7 @@ fn a_nominal_near_the_earths_centre_is_refused_with_the_time() {
         "duration_s = 60.0\nstep_s = 0.01\n[gravity]\nearth_center_m = [0.0, -700000.0, 0.0]\n\
          [initial]\nvelocity_m_s = [0.0, -3000.0, 0.0]\n[[flight.segment]]\nduration_s = 60.0\n",
     );
-    let limit_m = (sins::gravity::MU_EARTH_M3_S2 / sins::gravity::MAX_GRAVITY_M_S2).sqrt();
+    let limit_m = (sins::model::MU_EARTH_M3_S2 / sins::model::MAX_GRAVITY_M_S2).sqrt();
     for result in
         [s.to_problem().unwrap().run_linear().map(|_| ()), s.to_problem().unwrap().run_nonlinear().map(|_| ())]
     {

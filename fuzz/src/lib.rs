@@ -7,8 +7,8 @@
 //! live here, in the harness, not in the library: they keep each execution short, nothing more.
 #![allow(clippy::missing_panics_doc, clippy::missing_errors_doc)]
 
-use sins::attitude::dcm_from_angles;
-use sins::scenario::read_flight_csv;
+use sins::io::read_flight_csv;
+use sins::model::dcm_from_angles;
 use sins::{
     AttitudeError, AttitudeExtraction, BodyInputs, ErrorHistory, Flight, FlightTable, Gravity, InitialAttitude,
     InitialErrors, Problem, Scenario, Segment, Segments, TriadErrors,

@@ -62,7 +62,7 @@
 //! dtheta. The article's dVx is the one figure this flight does not reach closely: its 18 m/s with
 //! only 350 m of dx asks for a horizontal velocity that grows late and fast; a harder, shorter dive
 //! raises dVx a little at the cost of a less plausible flight.
-use crate::scenario::{AccelerometerSpec, GyroSpec, Scenario};
+use crate::io::{AccelerometerSpec, GyroSpec, Scenario};
 
 /// One published figure of the article's example.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,7 +164,7 @@ impl FigureComparison {
 /// The article's figures computed from a run, in the order of [`PUBLISHED`] (maxima over every
 /// step of the run); `None` for an empty history.
 #[must_use]
-pub fn compare(history: &crate::result::ErrorHistory) -> Option<Vec<FigureComparison>> {
+pub fn compare(history: &crate::run::ErrorHistory) -> Option<Vec<FigureComparison>> {
     let last = history.len().checked_sub(1)?;
     let (dr, r) = (history.dr_m[last], history.r_m[last]);
     // The maxima over every RK4 step, not over the output rows that `output_every` keeps.

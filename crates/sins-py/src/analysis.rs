@@ -10,14 +10,14 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use sins_core::budget::{Budget, InfluenceTable};
-use sins_core::requirements::{check_scenario, Allocation, AllocationStatus, At, Basis, Requirements, Verdict};
-use sins_core::sensitivity::{
+use sins_core::analysis::VarianceBudget;
+use sins_core::analysis::{check_scenario, Allocation, AllocationStatus, At, Basis, Requirements, Verdict};
+use sins_core::analysis::{Budget, InfluenceTable};
+use sins_core::analysis::{MonteCarlo, Rows, Statistics};
+use sins_core::run::{
     linear_parameters, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT, COMPONENT_UNITS,
     LINEAR_PARAMETERS, LINEAR_PARAMETER_NAMES, STATE_NAMES, STATE_ROWS,
 };
-use sins_core::statistics::{MonteCarlo, Rows, Statistics};
-use sins_core::variance_budget::VarianceBudget;
 use sins_core::SinsError;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -658,7 +658,7 @@ fn scenario_statistics_at(
 ) -> sins_core::Result<Statistics> {
     let rows = stats_rows(scenario, at)?;
     let (statistics, _parts) =
-        sins_core::statistics::scenario_statistics_at(scenario, runs, seed, nonlinear_runs, &rows, progress)?;
+        sins_core::analysis::scenario_statistics_at(scenario, runs, seed, nonlinear_runs, &rows, progress)?;
     Ok(statistics)
 }
 
@@ -772,8 +772,8 @@ pub(crate) fn statistics_object(
         nl_sigma,
         nl_samples,
         distribution: match statistics.distribution {
-            sins_core::statistics::Distribution::Normal => "normal",
-            sins_core::statistics::Distribution::Uniform => "uniform",
+            sins_core::analysis::Distribution::Normal => "normal",
+            sins_core::analysis::Distribution::Uniform => "uniform",
         },
         runs,
         nonlinear_runs,

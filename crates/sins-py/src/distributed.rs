@@ -1,7 +1,7 @@
 //! The pieces `sins.statistics(..., client=)` spreads over Dask workers (`sins._distributed`): the
 //! number of units of a Monte Carlo, the sums of a range of units (computed on a worker, handed back
 //! as numpy arrays, which pickle), and the statistics finished from the sums merged in unit order
-//! on the client, bit for bit those of one process (`sins_core::statistics::scenario_partial_sums`).
+//! on the client, bit for bit those of one process (`sins_core::analysis::scenario_partial_sums`).
 use crate::analysis::{statistics_object, stats_rows, PyStatistics, StatsAt};
 use crate::convert::array2;
 use crate::scenario::scenario_arg;
@@ -11,10 +11,10 @@ use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sins_core::sensitivity::{Components, COMPONENT_COUNT};
-use sins_core::statistics::{
+use sins_core::analysis::{
     scenario_partial_sums, scenario_statistics_from_sums, scenario_units, unit_samples, MonteCarloSums, Sampling,
 };
+use sins_core::run::{Components, COMPONENT_COUNT};
 
 fn sampling_arg(sampling: &str) -> PyResult<Sampling> {
     match sampling {

@@ -2,9 +2,9 @@
 //! numpy arrays, validation of shapes, one error mapping ([`SinsError`]), and the interpreter
 //! released around every integration. The numerics are all in `sins-core`.
 //!
-//! Modules: [`convert`] (dicts, TOML values and numpy arrays), [`scenario`] (`sins.Scenario`),
-//! [`result`] (`sins.Result` and `sins.run`), [`batch`] (`sins.run_batch` and `sins.BatchResult`),
-//! [`analysis`] (`sins.sensitivity`, `sins.budget`, `sins.statistics`, `sins.check` and their
+//! Modules: `convert` (dicts, TOML values and numpy arrays), `scenario` (`sins.Scenario`),
+//! `result` (`sins.Result` and `sins.run`), `batch` (`sins.run_batch` and `sins.BatchResult`),
+//! `analysis` (`sins.sensitivity`, `sins.budget`, `sins.statistics`, `sins.check` and their
 //! results).
 use pyo3::create_exception;
 use pyo3::exceptions::PyUserWarning;
@@ -205,12 +205,12 @@ impl Method {
 }
 
 /// The names of the 24 sensor parameters of a `run_batch` row, in order
-/// (`sins_core::problem::SENSOR_PARAMETERS`): the first 24 of the budget's sources
-/// (`sins_core::sensitivity::source_names`): per triad, accelerometer then gyro, the bias (x, y,
+/// (`sins_core::run::SENSOR_PARAMETERS`): the first 24 of the budget's sources
+/// (`sins_core::run::source_names`): per triad, accelerometer then gyro, the bias (x, y,
 /// z), the scale-factor errors (x, y, z), the non-orthogonality phi1..phi6.
 pub(crate) fn parameter_names() -> Vec<String> {
-    let names = sins_core::sensitivity::source_names(sins_core::sensitivity::AttitudeParametrization::Angles);
-    names[..sins_core::problem::SENSOR_PARAMETERS].iter().map(|s| (*s).to_owned()).collect()
+    let names = sins_core::run::source_names(sins_core::run::AttitudeParametrization::Angles);
+    names[..sins_core::run::SENSOR_PARAMETERS].iter().map(|s| (*s).to_owned()).collect()
 }
 
 /// The embedded default scenario: the article's example (docs/METHOD.md section 7).
@@ -227,7 +227,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SinsWarning", py.get_type::<SinsWarning>())?;
     m.add("PARAMETER_NAMES", PyTuple::new(py, parameter_names())?)?;
     m.add("CSV_HEADER", PyTuple::new(py, sins_core::CSV_HEADER)?)?;
-    m.add("COMPONENTS", PyTuple::new(py, sins_core::sensitivity::COMPONENTS)?)?;
+    m.add("COMPONENTS", PyTuple::new(py, sins_core::run::COMPONENTS)?)?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<result::RunResult>()?;
     m.add_class::<result::PyImu>()?;

@@ -4,7 +4,7 @@ use crate::scenario::scenario_arg;
 use crate::{guarded, interruptible_run, Method};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sins_core::earth_errors::{EarthErrors, EARTH_CSV_HEADER};
+use sins_core::run::{EarthErrors, EARTH_CSV_HEADER};
 use sins_core::{ErrorHistory, CSV_HEADER};
 use std::sync::Arc;
 
@@ -104,7 +104,7 @@ impl RunResult {
 }
 
 /// The closure as the dict of `Result.closure`.
-fn closure_dict(py: Python<'_>, c: &sins_core::closure::Closure) -> PyResult<Py<PyDict>> {
+fn closure_dict(py: Python<'_>, c: &sins_core::run::Closure) -> PyResult<Py<PyDict>> {
     let d = PyDict::new(py);
     d.set_item("max_position_gap_m", c.max_position_gap_m)?;
     d.set_item("position_gap_t_s", c.position_gap_t_s)?;
@@ -114,7 +114,7 @@ fn closure_dict(py: Python<'_>, c: &sins_core::closure::Closure) -> PyResult<Py<
 }
 
 /// The trajectory's fit report as the dict of `Result.trajectory_fit`.
-pub(crate) fn fit_dict(py: Python<'_>, f: &sins_core::trajectory::TrajectoryFit) -> PyResult<Py<PyDict>> {
+pub(crate) fn fit_dict(py: Python<'_>, f: &sins_core::flight::TrajectoryFit) -> PyResult<Py<PyDict>> {
     let d = PyDict::new(py);
     d.set_item("source", &f.source)?;
     d.set_item("samples", f.samples)?;
@@ -127,7 +127,7 @@ pub(crate) fn fit_dict(py: Python<'_>, f: &sins_core::trajectory::TrajectoryFit)
     d.set_item("implied_rate_noise_rad_s", f.noise.rate_rad_s)?;
     d.set_item("accel_signal_m_s2", f.accel_signal_m_s2)?;
     d.set_item("accel_noise_ratio", f.accel_noise_ratio())?;
-    d.set_item("warning_ratio", sins_core::trajectory::SAMPLE_NOISE_WARNING_RATIO)?;
+    d.set_item("warning_ratio", sins_core::flight::SAMPLE_NOISE_WARNING_RATIO)?;
     Ok(d.unbind())
 }
 
@@ -211,7 +211,7 @@ impl PyEarthErrors {
                 readonly(vector(py, &values).into_any())
             })
             .collect::<PyResult<_>>()?;
-        let of = |f: fn(&sins_core::launch::Geodetic) -> f64| -> PyResult<Py<PyAny>> {
+        let of = |f: fn(&sins_core::flight::Geodetic) -> f64| -> PyResult<Py<PyAny>> {
             readonly(vector(py, &errors.position.iter().map(f).collect::<Vec<_>>()).into_any())
         };
         let d = PyDict::new(py);
@@ -351,8 +351,8 @@ pub(crate) fn article_comparison<'py>(py: Python<'py>, result: &RunResult) -> Py
 /// outputs, body axes, SI.
 #[pyclass(name = "Imu", module = "sins._sins", frozen)]
 pub struct PyImu {
-    truth: sins_core::imu::SensorTruth,
-    increments: sins_core::imu::SensorIncrements,
+    truth: sins_core::run::SensorTruth,
+    increments: sins_core::run::SensorIncrements,
     /// The end of each RK4 step of the run (split at segment boundaries as the run's are), s, (K,).
     #[pyo3(get)]
     increment_t_s: Py<PyAny>,
@@ -413,7 +413,7 @@ pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu
             scenario.to_problem().and_then(|p| Ok((p.sensor_truth()?, p.sensor_increments()?, p.trajectory_fit())))
         })
         .map_err(|e| crate::core_error(&e))?;
-    let warnings = fit.as_ref().map(sins_core::trajectory::TrajectoryFit::warnings).unwrap_or_default();
+    let warnings = fit.as_ref().map(sins_core::flight::TrajectoryFit::warnings).unwrap_or_default();
     crate::warn_all(py, &warnings)?;
     Ok(PyImu {
         trajectory_fit: fit.as_ref().map(|f| fit_dict(py, f)).transpose()?,

@@ -1,0 +1,134 @@
+//! The errors read on the ground (docs/METHOD.md section 9, eqs. 9.8-9.9): the inertial `dR`,
+//! `dV` of a run turned into the Earth-fixed launch frame, and into north, east and up at the
+//! vehicle's geodetic position, for a run from a [`crate::flight`] site.
+use crate::error::Result;
+use crate::flight::{meridian_radius_m, prime_vertical_radius_m, Geodetic, LaunchFrame};
+use crate::run::{time_row, write_csv_file, write_rows, ErrorHistory};
+use nalgebra::Vector3;
+use std::io::Write;
+use std::path::Path;
+
+/// The header of `errors_earth.csv`, SI units. A public contract, as [`crate::CSV_HEADER`].
+pub const EARTH_CSV_HEADER: [&str; 10] = ["t", "dx", "dy", "dz", "dvx", "dvy", "dvz", "dnorth", "deast", "dup"];
+
+/// The errors of a history in the Earth-fixed frame, at its output times.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct EarthErrors {
+    /// Time, s (the history's).
+    pub t_s: Vec<f64>,
+    /// `dr_e = C(t) dR` in the Earth-fixed launch axes (X downrange, Y up, Z crossrange), m.
+    pub dr_m: Vec<Vector3<f64>>,
+    /// `dv_e = C(t) (dV - omega_E x dR)`, the error of the velocity relative to the Earth, m/s.
+    pub dv_m_s: Vec<Vector3<f64>>,
+    /// `dr_e` resolved in north, east, up at the nominal vehicle's geodetic position, m.
+    pub dneu_m: Vec<Vector3<f64>>,
+    /// The nominal vehicle's geodetic position.
+    pub position: Vec<Geodetic>,
+}
+
+/// The final errors on the ground, for `summary.json`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EarthFinal {
+    /// Earth-fixed launch-frame errors at the end: along X, m.
+    pub downrange_m: f64,
+    /// Along Z, m.
+    pub crossrange_m: f64,
+    /// Along Y (the site's up), m.
+    pub up_m: f64,
+    /// North, east and up at the vehicle, m.
+    pub north_m: f64,
+    /// See `north_m`.
+    pub east_m: f64,
+    /// See `north_m`; also the height error.
+    pub local_up_m: f64,
+    /// `dnorth / (M + h)`, rad.
+    pub latitude_error_rad: f64,
+    /// `deast / ((N + h) cos B)`, rad; `None` within 1e-9 rad of a pole, where longitude is
+    /// undefined.
+    pub longitude_error_rad: Option<f64>,
+    /// `dup`, m.
+    pub height_error_m: f64,
+    /// The nominal vehicle at the end.
+    pub position: Geodetic,
+}
+
+impl EarthErrors {
+    /// The history's errors in the Earth-fixed frame of `frame`, frozen at the history's first
+    /// time.
+    #[must_use]
+    pub fn new(history: &ErrorHistory, frame: &LaunchFrame) -> Self {
+        let t0 = history.t_s.first().copied().unwrap_or(0.0);
+        let n = history.len();
+        let mut out = Self {
+            t_s: history.t_s.clone(),
+            dr_m: Vec::with_capacity(n),
+            dv_m_s: Vec::with_capacity(n),
+            dneu_m: Vec::with_capacity(n),
+            position: Vec::with_capacity(n),
+        };
+        for i in 0..n {
+            let c = frame.to_earth_fixed(history.t_s[i] - t0);
+            let (dr, dv) = (&history.dr_m[i], &history.dv_m_s[i]);
+            let dr_e = c * dr;
+            // The vehicle in ECEF: its Earth-fixed launch-frame position from the site.
+            let r_e = c * (history.r_m[i] - frame.earth_center_m) + frame.earth_center_m;
+            let position = Geodetic::from_ecef(&(frame.site_ecef_m + frame.launch_to_ecef * r_e));
+            let d_ecef = frame.launch_to_ecef * dr_e;
+            let [north, east, up] = position.north_east_up();
+            out.dr_m.push(dr_e);
+            out.dv_m_s.push(c * (dv - frame.earth_rate_rad_s.cross(dr)));
+            out.dneu_m.push(Vector3::new(north.dot(&d_ecef), east.dot(&d_ecef), up.dot(&d_ecef)));
+            out.position.push(position);
+        }
+        out
+    }
+
+    /// Number of output times.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// True when there are no output times.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// Row `i` in the order of [`EARTH_CSV_HEADER`].
+    #[must_use]
+    pub fn row(&self, i: usize) -> [f64; 10] {
+        time_row(self.t_s[i], &[&self.dr_m, &self.dv_m_s, &self.dneu_m], i)
+    }
+
+    /// The errors at the last output time, with the latitude and longitude errors to first order
+    /// (`dnorth` over the meridian radius, `deast` over the parallel's), `None` without rows.
+    #[must_use]
+    pub fn final_errors(&self) -> Option<EarthFinal> {
+        let (dr, dneu, position) = (self.dr_m.last()?, self.dneu_m.last()?, *self.position.last()?);
+        let b = position.latitude_rad;
+        let parallel_m = (prime_vertical_radius_m(b) + position.height_m) * b.cos();
+        Some(EarthFinal {
+            downrange_m: dr.x,
+            crossrange_m: dr.z,
+            up_m: dr.y,
+            north_m: dneu.x,
+            east_m: dneu.y,
+            local_up_m: dneu.z,
+            latitude_error_rad: dneu.x / (meridian_radius_m(b) + position.height_m),
+            longitude_error_rad: (b.cos() > 1e-9).then(|| dneu.y / parallel_m),
+            height_error_m: dneu.z,
+            position,
+        })
+    }
+
+    /// Writes `errors_earth.csv` ([`EARTH_CSV_HEADER`]), every number in its shortest exact form.
+    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
+        write_rows(out, &EARTH_CSV_HEADER, self.len(), |i| self.row(i))
+    }
+
+    /// Writes the CSV to a file, atomically (as [`ErrorHistory::to_csv_file`]).
+    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
+        write_csv_file(path.as_ref(), |f| self.write_csv(f))
+    }
+}

@@ -1,0 +1,19 @@
+//! One run: a validated [`Problem`] (flight, sensor errors, initial errors, step and gravity), the
+//! step schedule, the linear run of (8) and the exact run (two navigation solutions), the
+//! [`ErrorHistory`] they fill, the nominal's [`Closure`] against a trajectory, the errors on the
+//! Earth ([`EarthErrors`]), the sensor truth on the step grid ([`SensorTruth`]), and the sensitivities of
+//! every error to every parameter ([`Sensitivity`]) with the parameter spaces they are named in.
+mod closure;
+mod earth_errors;
+mod exact;
+mod history;
+mod imu;
+mod problem;
+mod sensitivity;
+
+pub use closure::*;
+pub use earth_errors::*;
+pub use history::*;
+pub use imu::*;
+pub use problem::*;
+pub use sensitivity::*;

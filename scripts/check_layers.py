@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""The layering of sins-core (the crate doc of crates/sins-core/src/lib.rs), checked.
+
+Each folder of `crates/sins-core/src` is a layer and may use only the layers before it in `LAYERS`;
+`error` and `units` sit below every layer, `article` above them all. Within a folder, the files may
+use each other but not in a circle. A file's uses are its `crate::layer::Name` paths (code and doc
+links alike: a doc link to a later layer is a reader sent the wrong way); a name is resolved to the
+file of its folder that defines it. Prints every violation and exits 1 if there is one.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "crates" / "sins-core" / "src"
+LAYERS = ["error", "units", "model", "flight", "run", "batch", "analysis", "io", "article"]
+DEFINITION = re.compile(
+    r"^\s*pub(?:\(crate\))?\s+(?:const\s+fn|unsafe\s+fn|fn|struct|enum|const|static|type|trait|use)\s+([A-Za-z_][A-Za-z0-9_]*)",
+    re.M,
+)
+PATH = re.compile(r"\bcrate::([a-z_]+)(?:::\{([^}]*)\}|::([A-Za-z_][A-Za-z0-9_]*))?")
+
+
+def layer_of(path: Path) -> str:
+    relative = path.relative_to(SRC)
+    return relative.parts[0] if len(relative.parts) > 1 else relative.stem
+
+
+def main() -> int:
+    files = sorted(p for p in SRC.rglob("*.rs") if p.name != "lib.rs")
+    defined: dict[tuple[str, str], Path] = {}
+    for f in files:
+        for name in DEFINITION.findall(f.read_text(encoding="utf-8")):
+            defined.setdefault((layer_of(f), name), f)
+    problems: list[str] = []
+    edges: dict[Path, set[Path]] = {f: set() for f in files}
+    for f in files:
+        here = layer_of(f)
+        for m in PATH.finditer(f.read_text(encoding="utf-8")):
+            target = m.group(1)
+            if target not in LAYERS:
+                continue
+            if LAYERS.index(target) > LAYERS.index(here):
+                problems.append(f"{f.relative_to(SRC)} uses crate::{target}, a later layer than {here}")
+            if target == here:
+                names = [n.strip().split(" ")[0] for n in (m.group(2) or m.group(3) or "").split(",") if n.strip()]
+                for name in names:
+                    other = defined.get((here, name))
+                    if other is not None and other != f:
+                        edges[f].add(other)
+    # Circles among the files of one folder (depth-first search, each circle printed once).
+    state: dict[Path, int] = {}
+    stack: list[Path] = []
+
+    def visit(f: Path) -> None:
+        state[f] = 1
+        stack.append(f)
+        for g in sorted(edges[f]):
+            if state.get(g) == 1:
+                circle = stack[stack.index(g) :]
+                problems.append("circle: " + " -> ".join(str(p.relative_to(SRC)) for p in [*circle, g]))
+            elif g not in state:
+                visit(g)
+        stack.pop()
+        state[f] = 2
+
+    for f in files:
+        if f not in state:
+            visit(f)
+    for p in problems:
+        print(p)
+    print(f"{len(files)} files in {len(set(map(layer_of, files)))} layers: {len(problems)} problems")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
