@@ -6,8 +6,7 @@
 //!   (target: 2 s on this 2-core machine).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sins::analysis::NoiseCovariance;
-use sins::analysis::VarianceBudget;
-use sins::analysis::{noise_monte_carlo, NominalSteps};
+use sins::analysis::{noise_monte_carlo, Inputs, NominalSteps, VarianceBudget};
 use sins::analysis::{MonteCarloOptions, Rows};
 use sins::run::Sensitivity;
 use std::hint::black_box;
@@ -40,7 +39,8 @@ fn noise(c: &mut Criterion) {
         b.iter(|| black_box(NoiseCovariance::compute(&problem, &noise).expect("runs")));
     });
     group.bench_function("variance_budget_51_sources", |b| {
-        b.iter(|| black_box(VarianceBudget::compute(&problem, &uncertainty, &noise, None).expect("runs")));
+        let inputs = Inputs::new(problem.clone()).with_uncertainty(uncertainty).with_noise(noise);
+        b.iter(|| black_box(VarianceBudget::compute(&inputs, None).expect("runs")));
     });
     let sensitivity = Sensitivity::compute(&problem).expect("runs");
     let nominal = NominalSteps::compute(&problem).expect("runs");

@@ -3,7 +3,8 @@
 //! - a Monte Carlo of 1 000 000 samples of the final errors through `S_final` (target: < 10 s);
 //! - the nonlinear Monte Carlo, per run-step (a run-step is one RK4 step of one sample).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sins::analysis::{monte_carlo, nonlinear_monte_carlo, MonteCarloOptions, Rows, Uncertainty, UncertaintySpec};
+use sins::analysis::{monte_carlo, nonlinear_monte_carlo, MonteCarloOptions, Rows, Uncertainty};
+use sins::io::UncertaintySpec;
 use sins::run::Sensitivity;
 use sins::Problem;
 use std::hint::black_box;

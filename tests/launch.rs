@@ -2,6 +2,7 @@
 //! the WGS84 ellipsoid, the vehicle held on the pad, the errors in the Earth-fixed frame, the sensor
 //! increments, and the bad inputs.
 use nalgebra::{Matrix3, Vector3};
+use sins::analysis::{check, statistics, MonteCarloPlan, VarianceBudget};
 use sins::flight::{Geodetic, LaunchSite, EARTH_RATE_RAD_S, WGS84_A_M, WGS84_E2, WGS84_F};
 use sins::model::dcm_from_angles;
 use sins::units::DEG;
@@ -356,7 +357,7 @@ fn statistics_of_a_long_pad_hold_warn_where_their_spread_means_little() {
     for (hold_s, warned) in [(7200.0, true), (360.0, false)] {
         let mut s = pad_scenario(45.0, 30.0, hold_s, 0.0, noise);
         s.step_s = 1.0;
-        let stats = sins::analysis::scenario_statistics(&s, 0, 1, 0).unwrap();
+        let stats = s.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(0, 1, 0))).unwrap();
         let last = stats.covariance.sigma.len() - 1;
         let sigma = &stats.covariance.sigma[last];
         let dr = (sigma[0].powi(2) + sigma[1].powi(2) + sigma[2].powi(2)).sqrt();
@@ -366,9 +367,9 @@ fn statistics_of_a_long_pad_hold_warn_where_their_spread_means_little() {
         assert_eq!(3.0 * dr / site_ecef.norm() > 0.1, warned, "the case is on the side of the rule it tests");
         let says = |w: &[String]| w.iter().any(|w| w.contains("position error |dR|") && w.contains("Earth's centre"));
         assert_eq!(says(&stats.warnings), warned, "statistics: {:?}", stats.warnings);
-        let budget = sins::analysis::scenario_variance_budget(&s, None).unwrap();
+        let budget = s.inputs().and_then(|i| VarianceBudget::compute(&i, None)).unwrap();
         assert_eq!(says(&budget.warnings), warned, "variance budget: {:?}", budget.warnings);
-        let verdict = sins::analysis::check_scenario(&s, &requirements).unwrap();
+        let verdict = s.inputs().and_then(|i| check(&i, &requirements)).unwrap();
         assert_eq!(says(&verdict.warnings), warned, "check: {:?}", verdict.warnings);
         // check.json carries them, and keeps its released form without any.
         assert_eq!(verdict.to_json_string().unwrap().contains("\"warnings\""), warned);

@@ -3,8 +3,7 @@
 //! and the file formats that go with them (`at` in seconds, `rate_deg_s` inline, phi columns,
 //! `binding` names).
 use sins::analysis::budget;
-use sins::analysis::scenario_statistics;
-use sins::analysis::{check_scenario, At, Requirements};
+use sins::analysis::{check, statistics, At, MonteCarloPlan, Requirements};
 use sins::error::short;
 use sins::{FlightTable, Problem, Scenario, SinsError};
 use std::path::{Path, PathBuf};
@@ -67,7 +66,7 @@ fn counts_print_as_integers() {
         "{BASE}[uncertainty]\ndistribution = \"normal\"\n[uncertainty.accelerometer]\nbias_m_s2 = [0.1, 0.0, 0.0]\n"
     );
     let s = Scenario::from_toml_str(&text).unwrap();
-    let m = message(&scenario_statistics(&s, 1, 0, 0).unwrap_err());
+    let m = message(&s.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(1, 0, 0))).unwrap_err());
     assert!(m.contains("runs = 1 is invalid"), "{m}");
 }
 
@@ -163,7 +162,11 @@ fn at_takes_a_time_in_seconds_and_uses_the_nearest_output_time() {
         "{BASE}[gravity]\nmu_m3_s2 = 0.0\n[accelerometer]\nbias_m_s2 = [1.0, 0.0, 0.0]\n"
     ))
     .unwrap();
-    let v = check_scenario(&s, &Requirements::from_toml_str(&(requirement("0.52") + &requirement("\"end\""))).unwrap())
+    let v = s
+        .inputs()
+        .and_then(|i| {
+            check(&i, &Requirements::from_toml_str(&(requirement("0.52") + &requirement("\"end\""))).unwrap())
+        })
         .unwrap();
     assert_eq!(v.results[0].t_s, 0.5);
     assert!((v.results[0].achieved - 0.125).abs() < 1e-12, "{}", v.results[0].achieved);
@@ -171,7 +174,7 @@ fn at_takes_a_time_in_seconds_and_uses_the_nearest_output_time() {
     assert_eq!(v.results[0].name, "dx at 0.52 s value");
     // Times outside the flight name the requirement; so does a time that is not finite.
     for (text, i) in [(requirement("1.5"), 0), (requirement("\"end\"") + &requirement("-0.5"), 1)] {
-        let e = check_scenario(&s, &Requirements::from_toml_str(&text).unwrap()).unwrap_err();
+        let e = s.inputs().and_then(|i| check(&i, &Requirements::from_toml_str(&text).unwrap())).unwrap_err();
         let m = message(&e);
         assert!(m.contains(&format!("requirement[{i}].at")) && m.contains("outside"), "{m}");
     }
@@ -365,7 +368,7 @@ fn budget_and_stats_tables_have_the_phi_columns() {
     let phi_x: f64 = total.split(',').nth(10).unwrap().parse().unwrap();
     assert!(phi_x != 0.0, "{total}");
 
-    let stats = scenario_statistics(&s, 10, 1, 0).unwrap();
+    let stats = s.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(10, 1, 0))).unwrap();
     let mut out = Vec::new();
     stats.write_csv(&mut out).unwrap();
     let header = header_of(&out);
@@ -384,7 +387,7 @@ fn check_json_names_the_binding_requirement() {
     .unwrap();
     let r =
         Requirements::from_toml_str("[[requirement]]\nname = \"final dx\"\nquantity = \"dx\"\nlimit = 1.0\n").unwrap();
-    let v = check_scenario(&s, &r).unwrap();
+    let v = s.inputs().and_then(|i| check(&i, &r)).unwrap();
     let json: serde_json::Value = serde_json::from_str(&v.to_json_string().unwrap()).unwrap();
     assert_eq!(json["results"][0]["name"], "final dx");
     assert_eq!(json["results"][0]["t_s"], 1.0);
@@ -395,6 +398,6 @@ fn check_json_names_the_binding_requirement() {
     assert_eq!(json["uniform"]["binding"], "final dx");
     let loose = Requirements::from_toml_str("[[requirement]]\nquantity = \"dy\"\nlimit = 1.0\n").unwrap();
     let json: serde_json::Value =
-        serde_json::from_str(&check_scenario(&s, &loose).unwrap().to_json_string().unwrap()).unwrap();
+        serde_json::from_str(&s.inputs().and_then(|i| check(&i, &loose)).unwrap().to_json_string().unwrap()).unwrap();
     assert!(json["allocation"][0]["binding"].is_null() && json["allocation"][0]["binding_index"].is_null());
 }

@@ -1,7 +1,9 @@
 //! Sensor noise (docs/METHOD.md section 8): the covariance against closed forms, with the scenario
 //! keys in datasheet units parsed from TOML (so the unit conversions are tested too); its order of
 //! convergence; the variance budget; the Monte Carlo against the covariance; bad input.
-use sins::analysis::{total_covariance, NoiseCovariance, TotalCovariance};
+use sins::analysis::{
+    statistics, total_covariance, total_covariance_of, MonteCarloPlan, NoiseCovariance, TotalCovariance, VarianceBudget,
+};
 use sins::model::NoiseModel;
 use sins::run::Sensitivity;
 use sins::{Scenario, SinsError};
@@ -317,7 +319,8 @@ fn the_variance_budget_sums_to_the_total() {
     let problem = s.to_problem().unwrap();
     let uncertainty = s.uncertainty_si().unwrap().unwrap();
     let noise = s.noise_si().unwrap();
-    let budget = sins::analysis::VarianceBudget::compute(&problem, &uncertainty, &noise, None).unwrap();
+    let inputs = sins::analysis::Inputs::new(problem.clone()).with_uncertainty(uncertainty).with_noise(noise);
+    let budget = sins::analysis::VarianceBudget::compute(&inputs, None).unwrap();
     assert_eq!(budget.sources.len(), 51);
     assert_eq!(budget.sources[33], "gyro.angle_random_walk.x");
     assert_eq!(budget.sources[50], "accelerometer.acceleration_random_walk.z");
@@ -630,12 +633,12 @@ fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
 #[test]
 fn the_statistics_include_the_noise_and_no_longer_warn_that_they_leave_it_out() {
     let s = turning(TACTICAL);
-    let stats = sins::analysis::scenario_statistics(&s, 0, 0, 0).unwrap();
+    let stats = s.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(0, 0, 0))).unwrap();
     assert!(stats.warnings.iter().all(|w| !w.contains("sensor noise")), "{:?}", stats.warnings);
     assert_eq!(stats.covariance, total(&s).covariance);
     // A bad noise key fails the statistics too, naming it.
     let bad = turning("[uncertainty.gyro]\nbias_instability_deg_h = [1.0, 1.0, 1.0]\n");
-    match sins::analysis::scenario_statistics(&bad, 0, 0, 0) {
+    match bad.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(0, 0, 0))) {
         Err(SinsError::Invalid { field, .. }) => assert_eq!(field, "uncertainty.gyro.bias_correlation_s"),
         other => panic!("{other:?}"),
     }
@@ -644,10 +647,10 @@ fn the_statistics_include_the_noise_and_no_longer_warn_that_they_leave_it_out() 
 #[test]
 fn the_scenario_entry_points_give_the_same_numbers() {
     let s = turning(TACTICAL);
-    assert_eq!(sins::analysis::scenario_total_covariance(&s, false).unwrap(), total(&s));
-    let dense = sins::analysis::scenario_total_covariance(&s, true).unwrap();
+    assert_eq!(s.inputs().and_then(|i| total_covariance_of(&i, false)).unwrap(), total(&s));
+    let dense = s.inputs().and_then(|i| total_covariance_of(&i, true)).unwrap();
     assert_eq!(dense.covariance.t_s.len(), 401);
-    let budget = sins::analysis::scenario_variance_budget(&s, Some(20.0)).unwrap();
+    let budget = s.inputs().and_then(|i| VarianceBudget::compute(&i, Some(20.0))).unwrap();
     assert!((budget.t_s - 20.0).abs() < 1e-9, "{}", budget.t_s);
     let row = dense.covariance.t_s.iter().position(|t| *t == budget.t_s).unwrap();
     for c in 0..12 {
@@ -657,12 +660,12 @@ fn the_scenario_entry_points_give_the_same_numbers() {
     let mut bare = s.clone();
     bare.uncertainty = None;
     assert!(matches!(
-        sins::analysis::scenario_total_covariance(&bare, false),
+        bare.inputs().and_then(|i| total_covariance_of(&i, false)),
         Err(SinsError::Invalid { ref field, .. }) if field == "uncertainty"
     ));
-    assert!(sins::analysis::scenario_variance_budget(&bare, None).is_err());
+    assert!(bare.inputs().and_then(|i| VarianceBudget::compute(&i, None)).is_err());
     assert!(matches!(
-        sins::analysis::scenario_variance_budget(&s, Some(99.0)),
+        s.inputs().and_then(|i| VarianceBudget::compute(&i, Some(99.0))),
         Err(SinsError::OutOfRange { ref field, .. }) if field == "at_s"
     ));
 }

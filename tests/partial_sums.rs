@@ -2,7 +2,7 @@
 //! split in any way and merged in unit order, are those of one process bit for bit, for the linear
 //! model with and without noise and for the exact error, at every row and at the end.
 use sins::analysis::{
-    scenario_partial_sums, scenario_statistics_at, scenario_statistics_from_sums, scenario_units, MonteCarloSums, Rows,
+    partial_sums, statistics_from_sums, statistics_with_parts, unit_count, MonteCarloPlan, MonteCarloSums, Rows,
     Sampling, CHUNK,
 };
 use sins::Scenario;
@@ -25,12 +25,18 @@ fn scenario(noise: bool) -> Scenario {
 
 /// The units `0..units` computed in pieces of `split` units, merged in unit order.
 fn merged(s: &Scenario, sampling: Sampling, runs: usize, rows: &Rows, split: usize) -> MonteCarloSums {
-    let units = scenario_units(s, sampling, runs).unwrap();
+    let inputs = s.inputs().unwrap();
+    let units = unit_count(&inputs, sampling, runs);
+    let plan = match sampling {
+        Sampling::Linear => MonteCarloPlan::new(runs, 7, 0),
+        Sampling::Exact => MonteCarloPlan::new(0, 7, runs),
+    }
+    .at(rows.clone());
     let mut total: Option<MonteCarloSums> = None;
     let mut start = 0;
     while start < units {
         let end = (start + split).min(units);
-        let parts = scenario_partial_sums(s, sampling, runs, 7, rows, start..end).unwrap();
+        let parts = partial_sums(&inputs, sampling, &plan, start..end).unwrap();
         assert_eq!(parts.len(), end - start);
         for part in parts {
             match &mut total {
@@ -54,13 +60,18 @@ fn statistics_from_merged_unit_sums_are_those_of_one_process_bit_for_bit() {
         // More than one linear chunk without noise; several blocks of every kind.
         let (runs, nonlinear_runs) = (if noise { 150 } else { CHUNK + 100 }, 40);
         for rows in [Rows::All, Rows::Last] {
-            let (local, _) = scenario_statistics_at(&s, runs, 7, nonlinear_runs, &rows, None).unwrap();
+            let (local, _) = s
+                .inputs()
+                .and_then(|i| {
+                    statistics_with_parts(&i, &MonteCarloPlan::new(runs, 7, nonlinear_runs).at(rows.clone()), None)
+                })
+                .unwrap();
             for split in [1, 2, 1000] {
                 let linear = merged(&s, Sampling::Linear, runs, &rows, split);
                 let exact = merged(&s, Sampling::Exact, nonlinear_runs, &rows, split);
+                let plan = MonteCarloPlan::new(runs, 7, nonlinear_runs).at(rows.clone());
                 let (from_sums, _) =
-                    scenario_statistics_from_sums(&s, runs, 7, nonlinear_runs, &rows, Some(&linear), Some(&exact))
-                        .unwrap();
+                    statistics_from_sums(&s.inputs().unwrap(), &plan, Some(&linear), Some(&exact)).unwrap();
                 // Equality of f64 is bitwise here (no NaN in these statistics).
                 assert_eq!(from_sums, local, "noise {noise}, rows {rows:?}, split {split}");
                 assert_eq!(from_sums.monte_carlo.as_ref().unwrap().samples.len(), 50);
@@ -73,13 +84,15 @@ fn statistics_from_merged_unit_sums_are_those_of_one_process_bit_for_bit() {
 #[test]
 fn unit_ranges_and_sums_of_the_wrong_shape_are_refused_naming_them() {
     let s = scenario(false);
-    let units = scenario_units(&s, Sampling::Exact, 40).unwrap();
+    let inputs = s.inputs().unwrap();
+    let units = unit_count(&inputs, Sampling::Exact, 40);
     assert_eq!(units, 3);
-    let e = scenario_partial_sums(&s, Sampling::Exact, 40, 7, &Rows::Last, 2..4).unwrap_err().to_string();
+    let plan = MonteCarloPlan::new(0, 7, 40).at(Rows::Last);
+    let e = partial_sums(&inputs, Sampling::Exact, &plan, 2..4).unwrap_err().to_string();
     assert!(e.contains("units"), "{e}");
     let wrong = MonteCarloSums::zeros(2);
-    let e = scenario_statistics_from_sums(&s, 0, 7, 40, &Rows::Last, None, Some(&wrong)).unwrap_err().to_string();
+    let e = statistics_from_sums(&inputs, &plan, None, Some(&wrong)).unwrap_err().to_string();
     assert!(e.contains("nonlinear sums") && e.contains("2 rows"), "{e}");
-    let e = scenario_statistics_from_sums(&s, 0, 7, 40, &Rows::Last, None, None).unwrap_err().to_string();
+    let e = statistics_from_sums(&inputs, &plan, None, None).unwrap_err().to_string();
     assert!(e.contains("missing"), "{e}");
 }

@@ -3,8 +3,8 @@
 //! groups (`gyro.angle_random_walk` .. `accelerometer.acceleration_random_walk`). Each test holds
 //! the verdict to numbers independent of `requirements.rs`: closed forms, the covariance APIs of
 //! `noise_covariance`, a dense run, and the verdicts recorded before the noise (bit for bit).
-use sins::analysis::{check_scenario, AllocationStatus, Requirements, Verdict, NOISE_GROUPS};
-use sins::analysis::{scenario_total_covariance, TotalCovariance};
+use sins::analysis::TotalCovariance;
+use sins::analysis::{check, total_covariance_of, AllocationStatus, Requirements, Verdict, NOISE_GROUPS};
 use sins::units::DEG;
 use sins::{article, Scenario};
 
@@ -40,9 +40,18 @@ const VALUE_ONLY: &str = "[[requirement]]\nquantity = \"position_error_norm\"\nl
 fn baseline_cases() -> Vec<(&'static str, Verdict)> {
     let reqs = |t: &str| Requirements::from_toml_str(t).unwrap();
     vec![
-        ("article, constants, mixed", check_scenario(&article_with(Some(CONSTANTS), 10), &reqs(MIXED)).unwrap()),
-        ("article, no uncertainty, value", check_scenario(&article_with(None, 10), &reqs(VALUE_ONLY)).unwrap()),
-        ("article, constants, value", check_scenario(&article_with(Some(CONSTANTS), 100), &reqs(VALUE_ONLY)).unwrap()),
+        (
+            "article, constants, mixed",
+            article_with(Some(CONSTANTS), 10).inputs().and_then(|i| check(&i, &reqs(MIXED))).unwrap(),
+        ),
+        (
+            "article, no uncertainty, value",
+            article_with(None, 10).inputs().and_then(|i| check(&i, &reqs(VALUE_ONLY))).unwrap(),
+        ),
+        (
+            "article, constants, value",
+            article_with(Some(CONSTANTS), 100).inputs().and_then(|i| check(&i, &reqs(VALUE_ONLY))).unwrap(),
+        ),
     ]
 }
 
@@ -110,7 +119,7 @@ fn gyro_white_noise_alone_achieves_three_n_root_t() {
         6.0 * expected[4]
     ))
     .unwrap();
-    let v = check_scenario(&s, &reqs).unwrap();
+    let v = s.inputs().and_then(|i| check(&i, &reqs)).unwrap();
     for ((r, e), t) in v.results.iter().zip(expected).zip([100.0, 100.0, 100.0, 100.0, 50.0]) {
         println!(
             "{}: achieved {:.15} deg, 3 N sqrt(t) = {e:.15} deg, relative {:.2e}",
@@ -148,7 +157,7 @@ fn a_pure_noise_groups_multiple_is_limit_over_achieved() {
          [[requirement]]\nquantity = \"dvx\"\nlimit = 0.05\nbasis = \"3sigma\"\n",
     )
     .unwrap();
-    let v = check_scenario(&s, &reqs).unwrap();
+    let v = s.inputs().and_then(|i| check(&i, &reqs)).unwrap();
     let groups: Vec<&str> = v.allocation.iter().map(|a| a.group.as_str()).collect();
     assert_eq!(groups, ["gyro.bias_instability", "accelerometer.velocity_random_walk"]);
     // dvx of white noise alone: N sqrt(t), N = 0.03/60 m/s/sqrt(s).
@@ -209,9 +218,9 @@ fn constants_and_noise_achieve_the_mean_plus_three_total_sigma() {
          [[requirement]]\nquantity = \"position_error_norm\"\nlimit = 500.0\n",
     )
     .unwrap();
-    let v = check_scenario(&s, &reqs).unwrap();
-    let end = scenario_total_covariance(&s, false).unwrap();
-    let dense = scenario_total_covariance(&s, true).unwrap();
+    let v = s.inputs().and_then(|i| check(&i, &reqs)).unwrap();
+    let end = s.inputs().and_then(|i| total_covariance_of(&i, false)).unwrap();
+    let dense = s.inputs().and_then(|i| total_covariance_of(&i, true)).unwrap();
     let last = end.covariance.t_s.len() - 1;
     let row_30 = dense.covariance.t_s.iter().position(|t| (t - 30.0).abs() < 1e-9).unwrap();
     let max = |range: std::ops::Range<usize>, per_unit: f64| {
@@ -242,7 +251,7 @@ fn constants_and_noise_achieve_the_mean_plus_three_total_sigma() {
     println!("dy at the end: constants variance {vc:.6e} m^2, noise variance {vn:.6e} m^2");
     assert!(vn > 0.2 * vc, "{vn} vs {vc}");
     // A value requirement: the noise has no mean, the same as without it.
-    let without = check_scenario(&article_with(Some(CONSTANTS), 10), &reqs).unwrap();
+    let without = article_with(Some(CONSTANTS), 10).inputs().and_then(|i| check(&i, &reqs)).unwrap();
     assert_eq!(v.results[5], without.results[5]);
     let groups: Vec<&str> = v.allocation.iter().map(|a| a.group.as_str()).collect();
     let constant_groups = [
@@ -271,8 +280,8 @@ fn a_noise_groups_multiple_with_constants_solves_the_closed_form() {
         "[[requirement]]\nquantity = \"dy\"\nlimit = {limit:?}\nbasis = \"3sigma\"\n"
     ))
     .unwrap();
-    let v = check_scenario(&s, &reqs).unwrap();
-    let cov = scenario_total_covariance(&s, false).unwrap();
+    let v = s.inputs().and_then(|i| check(&i, &reqs)).unwrap();
+    let cov = s.inputs().and_then(|i| total_covariance_of(&i, false)).unwrap();
     let last = cov.covariance.t_s.len() - 1;
     let (mean, vc, vn) =
         (cov.covariance.mean[last][1].abs(), cov.constants_variance[last][1], cov.noise_variance[last][1]);
@@ -296,8 +305,8 @@ fn a_maximum_with_noise_is_over_every_step_whatever_output_every() {
          [[requirement]]\nquantity = \"attitude_error_norm\"\nat = \"max\"\nlimit = 3.0\nbasis = \"3sigma\"\n",
     )
     .unwrap();
-    let dense = check_scenario(&constants_and_noise(1), &reqs).unwrap();
-    let thinned = check_scenario(&constants_and_noise(100_000), &reqs).unwrap();
+    let dense = constants_and_noise(1).inputs().and_then(|i| check(&i, &reqs)).unwrap();
+    let thinned = constants_and_noise(100_000).inputs().and_then(|i| check(&i, &reqs)).unwrap();
     for (a, b) in thinned.results.iter().zip(&dense.results) {
         println!(
             "{}: output_every 100000 {:.15} at {} s, output_every 1 {:.15} at {} s",
@@ -319,8 +328,8 @@ fn a_maximum_with_noise_is_over_every_step_whatever_output_every() {
 #[test]
 fn noise_without_a_three_sigma_requirement_changes_nothing() {
     let reqs = Requirements::from_toml_str(VALUE_ONLY).unwrap();
-    let with = check_scenario(&constants_and_noise(100), &reqs).unwrap();
-    let without = check_scenario(&article_with(Some(CONSTANTS), 100), &reqs).unwrap();
+    let with = constants_and_noise(100).inputs().and_then(|i| check(&i, &reqs)).unwrap();
+    let without = article_with(Some(CONSTANTS), 100).inputs().and_then(|i| check(&i, &reqs)).unwrap();
     assert_eq!(with.to_json_string().unwrap(), without.to_json_string().unwrap());
     assert!(with.allocation.iter().all(|a| !NOISE_GROUPS.contains(&a.group.as_str())));
 }

@@ -1,11 +1,11 @@
 //! Statistics of the errors (linear propagation and Monte Carlo through the sensitivities, the
 //! nonlinear Monte Carlo) and the requirements verdict built on them.
 use nalgebra::Vector3;
-use sins::analysis::{check, check_with_uncertainty, AllocationStatus, Requirements};
+use sins::analysis::{check, statistics, AllocationStatus, Inputs, MonteCarloPlan, Requirements};
 use sins::analysis::{
-    covariance, draw_samples, monte_carlo, nonlinear_monte_carlo, statistics, Distribution, MonteCarloOptions, Rows,
-    Uncertainty, UncertaintySpec,
+    covariance, draw_samples, monte_carlo, nonlinear_monte_carlo, Distribution, MonteCarloOptions, Rows, Uncertainty,
 };
+use sins::io::UncertaintySpec;
 use sins::run::{Sensitivity, COMPONENTS, GROUPS};
 use sins::units::DEG;
 use sins::{AttitudeError, BodyInputs, Flight, InitialAttitude, Problem, Scenario, SinsError, TriadErrors};
@@ -195,7 +195,7 @@ fn uncertainty_section_parses_checks_and_round_trips() {
         Err(SinsError::Invalid { .. })
     ));
     assert!(matches!(
-        sins::analysis::scenario_statistics(&Scenario::from_toml_str(base).unwrap(), 0, 0, 0),
+        Scenario::from_toml_str(base).unwrap().inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(0, 0, 0))),
         Err(SinsError::Invalid { .. })
     ));
 }
@@ -204,7 +204,9 @@ fn uncertainty_section_parses_checks_and_round_trips() {
 fn statistics_csv_has_the_covariance_and_the_monte_carlo_columns() {
     let problem = tumbling_problem();
     let uncertainty = article_table(Distribution::Normal).to_uncertainty().unwrap();
-    let stats = statistics(&problem, &uncertainty, 500, 1, 0, None).unwrap();
+    let stats =
+        statistics(&Inputs::new(problem.clone()).with_uncertainty(uncertainty), &MonteCarloPlan::new(500, 1, 0))
+            .unwrap();
     let mut csv = Vec::new();
     stats.write_csv(&mut csv).unwrap();
     let text = String::from_utf8(csv).unwrap();
@@ -255,7 +257,7 @@ fn verdict_margins_and_allocation_follow_the_linear_model() {
         0.5 * max_dx
     );
     let requirements = Requirements::from_toml_str(&text).unwrap();
-    let verdict = check(&problem, &requirements).unwrap();
+    let verdict = check(&Inputs::new(problem.clone()), &requirements).unwrap();
     let (first, second) = (&verdict.results[0], &verdict.results[1]);
     assert!((first.achieved - achieved).abs() < 1e-9 * achieved);
     assert!((first.ratio - 0.5).abs() < 1e-9 && first.met && (first.margin - achieved).abs() < 1e-9 * achieved);
@@ -281,7 +283,7 @@ fn verdict_margins_and_allocation_follow_the_linear_model() {
         3.0 * h.dv_m_s[last].norm()
     ))
     .unwrap();
-    let verdict = check(&accel_only, &reqs).unwrap();
+    let verdict = check(&Inputs::new(accel_only.clone()), &reqs).unwrap();
     assert!(verdict.all_met());
     assert_eq!(verdict.allocation.len(), 1);
     assert!((verdict.allocation[0].multiple - 3.0).abs() < 1e-6, "{:?}", verdict.allocation[0]);
@@ -303,13 +305,13 @@ fn three_sigma_requirements_use_the_covariance() {
         6.0 * sigma_dz
     ))
     .unwrap();
-    let verdict = check_with_uncertainty(&problem, Some(&uncertainty), &reqs).unwrap();
+    let verdict = check(&Inputs { uncertainty: Some(uncertainty), ..Inputs::new(problem.clone()) }, &reqs).unwrap();
     assert!((verdict.results[0].achieved - 3.0 * sigma_dz).abs() < 1e-9 * sigma_dz);
     assert_eq!(verdict.allocation.len(), 1, "only the uncertain group has a size");
     assert_eq!(verdict.allocation[0].group, GROUPS[0].0);
     assert!((verdict.allocation[0].multiple - 2.0).abs() < 1e-6);
     // Without an uncertainty a 3-sigma requirement is refused, naming it.
-    match check(&problem, &reqs) {
+    match check(&Inputs::new(problem.clone()), &reqs) {
         Err(SinsError::Invalid { field, .. }) => assert_eq!(field, "requirement[0].basis"),
         other => panic!("{other:?}"),
     }

@@ -2,8 +2,8 @@
 //! constants and the noise, the linear Monte Carlo samples both, the exact-error Monte Carlo drives
 //! the SINS by the same noise realisations; without noise everything is as before, bit for bit.
 use sins::analysis::{
-    covariance, draw_samples, exact_monte_carlo, linearity_warnings, monte_carlo, scenario_statistics,
-    scenario_statistics_at, statistics, statistics_with, MonteCarloOptions, Rows,
+    covariance, draw_samples, exact_monte_carlo, linearity_warnings, monte_carlo, statistics, statistics_with_parts,
+    Inputs, MonteCarloOptions, MonteCarloPlan, Rows,
 };
 use sins::analysis::{noise_monte_carlo, NominalSteps};
 use sins::analysis::{total_covariance, NoiseCovariance};
@@ -40,7 +40,8 @@ fn with_constants(noise: &str) -> String {
 #[test]
 fn the_statistics_sigma_is_the_total_covariance_and_its_parts_add_up() {
     let s = turning(&with_constants(TACTICAL));
-    let (stats, parts) = scenario_statistics_at(&s, 0, 0, 0, &Rows::All, None).unwrap();
+    let (stats, parts) =
+        s.inputs().and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(0, 0, 0), None)).unwrap();
     let problem = s.to_problem().unwrap();
     let uncertainty = s.uncertainty_si().unwrap().unwrap();
     let mean = uncertainty.mean_for(&problem).unwrap();
@@ -61,19 +62,27 @@ fn the_statistics_sigma_is_the_total_covariance_and_its_parts_add_up() {
         assert!(parts.noise[last][c] > 0.0 && parts.constants[last][c] > 0.0, "{c}");
     }
     // The scenario entry point gives the same.
-    assert_eq!(scenario_statistics(&s, 0, 0, 0).unwrap().covariance, total.covariance);
+    assert_eq!(
+        s.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(0, 0, 0))).unwrap().covariance,
+        total.covariance
+    );
 }
 
 #[test]
 fn the_monte_carlo_with_noise_at_chosen_rows_is_that_of_every_row() {
     let s = turning(&with_constants(TACTICAL));
     let runs = 300;
-    let all = scenario_statistics_at(&s, runs, 5, 0, &Rows::All, None).unwrap().0;
+    let all = s.inputs().and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(runs, 5, 0), None)).unwrap().0;
     let mc_all = all.monte_carlo.as_ref().unwrap();
     let last = all.covariance.t_s.len() - 1;
     let mid = last / 2;
     // Several rows: the samples stepped forward, bit for bit those of every row.
-    let (some, _) = scenario_statistics_at(&s, runs, 5, 0, &Rows::Indices(vec![last, mid]), None).unwrap();
+    let (some, _) = s
+        .inputs()
+        .and_then(|i| {
+            statistics_with_parts(&i, &MonteCarloPlan::new(runs, 5, 0).at(Rows::Indices(vec![last, mid])), None)
+        })
+        .unwrap();
     let mc = some.monte_carlo.as_ref().unwrap();
     assert_eq!(mc.rows, vec![last, mid]);
     for (i, r) in [last, mid].into_iter().enumerate() {
@@ -84,7 +93,10 @@ fn the_monte_carlo_with_noise_at_chosen_rows_is_that_of_every_row() {
         assert_eq!(some.covariance.t_s[i], all.covariance.t_s[r]);
     }
     // One row: the weighted sum of the noise (the discrete adjoint), the same to rounding.
-    let (end, parts) = scenario_statistics_at(&s, runs, 5, 0, &Rows::Last, None).unwrap();
+    let (end, parts) = s
+        .inputs()
+        .and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(runs, 5, 0).at(Rows::Last), None))
+        .unwrap();
     let mc_end = end.monte_carlo.as_ref().unwrap();
     assert_eq!(end.covariance.sigma, vec![all.covariance.sigma[last]]);
     assert_eq!(parts.t_s, vec![all.covariance.t_s[last]]);
@@ -112,8 +124,15 @@ fn without_noise_the_statistics_are_those_of_the_constants_bit_for_bit() {
     let problem = s.to_problem().unwrap();
     let uncertainty = s.uncertainty_si().unwrap().unwrap();
     let (runs, nonlinear_runs, seed) = (3000, 20, 11);
-    let stats = scenario_statistics(&s, runs, seed, nonlinear_runs).unwrap();
-    assert_eq!(stats, statistics(&problem, &uncertainty, runs, seed, nonlinear_runs, None).unwrap());
+    let stats = s.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(runs, seed, nonlinear_runs))).unwrap();
+    assert_eq!(
+        stats,
+        statistics(
+            &Inputs::new(problem.clone()).with_uncertainty(uncertainty),
+            &MonteCarloPlan::new(runs, seed, nonlinear_runs)
+        )
+        .unwrap()
+    );
     // The old code path: the covariance, its warnings and the Monte Carlo of the constants.
     let mean = uncertainty.mean_for(&problem).unwrap();
     let sensitivity = Sensitivity::compute(&problem).unwrap();
@@ -125,8 +144,11 @@ fn without_noise_the_statistics_are_those_of_the_constants_bit_for_bit() {
         stats.monte_carlo.as_ref().unwrap(),
         &monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::All, &options).unwrap()
     );
-    let end =
-        statistics_with(&problem, &uncertainty, &NoiseModel::default(), runs, seed, 0, &Rows::Last, None).unwrap();
+    let end = statistics(
+        &Inputs::new(problem.clone()).with_uncertainty(uncertainty).with_noise(NoiseModel::default()),
+        &MonteCarloPlan::new(runs, seed, 0).at(Rows::Last),
+    )
+    .unwrap();
     assert_eq!(
         end.monte_carlo.unwrap(),
         monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &options).unwrap()
@@ -147,11 +169,11 @@ fn the_noise_can_push_three_sigma_of_phi_past_the_linearity_limit() {
     // A gyro bias alone stays small; an angle random walk of 20 deg/sqrt(h) reaches
     // 3 sqrt(3) N sqrt(40 s) = 0.19 rad of |phi| at 3 sigma.
     let quiet = turning("[uncertainty.gyro]\nbias_deg_h = [1.0, 1.0, 1.0]\n");
-    let stats = scenario_statistics(&quiet, 0, 0, 0).unwrap();
+    let stats = quiet.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(0, 0, 0))).unwrap();
     assert!(stats.warnings.iter().all(|w| !w.contains("|phi|")), "{:?}", stats.warnings);
     let noisy =
         turning("[uncertainty.gyro]\nbias_deg_h = [1.0, 1.0, 1.0]\nangle_random_walk_deg_rt_h = [20.0, 20.0, 20.0]\n");
-    let stats = scenario_statistics(&noisy, 0, 0, 0).unwrap();
+    let stats = noisy.inputs().and_then(|i| statistics(&i, &MonteCarloPlan::new(0, 0, 0))).unwrap();
     let w: Vec<&String> = stats.warnings.iter().filter(|w| w.contains("|phi|")).collect();
     assert_eq!(w.len(), 1, "{:?}", stats.warnings);
     println!("{}", w[0]);
@@ -262,14 +284,20 @@ fn the_exact_error_monte_carlo_with_noise_does_not_depend_on_the_threads() {
 fn bad_rows_and_runs_are_refused_with_noise_too() {
     let s = turning(&with_constants(TACTICAL));
     let rows = s.to_problem().unwrap().validate().unwrap().output_rows();
-    match scenario_statistics_at(&s, 10, 1, 0, &Rows::Indices(vec![0, rows]), None) {
+    match s
+        .inputs()
+        .and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(10, 1, 0).at(Rows::Indices(vec![0, rows])), None))
+    {
         Err(sins::SinsError::CountOutOfRange { field, value, .. }) => {
             assert_eq!((field.as_str(), value), ("rows", rows));
         }
         other => panic!("{other:?}"),
     }
     for (runs, nonlinear_runs) in [(1, 0), (0, 1)] {
-        match scenario_statistics_at(&s, runs, 1, nonlinear_runs, &Rows::Last, None) {
+        match s
+            .inputs()
+            .and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(runs, 1, nonlinear_runs).at(Rows::Last), None))
+        {
             Err(sins::SinsError::CountOutOfRange { field, value: 1, .. }) => assert_eq!(field, "runs"),
             other => panic!("{other:?}"),
         }

@@ -2,10 +2,8 @@
 //! each test replays the reported case and holds the result to something independent of the code
 //! path that was wrong (a dense run, the DCM of eq. (2) built here, a convergence order).
 use nalgebra::Vector3;
-use sins::analysis::{check_with_uncertainty, Requirements};
-use sins::analysis::{
-    monte_carlo, nonlinear_monte_carlo, statistics, Distribution, MonteCarloOptions, Rows, Uncertainty,
-};
+use sins::analysis::{check, statistics, Inputs, MonteCarloPlan, Requirements};
+use sins::analysis::{monte_carlo, nonlinear_monte_carlo, Distribution, MonteCarloOptions, Rows, Uncertainty};
 use sins::model::dcm_from_angles;
 use sins::units::DEG;
 use sins::{article, ErrorHistory, Problem, Scenario, SinsError};
@@ -79,7 +77,8 @@ fn requirements_at_max_see_every_step_on_both_bases() {
     .unwrap();
     let verdict = |s: &Scenario| {
         let u = s.uncertainty_si().unwrap();
-        check_with_uncertainty(&s.to_problem().unwrap(), u.as_ref(), &requirements).unwrap()
+        check(&Inputs { uncertainty: u.as_ref().copied(), ..Inputs::new(s.to_problem().unwrap()) }, &requirements)
+            .unwrap()
     };
     let dense = verdict(&with_uncertainty(1));
     let reference = row_maxima(&with_uncertainty(1).to_problem().unwrap().run_linear().unwrap())[1];
@@ -196,7 +195,7 @@ fn a_spread_that_overflows_the_covariance_is_refused_naming_it() {
     let mut spread_si = [0.0; 33];
     spread_si[17] = 1e200; // gyro.scale.z
     let u = Uncertainty { distribution: Distribution::Normal, spread_si, attitude: None };
-    match statistics(&p, &u, 100, 1, 0, None) {
+    match statistics(&Inputs::new(p.clone()).with_uncertainty(u), &MonteCarloPlan::new(100, 1, 0)) {
         Err(SinsError::Invalid { field, reason }) => {
             assert!(field.contains("gyro.scale.z"), "{field}: {reason}");
             assert!(reason.contains("overflow"), "{reason}");
@@ -223,11 +222,14 @@ fn errors_beyond_the_linear_model_are_warned() {
         spread_si,
         attitude: Some(sins::run::AttitudeParametrization::Angles),
     };
-    let stats = statistics(&turning_problem(), &u, 0, 1, 0, None).unwrap();
+    let stats = statistics(&Inputs::new(turning_problem()).with_uncertainty(u), &MonteCarloPlan::new(0, 1, 0)).unwrap();
     assert!(stats.warnings.iter().any(|w| w.contains("3 sigma of the attitude error")), "{:?}", stats.warnings);
     spread_si[30] = 0.01 * DEG;
     let u = Uncertainty { spread_si, ..u };
-    assert!(statistics(&turning_problem(), &u, 0, 1, 0, None).unwrap().warnings.is_empty());
+    assert!(statistics(&Inputs::new(turning_problem()).with_uncertainty(u), &MonteCarloPlan::new(0, 1, 0))
+        .unwrap()
+        .warnings
+        .is_empty());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -290,7 +292,7 @@ fn a_cancelled_monte_carlo_stops_with_its_error() {
     let mut flagged = turning_problem();
     flagged.cancel = Some(Arc::new(AtomicBool::new(true)));
     assert!(matches!(
-        statistics(&flagged, &u, 100_000, 1, 0, None),
+        statistics(&Inputs::new(flagged.clone()).with_uncertainty(u), &MonteCarloPlan::new(100_000, 1, 0)),
         Err(SinsError::Cancelled { .. } | SinsError::MonteCarloCancelled { .. })
     ));
 }

@@ -11,9 +11,9 @@ use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use sins_core::analysis::VarianceBudget;
-use sins_core::analysis::{check_scenario, Allocation, AllocationStatus, At, Basis, Requirements, Verdict};
+use sins_core::analysis::{Allocation, AllocationStatus, At, Basis, Requirements, Verdict};
 use sins_core::analysis::{Budget, InfluenceTable};
-use sins_core::analysis::{MonteCarlo, Rows, Statistics};
+use sins_core::analysis::{MonteCarlo, MonteCarloPlan, Rows, Statistics};
 use sins_core::run::{
     linear_parameters, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT, COMPONENT_UNITS,
     LINEAR_PARAMETERS, LINEAR_PARAMETER_NAMES, STATE_NAMES, STATE_ROWS,
@@ -394,14 +394,9 @@ pub(crate) fn variance_budget(
     let scenario = scenario_arg(scenario)?;
     let budget = interruptible_run(py, move |cancel| {
         guarded(|| {
-            let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
-                field: "uncertainty".into(),
-                reason: "the scenario has no [uncertainty] section; a variance budget needs one".into(),
-            })?;
-            let noise = scenario.noise_si()?;
-            let mut problem = scenario.to_problem()?;
-            problem.cancel = Some(Arc::clone(cancel));
-            VarianceBudget::compute(&problem, &uncertainty, &noise, at_s)
+            let mut inputs = scenario.inputs()?;
+            inputs.problem.cancel = Some(Arc::clone(cancel));
+            VarianceBudget::compute(&inputs, at_s)
         })
     })??;
     crate::warn_all(py, &budget.warnings)?;
@@ -645,7 +640,7 @@ fn output_row_nearest(problem: &sins_core::Problem, at_s: f64) -> sins_core::Res
 }
 
 /// The statistics of a scenario at `at` (every output row, the end, or the row nearest a time),
-/// by the core's `scenario_statistics_at`: the covariance of the constants and the noise, and the
+/// by the core's `statistics_with_parts`: the covariance of the constants and the noise, and the
 /// Monte Carlos at the chosen rows only, which is what makes a million samples at the end take a
 /// second instead of minutes.
 fn scenario_statistics_at(
@@ -656,9 +651,8 @@ fn scenario_statistics_at(
     at: StatsAt,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> sins_core::Result<Statistics> {
-    let rows = stats_rows(scenario, at)?;
-    let (statistics, _parts) =
-        sins_core::analysis::scenario_statistics_at(scenario, runs, seed, nonlinear_runs, &rows, progress)?;
+    let plan = MonteCarloPlan::new(runs, seed, nonlinear_runs).at(stats_rows(scenario, at)?);
+    let (statistics, _parts) = sins_core::analysis::statistics_with_parts(&scenario.inputs()?, &plan, progress)?;
     Ok(statistics)
 }
 
@@ -919,7 +913,7 @@ pub(crate) fn check(
 ) -> PyResult<PyVerdict> {
     let scenario = scenario_arg(scenario)?;
     let requirements = requirements_arg(requirements)?;
-    let verdict = py.detach(move || guarded(|| check_scenario(&scenario, &requirements)))?;
+    let verdict = py.detach(move || guarded(|| sins_core::analysis::check(&scenario.inputs()?, &requirements)))?;
     crate::warn_all(py, &verdict.warnings)?;
     let results = PyList::empty(py);
     for r in &verdict.results {

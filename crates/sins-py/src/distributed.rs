@@ -1,7 +1,7 @@
 //! The pieces `sins.statistics(..., client=)` spreads over Dask workers (`sins._distributed`): the
 //! number of units of a Monte Carlo, the sums of a range of units (computed on a worker, handed back
 //! as numpy arrays, which pickle), and the statistics finished from the sums merged in unit order
-//! on the client, bit for bit those of one process (`sins_core::analysis::scenario_partial_sums`).
+//! on the client, bit for bit those of one process (`sins_core::analysis::partial_sums`).
 use crate::analysis::{statistics_object, stats_rows, PyStatistics, StatsAt};
 use crate::convert::array2;
 use crate::scenario::scenario_arg;
@@ -12,7 +12,7 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sins_core::analysis::{
-    scenario_partial_sums, scenario_statistics_from_sums, scenario_units, unit_samples, MonteCarloSums, Sampling,
+    partial_sums, statistics_from_sums, unit_count, unit_samples, MonteCarloPlan, MonteCarloSums, Sampling,
 };
 use sins_core::run::{Components, COMPONENT_COUNT};
 
@@ -31,8 +31,8 @@ pub(crate) fn _monte_carlo_units(scenario: &Bound<'_, PyAny>, sampling: &str, ru
     let sampling = sampling_arg(sampling)?;
     let scenario = scenario_arg(scenario)?;
     Ok(guarded(|| {
-        let units = scenario_units(&scenario, sampling, runs)?;
-        Ok((units, unit_samples(sampling, scenario.noise_si()?.is_zero())))
+        let inputs = scenario.inputs()?;
+        Ok((unit_count(&inputs, sampling, runs), unit_samples(sampling, inputs.noise.is_zero())))
     })?)
 }
 
@@ -64,7 +64,12 @@ pub(crate) fn _monte_carlo_partials<'py>(
     let parts = py.detach(|| {
         guarded(|| {
             let rows = stats_rows(&scenario, at)?;
-            scenario_partial_sums(&scenario, sampling, runs, seed, &rows, start..stop)
+            // The plan's count for this sampling is `runs`; the other Monte Carlo is not run here.
+            let plan = match sampling {
+                Sampling::Linear => MonteCarloPlan::new(runs, seed, 0),
+                Sampling::Exact => MonteCarloPlan::new(0, seed, runs),
+            };
+            partial_sums(&scenario.inputs()?, sampling, &plan.at(rows), start..stop)
         })
     })?;
     let mut out = Vec::with_capacity(parts.len());
@@ -130,16 +135,8 @@ pub(crate) fn _statistics_from_sums(
     let nonlinear = nonlinear.filter(|o| !o.is_none()).map(|s| sums_arg("nonlinear", s)).transpose()?;
     let statistics = py.detach(|| {
         guarded(|| {
-            let rows = stats_rows(&scenario, at)?;
-            let (s, _) = scenario_statistics_from_sums(
-                &scenario,
-                runs,
-                seed,
-                nonlinear_runs,
-                &rows,
-                linear.as_ref(),
-                nonlinear.as_ref(),
-            )?;
+            let plan = MonteCarloPlan::new(runs, seed, nonlinear_runs).at(stats_rows(&scenario, at)?);
+            let (s, _) = statistics_from_sums(&scenario.inputs()?, &plan, linear.as_ref(), nonlinear.as_ref())?;
             Ok(s)
         })
     })?;

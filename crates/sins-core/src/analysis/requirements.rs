@@ -61,10 +61,10 @@
 //!
 //! In `check.json` ([`Verdict::to_json_string`]) each allocation's `binding` is the name of the
 //! requirement that binds first (null when none does) and `binding_index` its 0-based index.
+use crate::analysis::Inputs;
 use crate::analysis::NoiseCovariance;
 use crate::analysis::{Propagation, Uncertainty};
 use crate::error::{in_user_words, short, Result, SinsError};
-use crate::io::Scenario;
 use crate::model::{NoiseModel, NOISE_SOURCES};
 use crate::run::Problem;
 use crate::run::{component_rows, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT, GROUPS, GROUP_COUNT};
@@ -633,32 +633,12 @@ impl Evaluator<'_> {
     }
 }
 
-/// The verdict on `requirements` for a problem's present errors (value basis only; a `3sigma`
-/// requirement needs [`check_with_uncertainty`]).
-pub fn check(problem: &Problem, requirements: &Requirements) -> Result<Verdict> {
-    check_with_uncertainty(problem, None, requirements)
-}
-
-/// The verdict on `requirements`, with the spread of `uncertainty` for `3sigma` requirements (no
-/// sensor noise; see [`check_with_noise`]).
-pub fn check_with_uncertainty(
-    problem: &Problem,
-    uncertainty: Option<&Uncertainty>,
-    requirements: &Requirements,
-) -> Result<Verdict> {
-    check_with_noise(problem, uncertainty, &NoiseModel::default(), requirements)
-}
-
-/// The verdict on `requirements`, the sigma of a `3sigma` requirement being that of the random
-/// constants of `uncertainty` and of the sensor `noise` together (the noise plays no part in a
-/// `value` requirement: its mean is zero). A noise group with any noise is allocated when some
-/// requirement is `3sigma`.
-pub fn check_with_noise(
-    problem: &Problem,
-    uncertainty: Option<&Uncertainty>,
-    noise: &NoiseModel,
-    requirements: &Requirements,
-) -> Result<Verdict> {
+/// The verdict on `requirements` for `inputs`: a `value` requirement reads the run at the mean, a
+/// `3sigma` one the sigma of the random constants of `inputs.uncertainty` (required then) and of the
+/// sensor noise together (the noise plays no part in a `value` requirement: its mean is zero). A
+/// noise group with any noise is allocated when some requirement is `3sigma`.
+pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
+    let (problem, uncertainty, noise) = (&inputs.problem, inputs.uncertainty.as_ref(), &inputs.noise);
     requirements.validate()?;
     noise.validate()?;
     let reqs = &requirements.requirement;
@@ -801,13 +781,6 @@ fn noise_variance_by_group(
             Ok((k, variance))
         })
         .collect()
-}
-
-/// [`check_with_noise`] of a scenario with its own `[uncertainty]` section, if any: the random
-/// constants' spread and the noise of `[uncertainty.gyro]` / `[uncertainty.accelerometer]`.
-pub fn check_scenario(scenario: &Scenario, requirements: &Requirements) -> Result<Verdict> {
-    let uncertainty = scenario.uncertainty_si()?;
-    check_with_noise(&scenario.to_problem()?, uncertainty.as_ref(), &scenario.noise_si()?, requirements)
 }
 
 #[cfg(test)]

@@ -4,11 +4,10 @@
 //! independent contributions, so the variances add: the sources sum to the total (the same
 //! covariance as [`crate::analysis::total_covariance`]) to rounding. The angle errors (9)
 //! are linearised at the mean for every source, as in the total.
-use crate::analysis::NoiseCovariance;
-use crate::analysis::{parameter_warnings, spread_warnings, Propagation, Uncertainty};
+use crate::analysis::{parameter_warnings, spread_warnings, Propagation};
+use crate::analysis::{Inputs, NoiseCovariance};
 use crate::error::Result;
 use crate::model::{NoiseModel, NOISE_SOURCES, NOISE_SOURCE_NAMES};
-use crate::run::Problem;
 use crate::run::{component_rows, source_names, Components, Sensitivity, ARTICLE_PARAMETERS, COMPONENTS};
 use std::io::Write;
 use std::path::Path;
@@ -31,13 +30,11 @@ pub struct VarianceBudget {
 }
 
 impl VarianceBudget {
-    /// The budget at the output time nearest `at_s` (`None`: the end).
-    pub fn compute(
-        problem: &Problem,
-        uncertainty: &Uncertainty,
-        noise: &NoiseModel,
-        at_s: Option<f64>,
-    ) -> Result<Self> {
+    /// The budget of `inputs` (their uncertainty is required) at the output time nearest `at_s`
+    /// (`None`: the end).
+    pub fn compute(inputs: &Inputs, at_s: Option<f64>) -> Result<Self> {
+        let (problem, noise) = (&inputs.problem, &inputs.noise);
+        let uncertainty = inputs.required_uncertainty("a variance budget needs one")?;
         noise.validate()?;
         let mean = uncertainty.mean_for(problem)?;
         let sensitivity = Sensitivity::compute(problem)?;
@@ -99,14 +96,4 @@ impl VarianceBudget {
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
         crate::run::write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
-}
-
-/// [`VarianceBudget::compute`] of a scenario with its `[uncertainty]` section (an error without
-/// one).
-pub fn scenario_variance_budget(scenario: &crate::Scenario, at_s: Option<f64>) -> Result<VarianceBudget> {
-    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| crate::SinsError::Invalid {
-        field: "uncertainty".into(),
-        reason: "the scenario has no [uncertainty] section; a variance budget needs one".into(),
-    })?;
-    VarianceBudget::compute(&scenario.to_problem()?, &uncertainty, &scenario.noise_si()?, at_s)
 }

@@ -1,7 +1,7 @@
 //! A launch site on the rotating Earth (docs/METHOD.md section 9, eqs. 9.4-9.8): the launch-centred
 //! inertial frame set by the site's geodetic coordinates on the WGS84 ellipsoid and the launch
 //! azimuth, the Earth's centre and rate in that frame, the state of a vehicle at rest on the pad,
-//! and the Earth-fixed frame that the errors are read in ([`crate::run`]).
+//! and the Earth-fixed frame that the errors are read in (the run's `EarthErrors`).
 //!
 //! The frame: origin at the site, Y up along the ellipsoid's normal, X horizontal along the
 //! azimuth (from north, clockwise), Z = X x Y; frozen at the run's first time, it is inertial.

@@ -15,8 +15,7 @@
 //! straight line between its ends, and for any `h/T` the integrals of `b` and of `t b` over the step
 //! are exact, while the bias itself is never integrated by RK4 (which fails for `h > 2.8 T`).
 //!
-//! The same numbers drive the covariance ([`crate::analysis`]) and the sampling
-//! ([`crate::analysis`]), so the Monte Carlo's sample covariance tends to the computed one.
+//! The same numbers drive the noise covariance and the noise sampling (both in `analysis`), so the Monte Carlo's sample covariance tends to the computed one.
 
 /// The exact one-step statistics of a bias (see the module doc), in the order `(m0, m1, b1)`.
 #[derive(Debug, Clone, Copy, PartialEq)]

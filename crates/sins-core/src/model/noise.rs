@@ -11,11 +11,6 @@
 //! units, converted here once (the constants of [`crate::units`]). They are always Gaussian,
 //! whatever `distribution` says of the constants. [`NOISE_SOURCE_NAMES`] lists the 18 sources.
 use crate::error::{Result, SinsError};
-use crate::io::{Scenario, UncertaintySpec};
-use crate::units::{
-    DEG_PER_H, DEG_PER_H_PER_RT_H, DEG_PER_H_PER_RT_HZ, DEG_PER_RT_H, DEG_PER_S_PER_RT_HZ, MICRO_G, MICRO_G_PER_RT_HZ,
-    M_S2_PER_RT_H, M_S_PER_RT_H,
-};
 
 /// Number of independent noise sources: 3 processes x 3 axes x 2 triads.
 pub const NOISE_SOURCES: usize = 18;
@@ -218,7 +213,7 @@ impl NoiseModel {
     }
 }
 
-fn check_value(field: &str, v: f64) -> Result<()> {
+pub(crate) fn check_value(field: &str, v: f64) -> Result<()> {
     if !v.is_finite() {
         return Err(SinsError::NonFinite { field: field.into(), value: v });
     }
@@ -228,132 +223,13 @@ fn check_value(field: &str, v: f64) -> Result<()> {
     Ok(())
 }
 
-fn correlation_error(field: &str, v: f64) -> SinsError {
+pub(crate) fn correlation_error(field: &str, v: f64) -> SinsError {
     SinsError::OutOfRange {
         field: field.into(),
         value: v,
         reason:
             "a Gauss-Markov correlation time is never negative, and must be > 0 s where its bias instability is nonzero"
                 .into(),
-    }
-}
-
-/// Converts one key's values: checked finite and >= 0, times `unit`.
-fn convert(field: &str, values: Option<[f64; 3]>, unit: f64) -> Result<Option<[f64; 3]>> {
-    let Some(values) = values else { return Ok(None) };
-    for (i, v) in values.iter().enumerate() {
-        check_value(&format!("{field}[{i}]"), *v)?;
-    }
-    Ok(Some(values.map(|v| v * unit)))
-}
-
-/// One of several spellings of a key, each `(key, values, unit)`: an error naming two of them
-/// when more than one is given.
-fn one_of(section: &str, spellings: &[(&str, Option<[f64; 3]>, f64)]) -> Result<[f64; 3]> {
-    let given: Vec<&str> = spellings.iter().filter(|(_, v, _)| v.is_some()).map(|(k, _, _)| *k).collect();
-    if let [first, second, ..] = given[..] {
-        return Err(SinsError::Invalid {
-            field: format!("{section}.{first}"),
-            reason: format!("give {section}.{first} or {section}.{second}, not both"),
-        });
-    }
-    for (key, values, unit) in spellings {
-        if let Some(si) = convert(&format!("{section}.{key}"), *values, *unit)? {
-            return Ok(si);
-        }
-    }
-    Ok([0.0; 3])
-}
-
-/// The Gauss-Markov pair: sigma (SI) and correlation times, checked together. A correlation time
-/// is required (> 0) only where its sigma is nonzero; elsewhere it may be 0 or absent, as `sins allan`
-/// prints it for an axis whose bias the record cannot see.
-fn gauss_markov(section: &str, sigma_key: &str, sigma: [f64; 3], correlation: Option<[f64; 3]>) -> Result<[f64; 3]> {
-    let key = format!("{section}.bias_correlation_s");
-    let Some(t) = correlation else {
-        if let Some(i) = sigma.iter().position(|s| *s > 0.0) {
-            return Err(SinsError::Invalid {
-                field: key,
-                reason: format!("{section}.{sigma_key}[{i}] is nonzero: its correlation time is required"),
-            });
-        }
-        return Ok([0.0; 3]);
-    };
-    for (i, v) in t.iter().enumerate() {
-        let field = format!("{key}[{i}]");
-        if !v.is_finite() {
-            return Err(SinsError::NonFinite { field, value: *v });
-        }
-        if *v < 0.0 || (*v == 0.0 && sigma[i] > 0.0) {
-            return Err(correlation_error(&field, *v));
-        }
-    }
-    Ok(t)
-}
-
-impl UncertaintySpec {
-    /// The noise processes of `[uncertainty.gyro]` and `[uncertainty.accelerometer]` in SI. Errors
-    /// name the key (`uncertainty.gyro.bias_correlation_s[2]`): a negative or non-finite value, a
-    /// correlation time <= 0 or missing where its bias instability is nonzero, both spellings of
-    /// one key.
-    pub fn noise_si(&self) -> Result<NoiseModel> {
-        let (g, a) = (&self.gyro, &self.accelerometer);
-        let gs = "uncertainty.gyro";
-        let gyro_sigma =
-            convert(&format!("{gs}.bias_instability_deg_h"), g.bias_instability_deg_h, DEG_PER_H)?.unwrap_or_default();
-        let gyro = TriadNoise {
-            white: one_of(
-                gs,
-                &[
-                    ("angle_random_walk_deg_rt_h", g.angle_random_walk_deg_rt_h, DEG_PER_RT_H),
-                    ("angle_random_walk_deg_h_rt_hz", g.angle_random_walk_deg_h_rt_hz, DEG_PER_H_PER_RT_HZ),
-                    ("angle_random_walk_deg_s_rt_hz", g.angle_random_walk_deg_s_rt_hz, DEG_PER_S_PER_RT_HZ),
-                ],
-            )?,
-            bias_sigma: gyro_sigma,
-            correlation_s: gauss_markov(gs, "bias_instability_deg_h", gyro_sigma, g.bias_correlation_s)?,
-            random_walk: convert(
-                &format!("{gs}.rate_random_walk_deg_h_rt_h"),
-                g.rate_random_walk_deg_h_rt_h,
-                DEG_PER_H_PER_RT_H,
-            )?
-            .unwrap_or_default(),
-        };
-        let as_ = "uncertainty.accelerometer";
-        let white = one_of(
-            as_,
-            &[
-                ("velocity_random_walk_m_s_rt_h", a.velocity_random_walk_m_s_rt_h, M_S_PER_RT_H),
-                ("velocity_random_walk_ug_rt_hz", a.velocity_random_walk_ug_rt_hz, MICRO_G_PER_RT_HZ),
-            ],
-        )?;
-        let accel_sigma = one_of(
-            as_,
-            &[
-                ("bias_instability_m_s2", a.bias_instability_m_s2, 1.0),
-                ("bias_instability_ug", a.bias_instability_ug, MICRO_G),
-            ],
-        )?;
-        let sigma_key = if a.bias_instability_ug.is_some() { "bias_instability_ug" } else { "bias_instability_m_s2" };
-        let accelerometer = TriadNoise {
-            white,
-            bias_sigma: accel_sigma,
-            correlation_s: gauss_markov(as_, sigma_key, accel_sigma, a.bias_correlation_s)?,
-            random_walk: convert(
-                &format!("{as_}.acceleration_random_walk_m_s2_rt_h"),
-                a.acceleration_random_walk_m_s2_rt_h,
-                M_S2_PER_RT_H,
-            )?
-            .unwrap_or_default(),
-        };
-        Ok(NoiseModel { gyro, accelerometer })
-    }
-}
-
-impl Scenario {
-    /// The noise processes of the `[uncertainty]` section in SI (zero without one).
-    pub fn noise_si(&self) -> Result<NoiseModel> {
-        self.uncertainty.as_ref().map_or(Ok(NoiseModel::default()), UncertaintySpec::noise_si)
     }
 }
 

@@ -8,7 +8,7 @@ use crate::run::{time_row, write_csv_file};
 use nalgebra::Vector3;
 use std::path::Path;
 
-/// The header of `imu.csv`: the flight CSV format of [`crate::io::read_flight_csv`].
+/// The header of `imu.csv`: the flight CSV format a scenario reads (`io::read_flight_csv`).
 pub const IMU_CSV_HEADER: [&str; 7] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2", "wx_rad_s", "wy_rad_s", "wz_rad_s"];
 
 /// The body-frame sensor truth at the grid times `t0 + k h` and at the end of the run.

@@ -38,8 +38,8 @@
 //! nonlinear in `(k, phi)` through the products `(1 + k_i) phi`. [`ParameterMap::exact`] maps
 //! article parameters to `p` exactly, per sample (so a budget or Monte Carlo sample is exactly the
 //! run of the linear model with those errors); first order is used only where a linear map is
-//! needed: [`ParameterMap::jacobian`] (for the covariance of [`crate::analysis`] and the
-//! influence coefficients of [`crate::analysis`]), and [`component_rows`], the first-order map from
+//! needed: [`ParameterMap::jacobian`] (for the covariance of the statistics and the
+//! influence coefficients of the budget, in `analysis`), and [`component_rows`], the first-order map from
 //! `dA` to the angle errors (9).
 //!
 //! # Layout of the integration (no heap allocation per step)

@@ -54,23 +54,23 @@
 mod noise_covariance;
 mod noise_exact;
 mod noise_monte_carlo;
+mod uncertainty;
 
 pub use noise_covariance::*;
 pub use noise_exact::*;
 pub use noise_monte_carlo::*;
+pub use uncertainty::*;
 
+use crate::analysis::{Inputs, MonteCarloPlan};
 use crate::error::{short, Result, SinsError};
 use crate::model::Gravity;
 use crate::model::NoiseModel;
-use crate::run::{Problem, LINEARITY_LIMIT};
-// The file format's types live with the format; re-exported here, where the numbers are.
-use crate::io::Scenario;
-pub use crate::io::{Distribution, UncertaintySpec};
 use crate::run::{
-    component_rows, components_of, error_state_from, ArticleParameters, AttitudeParametrization, Components,
-    Sensitivity, ARTICLE_PARAMETERS, COMPONENTS, COMPONENT_COUNT, GROUP_COUNT, LINEAR_PARAMETERS, STATE_ROWS,
+    component_rows, components_of, error_state_from, ArticleParameters, Components, Sensitivity, ARTICLE_PARAMETERS,
+    COMPONENTS, COMPONENT_COUNT, GROUP_COUNT, LINEAR_PARAMETERS, STATE_ROWS,
 };
-use crate::units::{ARCMIN, DEG, DEG_PER_H};
+use crate::run::{Problem, LINEARITY_LIMIT};
+use crate::units::DEG;
 use nalgebra::{Const, Dyn, OMatrix, SMatrix, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -82,137 +82,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Samples per chunk of the Monte Carlo (one random stream each).
 pub const CHUNK: usize = 2048;
-
-/// The uncertainty in SI, in the order of [`ArticleParameters::values`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Uncertainty {
-    /// The distribution of every parameter.
-    pub distribution: Distribution,
-    /// 1-sigma (normal) or half-width (uniform) per parameter, SI (m/s^2, 1, rad, rad/s, m, m/s,
-    /// rad).
-    pub spread_si: [f64; ARTICLE_PARAMETERS],
-    /// How the attitude spread is given (`None`: not given, zero).
-    pub attitude: Option<AttitudeParametrization>,
-}
-
-/// The largest initial position spread [`UncertaintySpec::to_uncertainty`] accepts, m (1e10 m).
-pub const MAX_POSITION_SPREAD_M: f64 = 1e10;
-/// The largest initial velocity spread accepted, m/s (1e8 m/s, a third of the speed of light).
-pub const MAX_VELOCITY_SPREAD_M_S: f64 = 1e8;
-/// The largest initial attitude spread accepted, rad (1e3 rad; the model is one of small angles).
-pub const MAX_ATTITUDE_SPREAD_RAD: f64 = 1e3;
-
-impl UncertaintySpec {
-    /// Converts to SI, checking that every value is finite, not negative and not absurd: at most
-    /// the bounds of a sensor error ([`crate::model::MAX_BIAS_SI`], [`crate::model::MAX_SCALE_ERROR`],
-    /// [`crate::model::MAX_NONORTHOGONALITY_RAD`]) and [`MAX_POSITION_SPREAD_M`],
-    /// [`MAX_VELOCITY_SPREAD_M_S`], [`MAX_ATTITUDE_SPREAD_RAD`], so that no variance overflows and
-    /// the linear model is not pushed to sizes where it means nothing. Errors name the key
-    /// (`uncertainty.gyro.scale[2]`) and give the bound in the key's unit.
-    pub fn to_uncertainty(&self) -> Result<Uncertainty> {
-        use crate::model::{MAX_BIAS_SI, MAX_NONORTHOGONALITY_RAD, MAX_SCALE_ERROR};
-        let mut spread_si = [0.0; ARTICLE_PARAMETERS];
-        let mut put = |field: &str, offset: usize, values: &[f64], unit: f64, bound_si: f64| -> Result<()> {
-            for (i, v) in values.iter().enumerate() {
-                if !v.is_finite() || *v < 0.0 || v * unit > bound_si {
-                    return Err(SinsError::OutOfRange {
-                        field: format!("uncertainty.{field}[{i}]"),
-                        value: *v,
-                        reason: format!(
-                            "a spread must be finite, >= 0 and at most {}",
-                            crate::error::short(bound_si / unit)
-                        ),
-                    });
-                }
-                spread_si[offset + i] = v * unit;
-            }
-            Ok(())
-        };
-        let (a, g, e) = (&self.accelerometer, &self.gyro, &self.initial_errors);
-        put("accelerometer.bias_m_s2", 0, &a.bias_m_s2, 1.0, MAX_BIAS_SI)?;
-        put("accelerometer.scale", 3, &a.scale, 1.0, MAX_SCALE_ERROR)?;
-        put("accelerometer.nonorthogonality_arcmin", 6, &a.nonorthogonality_arcmin, ARCMIN, MAX_NONORTHOGONALITY_RAD)?;
-        put("gyro.bias_deg_h", 12, &g.bias_deg_h, DEG_PER_H, MAX_BIAS_SI)?;
-        put("gyro.scale", 15, &g.scale, 1.0, MAX_SCALE_ERROR)?;
-        put("gyro.nonorthogonality_arcmin", 18, &g.nonorthogonality_arcmin, ARCMIN, MAX_NONORTHOGONALITY_RAD)?;
-        put("initial_errors.position_m", 24, &e.position_m, 1.0, MAX_POSITION_SPREAD_M)?;
-        put("initial_errors.velocity_m_s", 27, &e.velocity_m_s, 1.0, MAX_VELOCITY_SPREAD_M_S)?;
-        let attitude = match (e.attitude_deg, e.rotation_rad) {
-            (Some(_), Some(_)) => {
-                return Err(SinsError::Invalid {
-                    field: "uncertainty.initial_errors.attitude_deg".into(),
-                    reason: "give uncertainty.initial_errors.attitude_deg or rotation_rad, not both".into(),
-                })
-            }
-            (Some(d), None) => {
-                put("initial_errors.attitude_deg", 30, &d, DEG, MAX_ATTITUDE_SPREAD_RAD)?;
-                Some(AttitudeParametrization::Angles)
-            }
-            (None, Some(r)) => {
-                put("initial_errors.rotation_rad", 30, &r, 1.0, MAX_ATTITUDE_SPREAD_RAD)?;
-                Some(AttitudeParametrization::Rotation)
-            }
-            (None, None) => None,
-        };
-        Ok(Uncertainty { distribution: self.distribution, spread_si, attitude })
-    }
-}
-
-impl Scenario {
-    /// The `[uncertainty]` section in SI, if there is one.
-    pub fn uncertainty_si(&self) -> Result<Option<Uncertainty>> {
-        self.uncertainty.as_ref().map(UncertaintySpec::to_uncertainty).transpose()
-    }
-}
-
-impl Uncertainty {
-    /// The standard deviation of each parameter: the spread (normal) or `half_width / sqrt(3)`
-    /// (uniform).
-    #[must_use]
-    pub fn standard_deviation(&self) -> [f64; ARTICLE_PARAMETERS] {
-        match self.distribution {
-            Distribution::Normal => self.spread_si,
-            Distribution::Uniform => self.spread_si.map(|w| w / 3.0_f64.sqrt()),
-        }
-    }
-
-    /// The mean of the samples: the problem's present values, with the attitude error read as
-    /// the uncertainty gives it. A problem whose initial attitude error is zero takes the
-    /// uncertainty's parametrization; a nonzero one in the other parametrization is an error.
-    pub fn mean_for(&self, problem: &Problem) -> Result<ArticleParameters> {
-        let mut mean = ArticleParameters::from_problem(problem);
-        if let Some(kind) = self.attitude {
-            if kind != mean.attitude {
-                if mean.values[30..].iter().any(|v| *v != 0.0) {
-                    return Err(SinsError::Invalid {
-                        field: "uncertainty.initial_errors".into(),
-                        reason: format!(
-                            "the attitude spread is given as {} but the initial attitude error as {}; use the same key",
-                            key(kind),
-                            key(mean.attitude)
-                        ),
-                    });
-                }
-                mean.attitude = kind;
-            }
-        }
-        Ok(mean)
-    }
-
-    /// True when any parameter of group `g` (index into [`crate::run::GROUPS`]) has a
-    /// spread.
-    #[must_use]
-    pub fn group_is_uncertain(&self, g: usize) -> bool {
-        crate::run::GROUPS[g].1.clone().any(|j| self.spread_si[j] != 0.0)
-    }
-}
-
-fn key(kind: AttitudeParametrization) -> &'static str {
-    match kind {
-        AttitudeParametrization::Angles => "attitude_deg",
-        AttitudeParametrization::Rotation => "rotation_rad",
-    }
-}
 
 /// The linear propagation: the mean (the linear model at the present values) and the standard
 /// deviation of every component at every output time.
@@ -967,53 +836,27 @@ pub struct VarianceParts {
     pub noise: Vec<Components>,
 }
 
-/// The statistics of a problem with `uncertainty` around its present errors and no sensor noise:
-/// [`statistics_with`] with a zero [`NoiseModel`] at every row.
-pub fn statistics(
-    problem: &Problem,
-    uncertainty: &Uncertainty,
-    runs: usize,
-    seed: u64,
-    nonlinear_runs: usize,
-    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
-) -> Result<Statistics> {
-    statistics_with(problem, uncertainty, &NoiseModel::default(), runs, seed, nonlinear_runs, &Rows::All, progress)
-}
-
-/// The statistics of a problem with the random constants of `uncertainty` around its present
-/// errors and the sensor noise `noise`, at the chosen output rows: the covariance (constants plus
-/// noise, [`crate::analysis::total_covariance`]), `runs` samples of the linear model
+/// The statistics of `inputs` (their uncertainty is required) with the Monte Carlos of `plan`:
+/// the covariance of the random constants around the problem's present errors plus the sensor
+/// noise ([`crate::analysis::total_covariance`]), `plan.runs` samples of the linear model
 /// ([`monte_carlo`] without noise, [`crate::analysis::noise_monte_carlo`] with it) and
-/// `nonlinear_runs` of the exact error ([`exact_monte_carlo`]) with `seed` (0 runs: none), and
-/// the linearity warnings of the total covariance over every row. Without noise the numbers are
-/// those of the constants alone, bit for bit.
-#[allow(clippy::too_many_arguments)]
-pub fn statistics_with(
-    problem: &Problem,
-    uncertainty: &Uncertainty,
-    noise: &NoiseModel,
-    runs: usize,
-    seed: u64,
-    nonlinear_runs: usize,
-    rows: &Rows,
-    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
-) -> Result<Statistics> {
-    statistics_with_parts(problem, uncertainty, noise, runs, seed, nonlinear_runs, rows, progress).map(|(s, _)| s)
+/// `plan.nonlinear_runs` of the exact error ([`exact_monte_carlo`]), at `plan.rows`, with the
+/// validity warnings of the total covariance over every row. Without noise the numbers are those
+/// of the constants alone, bit for bit.
+pub fn statistics(inputs: &Inputs, plan: &MonteCarloPlan) -> Result<Statistics> {
+    statistics_with_parts(inputs, plan, None).map(|(s, _)| s)
 }
 
-/// [`statistics_with`] and the split of its variance into constants and noise at the same rows.
-#[allow(clippy::too_many_arguments)]
+/// [`statistics`] with a progress report, `progress(done, total)` from the calling thread as each
+/// Monte Carlo proceeds (the linear one first, then the nonlinear one, each with its own `total`),
+/// and the split of its variance into constants and noise
+/// at the same rows.
 pub fn statistics_with_parts(
-    problem: &Problem,
-    uncertainty: &Uncertainty,
-    noise: &NoiseModel,
-    runs: usize,
-    seed: u64,
-    nonlinear_runs: usize,
-    rows: &Rows,
+    inputs: &Inputs,
+    plan: &MonteCarloPlan,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> Result<(Statistics, VarianceParts)> {
-    assemble(problem, uncertainty, noise, runs, seed, nonlinear_runs, rows, SumsSource::Compute(progress))
+    assemble(inputs, plan, SumsSource::Compute(progress))
 }
 
 /// How many samples of each Monte Carlo the statistics keep for plots (the first ones).
@@ -1028,17 +871,10 @@ enum SumsSource<'a> {
     Given { linear: Option<&'a MonteCarloSums>, exact: Option<&'a MonteCarloSums> },
 }
 
-#[allow(clippy::too_many_arguments)]
-fn assemble(
-    problem: &Problem,
-    uncertainty: &Uncertainty,
-    noise: &NoiseModel,
-    runs: usize,
-    seed: u64,
-    nonlinear_runs: usize,
-    rows: &Rows,
-    source: SumsSource<'_>,
-) -> Result<(Statistics, VarianceParts)> {
+fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> Result<(Statistics, VarianceParts)> {
+    let (problem, noise) = (&inputs.problem, &inputs.noise);
+    let uncertainty = inputs.required_uncertainty(STATISTICS_NEED_ONE)?;
+    let MonteCarloPlan { runs, seed, nonlinear_runs, ref rows } = *plan;
     noise.validate()?;
     let mean = uncertainty.mean_for(problem)?;
     let sensitivity = Sensitivity::compute(problem)?;
@@ -1126,42 +962,6 @@ fn assemble(
     Ok((Statistics { distribution: uncertainty.distribution, covariance, monte_carlo, nonlinear, warnings }, parts))
 }
 
-/// [`statistics`] of a scenario with its `[uncertainty]` section (an error if it has none),
-/// its sensor noise included.
-pub fn scenario_statistics(scenario: &Scenario, runs: usize, seed: u64, nonlinear_runs: usize) -> Result<Statistics> {
-    scenario_statistics_with_progress(scenario, runs, seed, nonlinear_runs, None)
-}
-
-/// [`scenario_statistics`] with a progress report: `progress(done, total)` from the calling
-/// thread as each Monte Carlo proceeds (the linear one first, then the nonlinear one, each with
-/// its own `total`).
-pub fn scenario_statistics_with_progress(
-    scenario: &Scenario,
-    runs: usize,
-    seed: u64,
-    nonlinear_runs: usize,
-    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
-) -> Result<Statistics> {
-    scenario_statistics_at(scenario, runs, seed, nonlinear_runs, &Rows::All, progress).map(|(s, _)| s)
-}
-
-/// [`statistics_with_parts`] of a scenario: its `[uncertainty]` constants and noise, at `rows`.
-pub fn scenario_statistics_at(
-    scenario: &Scenario,
-    runs: usize,
-    seed: u64,
-    nonlinear_runs: usize,
-    rows: &Rows,
-    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
-) -> Result<(Statistics, VarianceParts)> {
-    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
-        field: "uncertainty".into(),
-        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
-    })?;
-    let noise = scenario.noise_si()?;
-    statistics_with_parts(&scenario.to_problem()?, &uncertainty, &noise, runs, seed, nonlinear_runs, rows, progress)
-}
-
 /// Which Monte Carlo of the statistics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sampling {
@@ -1182,82 +982,66 @@ pub fn unit_samples(sampling: Sampling, noise_is_zero: bool) -> usize {
     }
 }
 
-/// The number of units of `runs` samples of `sampling` for `scenario` (its noise decides the
+/// The number of units of `runs` samples of `sampling` for `inputs` (their noise decides the
 /// linear model's unit).
-pub fn scenario_units(scenario: &Scenario, sampling: Sampling, runs: usize) -> Result<usize> {
-    let noise = scenario.noise_si()?;
-    Ok(runs.div_ceil(unit_samples(sampling, noise.is_zero())))
+#[must_use]
+pub fn unit_count(inputs: &Inputs, sampling: Sampling, runs: usize) -> usize {
+    runs.div_ceil(unit_samples(sampling, inputs.noise.is_zero()))
 }
 
-/// The sums of units `units` (a range of unit indices, [`scenario_units`] in all) of the Monte
-/// Carlo `sampling` of `runs` samples with `seed` that [`scenario_statistics_at`] runs for
-/// `scenario` at `rows`, one [`MonteCarloSums`] per unit in order, each with the samples it keeps
-/// for plots. Merged in unit order from zero ([`MonteCarloSums::merge`]) over every unit and given
-/// to [`scenario_statistics_from_sums`], they give [`scenario_statistics_at`]'s numbers bit for bit,
-/// however the units were split among processes or machines: a unit's samples and noise are those
-/// of their sample indices, whoever computes them.
-pub fn scenario_partial_sums(
-    scenario: &Scenario,
+/// The sums of units `units` (a range of unit indices, [`unit_count`] in all) of the Monte Carlo
+/// `sampling` of `plan` (its `runs` for the linear model, its `nonlinear_runs` for the exact
+/// error) that [`statistics_with_parts`] runs for `inputs`, one [`MonteCarloSums`] per unit in
+/// order, each with the samples it keeps for plots. Merged in unit order from zero
+/// ([`MonteCarloSums::merge`]) over every unit and given to [`statistics_from_sums`], they give
+/// [`statistics_with_parts`]'s numbers bit for bit, however the units were split among processes
+/// or machines: a unit's samples and noise are those of their sample indices, whoever computes
+/// them.
+pub fn partial_sums(
+    inputs: &Inputs,
     sampling: Sampling,
-    runs: usize,
-    seed: u64,
-    rows: &Rows,
+    plan: &MonteCarloPlan,
     units: std::ops::Range<usize>,
 ) -> Result<Vec<MonteCarloSums>> {
-    let uncertainty = scenario.uncertainty_si()?.ok_or_else(no_uncertainty)?;
-    let noise = scenario.noise_si()?;
+    let uncertainty = inputs.required_uncertainty(STATISTICS_NEED_ONE)?;
+    let (problem, noise, rows) = (&inputs.problem, &inputs.noise, &plan.rows);
     noise.validate()?;
-    let problem = scenario.to_problem()?;
-    let mean = uncertainty.mean_for(&problem)?;
-    let options = MonteCarloOptions { runs, seed, keep: KEPT_SAMPLES, progress: None, cancel: None };
+    let mean = uncertainty.mean_for(problem)?;
+    let runs = match sampling {
+        Sampling::Linear => plan.runs,
+        Sampling::Exact => plan.nonlinear_runs,
+    };
+    let options = MonteCarloOptions { runs, seed: plan.seed, keep: KEPT_SAMPLES, progress: None, cancel: None };
     match sampling {
         Sampling::Linear => {
-            let sensitivity = Sensitivity::compute(&problem)?;
+            let sensitivity = Sensitivity::compute(problem)?;
             if noise.is_zero() {
-                prepare_linear(&sensitivity, &mean, &uncertainty, rows, &options)?.partials(units)
+                prepare_linear(&sensitivity, &mean, uncertainty, rows, &options)?.partials(units)
             } else {
-                let nominal = crate::analysis::NominalSteps::compute(&problem)?;
-                let prepared = crate::analysis::prepare_noise(
-                    &sensitivity,
-                    &nominal,
-                    &mean,
-                    &uncertainty,
-                    &noise,
-                    rows,
-                    &options,
-                )?;
+                let nominal = crate::analysis::NominalSteps::compute(problem)?;
+                let prepared =
+                    crate::analysis::prepare_noise(&sensitivity, &nominal, &mean, uncertainty, noise, rows, &options)?;
                 prepared.partials(units)
             }
         }
-        Sampling::Exact => prepare_exact(&problem, &mean, &uncertainty, &noise, rows, &options)?.partials(units),
+        Sampling::Exact => prepare_exact(problem, &mean, uncertainty, noise, rows, &options)?.partials(units),
     }
 }
 
-/// [`scenario_statistics_at`] with the Monte Carlos finished from their merged sums (every unit
-/// of [`scenario_partial_sums`] merged in unit order): `linear` for `runs > 0`, `exact` for
-/// `nonlinear_runs > 0`, each evaluated at `rows`. The covariance is computed here.
-#[allow(clippy::too_many_arguments)]
-pub fn scenario_statistics_from_sums(
-    scenario: &Scenario,
-    runs: usize,
-    seed: u64,
-    nonlinear_runs: usize,
-    rows: &Rows,
+/// [`statistics_with_parts`] with the Monte Carlos finished from their merged sums (every unit of
+/// [`partial_sums`] merged in unit order): `linear` for `plan.runs > 0`, `exact` for
+/// `plan.nonlinear_runs > 0`, each evaluated at `plan.rows`. The covariance is computed here.
+pub fn statistics_from_sums(
+    inputs: &Inputs,
+    plan: &MonteCarloPlan,
     linear: Option<&MonteCarloSums>,
     exact: Option<&MonteCarloSums>,
 ) -> Result<(Statistics, VarianceParts)> {
-    let uncertainty = scenario.uncertainty_si()?.ok_or_else(no_uncertainty)?;
-    let noise = scenario.noise_si()?;
-    let problem = scenario.to_problem()?;
-    assemble(&problem, &uncertainty, &noise, runs, seed, nonlinear_runs, rows, SumsSource::Given { linear, exact })
+    assemble(inputs, plan, SumsSource::Given { linear, exact })
 }
 
-fn no_uncertainty() -> SinsError {
-    SinsError::Invalid {
-        field: "uncertainty".into(),
-        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
-    }
-}
+/// The end of the error for statistics asked of inputs without an uncertainty.
+const STATISTICS_NEED_ONE: &str = "statistics need one";
 
 /// The components written to the statistics CSV: all 12, `dx .. dgamma, phi_x .. phi_z`.
 const CSV_COMPONENTS: usize = COMPONENT_COUNT;

@@ -36,6 +36,7 @@
 //! [`crate::run::component_rows`] (the angle errors (9) linearised at the mean, as for the
 //! random constants): `Sigma_c = C P C^T` with `C = R T`, `T` the map from `(phi, dV, dR)` to
 //! `(dV, dR, dA)`.
+use crate::analysis::Inputs;
 use crate::analysis::{Covariance, Propagation, Uncertainty};
 use crate::error::{Result, SinsError};
 use crate::model::skew;
@@ -476,18 +477,15 @@ pub fn active_sources(noise: &NoiseModel) -> Vec<(usize, SourceModel)> {
     (0..NOISE_SOURCES).map(|j| (j, noise.source(j))).filter(|(_, s)| s.is_active()).collect()
 }
 
-/// [`total_covariance`] of a scenario with its `[uncertainty]` section (an error without one), at
-/// its output rows, or at every RK4 step when `every_step`.
-pub fn scenario_total_covariance(scenario: &crate::Scenario, every_step: bool) -> Result<TotalCovariance> {
-    let uncertainty = scenario.uncertainty_si()?.ok_or_else(|| SinsError::Invalid {
-        field: "uncertainty".into(),
-        reason: "the scenario has no [uncertainty] section; statistics need one".into(),
-    })?;
-    let (problem, noise) = (scenario.to_problem()?, scenario.noise_si()?);
+/// [`total_covariance`] of `inputs` (their uncertainty is required) at the problem's output rows,
+/// or at every RK4 step when `every_step`.
+pub fn total_covariance_of(inputs: &Inputs, every_step: bool) -> Result<TotalCovariance> {
+    let uncertainty = inputs.required_uncertainty("statistics need one")?;
+    let (problem, noise) = (&inputs.problem, &inputs.noise);
     if every_step {
-        return total_covariance_every_step(&problem, &uncertainty, &noise);
+        return total_covariance_every_step(problem, uncertainty, noise);
     }
-    let mean = uncertainty.mean_for(&problem)?;
-    let sensitivity = Sensitivity::compute(&problem)?;
-    total_covariance(&sensitivity, &mean, &uncertainty, &NoiseCovariance::compute(&problem, &noise)?)
+    let mean = uncertainty.mean_for(problem)?;
+    let sensitivity = Sensitivity::compute(problem)?;
+    total_covariance(&sensitivity, &mean, uncertainty, &NoiseCovariance::compute(problem, noise)?)
 }
