@@ -24,14 +24,12 @@
 //!
 //! Every value is SI with angles in radians (m, m/s, rad), like the run CSV ([`crate::CSV_HEADER`]).
 use crate::error::Result;
-use crate::run::write_csv_file;
+
 use crate::run::Problem;
 use crate::run::{
-    engineering_units, source_names, ArticleParameters, Components, Sensitivity, ARTICLE_PARAMETERS, COMPONENTS,
-    COMPONENT_COUNT, GROUPS,
+    engineering_units, source_names, ArticleParameters, Components, Sensitivity, ARTICLE_PARAMETERS, COMPONENT_COUNT,
+    GROUPS,
 };
-use std::io::Write;
-use std::path::Path;
 
 /// The columns of the budget CSV after `source`: all 12 components, `dx .. dgamma, phi_x .. phi_z`
 /// (the errors of the run CSV, in its order).
@@ -101,40 +99,6 @@ impl Budget {
         out.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
         out
     }
-
-    /// Writes the budget CSV: header `source,dx,dy,dz,dvx,dvy,dvz,dpsi,dtheta,dgamma,phi_x,phi_y,phi_z`,
-    /// one row per source in the order of [`Budget::sources`], then `sum` and `total` (m, m/s, rad).
-    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        let rows = self
-            .sources
-            .iter()
-            .copied()
-            .zip(self.contributions.iter())
-            .chain([("sum", &self.sum), ("total", &self.total)]);
-        write_table(out, &[], rows.map(|(name, c)| (name, Vec::new(), &c[..BUDGET_CSV_COMPONENTS])))
-    }
-
-    /// Writes the group CSV: `group,dx,..,phi_z`, one row per group, then `total`.
-    pub fn write_groups_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        let rows = self.groups.iter().map(|(n, c)| (*n, c)).chain([("total", &self.total)]);
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(std::iter::once("group").chain(COMPONENTS))?;
-        for (name, c) in rows {
-            w.write_record(std::iter::once(name.to_owned()).chain(c.iter().map(|v| format!("{v:?}"))))?;
-        }
-        w.flush()?;
-        Ok(())
-    }
-
-    /// Writes [`Budget::write_csv`] to a file.
-    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        write_csv_file(path.as_ref(), |f| self.write_csv(f))
-    }
-
-    /// Writes [`Budget::write_groups_csv`] to a file.
-    pub fn to_groups_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        write_csv_file(path.as_ref(), |f| self.write_groups_csv(f))
-    }
 }
 
 /// The budget of a problem's present errors at `at_s` (the nearest output time; `None`: the end).
@@ -185,24 +149,6 @@ impl InfluenceTable {
             coefficients,
         }
     }
-
-    /// Writes `source,unit,dx,..,phi_z`, one row per source (m, m/s, rad per unit).
-    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(["source", "unit"].into_iter().chain(COMPONENTS))?;
-        for ((name, unit), c) in self.sources.iter().zip(&self.units).zip(&self.coefficients) {
-            w.write_record(
-                [(*name).to_owned(), (*unit).to_owned()].into_iter().chain(c.iter().map(|v| format!("{v:?}"))),
-            )?;
-        }
-        w.flush()?;
-        Ok(())
-    }
-
-    /// Writes [`InfluenceTable::write_csv`] to a file.
-    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        write_csv_file(path.as_ref(), |f| self.write_csv(f))
-    }
 }
 
 /// The influence coefficients of a problem's nominal at `at_s` (`None`: the end).
@@ -210,23 +156,4 @@ pub fn influence_coefficients(problem: &Problem, at_s: Option<f64>) -> Result<In
     let sensitivity = Sensitivity::compute(problem)?;
     let row = sensitivity.row_at(at_s)?;
     Ok(InfluenceTable::from_sensitivity(&sensitivity, row, ArticleParameters::from_problem(problem).attitude))
-}
-
-fn write_table<'a, W: Write>(
-    out: W,
-    extra_header: &[&str],
-    rows: impl Iterator<Item = (&'a str, Vec<String>, &'a [f64])>,
-) -> std::result::Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
-    w.write_record(
-        std::iter::once("source")
-            .chain(extra_header.iter().copied())
-            .chain(COMPONENTS[..BUDGET_CSV_COMPONENTS].iter().copied()),
-    )?;
-    for (name, extra, values) in rows {
-        // `{:?}` is the shortest text that reads back to the same f64.
-        w.write_record(std::iter::once(name.to_owned()).chain(extra).chain(values.iter().map(|v| format!("{v:?}"))))?;
-    }
-    w.flush()?;
-    Ok(())
 }

@@ -8,9 +8,7 @@ use crate::analysis::{parameter_warnings, spread_warnings, Propagation};
 use crate::analysis::{Inputs, NoiseCovariance};
 use crate::error::Result;
 use crate::model::{NoiseModel, NOISE_SOURCES, NOISE_SOURCE_NAMES};
-use crate::run::{component_rows, source_names, Components, Sensitivity, ARTICLE_PARAMETERS, COMPONENTS};
-use std::io::Write;
-use std::path::Path;
+use crate::run::{component_rows, source_names, Components, Sensitivity, ARTICLE_PARAMETERS};
 
 /// The variance of each component from each source at one time.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,24 +74,5 @@ impl VarianceBudget {
         let mut warnings = parameter_warnings(uncertainty);
         warnings.extend(spread_warnings(&[t_s], &[total.map(f64::sqrt)], centre.map(|c| (&position[..], c))));
         Ok(Self { sources, variance, total, t_s, warnings })
-    }
-
-    /// Writes `source,dx,..,phi_z` (variances: m^2, (m/s)^2, rad^2), one row per source, then
-    /// `total`.
-    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(std::iter::once("source").chain(COMPONENTS))?;
-        for (name, v) in
-            self.sources.iter().zip(&self.variance).chain(std::iter::once((&"total".to_owned(), &self.total)))
-        {
-            w.write_record(std::iter::once(name.clone()).chain(v.iter().map(|x| format!("{x:?}"))))?;
-        }
-        w.flush()?;
-        Ok(())
-    }
-
-    /// Writes [`Self::write_csv`] to a file, atomically.
-    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        crate::run::write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
 }

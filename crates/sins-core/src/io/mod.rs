@@ -3,6 +3,7 @@
 //! the CSV files read (a flight table, a trajectory) and the CSV files written, atomically.
 mod build;
 mod csv_read;
+mod csv_write;
 mod scenario;
 mod uncertainty;
 

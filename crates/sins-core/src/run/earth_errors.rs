@@ -1,12 +1,9 @@
 //! The errors read on the ground (docs/METHOD.md section 9, eqs. 9.8-9.9): the inertial `dR`,
 //! `dV` of a run turned into the Earth-fixed launch frame, and into north, east and up at the
 //! vehicle's geodetic position, for a run from a [`crate::flight`] site.
-use crate::error::Result;
 use crate::flight::{meridian_radius_m, prime_vertical_radius_m, Geodetic, LaunchFrame};
-use crate::run::{time_row, write_csv_file, write_rows, ErrorHistory};
+use crate::run::time_row;
 use nalgebra::Vector3;
-use std::io::Write;
-use std::path::Path;
 
 /// The header of `errors_earth.csv`, SI units. A public contract, as [`crate::CSV_HEADER`].
 pub const EARTH_CSV_HEADER: [&str; 10] = ["t", "dx", "dy", "dz", "dvx", "dvy", "dvz", "dnorth", "deast", "dup"];
@@ -53,25 +50,31 @@ pub struct EarthFinal {
 }
 
 impl EarthErrors {
-    /// The history's errors in the Earth-fixed frame of `frame`, frozen at the history's first
-    /// time.
+    /// The errors `dr_m`, `dv_m_s` (inertial axes) of a vehicle at `r_m` at the times `t_s` in the
+    /// Earth-fixed frame of `frame`, frozen at the first time.
     #[must_use]
-    pub fn new(history: &ErrorHistory, frame: &LaunchFrame) -> Self {
-        let t0 = history.t_s.first().copied().unwrap_or(0.0);
-        let n = history.len();
+    pub fn new(
+        t_s: &[f64],
+        r_m: &[Vector3<f64>],
+        dr_m: &[Vector3<f64>],
+        dv_m_s: &[Vector3<f64>],
+        frame: &LaunchFrame,
+    ) -> Self {
+        let t0 = t_s.first().copied().unwrap_or(0.0);
+        let n = t_s.len();
         let mut out = Self {
-            t_s: history.t_s.clone(),
+            t_s: t_s.to_vec(),
             dr_m: Vec::with_capacity(n),
             dv_m_s: Vec::with_capacity(n),
             dneu_m: Vec::with_capacity(n),
             position: Vec::with_capacity(n),
         };
         for i in 0..n {
-            let c = frame.to_earth_fixed(history.t_s[i] - t0);
-            let (dr, dv) = (&history.dr_m[i], &history.dv_m_s[i]);
+            let c = frame.to_earth_fixed(t_s[i] - t0);
+            let (dr, dv) = (&dr_m[i], &dv_m_s[i]);
             let dr_e = c * dr;
             // The vehicle in ECEF: its Earth-fixed launch-frame position from the site.
-            let r_e = c * (history.r_m[i] - frame.earth_center_m) + frame.earth_center_m;
+            let r_e = c * (r_m[i] - frame.earth_center_m) + frame.earth_center_m;
             let position = Geodetic::from_ecef(&(frame.site_ecef_m + frame.launch_to_ecef * r_e));
             let d_ecef = frame.launch_to_ecef * dr_e;
             let [north, east, up] = position.north_east_up();
@@ -120,15 +123,5 @@ impl EarthErrors {
             height_error_m: dneu.z,
             position,
         })
-    }
-
-    /// Writes `errors_earth.csv` ([`EARTH_CSV_HEADER`]), every number in its shortest exact form.
-    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        write_rows(out, &EARTH_CSV_HEADER, self.len(), |i| self.row(i))
-    }
-
-    /// Writes the CSV to a file, atomically (as [`ErrorHistory::to_csv_file`]).
-    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
 }

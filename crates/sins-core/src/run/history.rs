@@ -1,8 +1,7 @@
 //! Time series of a run: the errors and the nominal flight at the output times.
 use crate::error::{Result, SinsError};
+use crate::run::time_row;
 use nalgebra::Vector3;
-use std::io::Write;
-use std::path::Path;
 
 /// The CSV header, SI units and radians. A public contract: users' scripts read these columns.
 pub const CSV_HEADER: [&str; 22] = [
@@ -171,68 +170,4 @@ impl ErrorHistory {
             i,
         )
     }
-
-    /// Writes the CSV (header [`CSV_HEADER`], one row per output time) to any writer.
-    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
-        write_rows(out, &CSV_HEADER, self.len(), |i| self.row(i))
-    }
-
-    /// Writes the CSV to a file.
-    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        write_csv_file(path.as_ref(), |f| self.write_csv(f))
-    }
-}
-
-/// A row of a time-series CSV: the time, then the vector at `i` of each series in turn (`N` is
-/// `1 + 3 * series.len()`).
-pub(crate) fn time_row<const N: usize>(t_s: f64, series: &[&Vec<Vector3<f64>>], i: usize) -> [f64; N] {
-    let mut row = [0.0; N];
-    row[0] = t_s;
-    for (k, s) in series.iter().enumerate() {
-        row[1 + 3 * k..4 + 3 * k].copy_from_slice(s[i].as_slice());
-    }
-    row
-}
-
-/// Writes `header` and rows `0..rows` of `row` as CSV, every number in `{:?}`, the shortest text
-/// that reads back to the same f64.
-pub(crate) fn write_rows<W: Write, const N: usize>(
-    out: W,
-    header: &[&str],
-    rows: usize,
-    row: impl Fn(usize) -> [f64; N],
-) -> std::result::Result<(), csv::Error> {
-    let mut w = csv::Writer::from_writer(out);
-    w.write_record(header)?;
-    for i in 0..rows {
-        w.write_record(row(i).iter().map(|v| format!("{v:?}")))?;
-    }
-    w.flush()?;
-    Ok(())
-}
-
-/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is synced
-/// and renamed over `path` only when complete. A failure (a full disk, say) leaves any earlier
-/// `path` intact and no temporary file behind; failures name the path.
-pub(crate) fn write_csv_file(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::result::Result<(), csv::Error>,
-) -> Result<()> {
-    let io = |e: &dyn std::fmt::Display| SinsError::Io { path: path.display().to_string(), reason: e.to_string() };
-    let name = path.file_name().ok_or_else(|| io(&"is not a file name"))?;
-    let mut temporary_name = std::ffi::OsString::from(".");
-    temporary_name.push(name);
-    temporary_name.push(format!(".{}.tmp", std::process::id()));
-    let temporary = path.with_file_name(temporary_name);
-    let result = (|| {
-        let mut out = std::io::BufWriter::new(std::fs::File::create(&temporary).map_err(|e| io(&e))?);
-        write(&mut out).map_err(|e| io(&e))?;
-        let file = out.into_inner().map_err(|e| io(&e.error()))?;
-        file.sync_all().map_err(|e| io(&e))?;
-        std::fs::rename(&temporary, path).map_err(|e| io(&e))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temporary);
-    }
-    result
 }

@@ -4,9 +4,7 @@
 //! same truth as increments over each step (`imu_increments.csv`), as integrating sensors output.
 use crate::error::Result;
 use crate::run::{for_each_step, Problem};
-use crate::run::{time_row, write_csv_file};
 use nalgebra::Vector3;
-use std::path::Path;
 
 /// The header of `imu.csv`: the flight CSV format a scenario reads (`io::read_flight_csv`).
 pub const IMU_CSV_HEADER: [&str; 7] = ["t_s", "ax_m_s2", "ay_m_s2", "az_m_s2", "wx_rad_s", "wy_rad_s", "wz_rad_s"];
@@ -80,25 +78,5 @@ impl Problem {
             Ok(())
         })?;
         Ok(out)
-    }
-}
-
-impl SensorIncrements {
-    /// Writes `imu_increments.csv` ([`IMU_INCREMENTS_CSV_HEADER`]), every number in its shortest
-    /// exact form.
-    pub fn to_csv_file(&self, path: &Path) -> Result<()> {
-        write_rows(path, &IMU_INCREMENTS_CSV_HEADER, &self.t_s, &self.dv_m_s, &self.dtheta_rad)
-    }
-}
-
-/// Writes `header` and rows `t, a.x, a.y, a.z, w.x, w.y, w.z`, atomically.
-fn write_rows(path: &Path, header: &[&str], t_s: &[f64], a: &Vec<Vector3<f64>>, w: &Vec<Vector3<f64>>) -> Result<()> {
-    write_csv_file(path, |f| crate::run::write_rows(f, header, t_s.len(), |i| time_row::<7>(t_s[i], &[a, w], i)))
-}
-
-impl SensorTruth {
-    /// Writes `imu.csv` ([`IMU_CSV_HEADER`]), every number in its shortest exact form.
-    pub fn to_csv_file(&self, path: &Path) -> Result<()> {
-        write_rows(path, &IMU_CSV_HEADER, &self.t_s, &self.accel_m_s2, &self.rate_rad_s)
     }
 }
