@@ -271,11 +271,12 @@ def test_sins_imu_and_sins_run_report_the_fit(tmp_path: Path) -> None:
 
 
 def readme_smooth() -> Any:
-    """The ``smooth`` function of the README's recipe for logs, as written there."""
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
-    block = next(b for b in re.findall(r"```python\n(.*?)```", readme, flags=re.S) if "def smooth(" in b)
+    """The ``smooth`` function of the guide's recipe for logs, as written there."""
+    page = Path(__file__).resolve().parents[2] / "docs" / "guide" / "launch-and-trajectories.md"
+    text = page.read_text(encoding="utf-8")
+    block = next(b for b in re.findall(r"```python\n(.*?)```", text, flags=re.S) if "def smooth(" in b)
     namespace: dict[str, Any] = {}
-    exec(compile(block, "README.md, the smoothing recipe", "exec"), namespace)
+    exec(compile(block, f"{page.name}, the smoothing recipe", "exec"), namespace)
     return namespace["smooth"]
 
 
