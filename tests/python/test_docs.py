@@ -16,6 +16,8 @@ The rules, also stated in docs/guide/README.md ("Docs that run"):
   is printed by COMMAND, line for line.
 - Links: every relative link of README.md, CHANGELOG.md and docs/**/*.md resolves inside the
   repository, anchors included.
+- Numbers quoted twice: the article's table of VALIDATION.md is what sins computes, and the
+  README's costs are those of docs/DESIGN.md; the README's table lists every command.
 """
 
 from __future__ import annotations
@@ -251,7 +253,8 @@ class Command:
     @property
     def words(self) -> list[str]:
         """The command's words, the placeholders replaced by the page's or the examples' files."""
-        study = [b.mark("file") for b in blocks(self.block.page) if b.mark("file") and b.mark("not-a-scenario")]
+        study = [b.mark("file") or "" for b in blocks(self.block.page) if (b.mark("not-a-scenario") or "") == "study"]
+        study = [name for name in study if name]
         replace = {"SCENARIO.toml": "python/examples/scenario.toml", "STUDY.toml": study[0] if study else "STUDY.toml"}
         return [replace.get(w, w) for w in shlex.split(self.text)]
 
@@ -314,8 +317,10 @@ def test_the_guide_shows_a_command_of_each_kind() -> None:
 
 
 @functools.cache
-def help_text(subcommand: str) -> str:
-    proc = subprocess.run([console_script(), subcommand, "--help"], capture_output=True, text=True, check=False)
+def help_text(subcommand: str = "") -> str:
+    """`sins SUBCOMMAND --help` (`sins --help` without one)."""
+    argv = [console_script(), *([subcommand] if subcommand else []), "--help"]
+    proc = subprocess.run(argv, capture_output=True, text=True, check=False)
     assert proc.returncode == 0, (subcommand, proc.stderr)
     return proc.stdout
 
@@ -341,7 +346,7 @@ def test_every_usage_line_names_flags_the_command_has(block: Block, line: str) -
 
 def test_the_readme_lists_every_command_and_which_draw() -> None:
     listed = re.findall(r"^\| `sins ([a-z]+)[ `]", README.read_text(encoding="utf-8"), flags=re.M)
-    commands = re.findall(r"^    ([a-z]+) ", help_text("--help").split("positional arguments:")[1], flags=re.M)
+    commands = re.findall(r"^    ([a-z]+) ", help_text().split("positional arguments:")[1], flags=re.M)
     assert sorted(listed) == sorted(commands) and len(commands) >= 9, (listed, commands)
     # "--plots / --no-plot (all but imu, which draws nothing)"
     assert [c for c in commands if "--no-plot" not in help_text(c)] == ["imu"]
@@ -408,6 +413,37 @@ def test_the_guide_lists_every_key_of_the_final_errors_on_the_ground() -> None:
     result = sins.run(sins.Scenario.from_toml(str(EXAMPLES / "launch.toml")))
     assert result.earth is not None
     assert keys == set(result.earth.final), sorted(set(result.earth.final) ^ keys)
+
+
+def test_the_article_table_is_what_sins_computes() -> None:
+    """VALIDATION.md's table of the article's six figures (and the README's range of ratios): the
+    computed values to the digits shown, the exact error within 0.5 % of the linear model."""
+    text = (DOCS / "VALIDATION.md").read_text(encoding="utf-8")
+    table = text[text.index("| figure | article | sins (linear) | ratio |") :].split("\n\n")[0].splitlines()[2:]
+    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in table]
+    linear = sins.article_comparison(sins.run(sins.article_example()))
+    exact = sins.article_comparison(sins.run(sins.article_example(), method="nonlinear"))
+    assert len(rows) == len(linear) == 6
+    for (figure, article, computed, ratio), row, exact_row in zip(rows, linear, exact):
+        value = computed.split()[0]
+        digits = len(value.replace(".", "").lstrip("0"))
+        assert f"{row['computed']:.{digits}g}" == value, (figure, row)
+        assert float(article.split()[0]) == row["article"] and f"{row['ratio']:.2f}" == ratio, (figure, row)
+        assert exact_row["computed"] == pytest.approx(row["computed"], rel=0.005), (figure, exact_row)
+    ratios = sorted(f"{row['ratio']:.2f}" for row in linear)
+    assert f"at {ratios[0]} to {ratios[-1]} times" in " ".join(README.read_text(encoding="utf-8").split())
+
+
+def test_the_readme_costs_are_those_measured_in_design() -> None:
+    """The README's short table of costs quotes docs/DESIGN.md: every number of it is there."""
+    text = README.read_text(encoding="utf-8")
+    table = text[text.index("| what | measured |") :].split("\n\n")[0].splitlines()[2:]
+    design = " ".join((DOCS / "DESIGN.md").read_text(encoding="utf-8").split())
+    assert len(table) >= 5
+    for line in table:
+        measured = line.strip("|").split("|")[1]
+        for number in re.findall(r"\d[\d.]* (?:ns|ms|s)\b", measured):
+            assert number in design, (number, line)
 
 
 # --- Links ------------------------------------------------------------------------------------
