@@ -46,7 +46,7 @@ pub struct Budget {
     pub sources: Vec<&'static str>,
     /// The present value of each source, SI (m/s^2, 1, rad, rad/s, m, m/s, rad).
     pub present_si: Vec<f64>,
-    /// Contribution of each source alone, per component of [`COMPONENTS`] (m, m/s, rad).
+    /// Contribution of each source alone, per component of [`COMPONENTS`](crate::run::COMPONENTS) (m, m/s, rad).
     pub contributions: Vec<Components>,
     /// The sum of the contributions.
     pub sum: Components,
@@ -83,7 +83,7 @@ impl Budget {
         }
     }
 
-    /// `(source index, contribution)` to component `component` (index into [`COMPONENTS`]),
+    /// `(source index, contribution)` to component `component` (index into [`COMPONENTS`](crate::run::COMPONENTS)),
     /// largest magnitude first.
     #[must_use]
     pub fn ranked(&self, component: usize) -> Vec<(usize, f64)> {
@@ -118,7 +118,7 @@ pub struct InfluenceTable {
     pub sources: Vec<&'static str>,
     /// The engineering unit of each source (`m/s^2`, `ppm`, `arcmin`, `deg/h`, `m`, `m/s`, `deg`).
     pub units: Vec<&'static str>,
-    /// Per source, the change of each component of [`COMPONENTS`] (m, m/s, rad) per unit.
+    /// Per source, the change of each component of [`COMPONENTS`](crate::run::COMPONENTS) (m, m/s, rad) per unit.
     pub coefficients: Vec<Components>,
 }
 

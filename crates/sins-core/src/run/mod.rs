@@ -4,11 +4,13 @@
 //! Earth ([`EarthErrors`]), the sensor truth on the step grid ([`SensorTruth`]), and the sensitivities of
 //! every error to every parameter ([`Sensitivity`]) with the parameter spaces they are named in.
 mod closure;
+mod components;
 mod earth_errors;
 mod exact;
 mod history;
 mod imu;
 mod linear;
+mod parameters;
 mod problem;
 mod schedule;
 mod sensitivity;
@@ -16,10 +18,12 @@ mod series;
 mod validate;
 
 pub use closure::*;
+pub use components::*;
 pub use earth_errors::*;
 pub use history::*;
 pub use imu::*;
 pub use linear::*;
+pub use parameters::*;
 pub use problem::*;
 pub use schedule::*;
 pub use sensitivity::*;

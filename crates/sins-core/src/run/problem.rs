@@ -92,10 +92,10 @@ pub struct Problem {
     pub attitude_extraction: AttitudeExtraction,
     /// The launch site, when the frame is a site's on the rotating Earth (docs/METHOD.md
     /// section 9): the runs then also give the errors in the Earth-fixed frame
-    /// ([`ErrorHistory::earth`]). Its Earth centre must be the gravity's.
+    /// ([`ErrorHistory::earth`](crate::run::ErrorHistory::earth)). Its Earth centre must be the gravity's.
     pub launch: Option<LaunchFrame>,
-    /// Set from another thread to stop a long run: it then returns [`SinsError::Cancelled`] within
-    /// [`CANCEL_CHECK_STEPS`] steps.
+    /// Set from another thread to stop a long run: it then returns [`SinsError::Cancelled`](crate::SinsError::Cancelled) within
+    /// [`CANCEL_CHECK_STEPS`](crate::run::CANCEL_CHECK_STEPS) steps.
     pub cancel: Option<Arc<AtomicBool>>,
 }
 

@@ -25,7 +25,7 @@ pub(crate) fn check_attitude(t_s: f64, a: &Matrix3<f64>) -> Result<()> {
     }
 }
 
-/// How often a run looks at [`Problem::cancel`], in steps (a relaxed atomic load each time).
+/// How often a run looks at [`Problem::cancel`](crate::run::Problem::cancel), in steps (a relaxed atomic load each time).
 pub const CANCEL_CHECK_STEPS: usize = 1024;
 
 /// One RK4 step of a run's schedule: from `from_s` over `h_s` to `end_s`, with the inputs at its

@@ -10,7 +10,7 @@ use crate::run::{Components, Sensitivity, COMPONENT_COUNT};
 
 /// Everything the statistics of one scenario give: the covariance against time and, if asked,
 /// the Monte Carlo of the linear model and of the exact error, at the chosen output rows
-/// ([`statistics_with`]; every row from [`statistics`]), the sensor noise included when there is
+/// ([`statistics_with_parts`]; every row from [`statistics`]), the sensor noise included when there is
 /// some.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Statistics {
@@ -22,7 +22,7 @@ pub struct Statistics {
     pub monte_carlo: Option<MonteCarlo>,
     /// The nonlinear Monte Carlo (nonlinear runs > 0).
     pub nonlinear: Option<MonteCarlo>,
-    /// Spreads beyond the linear model's validity ([`STATISTICS_LINEARITY_LIMIT`] on 3 sigma).
+    /// Spreads beyond the linear model's validity ([`STATISTICS_LINEARITY_LIMIT`](crate::analysis::STATISTICS_LINEARITY_LIMIT) on 3 sigma).
     pub warnings: Vec<String>,
 }
 
@@ -42,8 +42,8 @@ pub struct VarianceParts {
 /// The statistics of `inputs` (their uncertainty is required) with the Monte Carlos of `plan`:
 /// the covariance of the random constants around the problem's present errors plus the sensor
 /// noise ([`crate::analysis::total_covariance`]), `plan.runs` samples of the linear model
-/// ([`monte_carlo`] without noise, [`crate::analysis::noise_monte_carlo`] with it) and
-/// `plan.nonlinear_runs` of the exact error ([`exact_monte_carlo`]), at `plan.rows`, with the
+/// ([`monte_carlo`](crate::analysis::monte_carlo) without noise, [`crate::analysis::noise_monte_carlo`] with it) and
+/// `plan.nonlinear_runs` of the exact error ([`exact_monte_carlo`](crate::analysis::exact_monte_carlo)), at `plan.rows`, with the
 /// validity warnings of the total covariance over every row. Without noise the numbers are those
 /// of the constants alone, bit for bit.
 pub fn statistics(inputs: &Inputs, plan: &MonteCarloPlan) -> Result<Statistics> {
@@ -168,9 +168,9 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
 /// Which Monte Carlo of the statistics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Sampling {
-    /// The linear model ([`monte_carlo`], with noise [`crate::analysis::noise_monte_carlo`]).
+    /// The linear model ([`monte_carlo`](crate::analysis::monte_carlo), with noise [`crate::analysis::noise_monte_carlo`]).
     Linear,
-    /// The exact error ([`exact_monte_carlo`]).
+    /// The exact error ([`exact_monte_carlo`](crate::analysis::exact_monte_carlo)).
     Exact,
 }
 

@@ -10,7 +10,7 @@ use crate::run::Problem;
 use crate::run::{ArticleParameters, Components, COMPONENT_COUNT};
 
 /// The Monte Carlo of the exact error: [`Problem::run_nonlinear`] for each of the first `runs`
-/// samples (the same samples as [`monte_carlo`] with the same seed), at every output row.
+/// samples (the same samples as [`monte_carlo`](crate::analysis::monte_carlo) with the same seed), at every output row.
 pub fn nonlinear_monte_carlo(
     problem: &Problem,
     mean: &ArticleParameters,
@@ -21,7 +21,7 @@ pub fn nonlinear_monte_carlo(
 }
 
 /// The Monte Carlo of the exact error with the random constants and the noise, at the chosen
-/// rows: sample `i` is sample `i` of [`draw_samples`] (as in [`monte_carlo`]) and, when `noise` is
+/// rows: sample `i` is sample `i` of [`draw_samples`] (as in [`monte_carlo`](crate::analysis::monte_carlo)) and, when `noise` is
 /// not zero, the noise realisation `i` of [`crate::analysis::noise_monte_carlo`] with
 /// the same seed ([`Problem::run_nonlinear_with_noise`]); without noise each sample is
 /// [`Problem::run_nonlinear`]. Samples run in blocks merged in order: bit-identical whatever the

@@ -163,8 +163,8 @@ fn draw_one(rng: &mut ChaCha8Rng, mean: &ArticleParameters, uncertainty: &Uncert
 /// samples, of one unit of a Monte Carlo (a chunk of [`CHUNK`] samples, or a block of the noise
 /// and exact-error paths), or of several merged in unit order. A Monte Carlo is the left fold of
 /// its units' sums in unit order from zero ([`MonteCarloSums::merge`]), so the sums of the units
-/// computed anywhere ([`scenario_partial_sums`]) and merged in that order give its numbers bit for
-/// bit ([`scenario_statistics_from_sums`]).
+/// computed anywhere ([`partial_sums`](crate::analysis::partial_sums)) and merged in that order give its numbers bit for
+/// bit ([`statistics_from_sums`](crate::analysis::statistics_from_sums)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MonteCarloSums {
     /// Per evaluated row: the sum of `x - shift` of each component.

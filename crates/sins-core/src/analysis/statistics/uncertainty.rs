@@ -27,7 +27,7 @@ pub struct Uncertainty {
     pub attitude: Option<AttitudeParametrization>,
 }
 
-/// The largest initial position spread [`UncertaintySpec::to_uncertainty`] accepts, m (1e10 m).
+/// The largest initial position spread `io::UncertaintySpec::to_uncertainty` accepts, m (1e10 m).
 pub const MAX_POSITION_SPREAD_M: f64 = 1e10;
 /// The largest initial velocity spread accepted, m/s (1e8 m/s, a third of the speed of light).
 pub const MAX_VELOCITY_SPREAD_M_S: f64 = 1e8;
