@@ -3,9 +3,9 @@
 
 Each folder of `crates/sins-core/src` is a layer and may use only the layers before it in `LAYERS`;
 `error` and `units` sit below every layer, `article` above them all. Within a folder, the files may
-use each other but not in a circle. A file's uses are its `crate::layer::Name` paths (code and doc
-links alike: a doc link to a later layer is a reader sent the wrong way); a name is resolved to the
-file of its folder that defines it. Prints every violation and exits 1 if there is one.
+use each other but not in a circle. A file's uses are its `crate::layer::Name` paths: for the layers,
+code and doc links alike (a doc link to a later layer sends a reader the wrong way); for the circles,
+code only (a doc link is not an import). A name is resolved to the file of its folder that defines it. Prints every violation and exits 1 if there is one.
 """
 
 from __future__ import annotations
@@ -38,18 +38,19 @@ def main() -> int:
     edges: dict[Path, set[Path]] = {f: set() for f in files}
     for f in files:
         here = layer_of(f)
-        for m in PATH.finditer(f.read_text(encoding="utf-8")):
-            target = m.group(1)
-            if target not in LAYERS:
+        text = f.read_text(encoding="utf-8")
+        for m in PATH.finditer(text):
+            if m.group(1) in LAYERS and LAYERS.index(m.group(1)) > LAYERS.index(here):
+                problems.append(f"{f.relative_to(SRC)} uses crate::{m.group(1)}, a later layer than {here}")
+        code = "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("//"))
+        for m in PATH.finditer(code):
+            if m.group(1) != here:
                 continue
-            if LAYERS.index(target) > LAYERS.index(here):
-                problems.append(f"{f.relative_to(SRC)} uses crate::{target}, a later layer than {here}")
-            if target == here:
-                names = [n.strip().split(" ")[0] for n in (m.group(2) or m.group(3) or "").split(",") if n.strip()]
-                for name in names:
-                    other = defined.get((here, name))
-                    if other is not None and other != f:
-                        edges[f].add(other)
+            names = [n.strip().split(" ")[0] for n in (m.group(2) or m.group(3) or "").split(",") if n.strip()]
+            for name in names:
+                other = defined.get((here, name))
+                if other is not None and other != f:
+                    edges[f].add(other)
     # Circles among the files of one folder (depth-first search, each circle printed once).
     state: dict[Path, int] = {}
     stack: list[Path] = []

@@ -6,9 +6,11 @@ mod inputs;
 mod requirements;
 mod statistics;
 mod variance_budget;
+mod verdict;
 
 pub use budget::*;
 pub use inputs::*;
 pub use requirements::*;
 pub use statistics::*;
 pub use variance_budget::*;
+pub use verdict::*;
