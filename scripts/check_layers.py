@@ -5,7 +5,8 @@ Each folder of `crates/sins-core/src` is a layer and may use only the layers bef
 `error` and `units` sit below every layer, `article` above them all. Within a folder, the files may
 use each other but not in a circle. A file's uses are its `crate::layer::Name` paths: for the layers,
 code and doc links alike (a doc link to a later layer sends a reader the wrong way); for the circles,
-code only (a doc link is not an import). A name is resolved to the file of its folder that defines it. Prints every violation and exits 1 if there is one.
+code only (a doc link is not an import). A name is resolved to the file of its folder that defines it.
+Prints every violation and exits 1 if there is one.
 """
 
 from __future__ import annotations
