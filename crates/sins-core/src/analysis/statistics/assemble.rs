@@ -4,8 +4,10 @@ use crate::analysis::{
     check_covariance, covariance, prepare_exact, prepare_linear, validity_warnings, Covariance, Distribution,
     MonteCarlo, MonteCarloOptions, MonteCarloSums, Prepared, CHUNK, EXACT_BLOCK,
 };
-use crate::analysis::{Inputs, MonteCarloPlan};
+use crate::analysis::{prepare_noise, Inputs, MonteCarloPlan, NominalSteps, Rows, Uncertainty};
 use crate::error::{Result, SinsError};
+use crate::model::NoiseModel;
+use crate::run::{ArticleParameters, Problem};
 use crate::run::{Components, Sensitivity, COMPONENT_COUNT};
 
 /// Everything the statistics of one scenario give: the covariance against time and, if asked,
@@ -129,26 +131,14 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
             }),
         }
     };
-    let noise_nominal =
-        if runs > 0 && !noise.is_zero() { Some(crate::analysis::NominalSteps::compute(problem)?) } else { None };
+    let noise_nominal = if runs > 0 { nominal_for_noise(problem, noise)? } else { None };
     let monte_carlo = (runs > 0)
         .then(|| {
             let given = given_linear.take().map(Option::<&MonteCarloSums>::cloned);
-            if let Some(nominal) = &noise_nominal {
-                let prepared = crate::analysis::prepare_noise(
-                    &sensitivity,
-                    nominal,
-                    &mean,
-                    uncertainty,
-                    noise,
-                    rows,
-                    &options(runs),
-                )?;
-                finish(prepared, given, "linear")?.checked("the linear-model Monte Carlo")
-            } else {
-                let prepared = prepare_linear(&sensitivity, &mean, uncertainty, rows, &options(runs))?;
-                finish(prepared, given, "linear")?.checked("the linear-model Monte Carlo")
-            }
+            let nominal = noise_nominal.as_ref();
+            let prepared =
+                prepare_linear_model(&sensitivity, nominal, &mean, uncertainty, noise, rows, &options(runs))?;
+            finish(prepared, given, "linear")?.checked("the linear-model Monte Carlo")
         })
         .transpose()?;
     let nonlinear = (nonlinear_runs > 0)
@@ -218,14 +208,10 @@ pub fn partial_sums(
     match sampling {
         Sampling::Linear => {
             let sensitivity = Sensitivity::compute(problem)?;
-            if noise.is_zero() {
-                prepare_linear(&sensitivity, &mean, uncertainty, rows, &options)?.partials(units)
-            } else {
-                let nominal = crate::analysis::NominalSteps::compute(problem)?;
-                let prepared =
-                    crate::analysis::prepare_noise(&sensitivity, &nominal, &mean, uncertainty, noise, rows, &options)?;
-                prepared.partials(units)
-            }
+            let nominal = nominal_for_noise(problem, noise)?;
+            let prepared =
+                prepare_linear_model(&sensitivity, nominal.as_ref(), &mean, uncertainty, noise, rows, &options)?;
+            prepared.partials(units)
         }
         Sampling::Exact => prepare_exact(problem, &mean, uncertainty, noise, rows, &options)?.partials(units),
     }
@@ -245,3 +231,29 @@ pub fn statistics_from_sums(
 
 /// The end of the error for statistics asked of inputs without an uncertainty.
 const STATISTICS_NEED_ONE: &str = "statistics need one";
+
+/// The nominal per RK4 step that the linear model's Monte Carlo with noise integrates along
+/// (`None` without noise: the samples are pushed through the sensitivities alone).
+fn nominal_for_noise(problem: &Problem, noise: &NoiseModel) -> Result<Option<NominalSteps>> {
+    if noise.is_zero() {
+        return Ok(None);
+    }
+    NominalSteps::compute(problem).map(Some)
+}
+
+/// The linear model's Monte Carlo, prepared: through the sensitivities without noise
+/// ([`prepare_linear`]), along `nominal` with it ([`prepare_noise`]).
+fn prepare_linear_model<'a>(
+    sensitivity: &'a Sensitivity,
+    nominal: Option<&'a NominalSteps>,
+    mean: &'a ArticleParameters,
+    uncertainty: &'a Uncertainty,
+    noise: &NoiseModel,
+    rows: &Rows,
+    options: &MonteCarloOptions<'a>,
+) -> Result<Prepared<'a>> {
+    match nominal {
+        Some(nominal) => prepare_noise(sensitivity, nominal, mean, uncertainty, noise, rows, options),
+        None => prepare_linear(sensitivity, mean, uncertainty, rows, options),
+    }
+}

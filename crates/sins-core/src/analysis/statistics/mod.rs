@@ -57,6 +57,7 @@ mod monte_carlo;
 mod noise_covariance;
 mod noise_exact;
 mod noise_monte_carlo;
+mod noise_sampling;
 mod uncertainty;
 mod warnings;
 
@@ -67,5 +68,6 @@ pub use monte_carlo::*;
 pub use noise_covariance::*;
 pub use noise_exact::*;
 pub use noise_monte_carlo::*;
+pub use noise_sampling::*;
 pub use uncertainty::*;
 pub use warnings::*;
