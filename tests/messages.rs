@@ -401,3 +401,48 @@ fn check_json_names_the_binding_requirement() {
         serde_json::from_str(&s.inputs().and_then(|i| check(&i, &loose)).unwrap().to_json_string().unwrap()).unwrap();
     assert!(json["allocation"][0]["binding"].is_null() && json["allocation"][0]["binding_index"].is_null());
 }
+
+// --- issue 18: a maximum over every step of a very long flight -----------------------------------
+
+/// A flight of 1.1e7 steps kept every 10 000th: fine for its output rows, beyond the row limit at
+/// every step (issue 18: the every-step error used to say `raise output_every`, which cannot help).
+fn long_flight() -> Problem {
+    Scenario::from_toml_str(
+        "duration_s = 11000.0\nstep_s = 0.001\noutput_every = 10000\n[flight]\n[[flight.segment]]\n\
+         duration_s = 11000.0\naccel_m_s2 = [0.0, 9.8, 0.0]\n[uncertainty]\ndistribution = \"normal\"\n\
+         [uncertainty.gyro]\nbias_deg_h = [1.0, 1.0, 1.0]\nangle_random_walk_deg_rt_h = [0.1, 0.1, 0.1]\n",
+    )
+    .unwrap()
+    .to_problem()
+    .unwrap()
+}
+
+fn assert_names_step_s(e: &SinsError, what: &str) {
+    match e {
+        SinsError::OutOfRange { field, value, reason } => {
+            assert_eq!((field.as_str(), *value), ("step_s", 0.001), "{e}");
+            assert!(reason.contains(&format!("a maximum over every step needs {what} at every step")), "{reason}");
+            assert!(reason.contains("lengthen step_s") && !reason.contains("raise output_every"), "{reason}");
+        }
+        other => panic!("{what}: {other:?}"),
+    }
+}
+
+#[test]
+fn a_maximum_over_every_step_names_step_s_not_output_every() {
+    let p = long_flight();
+    assert_eq!(p.validate().unwrap().output_rows(), 1101, "the run itself is fine");
+    assert_names_step_s(&sins::run::Sensitivity::compute_every_step(&p).unwrap_err(), "the sensitivities");
+    let noise = sins::model::NoiseModel {
+        gyro: sins::model::TriadNoise { white: [1e-4; 3], ..Default::default() },
+        ..Default::default()
+    };
+    assert_names_step_s(
+        &sins::analysis::NoiseCovariance::compute_every_step(&p, &noise).unwrap_err(),
+        "the noise covariance",
+    );
+    // Through the requirements: `at = "max"` is what asks for every step.
+    let requirements =
+        Requirements::from_toml_str("[[requirement]]\nquantity = \"dx\"\nat = \"max\"\nlimit = 1.0\n").unwrap();
+    assert_names_step_s(&check(&sins::analysis::Inputs::new(p), &requirements).unwrap_err(), "the sensitivities");
+}

@@ -271,14 +271,7 @@ impl Sensitivity {
         }
         let mut dense = problem.clone();
         dense.output_every = 1;
-        Self::compute(&dense).map_err(|e| match e {
-            SinsError::OutOfRange { field, value, reason } if field == "output_every" => SinsError::OutOfRange {
-                field: "output_every".into(),
-                value,
-                reason: format!("a maximum over every step needs the sensitivities at every step: {reason}"),
-            },
-            other => other,
-        })
+        Self::compute(&dense).map_err(|e| every_step_error(e, problem.step_s, "the sensitivities"))
     }
 
     /// Number of output times.
@@ -379,6 +372,24 @@ impl Sensitivity {
     ) -> SMatrix<f64, COMPONENT_COUNT, ARTICLE_PARAMETERS> {
         let da = self.error_state(row, &self.map.exact(x)).da;
         component_rows(&self.nominal[row].a, &da, self.attitude_extraction) * self.matrices[row] * self.map.jacobian(x)
+    }
+}
+
+/// The error of a computation at every RK4 step that is too large (a count of `output_every`,
+/// raised for the dense copy): raising `output_every` cannot help there, so it names `step_s` and
+/// says what does.
+pub(crate) fn every_step_error(e: SinsError, step_s: f64, what: &str) -> SinsError {
+    match e {
+        SinsError::CountOutOfRange { field, reason, .. } if field == "output_every" => SinsError::OutOfRange {
+            field: "step_s".into(),
+            value: step_s,
+            reason: format!(
+                "a maximum over every step needs {what} at every step: {}; lengthen step_s or shorten \
+                 duration_s (output_every does not thin them), or ask for the end or a time instead of the maximum",
+                reason.trim_end_matches("; raise output_every")
+            ),
+        },
+        other => other,
     }
 }
 

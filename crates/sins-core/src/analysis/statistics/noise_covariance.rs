@@ -45,6 +45,7 @@ use crate::model::Gravity;
 use crate::model::{derivative_with_gravity, NavState};
 use crate::model::{rk4_step, OdeState};
 use crate::model::{NoiseModel, SourceModel, Triad, BIAS_STATES, NOISE_SOURCES};
+use crate::run::every_step_error;
 use crate::run::{
     component_rows, state_index, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT,
     MAX_SENSITIVITY_BYTES, STATE_ROWS,
@@ -286,9 +287,9 @@ impl NoiseCovariance {
         let rows = grid.output_rows();
         let bytes = rows.saturating_mul(std::mem::size_of::<NoiseStateCovariance>() + 72);
         if bytes > MAX_SENSITIVITY_BYTES {
-            return Err(SinsError::OutOfRange {
+            return Err(SinsError::CountOutOfRange {
                 field: "output_every".into(),
-                value: problem.output_every as f64,
+                value: problem.output_every,
                 reason: format!(
                     "{rows} output rows of noise covariances need {bytes} bytes (at most {MAX_SENSITIVITY_BYTES}); raise output_every"
                 ),
@@ -336,14 +337,7 @@ impl NoiseCovariance {
     pub fn compute_every_step(problem: &Problem, noise: &NoiseModel) -> Result<Self> {
         let mut dense = problem.clone();
         dense.output_every = 1;
-        Self::compute(&dense, noise).map_err(|e| match e {
-            SinsError::OutOfRange { field, reason, .. } if field == "output_every" => SinsError::OutOfRange {
-                field: "step_s".into(),
-                value: problem.step_s,
-                reason: format!("the noise covariance at every step: {reason}"),
-            },
-            other => other,
-        })
+        Self::compute(&dense, noise).map_err(|e| every_step_error(e, problem.step_s, "the noise covariance"))
     }
 
     /// Number of recorded times.
