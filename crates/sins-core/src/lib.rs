@@ -18,7 +18,8 @@
 //!    sensitivities with the parameter spaces.
 //! 4. [`batch`]: many runs at once, the shared nominal computed once and the runs in SIMD lanes.
 //! 5. [`analysis`]: the error budget, statistics (covariance, Monte Carlo, sensor noise), the
-//!    variance budget and requirements, each on [`analysis::Inputs`].
+//!    variance budget and requirements, each on [`analysis::Inputs`] (with a
+//!    [`analysis::MonteCarloPlan`] for the statistics).
 //! 6. [`io`]: the scenario file ([`Scenario`]), the inputs built from it, the CSV files.
 //!
 //! [`error`] and [`units`] sit below every layer, [`article`] (the article's example and figures)
@@ -53,6 +54,7 @@ pub mod model;
 pub mod run;
 pub mod units;
 
+pub use analysis::{Inputs, MonteCarloPlan};
 pub use error::{Result, SinsError};
 pub use flight::{Flight, FlightTable, Segment, Segments};
 pub use io::Scenario;

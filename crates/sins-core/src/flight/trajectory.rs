@@ -726,7 +726,7 @@ impl TrajectoryFit {
             "{}: the position samples scatter about a smooth curve by {:.2e} m (sigma, from their sixth differences; \
              a rounding step q gives q/sqrt(12)), which the fit, an interpolant, passes on to the derived specific \
              force as {:.2e} m/s^2 (RMS), {:.1} % of the flight's acceleration ({:.3e} m/s^2 RMS; more than {} %): \
-             write the samples at full precision, or smooth them first (README, \"Trajectories from logs\")",
+             write the samples at full precision, or smooth them first (docs/guide/launch-and-trajectories.md, \"Trajectories from logs\")",
             self.source,
             self.noise.position_m,
             self.noise.accel_m_s2,

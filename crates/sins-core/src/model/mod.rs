@@ -5,6 +5,18 @@
 //! ([`rk4_step`]), and the sensors' random processes (docs/METHOD.md section 8: [`NoiseModel`], and
 //! [`BiasStep`], a correlated bias over one step, exactly). Nothing here knows of flights, files or
 //! analyses.
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use sins_core::model::{angles_from_dcm, dcm_from_angles};
+//! use sins_core::units::DEG;
+//!
+//! // Eq. (2) and its inverse: yaw, pitch, roll back from the DCM (atan2, docs/METHOD.md section 1).
+//! let angles = Vector3::new(10.0, 60.0, -20.0) * DEG;
+//! let a = dcm_from_angles(&angles);
+//! assert!((a.transpose() * a - nalgebra::Matrix3::identity()).amax() < 1e-15);
+//! assert!((angles_from_dcm(&a) - angles).amax() < 1e-14);
+//! ```
 mod angle_errors;
 mod attitude;
 mod bias_step;

@@ -7,8 +7,8 @@ use crate::model::BodyInputs;
 use crate::model::{angle_differences, PitchSingularityWatch};
 use crate::model::{angles_from_dcm, rotation_log};
 use crate::model::{derivative, NavState};
+use crate::run::ClosureWatch;
 use crate::run::{check_attitude, integrate, Problem};
-use crate::run::{Closure, ClosureWatch};
 use crate::run::{ErrorHistory, Sample};
 
 impl Problem {
@@ -76,11 +76,7 @@ impl Problem {
             },
         )?;
         history.warnings = pitch.warnings();
-        history.closure = closure.finish();
-        history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
-        history.trajectory_fit = self.trajectory_fit();
-        history.warnings.extend(history.trajectory_fit.iter().flat_map(crate::flight::TrajectoryFit::warnings));
-        history.earth = self.earth_errors(&history);
+        self.finish_history(&mut history, closure.finish());
         Ok(history)
     }
 }

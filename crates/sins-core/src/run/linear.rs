@@ -2,7 +2,7 @@
 //! history of every output time, its maxima and warnings over every step (the linearity of the
 //! errors, the pitch singularity of (9), a trajectory's closure), the Earth-fixed errors with a site.
 use crate::error::Result;
-use crate::flight::Flight;
+use crate::flight::{Flight, TrajectoryFit};
 use crate::model::angles_from_dcm;
 use crate::model::NavState;
 
@@ -102,18 +102,21 @@ impl Problem {
         })?;
         history.warnings = pitch.warnings();
         history.warnings.extend(linearity.warnings());
-        history.closure = closure.finish();
-        history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
-        history.trajectory_fit = self.trajectory_fit();
-        history.warnings.extend(history.trajectory_fit.iter().flat_map(crate::flight::TrajectoryFit::warnings));
-        history.earth = self.earth_errors(&history);
+        self.finish_history(&mut history, closure.finish());
         Ok(history)
     }
 
-    /// The errors of `history` in the Earth-fixed frame, for a run from a launch site.
-    pub(crate) fn earth_errors(&self, history: &ErrorHistory) -> Option<EarthErrors> {
-        let h = history;
-        self.launch.as_ref().map(|frame| EarthErrors::new(&h.t_s, &h.r_m, &h.dr_m, &h.dv_m_s, frame))
+    /// What every run adds to its history once the steps are done: a trajectory's closure and the
+    /// fit of its samples, with their warnings, and the errors in the Earth-fixed frame for a run
+    /// from a launch site.
+    pub(crate) fn finish_history(&self, history: &mut ErrorHistory, closure: Option<Closure>) {
+        history.closure = closure;
+        history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
+        history.trajectory_fit = self.trajectory_fit();
+        history.warnings.extend(history.trajectory_fit.iter().flat_map(TrajectoryFit::warnings));
+        let h = &*history;
+        let earth = self.launch.as_ref().map(|frame| EarthErrors::new(&h.t_s, &h.r_m, &h.dr_m, &h.dv_m_s, frame));
+        history.earth = earth;
     }
 
     /// The final error state of (8) only, without building a history (for batches). It checks what
