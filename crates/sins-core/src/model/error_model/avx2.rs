@@ -1,9 +1,7 @@
 //! One RK4 step of the joint system (7) and (8) with AVX2, one 256-bit register per 3-vector and
 //! per DCM column (`[x, y, z, 0]`), for CPUs that have it (checked at run time by
-//! [`super::joint_rk4_step`]; the wheel is built for baseline x86-64). The state stays in
-//! registers (or aligned spills) through the four stages. Called once per stage from the generic
-//! `rk4_step` instead (tried first), its inputs and results went through memory with masked loads
-//! and stores, which the CPU does not forward to each other, and it was slower than nalgebra.
+//! [`super::joint_rk4_step`]; the wheel is built for baseline x86-64). The whole step is one
+//! function, so that the state stays in registers (or aligned spills) through the four stages.
 //!
 //! The arithmetic is that of the nalgebra code of [`super::joint_derivative`], operation for
 //! operation and in the same order (nalgebra's `M v` is `(m0 v0 + m1 v1) + m2 v2` over the columns
