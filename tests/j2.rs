@@ -1,11 +1,13 @@
 //! The J2 gravity model (docs/METHOD.md section 9): its gradient is the derivative of `g`, the
 //! gravity error is that gradient applied to `dR`, a free-falling orbit's node precesses at the
-//! closed-form rate, bad settings are refused naming the field, the batch engine hands J2 to the
-//! scalar runs, and a point-mass scenario's results do not depend on whether the model is named.
+//! closed-form rate, bad settings are refused naming the field, the batch engine's rows under J2
+//! equal their single runs, and a point-mass scenario's results do not depend on whether the model
+//! is named.
 use nalgebra::{Matrix3, Vector3};
-use sins::batch::{ExactBatch, LinearBatch, SuperposedBatch};
+use sins::batch::{BatchOut, ExactBatch, LinearBatch, SimdPath, SuperposedBatch};
 use sins::model::{EQUATORIAL_RADIUS_M, J2_EARTH, MU_EARTH_M3_S2};
-use sins::{BodyInputs, Flight, Gravity, Problem, Scenario, SinsError};
+use sins::run::SENSOR_PARAMETERS;
+use sins::{BodyInputs, ErrorHistory, Flight, Gravity, Problem, Scenario, SinsError};
 use std::f64::consts::PI;
 
 /// Geocentric J2 gravity about a tilted polar axis (so that no component is zero by symmetry).
@@ -246,11 +248,96 @@ fn point_mass_named_or_default_gives_the_same_bits() {
     }
 }
 
+/// A batch's four outputs (`dR`, `dV`, angle errors, `phi`), row-major, `3 times` numbers per row.
+struct BatchRows {
+    values: [Vec<f64>; 4],
+    times: usize,
+}
+
+impl BatchRows {
+    fn new(rows: usize, times: usize) -> Self {
+        Self { values: std::array::from_fn(|_| vec![0.0; rows * times * 3]), times }
+    }
+
+    fn out(&mut self) -> BatchOut<'_> {
+        let [dr, dv, dangles, phi] = &mut self.values;
+        BatchOut { dr, dv, dangles, phi }
+    }
+
+    /// Output `k`'s series of row `row`.
+    fn series(&self, k: usize, row: usize) -> Vec<Vector3<f64>> {
+        let n = self.times * 3;
+        self.values[k][row * n..(row + 1) * n].chunks_exact(3).map(Vector3::from_column_slice).collect()
+    }
+}
+
+/// A single run's four outputs at its last `times` output times.
+fn run_series(h: &ErrorHistory, k: usize, times: usize) -> Vec<Vector3<f64>> {
+    let series = [&h.dr_m, &h.dv_m_s, &h.dangles_rad, &h.phi_rad][k];
+    series[series.len() - times..].to_vec()
+}
+
+fn same_bits(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> bool {
+    a.len() == b.len() && a.iter().flatten().zip(b.iter().flatten()).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 #[test]
 fn the_batch_engine_takes_j2() {
-    // tests/batch.rs compares every path with the single runs under J2, to the bit.
+    // Each row of a J2 batch against the single runs with that row's sensor errors: the linear and
+    // exact batches to the bit (the lanes do the scalar code's operations in its order), the
+    // superposed final values to rounding (S's columns are integrated apart; the bound of
+    // tests/batch.rs, which compares every SIMD path on a J2 launch) and a row without sensor
+    // errors to the bit.
     let mut p = sins::article::article_example().to_problem().unwrap();
     p.gravity = p.gravity.with_j2(Vector3::z());
-    assert!(LinearBatch::new(&p, false).is_ok() && ExactBatch::new(&p, true).is_ok());
-    assert!(SuperposedBatch::new(&p).is_ok());
+    p.initial_errors.position_m = Vector3::new(10.0, -5.0, 3.0);
+    let article = p.sensor_parameters();
+    let rows: Vec<[f64; SENSOR_PARAMETERS]> = [0.0, 1.0, -0.7, 2.0, 0.4]
+        .iter()
+        .map(|f| std::array::from_fn(|j| article[j] * (f - 0.1 * (j % 5) as f64 * f)))
+        .collect();
+    let params: Vec<f64> = rows.iter().flatten().copied().collect();
+    let singles: Vec<(ErrorHistory, ErrorHistory)> = rows
+        .iter()
+        .map(|r| {
+            let q = p.with_sensor_parameters(r).unwrap();
+            (q.run_linear().unwrap(), q.run_nonlinear().unwrap())
+        })
+        .collect();
+    let path = SimdPath::detected();
+    for final_only in [false, true] {
+        let linear = LinearBatch::new(&p, final_only).unwrap();
+        let exact = ExactBatch::new(&p, final_only).unwrap();
+        let (mut l, mut e) = (BatchRows::new(rows.len(), linear.times()), BatchRows::new(rows.len(), exact.times()));
+        let (mut l_done, mut e_done) = (vec![false; rows.len()], vec![false; rows.len()]);
+        linear.run(path, &params, l.out(), &mut l_done, None).unwrap();
+        exact.run(path, &params, e.out(), &mut e_done, None).unwrap();
+        assert!(l_done.iter().chain(&e_done).all(|&c| c), "every row is answered");
+        for (row, (lin, nonlin)) in singles.iter().enumerate() {
+            assert_eq!(l.times, if final_only { 1 } else { lin.len() });
+            for k in 0..4 {
+                assert!(same_bits(&l.series(k, row), &run_series(lin, k, l.times)), "linear, row {row}, output {k}");
+                assert!(same_bits(&e.series(k, row), &run_series(nonlin, k, e.times)), "exact, row {row}, output {k}");
+            }
+        }
+    }
+    let superposed = SuperposedBatch::new(&p).unwrap();
+    let mut s = BatchRows::new(rows.len(), superposed.times());
+    let mut done = vec![false; rows.len()];
+    superposed.run(path, &params, s.out(), &mut done).unwrap();
+    assert!(done.iter().all(|&c| c), "every row is answered");
+    let mut worst: f64 = 0.0;
+    for (row, (lin, _)) in singles.iter().enumerate() {
+        for k in 0..4 {
+            let (batch, single) = (s.series(k, row)[0], run_series(lin, k, 1)[0]);
+            if row == 0 {
+                assert!(same_bits(&[batch], &[single]), "superposed, no sensor errors, output {k}");
+                continue;
+            }
+            let relative = (batch - single).norm() / single.norm();
+            assert!(relative < 2e-12, "superposed, row {row}, output {k}: {relative:e}");
+            worst = worst.max(relative);
+        }
+    }
+    eprintln!("superposed under J2: worst relative difference {worst:.2e}");
 }
