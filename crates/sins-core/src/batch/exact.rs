@@ -42,7 +42,7 @@ impl ExactBatch {
     /// Output times per row.
     #[must_use]
     pub fn times(&self) -> usize {
-        self.table.slots()
+        self.table.slots_per_row()
     }
 
     /// The exact errors of every row of `params` into `out`, as [`SuperposedBatch::run`] does; a
@@ -236,7 +236,7 @@ impl LaneModel for ExactKernel<'_> {
     fn start_kept(&self) -> bool {
         self.batch.table.start_kept
     }
-    fn slots(&self) -> usize {
+    fn slots_per_row(&self) -> usize {
         self.batch.times()
     }
     fn cancel(&self) -> Option<&AtomicBool> {

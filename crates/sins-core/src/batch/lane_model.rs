@@ -26,7 +26,7 @@ pub(super) trait LaneModel: Sync {
     /// Whether output slot 0 is the start.
     fn start_kept(&self) -> bool;
     /// Output slots per row.
-    fn slots(&self) -> usize;
+    fn slots_per_row(&self) -> usize;
     fn cancel(&self) -> Option<&AtomicBool>;
     /// The initial state of the `used` rows `first ..` of a group.
     fn initial_state<const L: usize>(&self, first: usize, used: usize) -> Self::State<L>;
@@ -96,7 +96,7 @@ fn write_slot<M: LaneModel, const L: usize>(
     slot: usize,
     usable: &mut [bool; L],
 ) {
-    out.write_group(g, used, model.slots(), slot, usable, |l| model.lane_errors(x, l, slot));
+    out.write_group(g, used, model.slots_per_row(), slot, usable, |l| model.lane_errors(x, l, slot));
 }
 
 /// A block of rows `first ..` of a [`LaneModel`]: groups of `L` lanes walk the schedule a window

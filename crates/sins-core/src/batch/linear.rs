@@ -68,7 +68,7 @@ impl LinearBatch {
     /// Output times per row.
     #[must_use]
     pub fn times(&self) -> usize {
-        self.table.slots()
+        self.table.slots_per_row()
     }
 
     /// The linear errors of every row of `params` into `out`, as [`SuperposedBatch::run`] does; a
@@ -177,7 +177,7 @@ impl LaneModel for LinearKernel<'_> {
     fn start_kept(&self) -> bool {
         self.batch.table.start_kept
     }
-    fn slots(&self) -> usize {
+    fn slots_per_row(&self) -> usize {
         self.batch.times()
     }
     fn cancel(&self) -> Option<&AtomicBool> {

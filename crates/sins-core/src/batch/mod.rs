@@ -31,7 +31,7 @@
 //! `dispatch.rs` ([`SimdPath`], [`BatchOut`], the blocks handed to a kernel compiled per path),
 //! `sensor_lanes.rs` (a block's sensor errors in lanes), `schedule.rs` (the shared step table and
 //! the nominal integrated once), `lane_model.rs` (a model integrated in lanes along that table:
-//! the RK4 step and the block driver), `linear.rs`, `superposed.rs`, `exact.rs`.
+//! the RK4 step and the block driver), `superposed.rs`, `linear.rs`, `exact.rs`.
 //!
 //! [`SENSOR_PARAMETERS`]: crate::run::SENSOR_PARAMETERS
 //! [`Problem::run_linear`]: crate::run::Problem::run_linear

@@ -71,7 +71,7 @@ impl<N, S> StepTable<N, S> {
     }
 
     /// Output slots per row.
-    pub(super) fn slots(&self) -> usize {
+    pub(super) fn slots_per_row(&self) -> usize {
         self.slots.len()
     }
 
@@ -81,7 +81,7 @@ impl<N, S> StepTable<N, S> {
     where
         S: Copy,
     {
-        let mut slot_of = vec![None; self.slots()];
+        let mut slot_of = vec![None; self.slots_per_row()];
         for (slot, &row) in rows.iter().enumerate() {
             if let Some(s) = slot_of.get_mut(row) {
                 *s = Some(slot);
@@ -99,7 +99,7 @@ impl<N, S> StepTable<N, S> {
     where
         S: Copy,
     {
-        self.keep_outputs(&[self.slots() - 1]);
+        self.keep_outputs(&[self.slots_per_row() - 1]);
     }
 }
 
