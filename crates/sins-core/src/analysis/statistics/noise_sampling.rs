@@ -62,7 +62,7 @@ pub struct NominalStep {
 pub struct NominalSteps {
     /// The steps in order.
     pub steps: Vec<NominalStep>,
-    /// Output times, s (those of [`Sensitivity::compute`]).
+    /// Output times, s (those of [`Sensitivity::compute`](crate::run::Sensitivity::compute)).
     pub t_s: Vec<f64>,
     /// The nominal attitude at each output time.
     pub a: Vec<Matrix3<f64>>,
