@@ -83,8 +83,11 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
     rng = np.random.default_rng(1)
     params = rng.normal(0.0, 1.0, size=(n, 24)) * scenario.sensor_parameters()
     numpy_rows = n if numpy_rows is None else numpy_rows
-    numpy_params = params[:numpy_rows] if numpy_rows <= n else \
-        rng.normal(0.0, 1.0, size=(numpy_rows, 24)) * scenario.sensor_parameters()
+    numpy_params = (
+        params[:numpy_rows]
+        if numpy_rows <= n
+        else rng.normal(0.0, 1.0, size=(numpy_rows, 24)) * scenario.sensor_parameters()
+    )
     sins.run(scenario)  # warm up
     nan = float("nan")
 
@@ -96,29 +99,63 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
     for method in ("linear", "nonlinear"):
         for final_only in (False, True):
             engine: list[str] = []
-            wall, cpu = timed(lambda method=method, final_only=final_only, engine=engine: engine.append(sins.run_batch(
-                scenario, params, method=method, final_only=final_only).engine), 1)
-            numpy_wall, _ = timed(lambda method=method, final_only=final_only: baselines[method](
-                scenario, numpy_params, history=not final_only), 1)
+            wall, cpu = timed(
+                lambda method=method, final_only=final_only, engine=engine: engine.append(
+                    sins.run_batch(scenario, params, method=method, final_only=final_only).engine
+                ),
+                1,
+            )
+            numpy_wall, _ = timed(
+                lambda method=method, final_only=final_only: baselines[method](
+                    scenario, numpy_params, history=not final_only
+                ),
+                1,
+            )
             what = "final values" if final_only else "full histories"
-            rows.append((f"run_batch, {method}, {what} ({n} x {steps}, {engine[0]})", wall,
-                         wall / (n * steps) * 1e9, cpu / (n * steps) * 1e9, numpy_wall / (numpy_rows * steps) * 1e9))
+            rows.append(
+                (
+                    f"run_batch, {method}, {what} ({n} x {steps}, {engine[0]})",
+                    wall,
+                    wall / (n * steps) * 1e9,
+                    cpu / (n * steps) * 1e9,
+                    numpy_wall / (numpy_rows * steps) * 1e9,
+                )
+            )
 
     # A launch from a site under J2 (python/examples/launch.toml): the batch engine's lanes take J2.
-    launch = sins.Scenario.from_toml(os.path.join(os.path.dirname(os.path.abspath(__file__)), "examples",
-                                                  "launch.toml"))
+    launch = sins.Scenario.from_toml(
+        os.path.join(os.path.dirname(os.path.abspath(__file__)), "examples", "launch.toml")
+    )
     launch_steps, launch_rows = round(launch.duration_s / launch.step_s), 64
     launch_params = rng.normal(1.0, 0.3, size=(launch_rows, 24)) * launch.sensor_parameters()
     for method in ("linear", "nonlinear"):
         wall, cpu = timed(lambda method=method: sins.run(launch, method=method), 5)
-        rows.append((f"run, {method}, launch example, J2 (1 x {launch_steps})", wall, wall / launch_steps * 1e9,
-                     cpu / launch_steps * 1e9, nan))
+        rows.append(
+            (
+                f"run, {method}, launch example, J2 (1 x {launch_steps})",
+                wall,
+                wall / launch_steps * 1e9,
+                cpu / launch_steps * 1e9,
+                nan,
+            )
+        )
         engine = []
-        wall, cpu = timed(lambda method=method, engine=engine: engine.append(
-            sins.run_batch(launch, launch_params, method=method).engine), 3)
-        rows.append((f"run_batch, {method}, launch example, J2, full histories ({launch_rows} x {launch_steps}, "
-                     f"{engine[0]})", wall, wall / (launch_rows * launch_steps) * 1e9,
-                     cpu / (launch_rows * launch_steps) * 1e9, nan))
+        wall, cpu = timed(
+            lambda method=method, engine=engine: engine.append(
+                sins.run_batch(launch, launch_params, method=method).engine
+            ),
+            3,
+        )
+        rows.append(
+            (
+                f"run_batch, {method}, launch example, J2, full histories ({launch_rows} x {launch_steps}, "
+                f"{engine[0]})",
+                wall,
+                wall / (launch_rows * launch_steps) * 1e9,
+                cpu / (launch_rows * launch_steps) * 1e9,
+                nan,
+            )
+        )
 
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "examples"))
     from noise_example import scenario_with_noise
@@ -145,15 +182,26 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
         engine = []
         wall, cpu = timed(lambda: engine.append(sins.run_batch(scenario, big_params, final_only=True).engine), 1)
         del big_params
-        rows.append((f"run_batch linear final_only, 1 000 000 rows ({engine[0]}, load {before:.1f} -> "
-                     f"{load_average():.1f})", wall, wall / (big * steps) * 1e9, cpu / (big * steps) * 1e9, nan))
+        rows.append(
+            (
+                f"run_batch linear final_only, 1 000 000 rows ({engine[0]}, load {before:.1f} -> {load_average():.1f})",
+                wall,
+                wall / (big * steps) * 1e9,
+                cpu / (big * steps) * 1e9,
+                nan,
+            )
+        )
 
-    print(f"sins {sins.__version__}, {os.cpu_count()} cores (load average {load_start:.1f} at start, "
-          f"{load_average():.1f} at end), article example: {scenario.duration_s:.0f} s at step {scenario.step_s} s, "
-          f"output every {scenario.output_every} steps")
-    print("ns/run-step: wall time, and CPU time of all threads, per RK4 step of one run; numpy ns: the numpy "
-          f"batch RK4 of the same flight (python/numpy_batch.py), {numpy_rows} rows, wall, "
-          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; numpy/sins: the ratio of the wall ns")
+    print(
+        f"sins {sins.__version__}, {os.cpu_count()} cores (load average {load_start:.1f} at start, "
+        f"{load_average():.1f} at end), article example: {scenario.duration_s:.0f} s at step {scenario.step_s} s, "
+        f"output every {scenario.output_every} steps"
+    )
+    print(
+        "ns/run-step: wall time, and CPU time of all threads, per RK4 step of one run; numpy ns: the numpy "
+        f"batch RK4 of the same flight (python/numpy_batch.py), {numpy_rows} rows, wall, "
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; numpy/sins: the ratio of the wall ns"
+    )
     print()
     print(f"{'case':86s} {'wall time':>10s} {'wall ns':>8s} {'CPU ns':>8s} {'numpy ns':>9s} {'numpy/sins':>10s}")
     print("-" * 136)
@@ -168,7 +216,8 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description="Speed of the sins wheel from Python.")
     parser.add_argument("n", nargs="?", type=int, default=4_000, help="rows of the run_batch cases (4000)")
     parser.add_argument("--numpy-rows", type=int, default=None, help="rows of the numpy baseline (default: N)")
-    parser.add_argument("--million", action="store_true",
-                        help="also run_batch linear final values for 1 000 000 rows (slow)")
+    parser.add_argument(
+        "--million", action="store_true", help="also run_batch linear final values for 1 000 000 rows (slow)"
+    )
     arguments = parser.parse_args()
     main(arguments.n, arguments.numpy_rows, arguments.million)

@@ -48,11 +48,13 @@ def dcm_from_angles(psi: float, theta: float, gamma: float) -> Array:
     sp, cp = math.sin(psi), math.cos(psi)
     st, ct = math.sin(theta), math.cos(theta)
     sg, cg = math.sin(gamma), math.cos(gamma)
-    return np.array([
-        [ct * cp, sg * sp - cg * cp * st, sg * cp * st + cg * sp],
-        [st, cg * ct, -sg * ct],
-        [-ct * sp, cg * sp * st + sg * cp, cg * cp - sg * sp * st],
-    ])
+    return np.array(
+        [
+            [ct * cp, sg * sp - cg * cp * st, sg * cp * st + cg * sp],
+            [st, cg * ct, -sg * ct],
+            [-ct * sp, cg * sp * st + sg * cp, cg * cp - sg * sp * st],
+        ]
+    )
 
 
 def rotation_exp(phi: Array) -> Array:
@@ -117,8 +119,9 @@ class Setup:
         if initial.get("dcm") is not None:
             self.a0 = np.array(initial["dcm"], dtype=np.float64)
             a = self.a0
-            angles = np.array([math.atan2(-a[2, 0], a[0, 0]), math.asin(min(1.0, max(-1.0, a[1, 0]))),
-                               math.atan2(-a[1, 2], a[1, 1])])
+            angles = np.array(
+                [math.atan2(-a[2, 0], a[0, 0]), math.asin(min(1.0, max(-1.0, a[1, 0]))), math.atan2(-a[1, 2], a[1, 1])]
+            )
         else:
             angles = np.array(initial.get("attitude_deg") or [0.0] * 3, dtype=np.float64) * DEG
             self.a0 = dcm_from_angles(*angles)
@@ -139,16 +142,22 @@ class Setup:
                 end += float(s["duration_s"])
                 ends.append(end)
                 rate = s.get("rate_rad_s")
-                rate = np.array(rate, dtype=np.float64) if rate is not None else \
-                    np.array(s.get("rate_deg_s") or [0.0] * 3, dtype=np.float64) * DEG
+                rate = (
+                    np.array(rate, dtype=np.float64)
+                    if rate is not None
+                    else np.array(s.get("rate_deg_s") or [0.0] * 3, dtype=np.float64) * DEG
+                )
                 inputs.append((np.array(s["accel_m_s2"], dtype=np.float64), rate))
             start = 0.0
             self._ends, self._inputs, self._table = ends, inputs, None
         elif flight.get("t_s") is not None:
             samples = np.asarray(flight["t_s"], dtype=np.float64)
             rate = flight.get("rate_rad_s")
-            rate = np.asarray(rate, dtype=np.float64) if rate is not None else \
-                np.asarray(flight["rate_deg_s"], dtype=np.float64) * DEG
+            rate = (
+                np.asarray(rate, dtype=np.float64)
+                if rate is not None
+                else np.asarray(flight["rate_deg_s"], dtype=np.float64) * DEG
+            )
             self._table = (samples, np.asarray(flight["accel_m_s2"], dtype=np.float64), rate)
             self._ends, self._inputs = [], []
             start = float(samples[0])
@@ -251,8 +260,8 @@ def _error_map(w: Array, omega: Array) -> Array:
     p = np.zeros((6, 24))
     p[0:3, 0:3] = p[3:6, 12:15] = np.eye(3)
     for i in range(3):  # (M x)_i = sum_j M_ij x_j
-        p[i, 3 + 3 * i:6 + 3 * i] = w
-        p[3 + i, 15 + 3 * i:18 + 3 * i] = omega
+        p[i, 3 + 3 * i : 6 + 3 * i] = w
+        p[3 + i, 15 + 3 * i : 18 + 3 * i] = omega
     return p
 
 
@@ -304,8 +313,8 @@ def linear_batch(scenario: sins.Scenario, params: Array, *, history: bool = Fals
             lin[3:6, 0:3] = eye  # d(dR)/dt = dV
             skew_t = np.einsum("k,kij->ji", omega, E)
             for r in range(3):
-                lin[r, 6 + 3 * r:9 + 3 * r] = w  # dA W: row r of dA times W
-                lin[6 + 3 * r:9 + 3 * r, 6 + 3 * r:9 + 3 * r] = skew_t  # dA skew(omega), row r of dA
+                lin[r, 6 + 3 * r : 9 + 3 * r] = w  # dA W: row r of dA times W
+                lin[6 + 3 * r : 9 + 3 * r, 6 + 3 * r : 9 + 3 * r] = skew_t  # dA skew(omega), row r of dA
             forcing = np.zeros((15, 6))
             forcing[0:3, 0:3] = a  # A dW
             forcing[6:15, 3:6] = (a @ E).reshape(3, 9).T  # A skew(d omega) = sum_k d omega_k A E_k

@@ -185,8 +185,11 @@ def test_given_taus_are_whole_samples_and_others_are_refused() -> None:
     r = sins.allan(log, taus=[0.1, 0.4, 10.0])
     assert list(r.tau_s) == pytest.approx([0.1, 0.4, 10.0])
     # 0.15 s at 10 Hz is 1.5 samples: refused, not quietly moved to 0.2 s
-    with pytest.raises(sins.SinsError, match=r"taus\[1\] = 0.15 s is 1.5 samples at 10 Hz; .*whole number of samples "
-                       r"\(here 0.1 s or 0.2 s\)"):
+    with pytest.raises(
+        sins.SinsError,
+        match=r"taus\[1\] = 0.15 s is 1.5 samples at 10 Hz; .*whole number of samples "
+        r"\(here 0.1 s or 0.2 s\)",
+    ):
         sins.allan(log, taus=[0.1, 0.15])
 
 
@@ -296,8 +299,9 @@ def test_the_printed_block_is_taken_by_sins_stats(
     scenario = sins.Scenario.from_toml_str(STILL + "\n" + result.uncertainty_toml())
     stats = sins.statistics(scenario, at="end")
     assert stats is not None
-    log = synthesize(18_000, 10.0, TRUTH["N"], TRUTH["s"] if which == "full" else np.zeros(6), TRUTH["T"],
-                     np.zeros(6), seed=21)
+    log = synthesize(
+        18_000, 10.0, TRUTH["N"], TRUTH["s"] if which == "full" else np.zeros(6), TRUTH["T"], np.zeros(6), seed=21
+    )
     path = write_csv(tmp_path / "static.csv", log)
     assert cli.main(["allan", str(path), "--out", str(tmp_path / "allan"), "--no-plot"]) == 0
     printed = capsys.readouterr().out
@@ -420,9 +424,10 @@ def _moved(log: dict[str, np.ndarray], what: str) -> dict[str, np.ndarray]:
     if what == "tilted":  # turned by 30 deg about x half way
         c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
         half = len(accel) // 2
-        accel[half:, 1], accel[half:, 2] = c * accel[half:, 1] - s * accel[half:, 2], s * accel[half:, 1] + c * accel[
-            half:, 2
-        ]
+        accel[half:, 1], accel[half:, 2] = (
+            c * accel[half:, 1] - s * accel[half:, 2],
+            s * accel[half:, 1] + c * accel[half:, 2],
+        )
     elif what == "turning":  # 10 deg/s about y for 3 s
         rate[600:630, 1] += 10.0 * DEG
     elif what == "spinning":  # 6 deg/s all along
@@ -435,8 +440,11 @@ def _moved(log: dict[str, np.ndarray], what: str) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize(
     ("what", "message"),
     [
-        ("tilted", r"column accel_m_s2\[:, 0\]..accel_m_s2\[:, 2\]: the specific force over the samples \d+..\d+ "
-         r"\(t = [\d.]+..[\d.]+ s\) points 15 deg away from the record's mean direction, more than 5 deg"),
+        (
+            "tilted",
+            r"column accel_m_s2\[:, 0\]..accel_m_s2\[:, 2\]: the specific force over the samples \d+..\d+ "
+            r"\(t = [\d.]+..[\d.]+ s\) points 15 deg away from the record's mean direction, more than 5 deg",
+        ),
         ("turning", r"index 6[01]0, column rate_rad_s\[:, 1\]: the mean rate over the samples 6[01]0..6[01]9"),
         ("spinning", r"column rate_rad_s\[:, 2\]: the record's mean rate is 6 deg/s, more than 5 deg/s"),
         ("accelerating", r"index 3[01]0, column accel_m_s2.*\|a\| = 12.8"),
@@ -455,16 +463,22 @@ def test_a_gravity_compensated_record_is_named_at_its_first_line_and_accepted_wh
     lines, log = _csv_text()
     compensated = dict(log, accel_m_s2=log["accel_m_s2"] - [0.0, 0.0, G])
     path = write_csv(tmp_path / "compensated.csv", compensated)  # line 1 a comment, 2 the header
-    with pytest.raises(sins.SinsError, match=r"compensated.csv: line 3, column ax_m_s2..az_m_s2: the record's mean "
-                       r"specific force has \|a\| = 0.0\d+ m/s\^2, .*gravity looks removed.*gravity_removed=True "
-                       r"\(sins allan --gravity-removed\)"):
+    with pytest.raises(
+        sins.SinsError,
+        match=r"compensated.csv: line 3, column ax_m_s2..az_m_s2: the record's mean "
+        r"specific force has \|a\| = 0.0\d+ m/s\^2, .*gravity looks removed.*gravity_removed=True "
+        r"\(sins allan --gravity-removed\)",
+    ):
         sins.allan(path)
     base = sins.allan(log)
     said = sins.allan(path, gravity_removed=True)
     assert np.allclose(said.adev, base.adev, rtol=1e-6)
     # a record with gravity said to have none is refused the other way round
-    with pytest.raises(sins.SinsError, match=r"line 3, .*\|a\| = 9.8\d* m/s\^2, more than 1 m/s\^2 from 0: the record "
-                       "measures gravity"):
+    with pytest.raises(
+        sins.SinsError,
+        match=r"line 3, .*\|a\| = 9.8\d* m/s\^2, more than 1 m/s\^2 from 0: the record "
+        "measures gravity",
+    ):
         sins.allan(write_csv(tmp_path / "plain.csv", log), gravity_removed=True)
     with pytest.raises(TypeError, match="gravity_removed must be a bool"):
         sins.allan(log, gravity_removed="yes")
@@ -489,14 +503,23 @@ def test_samples_quantised_as_coarsely_as_their_noise_are_warned() -> None:
 @pytest.mark.parametrize(
     ("log", "error", "message"),
     [
-        ({"t_s": np.arange(2000.0), "accel_m_s2": np.zeros((2000, 2)), "rate_rad_s": np.zeros((2000, 3))},
-         sins.SinsError, r"log: accel_m_s2 has shape \(2000, 2\); expected \(T, 3\)"),
-        ({"t_s": np.arange(2000.0), "accel_m_s2": np.zeros((2000, 3)), "rate_rad_s": np.zeros((1999, 3))},
-         sins.SinsError, "have 2000, 2000 and 1999 rows"),
+        (
+            {"t_s": np.arange(2000.0), "accel_m_s2": np.zeros((2000, 2)), "rate_rad_s": np.zeros((2000, 3))},
+            sins.SinsError,
+            r"log: accel_m_s2 has shape \(2000, 2\); expected \(T, 3\)",
+        ),
+        (
+            {"t_s": np.arange(2000.0), "accel_m_s2": np.zeros((2000, 3)), "rate_rad_s": np.zeros((1999, 3))},
+            sins.SinsError,
+            "have 2000, 2000 and 1999 rows",
+        ),
         ({"t_s": np.arange(2000.0), "accel_m_s2": np.zeros((2000, 3))}, sins.SinsError, "exactly one of rate_rad_s"),
         ({"t_s": np.arange(2000.0), "accel": 1, "rate_rad_s": 1}, sins.SinsError, "unknown key 'accel'"),
-        ({"t_s": "abc", "accel_m_s2": np.zeros((2000, 3)), "rate_rad_s": np.zeros((2000, 3))},
-         TypeError, r"log\['t_s'\] must be an array of numbers"),
+        (
+            {"t_s": "abc", "accel_m_s2": np.zeros((2000, 3)), "rate_rad_s": np.zeros((2000, 3))},
+            TypeError,
+            r"log\['t_s'\] must be an array of numbers",
+        ),
         (42, TypeError, "log must be a path"),
         ([1.0, 2.0], TypeError, "not list"),
     ],

@@ -144,8 +144,11 @@ def test_arrays_of_other_dtypes_and_strides_are_converted() -> None:
         "int": {"t_s": np.arange(21) / 10, "accel_m_s2": accel.astype(np.int32), "rate_rad_s": np.zeros((21, 3), int)},
         "float32": {"t_s": t, "accel_m_s2": accel.astype(np.float32), "rate_rad_s": np.zeros((21, 3), np.float32)},
         "fortran": {"t_s": t, "accel_m_s2": np.asfortranarray(accel), "rate_rad_s": np.zeros((21, 3), order="F")},
-        "strided": {"t_s": np.linspace(0.0, 2.0, 41)[::2], "accel_m_s2": np.repeat(accel, 2, axis=1)[:, ::2],
-                    "rate_rad_s": np.zeros((21, 6))[:, 1::2]},
+        "strided": {
+            "t_s": np.linspace(0.0, 2.0, 41)[::2],
+            "accel_m_s2": np.repeat(accel, 2, axis=1)[:, ::2],
+            "rate_rad_s": np.zeros((21, 6))[:, 1::2],
+        },
         "lists": {"t_s": t.tolist(), "accel_m_s2": accel.tolist(), "rate_rad_s": [[0, 0, 0]] * 21},
     }
     for name, flight in variants.items():

@@ -1151,12 +1151,15 @@ def test_ctrl_c_while_numpy_reads_an_argument_is_a_keyboard_interrupt(where: str
             return np.zeros(self.shape)
 
     if where == "params":
+
         def call() -> Any:
             return sins.run_batch(BATCH_SCENARIO, SlowArray((3, 24)))
     else:
         flight = {"t_s": SlowArray((3,)), "accel_m_s2": np.zeros((3, 3)), "rate_rad_s": np.zeros((3, 3))}
+
         def call():
             return sins.Scenario.from_dict(flight_scenario_dict(flight, 1.0))
+
     latency, _ = interrupt_during(call, 0.3, "pthread_kill")
     assert latency < 1.0
 

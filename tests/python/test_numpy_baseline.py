@@ -63,9 +63,7 @@ def test_histories_agree_at_every_output_time(method: Any) -> None:
 
 
 @pytest.mark.parametrize("method", ["linear", "nonlinear"])
-@pytest.mark.parametrize(
-    "attitude_error", [{"attitude_deg": [0.05, -0.1, 0.2]}, {"rotation_rad": [1e-3, -2e-3, 5e-4]}]
-)
+@pytest.mark.parametrize("attitude_error", [{"attitude_deg": [0.05, -0.1, 0.2]}, {"rotation_rad": [1e-3, -2e-3, 5e-4]}])
 def test_split_steps_short_last_step_and_initial_errors(method: Any, attitude_error: dict[str, Any]) -> None:
     # A step of 0.007 s puts the segment boundary at 1.5 s inside a step (split there into two RK4
     # steps) and ends the 3 s with a shorter step; the initial errors are the scenario's own.

@@ -22,9 +22,7 @@ RADIUS_M, TURN_RAD_S, CLIMB_M_S = 1000.0, 0.1, 20.0
 def helix(hz: float = 10.0, duration_s: float = 20.0) -> dict[str, Any]:
     """A helix about the inertial Y axis with a constant-rate pitch and roll, gravity off."""
     t = np.arange(0.0, duration_s + 0.5 / hz, 1.0 / hz)
-    position = np.column_stack(
-        [RADIUS_M * np.cos(TURN_RAD_S * t), CLIMB_M_S * t, RADIUS_M * np.sin(TURN_RAD_S * t)]
-    )
+    position = np.column_stack([RADIUS_M * np.cos(TURN_RAD_S * t), CLIMB_M_S * t, RADIUS_M * np.sin(TURN_RAD_S * t)])
     attitude = np.column_stack([np.full_like(t, 10.0), 5.0 + 2.0 * t, -20.0 + 4.0 * t])
     return {
         "duration_s": duration_s,
@@ -39,9 +37,7 @@ def test_a_trajectory_run_follows_the_given_path() -> None:
     d = helix()
     result = sins.run(sins.Scenario.from_dict(d))
     t = result.t
-    expected = np.column_stack(
-        [RADIUS_M * np.cos(TURN_RAD_S * t), CLIMB_M_S * t, RADIUS_M * np.sin(TURN_RAD_S * t)]
-    )
+    expected = np.column_stack([RADIUS_M * np.cos(TURN_RAD_S * t), CLIMB_M_S * t, RADIUS_M * np.sin(TURN_RAD_S * t)])
     np.testing.assert_allclose(result.r, expected, rtol=0, atol=1e-4)
     # The derived rate of the pitch and roll: omega_x is the roll rate, 4 deg/s.
     np.testing.assert_allclose(result.rate[:, 0], np.radians(4.0), rtol=1e-6)
@@ -72,6 +68,7 @@ def test_the_dict_form_keeps_the_trajectory_as_arrays() -> None:
 def test_quaternions_give_the_same_flight() -> None:
     d = helix()
     psi, theta, gamma = (np.radians(d["flight"]["attitude_deg"][:, i]) for i in range(3))
+
     # A = R_Y(psi) R_Z(theta) R_X(gamma) of eq. (2) as a product of quaternions.
     def q(axis: int, angle: np.ndarray) -> np.ndarray:
         out = np.zeros((angle.size, 4))
@@ -197,7 +194,7 @@ def write_orbit(folder: Path, spoil: Any, fmt: str = "%.17g") -> Path:
     header = "t_s,x_m,y_m,z_m,psi_deg,theta_deg,gamma_deg"
     np.savetxt(folder / "orbit.csv", rows, fmt=fmts, delimiter=",", header=header, comments="")
     (folder / "s.toml").write_text(
-        'duration_s = 590.0\nstep_s = 0.05\n[gravity]\nearth_center_m = [0.0, 0.0, 0.0]\n'
+        "duration_s = 590.0\nstep_s = 0.05\n[gravity]\nearth_center_m = [0.0, 0.0, 0.0]\n"
         '[flight]\ntrajectory_csv = "orbit.csv"\n'
     )
     return folder / "s.toml"

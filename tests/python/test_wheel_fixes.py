@@ -386,13 +386,16 @@ class SlowArray:
 @pytest.mark.parametrize("where", ["params", "flight array"])
 def test_ctrl_c_while_numpy_reads_an_argument_is_a_keyboard_interrupt(where: str) -> None:
     if where == "params":
+
         def call() -> Any:
             return sins.run_batch(small(), SlowArray((3, 24)))
     else:
         flight = {"t_s": [0.0, 1.0], "accel_m_s2": SlowArray((2, 3)), "rate_rad_s": np.zeros((2, 3))}
         d = {"duration_s": 1.0, "step_s": 0.05, "flight": flight}
+
         def call():
             return sins.Scenario.from_dict(d)
+
     latency, _ = latency_of_ctrl_c(call, after_s=0.2)
     assert latency < 0.5
 

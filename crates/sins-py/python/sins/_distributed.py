@@ -189,8 +189,7 @@ def _check_params_type(params: Any) -> None:
     ``SinsError`` (a wrong value)."""
     if params is None or isinstance(params, (str, bytes, Mapping, set, frozenset, int, float, complex)):
         raise TypeError(
-            "params must be an (N, 24) array of numbers (a numpy array or a list of rows), "
-            f"not {type(params).__name__}"
+            f"params must be an (N, 24) array of numbers (a numpy array or a list of rows), not {type(params).__name__}"
         )
 
 

@@ -317,9 +317,7 @@ def _from_dict(log: Mapping[str, Any]) -> _Record:
     data = values[:, 1:].copy()
     if rate_key == "rate_deg_s":
         data[:, 3:] *= _DEG
-    return _Record(
-        t=t.copy(), data=data, columns=columns, where=lambda i: f"index {i}", prefix="log: ", source=None
-    )
+    return _Record(t=t.copy(), data=data, columns=columns, where=lambda i: f"index {i}", prefix="log: ", source=None)
 
 
 def _read(log: Any) -> _Record:

@@ -202,16 +202,26 @@ def _plot_triad(
 def plot_position_errors(results: Any, title: str = "") -> Figure:
     """Fig. 7: position errors dx, dy, dz, m."""
     return _plot_triad(
-        _normalise(results), "dr", (r"$\delta x$", r"$\delta y$", r"$\delta z$"), 1.0, "position error, m",
-        "Position errors, inertial frame (cf. Fig. 7)", title,
+        _normalise(results),
+        "dr",
+        (r"$\delta x$", r"$\delta y$", r"$\delta z$"),
+        1.0,
+        "position error, m",
+        "Position errors, inertial frame (cf. Fig. 7)",
+        title,
     )
 
 
 def plot_velocity_errors(results: Any, title: str = "") -> Figure:
     """Fig. 8: velocity errors dvx, dvy, dvz, m/s."""
     return _plot_triad(
-        _normalise(results), "dv", (r"$\delta V_x$", r"$\delta V_y$", r"$\delta V_z$"), 1.0, "velocity error, m/s",
-        "Velocity errors, inertial frame (cf. Fig. 8)", title,
+        _normalise(results),
+        "dv",
+        (r"$\delta V_x$", r"$\delta V_y$", r"$\delta V_z$"),
+        1.0,
+        "velocity error, m/s",
+        "Velocity errors, inertial frame (cf. Fig. 8)",
+        title,
     )
 
 
@@ -324,16 +334,34 @@ ANALYSIS_COMPONENTS = ("dx", "dy", "dz", "dvx", "dvy", "dvz", "dpsi", "dtheta", 
 MAX_SAMPLE_LINES = 30
 #: The SI unit of each component.
 COMPONENT_UNITS = {
-    "dx": "m", "dy": "m", "dz": "m", "dvx": "m/s", "dvy": "m/s", "dvz": "m/s",
-    "dpsi": "rad", "dtheta": "rad", "dgamma": "rad", "phi_x": "rad", "phi_y": "rad", "phi_z": "rad",
+    "dx": "m",
+    "dy": "m",
+    "dz": "m",
+    "dvx": "m/s",
+    "dvy": "m/s",
+    "dvz": "m/s",
+    "dpsi": "rad",
+    "dtheta": "rad",
+    "dgamma": "rad",
+    "phi_x": "rad",
+    "phi_y": "rad",
+    "phi_z": "rad",
 }
 #: The colour of a source's bar by its group's triad.
 SOURCE_COLORS = {"accelerometer": "tab:blue", "gyro": "tab:orange", "initial": "tab:green"}
 _LABELS = {
-    "dx": r"$\delta x$", "dy": r"$\delta y$", "dz": r"$\delta z$",
-    "dvx": r"$\delta V_x$", "dvy": r"$\delta V_y$", "dvz": r"$\delta V_z$",
-    "dpsi": r"$\delta\psi$ (yaw)", "dtheta": r"$\delta\vartheta$ (pitch)", "dgamma": r"$\delta\gamma$ (roll)",
-    "phi_x": r"$\phi_x$", "phi_y": r"$\phi_y$", "phi_z": r"$\phi_z$",
+    "dx": r"$\delta x$",
+    "dy": r"$\delta y$",
+    "dz": r"$\delta z$",
+    "dvx": r"$\delta V_x$",
+    "dvy": r"$\delta V_y$",
+    "dvz": r"$\delta V_z$",
+    "dpsi": r"$\delta\psi$ (yaw)",
+    "dtheta": r"$\delta\vartheta$ (pitch)",
+    "dgamma": r"$\delta\gamma$ (roll)",
+    "phi_x": r"$\phi_x$",
+    "phi_y": r"$\phi_y$",
+    "phi_z": r"$\phi_z$",
 }
 
 
