@@ -19,6 +19,7 @@ import pytest
 
 import sins
 from sins import cli
+from sins.cli import stats as stats_cli
 
 SCENARIO = """
 duration_s = 2.0
@@ -149,8 +150,8 @@ def test_stats_refuses_a_monte_carlo_past_the_limit_without_no_time_limit(
 def test_stats_runs_past_the_limit_with_no_time_limit_and_not_with_force(
     scenario: Path, tmp_path: Path, capsys: Any, monkeypatch: Any
 ) -> None:
-    monkeypatch.setattr(cli, "STATS_LIMIT_S", 1e-6)
-    monkeypatch.setattr(cli, "CALIBRATE_ABOVE_RUNS", 10)
+    monkeypatch.setattr(stats_cli, "STATS_LIMIT_S", 1e-6)
+    monkeypatch.setattr(stats_cli, "CALIBRATE_ABOVE_RUNS", 10)
     assert main("stats", scenario, "--out", tmp_path / "o", "--runs", "1000", "--no-plot") == 2
     assert "--no-time-limit" in capsys.readouterr().err
     # --force is for files only: it no longer lifts the time limit.
@@ -180,7 +181,7 @@ def test_the_stats_time_estimate_does_not_follow_the_load_of_the_machine(scenari
     # A loaded machine stretches the wall time of the calibration (here 4 times, as 8 programs
     # on 2 cores do) but not its CPU time: the estimate, and so the refusal, stays.
     s = sins.Scenario.from_toml(str(scenario))
-    monkeypatch.setattr(cli, "CALIBRATE_ABOVE_RUNS", 10)
+    monkeypatch.setattr(stats_cli, "CALIBRATE_ABOVE_RUNS", 10)
     idle = [cli.estimate_stats_seconds(s, 100_000, 0, "all", 0) for _ in range(3)]
     real = time.perf_counter
     monkeypatch.setattr(time, "perf_counter", lambda: 4.0 * real())

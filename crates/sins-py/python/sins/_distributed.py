@@ -16,7 +16,7 @@
 
 Scenarios travel to the workers pickled as their TOML text (``Scenario.__reduce__``): a relative
 ``flight.csv`` is read from the scenario's folder on the worker, which must see the same files.
-Dask is imported only here, and only when a client is given.
+Dask is imported only when a client is given (the clients sins opens itself: :mod:`sins._dask`).
 """
 
 from __future__ import annotations
@@ -25,11 +25,19 @@ import math
 import operator
 import uuid
 from collections.abc import Iterator, Mapping
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Literal, cast
 
 import numpy as np
 
-from sins import _sins
+from sins import _dask, _sins
+
+if TYPE_CHECKING:  # pragma: no cover
+    from sins._sins import _MonteCarloSums
+
+#: What a Monte Carlo samples: the linear model, or the exact error (a batch's methods too).
+Sampling = Literal["linear", "nonlinear"]
+#: What a batch does with a row that fails.
+OnError = Literal["raise", "report"]
 
 #: Tasks per worker thread a Monte Carlo or a batch is split into (more evens out the load, fewer
 #: spends less on the scheduler: about a millisecond per task, see the README's cost table).
@@ -46,14 +54,6 @@ def _as_scenario(scenario: Any) -> Any:
             "(a file: sins.Scenario.from_toml(path))"
         )
     return scenario
-
-
-def _threads(client: Any) -> int:
-    """The worker threads of ``client``'s cluster (at least 1)."""
-    try:
-        return max(1, sum(client.nthreads().values()))
-    except Exception:  # a client without a cluster yet: one task per unit range is still right
-        return 1
 
 
 def _ranges(count: int, pieces: int) -> list[tuple[int, int]]:
@@ -84,7 +84,9 @@ def _in_order(client: Any, futures: list[Any]) -> Iterator[tuple[int, Any]]:
         raise
 
 
-def _partials(scenario: Any, sampling: str, runs: int, seed: int, at: Any, start: int, stop: int) -> list[dict]:
+def _partials(
+    scenario: Any, sampling: Sampling, runs: int, seed: int, at: Any, start: int, stop: int
+) -> list[_MonteCarloSums]:
     """A worker's task: the sums of units ``start..stop``."""
     return _sins._monte_carlo_partials(scenario, sampling, runs, seed, at, start, stop)
 
@@ -103,7 +105,9 @@ def _whole(value: Any, name: str) -> int:
     return n
 
 
-def _fold(client: Any, futures: list[Any], stage: str, runs: int, unit_samples: list[int], progress: Any) -> dict:
+def _fold(
+    client: Any, futures: list[Any], stage: str, runs: int, unit_samples: list[int], progress: Any
+) -> dict[str, np.ndarray]:
     """The sums of every unit merged in unit order, from tasks over contiguous unit ranges:
     element-wise float64 additions from zero in the local run's order."""
     first: np.ndarray | None = None
@@ -166,9 +170,10 @@ def statistics(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", _sins.SinsWarning)
         _sins.statistics(scenario, 0, seed_n, 0, at=at)
-    sums: dict[str, dict | None] = {"linear": None, "nonlinear": None}
-    threads = _threads(client)
-    for stage, n in (("linear", runs_n), ("nonlinear", nonlinear_n)):
+    sums: dict[str, dict[str, np.ndarray] | None] = {"linear": None, "nonlinear": None}
+    threads = _dask.threads(client)
+    stages: tuple[tuple[Sampling, int], ...] = (("linear", runs_n), ("nonlinear", nonlinear_n))
+    for stage, n in stages:
         if n == 0:
             continue
         units, per_unit = _sins._monte_carlo_units(scenario, stage, n)
@@ -193,7 +198,7 @@ def _check_params_type(params: Any) -> None:
         )
 
 
-def _batch_rows(scenario: Any, params: np.ndarray, method: str, final_only: bool) -> dict[str, Any]:
+def _batch_rows(scenario: Any, params: np.ndarray, method: Sampling, final_only: bool) -> dict[str, Any]:
     """A worker's task: ``run_batch`` of one chunk of rows, as plain arrays (which pickle)."""
     b = _sins.run_batch(scenario, params, method=method, on_error="report", final_only=final_only)
     return {
@@ -226,9 +231,11 @@ def run_batch(
     included); a failed row keeps its index in the whole batch. Without it, the threads of this
     process."""
     _check_params_type(params)
+    # The core refuses any other string, naming it; typed here as the core takes them.
+    core_method, core_on_error = cast(Sampling, method), cast(OnError, on_error)
     if client is None:
         return _sins.run_batch(
-            scenario, params, method=method, progress=progress, on_error=on_error, final_only=final_only
+            scenario, params, method=core_method, progress=progress, on_error=core_on_error, final_only=final_only
         )
     scenario = _as_scenario(scenario)
     try:
@@ -238,18 +245,20 @@ def run_batch(
     if array is None or array.ndim != 2 or array.shape[0] == 0 or array.dtype.kind not in "fiu":
         # The local call says what is wrong with them (or runs no rows).
         return _sins.run_batch(
-            scenario, params, method=method, progress=progress, on_error=on_error, final_only=final_only
+            scenario, params, method=core_method, progress=progress, on_error=core_on_error, final_only=final_only
         )
     # The scenario, the method, on_error, final_only and the shape, checked as the local call does.
-    _sins.run_batch(scenario, array[:0], method=method, on_error=on_error, final_only=final_only)
+    _sins.run_batch(scenario, array[:0], method=core_method, on_error=core_on_error, final_only=final_only)
     if progress is not None and not callable(progress):
         raise TypeError(f"progress must be a callable progress(done, total) or None, not {type(progress).__name__}")
     array = np.ascontiguousarray(array, dtype=np.float64)
     rows = array.shape[0]
-    ranges = _ranges(rows, TASKS_PER_THREAD * _threads(client))
+    ranges = _ranges(rows, TASKS_PER_THREAD * _dask.threads(client))
     token = uuid.uuid4().hex
     futures = [
-        client.submit(_batch_rows, scenario, array[a:b], method, final_only, pure=False, key=f"sins-batch-{a}-{token}")
+        client.submit(
+            _batch_rows, scenario, array[a:b], core_method, final_only, pure=False, key=f"sins-batch-{a}-{token}"
+        )
         for a, b in ranges
     ]
     parts: list[dict[str, Any]] = []
@@ -276,7 +285,7 @@ def run_batch(
     return _sins._batch_from_parts(
         scenario,
         array.copy(),
-        method,
+        core_method,
         final_only,
         stacked["dr"],
         stacked["dv"],

@@ -34,6 +34,8 @@ and for the error budget and the statistics (``sins budget``, ``sins stats``):
 ``batch.png``                 :func:`plot_batch`: histograms of a batch's final errors
 ``allan.png``                 :func:`plot_allan`: the Allan deviation per axis, log-log, with
                               each fitted process and their sum (``sins allan``)
+``study.png``                 :func:`plot_study`: a trade study's cases against the limits
+                              (``sins study``; also ``sins.study.plot_study``)
 ============================  =============================================================
 
 Each ``plot_*`` returns a :class:`matplotlib.figure.Figure`; :func:`save_figure` writes one (to a
@@ -44,6 +46,7 @@ each ``save_*`` plots and saves. Without matplotlib they raise :class:`PlotsUnav
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -94,7 +97,7 @@ def _new_figure(nrows: int = 1, ncols: int = 1, size: tuple[float, float] = (8.0
     return fig, axes
 
 
-def save_figure(fig: Figure, path: str | Path) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
     """Saves ``fig`` as a PNG at :data:`DPI` and releases it. The PNG goes to a temporary file in
     the same folder, then is renamed onto ``path``: a failed save leaves an earlier file intact."""
     from sins._output import atomic_write
@@ -705,3 +708,65 @@ def plot_allan(result: Any, title: str = "") -> Figure:
 def save_allan(path: str | Path, result: Any, title: str = "") -> Path:
     """Writes :func:`plot_allan` to ``path``."""
     return save_figure(plot_allan(result, title=title), path)
+
+
+# --------------------------------------------------------------------------------------------
+# Trade studies
+
+
+def plot_study(result: Any, title: str = "") -> Figure:
+    """The cases against the limits: one panel per requirement, its achieved value per case as a
+    bar (green met, red not; a failed case marked "error") and the limit as a dashed line; without
+    requirements one panel per position, velocity and angle component of the final 3-sigma
+    (covariance); ``result`` is a :class:`sins.StudyResult`."""
+    names = [r["case"] for r in result.rows]
+    panels: list[tuple[str, str, str | None, str | None]]
+    if result.requirements:
+        panels = [(stem, f"{stem}_achieved", f"{stem}_limit", f"{stem}_verdict") for stem in result.requirements]
+    else:
+        panels = [(f"3-sigma {c}", f"3sigma_{c}", None, None) for c in ANALYSIS_COMPONENTS]
+    cols = 1 if len(panels) == 1 else 2 if len(panels) <= 4 else 3
+    rows_n = math.ceil(len(panels) / cols)
+    fig, axes = _new_figure(rows_n, cols, (5.0 * cols, 1.5 + 0.35 * max(len(names), 1) * rows_n))
+    for i, ax in enumerate(axes.flat):
+        if i >= len(panels):
+            ax.set_visible(False)
+            continue
+        label, value_key, limit_key, verdict_key = panels[i]
+        scale, unit = 1.0, ""
+        if limit_key is None:
+            component = value_key.removeprefix("3sigma_")
+            unit, scale = display_unit(
+                "m" if component[:2] in ("dx", "dy", "dz") else "m/s" if component.startswith("dv") else "rad"
+            )
+        values = [float(r.get(value_key, math.nan)) * scale for r in result.rows]
+        colors = [
+            "tab:gray"
+            if r["status"] != "ok"
+            else "tab:green"
+            if verdict_key is None or r.get(verdict_key) == "met"
+            else "tab:red"
+            for r in result.rows
+        ]
+        y = list(range(len(names)))[::-1]
+        ax.barh(y, values, color=colors, height=0.6)
+        if limit_key is not None:
+            unit = next((str(r[f"{label}_unit"]) for r in result.rows if f"{label}_unit" in r), "")
+        for yi, r in zip(y, result.rows):
+            if r["status"] != "ok":
+                ax.text(0.0, yi, " error", va="center", fontsize=7, color="tab:gray")
+        limits = {float(r[limit_key]) for r in result.rows if limit_key is not None and limit_key in r}
+        for limit in sorted(limits):
+            ax.axvline(limit, color="k", lw=1.0, ls="--")
+        ax.set_yticks(y, names, fontsize=7)
+        ax.set_title(f"{label}" + (f", {unit}" if unit else "") + (" (dashed: limit)" if limits else ""), fontsize=9)
+        ax.tick_params(axis="x", labelsize=7)
+        ax.grid(True, axis="x", alpha=0.3)
+    what = f"{len(result.rows)} of {result.cases} cases"
+    _suptitle(fig, f"{title}: {what}" if title else what)
+    return fig
+
+
+def save_study(path: str | os.PathLike[str], result: Any, title: str = "") -> Path:
+    """Writes :func:`plot_study` to ``path``."""
+    return save_figure(plot_study(result, title=title), path)

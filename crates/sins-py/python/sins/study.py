@@ -27,7 +27,15 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Callable
 
-from sins import _counts, _sins
+from sins import _dask, _sins
+
+# Public names of this module that live where they belong: the figure of a study beside the other
+# figures, the LocalCluster and the worker count with the rest of the Dask handling.
+from sins._dask import WORKERS_INVALID as WORKERS_INVALID
+from sins._dask import local_cluster as local_cluster
+from sins._dask import worker_count as worker_count
+from sins.plots import plot_study as plot_study
+from sins.plots import save_study as save_study
 
 #: The sections whose alternatives may name subsections (``[grid.alternatives.uncertainty.gyro.x]``).
 NESTED_SECTIONS = {"uncertainty": ("accelerometer", "gyro", "initial_errors")}
@@ -99,17 +107,6 @@ class Study:
         self.at = at
 
 
-def worker_count(value: Any, name: str = "workers") -> int:
-    """``value`` as a number of worker processes, at least 1: a ``TypeError`` for what is not an
-    integer (a bool, a float, a string), a :class:`sins.SinsError` below 1, with the words of
-    ``sins study --workers``."""
-    return _counts.at_least_one(value, name, WORKERS_INVALID)
-
-
-#: Why a worker count below 1 is refused (the command line's words too).
-WORKERS_INVALID = "is invalid: at least 1 worker"
-
-
 def _count(d: Mapping[str, Any], key: str) -> int:
     value = d.get(key, 0)
     if isinstance(value, bool) or not isinstance(value, int) or value < 0 or value == 1 and key != "seed":
@@ -168,12 +165,12 @@ def _alternatives(table: Any, path: tuple[str, ...] = ()) -> list[tuple[str, lis
         # A dimension given both ways (`"uncertainty.gyro"` and `uncertainty.gyro`) is one.
         merged: dict[str, list[tuple[str, dict[str, Any]]]] = {}
         for dimension, sub in table.items():
-            for name, options in _alternatives(sub, (dimension,)):
+            for name, found in _alternatives(sub, (dimension,)):
                 known = {n for n, _ in merged.get(name, [])}
-                twice = [n for n, _ in options if n in known]
+                twice = [n for n, _ in found if n in known]
                 if twice:
                     raise StudyError(f"[grid.alternatives.{name}.{twice[0]}] is given twice")
-                merged.setdefault(name, []).extend(options)
+                merged.setdefault(name, []).extend(found)
         return list(merged.items())
     dimension = ".".join(path)
     nested = NESTED_SECTIONS.get(dimension, ())
@@ -205,8 +202,8 @@ def _grid_cases(grid: Mapping[str, Any], folder: Path) -> list[Case]:
         raise StudyError('[grid]: base = "path.toml" (the base scenario, relative to the study file) is required')
     base_path = folder / grid["base"]
     base_name = str(grid.get("name", Path(grid["base"]).stem))
-    sections = _alternatives(grid.get("alternatives", {}))
-    combos = itertools.product(*[[(section, n, v) for n, v in options] for section, options in sections])
+    dimensions = _alternatives(grid.get("alternatives", {}))
+    combos = itertools.product(*[[(dimension, n, v) for n, v in options] for dimension, options in dimensions])
     try:
         base = _sins.Scenario.from_toml(str(base_path))
         base_dict = base.to_dict()
@@ -215,10 +212,10 @@ def _grid_cases(grid: Mapping[str, Any], folder: Path) -> list[Case]:
         message = str(e) if str(base_path) in str(e) else f"{base_path}: {e}"
         return [Case(n, error=message) for n in names]
     cases = []
+    sections = [*SECTIONS, *(k for k, v in base_dict.items() if isinstance(v, dict))]
     for combo in combos:
         name = base_name + "".join(f"/{section}={option}" for section, option, _ in combo)
         d = copy.deepcopy(base_dict)
-        sections = [*SECTIONS, *(k for k, v in base_dict.items() if isinstance(v, dict))]
         try:
             for section, _, values in combo:
                 _merge(d, _partial(section, values, sections))
@@ -411,24 +408,6 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
-def local_cluster(workers: int) -> Any:
-    """A ``dask.distributed.LocalCluster`` of ``workers`` processes of one thread each (each
-    case's own threads: one per worker, ``RAYON_NUM_THREADS=1``, so the workers share the cores)."""
-    import logging
-
-    from dask.distributed import LocalCluster
-
-    return LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=":0",
-        env={"RAYON_NUM_THREADS": "1"},
-        # The workers' own log lines (a task cancelled by Ctrl-C, say) are not the user's business.
-        silence_logs=logging.CRITICAL,
-    )
-
-
 def study(
     path_or_dict: str | os.PathLike[str] | Mapping[str, Any],
     client: Any = None,
@@ -451,20 +430,25 @@ def study(
     spec = load(path_or_dict, base_dir=base_dir)
     started = time.perf_counter()
     if client is None and workers is not None:
-        try:
-            from dask.distributed import Client
-        except ImportError as e:
+        why = _dask.missing()
+        if why is not None:
             raise ImportError(
-                f"sins.study(workers=...) needs Dask, which cannot be imported ({e}): install it with "
+                f"sins.study(workers=...) needs Dask, which cannot be imported ({why}): install it with "
                 "`pip install 'sins[dask]'`, or run the study in this process (no workers, no client)"
-            ) from None
+            )
+        own = _dask.open_client(workers=workers)
+        try:
+            return run_study(spec, own, progress, started)
+        finally:
+            _dask.close_client(own)
+    return run_study(spec, client, progress, started)
 
-        with local_cluster(workers) as cluster, Client(cluster) as own:
-            return _run(spec, own, progress, started)
-    return _run(spec, client, progress, started)
 
-
-def _run(spec: Study, client: Any, progress: Any, started: float) -> StudyResult:
+def run_study(spec: Study, client: Any, progress: Any, started: float) -> StudyResult:
+    """The rows of the cases of ``spec``: on ``client``'s workers, one task each, or without one
+    one after the other in this process; ``progress(row, done, total)`` as each case finishes, the
+    study's time counted from ``started``. Ctrl-C cancels the cases not finished and raises
+    :class:`StudyInterrupted` with the finished rows."""
     rows: list[dict[str, Any]] = []
     total = len(spec.cases)
     engine = "in-process" if client is None else f"dask: {client.scheduler.address}"
@@ -504,64 +488,3 @@ def _run(spec: Study, client: Any, progress: Any, started: float) -> StudyResult
         client.cancel(futures)
         raise
     return StudyResult(spec, rows, engine, time.perf_counter() - started)
-
-
-def plot_study(result: StudyResult, title: str = "") -> Any:
-    """The cases against the limits: one panel per requirement, its achieved value per case as a
-    bar (green met, red not; a failed case marked "error") and the limit as a dashed line; without
-    requirements one panel per position, velocity and angle component of the final 3-sigma
-    (covariance)."""
-    from sins.plots import _new_figure, _suptitle, display_unit
-
-    names = [r["case"] for r in result.rows]
-    if result.requirements:
-        panels = [(stem, f"{stem}_achieved", f"{stem}_limit", f"{stem}_verdict") for stem in result.requirements]
-    else:
-        panels = [(f"3-sigma {c}", f"3sigma_{c}", None, None) for c in _sins.COMPONENTS[:9]]
-    cols = 1 if len(panels) == 1 else 2 if len(panels) <= 4 else 3
-    rows_n = math.ceil(len(panels) / cols)
-    fig, axes = _new_figure(rows_n, cols, (5.0 * cols, 1.5 + 0.35 * max(len(names), 1) * rows_n))
-    for i, ax in enumerate(axes.flat):
-        if i >= len(panels):
-            ax.set_visible(False)
-            continue
-        label, value_key, limit_key, verdict_key = panels[i]
-        scale, unit = 1.0, ""
-        if limit_key is None:
-            component = value_key.removeprefix("3sigma_")
-            unit, scale = display_unit(
-                "m" if component[:2] in ("dx", "dy", "dz") else "m/s" if component.startswith("dv") else "rad"
-            )
-        values = [float(r.get(value_key, math.nan)) * scale for r in result.rows]
-        colors = [
-            "tab:gray"
-            if r["status"] != "ok"
-            else "tab:green"
-            if verdict_key is None or r.get(verdict_key) == "met"
-            else "tab:red"
-            for r in result.rows
-        ]
-        y = list(range(len(names)))[::-1]
-        ax.barh(y, values, color=colors, height=0.6)
-        if limit_key is not None:
-            unit = next((str(r[f"{label}_unit"]) for r in result.rows if f"{label}_unit" in r), "")
-        for yi, r in zip(y, result.rows):
-            if r["status"] != "ok":
-                ax.text(0.0, yi, " error", va="center", fontsize=7, color="tab:gray")
-        limits = {float(r[limit_key]) for r in result.rows if limit_key is not None and limit_key in r}
-        for limit in sorted(limits):
-            ax.axvline(limit, color="k", lw=1.0, ls="--")
-        ax.set_yticks(y, names, fontsize=7)
-        ax.set_title(f"{label}" + (f", {unit}" if unit else "") + (" (dashed: limit)" if limits else ""), fontsize=9)
-        ax.tick_params(axis="x", labelsize=7)
-        ax.grid(True, axis="x", alpha=0.3)
-    what = f"{len(result.rows)} of {result.cases} cases"
-    _suptitle(fig, f"{title}: {what}" if title else what)
-    return fig
-
-
-def save_study(path: str | os.PathLike[str], result: StudyResult, title: str = "") -> Path:
-    """Writes :func:`plot_study` to ``path``."""
-    from sins.plots import save_figure
-
-    return save_figure(plot_study(result, title=title), path)
