@@ -9,7 +9,7 @@ from typing import Any
 
 from sins._output import OutputDir
 from sins.allan import AllanUnavailable, allan
-from sins.allan import _require as require_allantools
+from sins.allan._deviation import require_allantools
 from sins.cli._common import (
     EXIT_OK,
     CliError,
