@@ -83,8 +83,18 @@ def test_linear_and_nonlinear_agree_for_small_errors(flight_scenario: sins.Scena
         assert np.abs(a - b).max() <= scale * np.abs(a).max() + 1e-12, name
 
 
-def test_run_accepts_a_dict(still: dict[str, Any]) -> None:
-    np.testing.assert_array_equal(sins.run(still).t, sins.run(sins.Scenario.from_dict(still)).t)
+@pytest.mark.parametrize("make", [still_dict, flight_dict], ids=["still", "flight"])
+def test_run_accepts_a_dict(make: Any) -> None:
+    # The same run from the dict as from the Scenario made of it: every output array, bit for bit
+    # (the flight, with sensor errors and motion, has no array that is zero whatever was lost).
+    d = make()
+    from_dict, from_scenario = sins.run(d), sins.run(sins.Scenario.from_dict(d))
+    arrays = [n for n in dir(from_dict) if not n.startswith("_") and isinstance(getattr(from_dict, n), np.ndarray)]
+    assert set(arrays) >= {"t", *SERIES, "max_abs", "max_abs_t"}, arrays
+    for name in arrays:
+        np.testing.assert_array_equal(getattr(from_dict, name), getattr(from_scenario, name), err_msg=name, strict=True)
+    for name in ("method", "warnings", "closure", "trajectory_fit", "earth"):
+        assert getattr(from_dict, name) == getattr(from_scenario, name), name
 
 
 def test_a_start_near_vertical_warns() -> None:
