@@ -62,6 +62,10 @@ did not (``DIR/.sins-run.json`` records what sins wrote), so a folder holds one 
 Exit codes: 0 on success, 2 for a bad scenario, an unreadable or unwritable file, a missing optional
 dependency (matplotlib for the figures) or a bad command line; never a traceback for bad input.
 ``check`` exits 1 when a requirement is not met, ``batch`` when a row failed.
+
+Each command is a module of this package that adds its own subparser and handler (``run`` with
+``example`` and ``imu``, ``budget``, ``stats``, ``check``, ``batch``, ``allan``, ``study``); what
+they share (flags, number formats, the Dask client's flags) is in ``_common``.
 """
 
 from __future__ import annotations

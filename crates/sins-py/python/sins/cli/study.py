@@ -34,24 +34,6 @@ from sins.plots import save_study
 from sins.study import StudyError, StudyInterrupted, load, run_study
 
 
-def add_parser(sub: Any) -> None:
-    """The ``study`` subcommand on the parser's subparsers."""
-    p = sub.add_parser(
-        "study",
-        help="a trade study: many scenarios checked and given their statistics, on a Dask cluster",
-        description="Every case of STUDY.toml (scenario paths, and a grid of a base scenario crossed with named "
-        "alternatives of its sections): the final 3-sigma of each component, every requirement's achieved value, "
-        "margin and verdict, and its time: study.csv and study.png. On a Dask LocalCluster (--workers, default: "
-        "the cores) or a running scheduler (--scheduler); in this process without Dask, with the same numbers. "
-        "Exit 0 when every case ran and met every requirement, 1 otherwise, 2 for bad input.",
-    )
-    p.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file (docs/STUDY.md)")
-    add_out(p, "study.csv and study.png")
-    add_cluster_options(p, "the cases", "default: the cores of this machine")
-    add_plots(p, True, "study.png")
-    p.set_defaults(handler=cmd_study)
-
-
 class _CaseProgress:
     """One line on stderr per finished case, with the time since ``started`` (the study's start,
     the one its closing total counts from)."""
@@ -135,3 +117,21 @@ def cmd_study(args: argparse.Namespace) -> int:
         )
         return 130
     return EXIT_OK if not failed and not not_met else EXIT_NOT_MET
+
+
+def add_parser(sub: Any) -> None:
+    """The ``study`` subcommand on the parser's subparsers."""
+    p = sub.add_parser(
+        "study",
+        help="a trade study: many scenarios checked and given their statistics, on a Dask cluster",
+        description="Every case of STUDY.toml (scenario paths, and a grid of a base scenario crossed with named "
+        "alternatives of its sections): the final 3-sigma of each component, every requirement's achieved value, "
+        "margin and verdict, and its time: study.csv and study.png. On a Dask LocalCluster (--workers, default: "
+        "the cores) or a running scheduler (--scheduler); in this process without Dask, with the same numbers. "
+        "Exit 0 when every case ran and met every requirement, 1 otherwise, 2 for bad input.",
+    )
+    p.add_argument("study", type=Path, metavar="STUDY.toml", help="the study file (docs/STUDY.md)")
+    add_out(p, "study.csv and study.png")
+    add_cluster_options(p, "the cases", "default: the cores of this machine")
+    add_plots(p, True, "study.png")
+    p.set_defaults(handler=cmd_study)
