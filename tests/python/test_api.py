@@ -83,8 +83,18 @@ def test_linear_and_nonlinear_agree_for_small_errors(flight_scenario: sins.Scena
         assert np.abs(a - b).max() <= scale * np.abs(a).max() + 1e-12, name
 
 
-def test_run_accepts_a_dict(still: dict[str, Any]) -> None:
-    np.testing.assert_array_equal(sins.run(still).t, sins.run(sins.Scenario.from_dict(still)).t)
+@pytest.mark.parametrize("make", [still_dict, flight_dict], ids=["still", "flight"])
+def test_run_accepts_a_dict(make: Any) -> None:
+    # The same run from the dict as from the Scenario made of it: every output array, bit for bit
+    # (the flight, with sensor errors and motion, has no array that is zero whatever was lost).
+    d = make()
+    from_dict, from_scenario = sins.run(d), sins.run(sins.Scenario.from_dict(d))
+    arrays = [n for n in dir(from_dict) if not n.startswith("_") and isinstance(getattr(from_dict, n), np.ndarray)]
+    assert set(arrays) >= {"t", *SERIES, "max_abs", "max_abs_t"}, arrays
+    for name in arrays:
+        np.testing.assert_array_equal(getattr(from_dict, name), getattr(from_scenario, name), err_msg=name, strict=True)
+    for name in ("method", "warnings", "closure", "trajectory_fit", "earth"):
+        assert getattr(from_dict, name) == getattr(from_scenario, name), name
 
 
 def test_a_start_near_vertical_warns() -> None:
@@ -144,8 +154,11 @@ def test_arrays_of_other_dtypes_and_strides_are_converted() -> None:
         "int": {"t_s": np.arange(21) / 10, "accel_m_s2": accel.astype(np.int32), "rate_rad_s": np.zeros((21, 3), int)},
         "float32": {"t_s": t, "accel_m_s2": accel.astype(np.float32), "rate_rad_s": np.zeros((21, 3), np.float32)},
         "fortran": {"t_s": t, "accel_m_s2": np.asfortranarray(accel), "rate_rad_s": np.zeros((21, 3), order="F")},
-        "strided": {"t_s": np.linspace(0.0, 2.0, 41)[::2], "accel_m_s2": np.repeat(accel, 2, axis=1)[:, ::2],
-                    "rate_rad_s": np.zeros((21, 6))[:, 1::2]},
+        "strided": {
+            "t_s": np.linspace(0.0, 2.0, 41)[::2],
+            "accel_m_s2": np.repeat(accel, 2, axis=1)[:, ::2],
+            "rate_rad_s": np.zeros((21, 6))[:, 1::2],
+        },
         "lists": {"t_s": t.tolist(), "accel_m_s2": accel.tolist(), "rate_rad_s": [[0, 0, 0]] * 21},
     }
     for name, flight in variants.items():
