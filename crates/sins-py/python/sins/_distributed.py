@@ -40,7 +40,7 @@ Sampling = Literal["linear", "nonlinear"]
 OnError = Literal["raise", "report"]
 
 #: Tasks per worker thread a Monte Carlo or a batch is split into (more evens out the load, fewer
-#: spends less on the scheduler: about a millisecond per task, see the README's cost table).
+#: spends less on the scheduler: about a millisecond per task, see the cost table of docs/DESIGN.md).
 TASKS_PER_THREAD = 4
 
 

@@ -397,7 +397,7 @@ def cmd_example(args: argparse.Namespace) -> int:
     toml_text = scenario.to_toml()
     od = OutputDir(args.out, force=args.force)
     names = ["scenario.toml", *run_names(args.method, args.plots), "budget.csv"]
-    # scenario.toml is the file the README invites the user to edit: an edited one stays.
+    # scenario.toml is the file the guide invites the user to edit: an edited one stays.
     od.check(names + (["budget.png"] if args.plots else []), contents={"scenario.toml": toml_text})
     written = [od.write_text("scenario.toml", toml_text)]
     _, run_written = execute(
