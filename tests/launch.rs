@@ -3,8 +3,9 @@
 //! increments, and the bad inputs.
 use nalgebra::{Matrix3, Vector3};
 use sins::analysis::{check, statistics, MonteCarloPlan, VarianceBudget};
-use sins::flight::{Geodetic, LaunchSite, EARTH_RATE_RAD_S, WGS84_A_M, WGS84_E2, WGS84_F};
+use sins::flight::{Geodetic, LaunchSite};
 use sins::model::dcm_from_angles;
+use sins::model::{EARTH_RATE_RAD_S, WGS84_A_M, WGS84_E2, WGS84_F};
 use sins::units::DEG;
 use sins::{BodyInputs, ErrorHistory, Flight, Problem, Scenario, SinsError};
 use std::fmt::Write;

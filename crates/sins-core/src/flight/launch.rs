@@ -8,17 +8,10 @@
 use crate::error::{finite, Result, SinsError};
 use crate::model::BodyInputs;
 use crate::model::Gravity;
+use crate::model::{EARTH_RATE_RAD_S, WGS84_A_M, WGS84_E2};
 use crate::units::DEG;
 use nalgebra::{Matrix3, Vector3};
 
-/// WGS84 semi-major axis, m.
-pub const WGS84_A_M: f64 = 6_378_137.0;
-/// WGS84 flattening.
-pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
-/// WGS84 first eccentricity squared, `f (2 - f)`.
-pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
-/// The Earth's rotation rate (WGS84), rad/s.
-pub const EARTH_RATE_RAD_S: f64 = 7.292_115e-5;
 /// Lowest and highest launch-site height accepted, m: a site is on or near the Earth's surface.
 pub const SITE_HEIGHT_RANGE_M: (f64, f64) = (-1.0e5, 1.0e6);
 

@@ -12,21 +12,13 @@
 //! `G_J2 = -(k/|rho|^5) ((1 - 5 zeta^2) I + (35 zeta^2 - 5) u u^T - 10 zeta (u e^T + e u^T) + 2 e e^T)`
 //! (eq. (9.2)), symmetric and traceless as the Hessian of a potential outside its masses must be.
 use crate::error::{all_finite, finite, Result, SinsError};
+use crate::model::{EARTH_RADIUS_M, EQUATORIAL_RADIUS_M, J2_EARTH, MU_EARTH_M3_S2};
 use nalgebra::{Matrix3, Vector3};
-
-/// The article's `b00`, the Earth's gravitational parameter, m^3/s^2.
-pub const MU_EARTH_M3_S2: f64 = 3.986e14;
-/// The Earth's mean radius used for the launch-centred frame, m.
-pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
 
 /// The strongest gravity a nominal path may meet, m/s^2 (about 100 g): see
 /// [`Gravity::min_distance_m`].
 pub const MAX_GRAVITY_M_S2: f64 = 1000.0;
 
-/// The Earth's second zonal harmonic (WGS84 / EGM96 value), dimensionless.
-pub const J2_EARTH: f64 = 1.082_63e-3;
-/// The Earth's equatorial radius (WGS84 semi-major axis), m: the `a` the J2 value belongs to.
-pub const EQUATORIAL_RADIUS_M: f64 = 6_378_137.0;
 /// How far the polar axis may be from unit norm: the J2 term is quadratic in it, so an axis off
 /// by more is a mistake, not rounding.
 pub const POLAR_AXIS_NORM_TOLERANCE: f64 = 1e-9;

@@ -20,6 +20,7 @@
 mod angle_errors;
 mod attitude;
 mod bias_step;
+mod earth;
 mod error_model;
 mod gravity;
 mod navigation;
@@ -30,6 +31,7 @@ mod sensor;
 pub use angle_errors::*;
 pub use attitude::*;
 pub use bias_step::*;
+pub use earth::*;
 pub use error_model::*;
 pub use gravity::*;
 pub use navigation::*;
