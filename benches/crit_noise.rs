@@ -7,7 +7,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sins::analysis::NoiseCovariance;
 use sins::analysis::{noise_monte_carlo, Inputs, NominalSteps, VarianceBudget};
-use sins::analysis::{MonteCarloOptions, Rows};
+use sins::analysis::{MonteCarloOptions, OutputRows};
 use sins::run::Sensitivity;
 use std::hint::black_box;
 
@@ -56,7 +56,7 @@ fn noise(c: &mut Criterion) {
                     &mean,
                     &uncertainty,
                     &noise,
-                    &Rows::Last,
+                    &OutputRows::Last,
                     &MonteCarloOptions::new(runs, 1),
                 )
                 .expect("runs"),

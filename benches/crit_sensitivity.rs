@@ -3,7 +3,7 @@
 //! - a Monte Carlo of 1 000 000 samples of the final errors through `S_final` (target: < 10 s);
 //! - the nonlinear Monte Carlo, per run-step (a run-step is one RK4 step of one sample).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sins::analysis::{monte_carlo, nonlinear_monte_carlo, MonteCarloOptions, Rows, Uncertainty};
+use sins::analysis::{monte_carlo, nonlinear_monte_carlo, MonteCarloOptions, OutputRows, Uncertainty};
 use sins::io::UncertaintySpec;
 use sins::run::Sensitivity;
 use sins::Problem;
@@ -68,7 +68,7 @@ fn monte_carlo_final(c: &mut Criterion) {
     group.bench_function("linear_1e6_samples", |b| {
         b.iter(|| {
             black_box(
-                monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &MonteCarloOptions::new(runs, 1))
+                monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &MonteCarloOptions::new(runs, 1))
                     .expect("runs"),
             )
         });

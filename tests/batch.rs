@@ -301,7 +301,7 @@ fn mismatched_outputs_are_refused() {
 
 #[test]
 fn the_exact_error_monte_carlo_in_lanes_equals_one_run_per_sample() {
-    use sins::analysis::{draw_samples, exact_monte_carlo, MonteCarloOptions, Rows};
+    use sins::analysis::{draw_samples, exact_monte_carlo, MonteCarloOptions, OutputRows};
     use sins::model::NoiseModel;
     let text = "duration_s = 30.0\nstep_s = 0.05\noutput_every = 7\n[initial]\nattitude_deg = [10.0, 60.0, -20.0]\n\
         [flight]\n[[flight.segment]]\nduration_s = 30.0\naccel_m_s2 = [20.0, 1.0, -2.0]\nrate_deg_s = [3.0, -2.0, 5.0]\n\
@@ -314,7 +314,7 @@ fn the_exact_error_monte_carlo_in_lanes_equals_one_run_per_sample() {
     let mean = uncertainty.mean_for(&problem).expect("same parametrization");
     let runs = 37;
     let options = MonteCarloOptions { keep: runs, ..MonteCarloOptions::new(runs, 11) };
-    let rows = Rows::All;
+    let rows = OutputRows::All;
     let mc = exact_monte_carlo(&problem, &mean, &uncertainty, &NoiseModel::default(), &rows, &options).expect("runs");
     for (k, x) in draw_samples(&mean, &uncertainty, 11, 0, runs).iter().enumerate() {
         let h = x.apply(&problem).expect("valid").run_nonlinear().expect("runs");

@@ -417,7 +417,7 @@ fn noise_only() -> NoiseOnly {
 
 #[test]
 fn the_noise_monte_carlo_agrees_with_the_covariance() {
-    use sins::analysis::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, OutputRows};
     let n = noise_only();
     let runs = 4000;
     let options = MonteCarloOptions { runs, seed: 2018, keep: runs, progress: None, cancel: None };
@@ -428,7 +428,7 @@ fn the_noise_monte_carlo_agrees_with_the_covariance() {
         &n.mean,
         &n.uncertainty,
         &n.noise,
-        &Rows::Last,
+        &OutputRows::Last,
         &options,
     )
     .unwrap();
@@ -462,7 +462,7 @@ fn the_noise_monte_carlo_agrees_with_the_covariance() {
 
 #[test]
 fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
-    use sins::analysis::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, OutputRows};
     let n = noise_only();
     let options = MonteCarloOptions { runs: 300, seed: 7, keep: 3, progress: None, cancel: None };
     let run = |threads: usize| {
@@ -474,7 +474,7 @@ fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
                 &n.mean,
                 &n.uncertainty,
                 &n.noise,
-                &Rows::Indices(vec![10, n.sensitivity.last()]),
+                &OutputRows::Indices(vec![10, n.sensitivity.last()]),
                 &options,
             )
             .unwrap()
@@ -489,10 +489,10 @@ fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
 #[test]
 fn the_weighted_and_the_stepped_monte_carlo_see_the_same_samples() {
     // One row takes the weighted sum, two the samples stepped forward: the same draws.
-    use sins::analysis::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, OutputRows};
     let n = noise_only();
     let options = MonteCarloOptions { runs: 200, seed: 3, keep: 200, progress: None, cancel: None };
-    let mc = |rows: Rows| {
+    let mc = |rows: OutputRows| {
         sins::analysis::noise_monte_carlo(
             &n.sensitivity,
             &n.nominal,
@@ -505,7 +505,7 @@ fn the_weighted_and_the_stepped_monte_carlo_see_the_same_samples() {
         .unwrap()
     };
     let last = n.sensitivity.last();
-    let (weighted, stepped) = (mc(Rows::Last), mc(Rows::Indices(vec![last / 2, last])));
+    let (weighted, stepped) = (mc(OutputRows::Last), mc(OutputRows::Indices(vec![last / 2, last])));
     let mut worst = 0.0_f64;
     for (a, b) in weighted.samples.iter().zip(&stepped.samples) {
         for c in [0, 1, 2, 3, 4, 5, 7, 9, 10, 11] {
@@ -590,7 +590,7 @@ fn sigma_at_every_step_contains_the_output_rows() {
 
 #[test]
 fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
-    use sins::analysis::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, OutputRows};
     let mut s = article_with(&tactical_text(true));
     s.step_s = 0.1;
     s.accelerometer = sins::io::AccelerometerSpec::default();
@@ -612,7 +612,7 @@ fn the_monte_carlo_of_constants_and_noise_agrees_with_the_total_covariance() {
         &mean,
         &uncertainty,
         &noise,
-        &Rows::Indices(rows.clone()),
+        &OutputRows::Indices(rows.clone()),
         &MonteCarloOptions::new(runs, 9),
     )
     .unwrap();
@@ -736,7 +736,7 @@ fn a_gauss_markov_bias_is_exact_for_any_correlation_time_against_the_step() {
 
 #[test]
 fn the_gauss_markov_monte_carlo_is_unbiased_for_any_correlation_time() {
-    use sins::analysis::{MonteCarloOptions, Rows};
+    use sins::analysis::{MonteCarloOptions, OutputRows};
     // The gyro bias on all three axes (independent): the pooled variance of phi at the end over
     // 3 x 2000 samples against the closed form, within 3/sqrt(2 n) in sigma.
     let (h, s, runs) = (0.01, 100.0 * DEG_H, 2000);
@@ -757,7 +757,7 @@ fn the_gauss_markov_monte_carlo_is_unbiased_for_any_correlation_time() {
             &uncertainty.mean_for(&problem).unwrap(),
             &uncertainty,
             &sc.noise_si().unwrap(),
-            &Rows::Last,
+            &OutputRows::Last,
             &options,
         )
         .unwrap();

@@ -2,8 +2,8 @@
 //! split in any way and merged in unit order, are those of one process bit for bit, for the linear
 //! model with and without noise and for the exact error, at every row and at the end.
 use sins::analysis::{
-    partial_sums, statistics_from_sums, statistics_with_parts, unit_count, MonteCarloPlan, MonteCarloSums, Rows,
-    Sampling, CHUNK,
+    partial_sums, statistics_from_sums, statistics_with_parts, unit_count, MonteCarloPlan, MonteCarloSums, OutputRows,
+    Sampling, LINEAR_UNIT_SAMPLES,
 };
 use sins::Scenario;
 
@@ -24,7 +24,7 @@ fn scenario(noise: bool) -> Scenario {
 }
 
 /// The units `0..units` computed in pieces of `split` units, merged in unit order.
-fn merged(s: &Scenario, sampling: Sampling, runs: usize, rows: &Rows, split: usize) -> MonteCarloSums {
+fn merged(s: &Scenario, sampling: Sampling, runs: usize, rows: &OutputRows, split: usize) -> MonteCarloSums {
     let inputs = s.inputs().unwrap();
     let units = unit_count(&inputs, sampling, runs);
     let plan = match sampling {
@@ -58,8 +58,8 @@ fn statistics_from_merged_unit_sums_are_those_of_one_process_bit_for_bit() {
     for noise in [false, true] {
         let s = scenario(noise);
         // More than one linear chunk without noise; several blocks of every kind.
-        let (runs, nonlinear_runs) = (if noise { 150 } else { CHUNK + 100 }, 40);
-        for rows in [Rows::All, Rows::Last] {
+        let (runs, nonlinear_runs) = (if noise { 150 } else { LINEAR_UNIT_SAMPLES + 100 }, 40);
+        for rows in [OutputRows::All, OutputRows::Last] {
             let (local, _) = s
                 .inputs()
                 .and_then(|i| {
@@ -87,7 +87,7 @@ fn unit_ranges_and_sums_of_the_wrong_shape_are_refused_naming_them() {
     let inputs = s.inputs().unwrap();
     let units = unit_count(&inputs, Sampling::Exact, 40);
     assert_eq!(units, 3);
-    let plan = MonteCarloPlan::new(0, 7, 40).at(Rows::Last);
+    let plan = MonteCarloPlan::new(0, 7, 40).at(OutputRows::Last);
     let e = partial_sums(&inputs, Sampling::Exact, &plan, 2..4).unwrap_err().to_string();
     assert!(e.contains("units"), "{e}");
     let wrong = MonteCarloSums::zeros(2);

@@ -3,7 +3,8 @@
 use nalgebra::Vector3;
 use sins::analysis::{check, statistics, AllocationStatus, Inputs, MonteCarloPlan, Requirements};
 use sins::analysis::{
-    covariance, draw_samples, monte_carlo, nonlinear_monte_carlo, Distribution, MonteCarloOptions, Rows, Uncertainty,
+    covariance, draw_samples, monte_carlo, nonlinear_monte_carlo, Distribution, MonteCarloOptions, OutputRows,
+    Uncertainty,
 };
 use sins::io::UncertaintySpec;
 use sins::run::{Sensitivity, COMPONENTS, GROUPS};
@@ -51,7 +52,7 @@ fn covariance_and_a_100000_sample_monte_carlo_agree_within_sampling_error() {
             &sensitivity,
             &mean,
             &uncertainty,
-            &Rows::Indices(rows.clone()),
+            &OutputRows::Indices(rows.clone()),
             &MonteCarloOptions::new(runs, 42),
         )
         .unwrap();
@@ -97,12 +98,13 @@ fn monte_carlo_is_reproducible_with_its_seed() {
     let uncertainty = article_table(Distribution::Normal).to_uncertainty().unwrap();
     let mean = uncertainty.mean_for(&problem).unwrap();
     let options = MonteCarloOptions { runs: 5000, seed: 7, keep: 3, progress: None, cancel: None };
-    let a = monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &options).unwrap();
-    let b = monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &options).unwrap();
+    let a = monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &options).unwrap();
+    let b = monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &options).unwrap();
     assert_eq!(a, b, "bit for bit with the same seed");
     assert_eq!(a.samples.len(), 3);
     let c =
-        monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &MonteCarloOptions { seed: 8, ..options }).unwrap();
+        monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &MonteCarloOptions { seed: 8, ..options })
+            .unwrap();
     assert_ne!(a.sigma, c.sigma);
     // Sample i is the same however the samples are requested.
     let all = draw_samples(&mean, &uncertainty, 7, 0, 5000);
@@ -132,7 +134,7 @@ fn nonlinear_monte_carlo_agrees_with_the_linear_one_for_the_articles_table() {
     let mean = uncertainty.mean_for(&problem).unwrap();
     let sensitivity = Sensitivity::compute(&problem).unwrap();
     let options = MonteCarloOptions::new(200, 2018);
-    let linear = monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::All, &options).unwrap();
+    let linear = monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::All, &options).unwrap();
     let exact = nonlinear_monte_carlo(&problem, &mean, &uncertainty, &options).unwrap();
     assert_eq!(linear.t_s, exact.t_s);
     let last = linear.rows.len() - 1;
@@ -221,14 +223,14 @@ fn statistics_csv_has_the_covariance_and_the_monte_carlo_columns() {
     let sensitivity = Sensitivity::compute(&problem).unwrap();
     let mean = uncertainty.mean_for(&problem).unwrap();
     assert!(matches!(
-        monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &MonteCarloOptions::new(1, 0)),
+        monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &MonteCarloOptions::new(1, 0)),
         Err(SinsError::CountOutOfRange { field, value: 1, .. }) if field == "runs"
     ));
     assert!(monte_carlo(
         &sensitivity,
         &mean,
         &uncertainty,
-        &Rows::Indices(vec![10_000]),
+        &OutputRows::Indices(vec![10_000]),
         &MonteCarloOptions::new(10, 0)
     )
     .is_err());

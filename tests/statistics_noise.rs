@@ -3,7 +3,7 @@
 //! the SINS by the same noise realisations; without noise everything is as before, bit for bit.
 use sins::analysis::{
     covariance, draw_samples, exact_monte_carlo, linearity_warnings, monte_carlo, statistics, statistics_with_parts,
-    Inputs, MonteCarloOptions, MonteCarloPlan, Rows,
+    Inputs, MonteCarloOptions, MonteCarloPlan, OutputRows,
 };
 use sins::analysis::{noise_monte_carlo, NominalSteps};
 use sins::analysis::{total_covariance, NoiseCovariance};
@@ -80,7 +80,7 @@ fn the_monte_carlo_with_noise_at_chosen_rows_is_that_of_every_row() {
     let (some, _) = s
         .inputs()
         .and_then(|i| {
-            statistics_with_parts(&i, &MonteCarloPlan::new(runs, 5, 0).at(Rows::Indices(vec![last, mid])), None)
+            statistics_with_parts(&i, &MonteCarloPlan::new(runs, 5, 0).at(OutputRows::Indices(vec![last, mid])), None)
         })
         .unwrap();
     let mc = some.monte_carlo.as_ref().unwrap();
@@ -95,7 +95,7 @@ fn the_monte_carlo_with_noise_at_chosen_rows_is_that_of_every_row() {
     // One row: the weighted sum of the noise (the discrete adjoint), the same to rounding.
     let (end, parts) = s
         .inputs()
-        .and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(runs, 5, 0).at(Rows::Last), None))
+        .and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(runs, 5, 0).at(OutputRows::Last), None))
         .unwrap();
     let mc_end = end.monte_carlo.as_ref().unwrap();
     assert_eq!(end.covariance.sigma, vec![all.covariance.sigma[last]]);
@@ -107,7 +107,7 @@ fn the_monte_carlo_with_noise_at_chosen_rows_is_that_of_every_row() {
             worst = worst.max((x - y).abs() / scale);
         }
     }
-    println!("Rows::Last against Rows::All's last row: largest difference {worst:.2e} sigma");
+    println!("OutputRows::Last against OutputRows::All's last row: largest difference {worst:.2e} sigma");
     assert!(worst < 1e-10, "{worst}");
     // The sample sigma agrees with the total covariance's within sampling error.
     let bound = 3.0 / (2.0 * runs as f64).sqrt() + 2e-3;
@@ -142,16 +142,16 @@ fn without_noise_the_statistics_are_those_of_the_constants_bit_for_bit() {
     let options = MonteCarloOptions { keep: 50, ..MonteCarloOptions::new(runs, seed) };
     assert_eq!(
         stats.monte_carlo.as_ref().unwrap(),
-        &monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::All, &options).unwrap()
+        &monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::All, &options).unwrap()
     );
     let end = statistics(
         &Inputs::new(problem.clone()).with_uncertainty(uncertainty).with_noise(NoiseModel::default()),
-        &MonteCarloPlan::new(runs, seed, 0).at(Rows::Last),
+        &MonteCarloPlan::new(runs, seed, 0).at(OutputRows::Last),
     )
     .unwrap();
     assert_eq!(
         end.monte_carlo.unwrap(),
-        monte_carlo(&sensitivity, &mean, &uncertainty, &Rows::Last, &options).unwrap()
+        monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &options).unwrap()
     );
     // The exact error: each kept sample is run_nonlinear of that sample of the constants.
     let nonlinear = stats.nonlinear.as_ref().unwrap();
@@ -216,10 +216,11 @@ fn the_exact_error_with_noise_agrees_with_the_covariance_and_the_linear_samples(
         let sensitivity = Sensitivity::compute(&problem).unwrap();
         let nominal = NominalSteps::compute(&problem).unwrap();
         let started = std::time::Instant::now();
-        let exact = exact_monte_carlo(&problem, &mean, &uncertainty, &noise, &Rows::Last, &options).unwrap();
+        let exact = exact_monte_carlo(&problem, &mean, &uncertainty, &noise, &OutputRows::Last, &options).unwrap();
         let cost = started.elapsed();
         let linear =
-            noise_monte_carlo(&sensitivity, &nominal, &mean, &uncertainty, &noise, &Rows::Last, &options).unwrap();
+            noise_monte_carlo(&sensitivity, &nominal, &mean, &uncertainty, &noise, &OutputRows::Last, &options)
+                .unwrap();
         let total =
             total_covariance(&sensitivity, &mean, &uncertainty, &NoiseCovariance::compute(&problem, &noise).unwrap())
                 .unwrap();
@@ -269,14 +270,20 @@ fn the_exact_error_monte_carlo_with_noise_does_not_depend_on_the_threads() {
     let options = MonteCarloOptions { keep: 3, ..MonteCarloOptions::new(40, 3) };
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| exact_monte_carlo(&problem, &mean, &uncertainty, &noise, &Rows::All, &options).unwrap())
+        pool.install(|| exact_monte_carlo(&problem, &mean, &uncertainty, &noise, &OutputRows::All, &options).unwrap())
     };
     let one = run(1);
     assert_eq!(one, run(3));
     // Another seed, another noise.
-    let other =
-        exact_monte_carlo(&problem, &mean, &uncertainty, &noise, &Rows::All, &MonteCarloOptions { seed: 4, ..options })
-            .unwrap();
+    let other = exact_monte_carlo(
+        &problem,
+        &mean,
+        &uncertainty,
+        &noise,
+        &OutputRows::All,
+        &MonteCarloOptions { seed: 4, ..options },
+    )
+    .unwrap();
     assert_ne!(one.sigma, other.sigma);
 }
 
@@ -284,20 +291,18 @@ fn the_exact_error_monte_carlo_with_noise_does_not_depend_on_the_threads() {
 fn bad_rows_and_runs_are_refused_with_noise_too() {
     let s = turning(&with_constants(TACTICAL));
     let rows = s.to_problem().unwrap().validate().unwrap().output_rows();
-    match s
-        .inputs()
-        .and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(10, 1, 0).at(Rows::Indices(vec![0, rows])), None))
-    {
+    match s.inputs().and_then(|i| {
+        statistics_with_parts(&i, &MonteCarloPlan::new(10, 1, 0).at(OutputRows::Indices(vec![0, rows])), None)
+    }) {
         Err(sins::SinsError::CountOutOfRange { field, value, .. }) => {
             assert_eq!((field.as_str(), value), ("rows", rows));
         }
         other => panic!("{other:?}"),
     }
     for (runs, nonlinear_runs) in [(1, 0), (0, 1)] {
-        match s
-            .inputs()
-            .and_then(|i| statistics_with_parts(&i, &MonteCarloPlan::new(runs, 1, nonlinear_runs).at(Rows::Last), None))
-        {
+        match s.inputs().and_then(|i| {
+            statistics_with_parts(&i, &MonteCarloPlan::new(runs, 1, nonlinear_runs).at(OutputRows::Last), None)
+        }) {
             Err(sins::SinsError::CountOutOfRange { field, value: 1, .. }) => assert_eq!(field, "runs"),
             other => panic!("{other:?}"),
         }

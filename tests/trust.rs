@@ -3,7 +3,7 @@
 //! path that was wrong (a dense run, the DCM of eq. (2) built here, a convergence order).
 use nalgebra::Vector3;
 use sins::analysis::{check, statistics, Inputs, MonteCarloPlan, Requirements};
-use sins::analysis::{monte_carlo, nonlinear_monte_carlo, Distribution, MonteCarloOptions, Rows, Uncertainty};
+use sins::analysis::{monte_carlo, nonlinear_monte_carlo, Distribution, MonteCarloOptions, OutputRows, Uncertainty};
 use sins::model::dcm_from_angles;
 use sins::units::DEG;
 use sins::{article, ErrorHistory, Problem, Scenario, SinsError};
@@ -280,9 +280,10 @@ fn a_cancelled_monte_carlo_stops_with_its_error() {
     let sensitivity = sins::Sensitivity::compute(&p).unwrap();
     let cancel = AtomicBool::new(true);
     let options = MonteCarloOptions { cancel: Some(&cancel), ..MonteCarloOptions::new(100_000, 1) };
-    for result in
-        [monte_carlo(&sensitivity, &mean, &u, &Rows::All, &options), nonlinear_monte_carlo(&p, &mean, &u, &options)]
-    {
+    for result in [
+        monte_carlo(&sensitivity, &mean, &u, &OutputRows::All, &options),
+        nonlinear_monte_carlo(&p, &mean, &u, &options),
+    ] {
         match result {
             Err(SinsError::MonteCarloCancelled { done, runs }) => assert_eq!((done, runs), (0, 100_000)),
             other => panic!("{other:?}"),

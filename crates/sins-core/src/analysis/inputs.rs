@@ -1,7 +1,7 @@
 //! What every analysis reads, once: the problem, the random constants' spread and the sensor noise,
 //! in SI ([`Inputs`], built from a scenario by `Scenario::inputs`), and what the statistics' Monte
 //! Carlos run ([`MonteCarloPlan`]).
-use crate::analysis::{Rows, Uncertainty};
+use crate::analysis::{OutputRows, Uncertainty};
 use crate::error::{Result, SinsError};
 use crate::model::NoiseModel;
 use crate::run::Problem;
@@ -57,19 +57,19 @@ pub struct MonteCarloPlan {
     /// Samples of the exact error.
     pub nonlinear_runs: usize,
     /// The output rows evaluated.
-    pub rows: Rows,
+    pub rows: OutputRows,
 }
 
 impl MonteCarloPlan {
     /// `runs` linear and `nonlinear_runs` exact samples with `seed`, at every output row.
     #[must_use]
     pub fn new(runs: usize, seed: u64, nonlinear_runs: usize) -> Self {
-        Self { runs, seed, nonlinear_runs, rows: Rows::All }
+        Self { runs, seed, nonlinear_runs, rows: OutputRows::All }
     }
 
     /// The same plan evaluated at `rows`.
     #[must_use]
-    pub fn at(self, rows: Rows) -> Self {
+    pub fn at(self, rows: OutputRows) -> Self {
         Self { rows, ..self }
     }
 }

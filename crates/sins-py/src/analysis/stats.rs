@@ -9,7 +9,7 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use sins_core::analysis::{MonteCarlo, MonteCarloPlan, Rows, Statistics};
+use sins_core::analysis::{MonteCarlo, MonteCarloPlan, OutputRows, Statistics};
 use sins_core::run::{COMPONENTS, COMPONENT_COUNT};
 use sins_core::SinsError;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -256,11 +256,11 @@ fn scenario_statistics_at(
 }
 
 /// The output rows of `at` on `scenario`'s grid.
-pub(crate) fn stats_rows(scenario: &sins_core::Scenario, at: StatsAt) -> sins_core::Result<Rows> {
+pub(crate) fn stats_rows(scenario: &sins_core::Scenario, at: StatsAt) -> sins_core::Result<OutputRows> {
     Ok(match at {
-        StatsAt::All => Rows::All,
-        StatsAt::End => Rows::Last,
-        StatsAt::Seconds(t) => Rows::Indices(vec![output_row_nearest(&scenario.to_problem()?, t)?]),
+        StatsAt::All => OutputRows::All,
+        StatsAt::End => OutputRows::Last,
+        StatsAt::Seconds(t) => OutputRows::Indices(vec![output_row_nearest(&scenario.to_problem()?, t)?]),
     })
 }
 

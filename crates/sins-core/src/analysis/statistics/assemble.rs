@@ -2,9 +2,9 @@
 //! of the plan (computed here, or finished from sums merged elsewhere), their warnings.
 use crate::analysis::{
     check_covariance, covariance, prepare_exact, prepare_linear, validity_warnings, Covariance, Distribution,
-    MonteCarlo, MonteCarloOptions, MonteCarloSums, Prepared, CHUNK, EXACT_BLOCK,
+    MonteCarlo, MonteCarloOptions, MonteCarloSums, PreparedMonteCarlo, EXACT_UNIT_SAMPLES, LINEAR_UNIT_SAMPLES,
 };
-use crate::analysis::{prepare_noise, Inputs, MonteCarloPlan, NominalSteps, Rows, Uncertainty};
+use crate::analysis::{prepare_noise, Inputs, MonteCarloPlan, NominalSteps, OutputRows, Uncertainty};
 use crate::error::{Result, SinsError};
 use crate::model::NoiseModel;
 use crate::run::{ArticleParameters, Problem};
@@ -109,28 +109,29 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
         SumsSource::Given { linear, exact } => (Some(linear), Some(exact)),
     };
     // Computed here, or finished from the sums given (their rows checked).
-    let finish = |prepared: Prepared<'_>, given: Option<Option<MonteCarloSums>>, what: &str| -> Result<MonteCarlo> {
-        match given {
-            None => {
-                let n = prepared.runs;
-                prepared.run(&options(n))
+    let finish =
+        |prepared: PreparedMonteCarlo<'_>, given: Option<Option<MonteCarloSums>>, what: &str| -> Result<MonteCarlo> {
+            match given {
+                None => {
+                    let n = prepared.runs;
+                    prepared.run(&options(n))
+                }
+                Some(Some(total))
+                    if total.first.len() == prepared.rows.len() && total.second.len() == prepared.rows.len() =>
+                {
+                    Ok(prepared.finish(total))
+                }
+                Some(other) => Err(SinsError::Invalid {
+                    field: format!("{what} sums"),
+                    reason: match other {
+                        None => "missing: the statistics ask for this Monte Carlo".into(),
+                        Some(t) => {
+                            format!("given for {} rows, the statistics evaluate {}", t.first.len(), prepared.rows.len())
+                        }
+                    },
+                }),
             }
-            Some(Some(total))
-                if total.first.len() == prepared.rows.len() && total.second.len() == prepared.rows.len() =>
-            {
-                Ok(prepared.finish(total))
-            }
-            Some(other) => Err(SinsError::Invalid {
-                field: format!("{what} sums"),
-                reason: match other {
-                    None => "missing: the statistics ask for this Monte Carlo".into(),
-                    Some(t) => {
-                        format!("given for {} rows, the statistics evaluate {}", t.first.len(), prepared.rows.len())
-                    }
-                },
-            }),
-        }
-    };
+        };
     let noise_nominal = if runs > 0 { nominal_for_noise(problem, noise)? } else { None };
     let monte_carlo = (runs > 0)
         .then(|| {
@@ -164,14 +165,14 @@ pub enum Sampling {
     Exact,
 }
 
-/// Samples per unit of a Monte Carlo of the statistics: [`CHUNK`] for the linear model without
-/// noise, [`crate::analysis::BLOCK`] with noise, [`EXACT_BLOCK`] for the exact error.
+/// Samples per unit of a Monte Carlo of the statistics: [`LINEAR_UNIT_SAMPLES`] for the linear model without
+/// noise, [`crate::analysis::NOISE_UNIT_SAMPLES`] with noise, [`EXACT_UNIT_SAMPLES`] for the exact error.
 #[must_use]
 pub fn unit_samples(sampling: Sampling, noise_is_zero: bool) -> usize {
     match (sampling, noise_is_zero) {
-        (Sampling::Linear, true) => CHUNK,
-        (Sampling::Linear, false) => crate::analysis::BLOCK,
-        (Sampling::Exact, _) => EXACT_BLOCK,
+        (Sampling::Linear, true) => LINEAR_UNIT_SAMPLES,
+        (Sampling::Linear, false) => crate::analysis::NOISE_UNIT_SAMPLES,
+        (Sampling::Exact, _) => EXACT_UNIT_SAMPLES,
     }
 }
 
@@ -249,9 +250,9 @@ fn prepare_linear_model<'a>(
     mean: &'a ArticleParameters,
     uncertainty: &'a Uncertainty,
     noise: &NoiseModel,
-    rows: &Rows,
+    rows: &OutputRows,
     options: &MonteCarloOptions<'a>,
-) -> Result<Prepared<'a>> {
+) -> Result<PreparedMonteCarlo<'a>> {
     match nominal {
         Some(nominal) => prepare_noise(sensitivity, nominal, mean, uncertainty, noise, rows, options),
         None => prepare_linear(sensitivity, mean, uncertainty, rows, options),

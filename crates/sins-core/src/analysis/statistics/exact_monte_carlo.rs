@@ -2,7 +2,8 @@
 //! one, each an exact run (two navigation solutions), in SIMD lanes where the batch engine can take
 //! them, with the noise realisation of its sample index when there is noise.
 use crate::analysis::{
-    check_runs, draw_samples, MonteCarlo, MonteCarloOptions, MonteCarloSums, Prepared, Rows, Uncertainty,
+    check_runs, draw_samples, MonteCarlo, MonteCarloOptions, MonteCarloSums, OutputRows, PreparedMonteCarlo,
+    Uncertainty,
 };
 use crate::error::Result;
 use crate::model::NoiseModel;
@@ -17,7 +18,7 @@ pub fn nonlinear_monte_carlo(
     uncertainty: &Uncertainty,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
-    exact_monte_carlo(problem, mean, uncertainty, &NoiseModel::default(), &Rows::All, options)
+    exact_monte_carlo(problem, mean, uncertainty, &NoiseModel::default(), &OutputRows::All, options)
 }
 
 /// The Monte Carlo of the exact error with the random constants and the noise, at the chosen
@@ -31,7 +32,7 @@ pub fn exact_monte_carlo(
     mean: &ArticleParameters,
     uncertainty: &Uncertainty,
     noise: &NoiseModel,
-    rows: &Rows,
+    rows: &OutputRows,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
     prepare_exact(problem, mean, uncertainty, noise, rows, options)?
@@ -40,18 +41,17 @@ pub fn exact_monte_carlo(
 }
 
 /// Samples per block of [`exact_monte_carlo`].
-pub const EXACT_BLOCK: usize = 16;
+pub const EXACT_UNIT_SAMPLES: usize = 16;
 
-/// [`exact_monte_carlo`] made ready, by blocks of [`EXACT_BLOCK`] samples.
+/// [`exact_monte_carlo`] made ready, by blocks of [`EXACT_UNIT_SAMPLES`] samples.
 pub(crate) fn prepare_exact<'a>(
     problem: &'a Problem,
     mean: &'a ArticleParameters,
     uncertainty: &'a Uncertainty,
     noise: &NoiseModel,
-    rows: &Rows,
+    rows: &OutputRows,
     options: &MonteCarloOptions<'a>,
-) -> Result<Prepared<'a>> {
-    const BLOCK: usize = EXACT_BLOCK;
+) -> Result<PreparedMonteCarlo<'a>> {
     check_runs(options.runs)?;
     let grid = problem.validate()?;
     let rows = rows.resolve(grid.output_rows())?;
@@ -66,8 +66,8 @@ pub(crate) fn prepare_exact<'a>(
     let engine = if plan.is_some() { None } else { ExactEngine::new(problem, &rows) };
     let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
     let process = move |b: usize| -> Result<MonteCarloSums> {
-        let first = b * BLOCK;
-        let count = BLOCK.min(runs - first);
+        let first = b * EXACT_UNIT_SAMPLES;
+        let count = EXACT_UNIT_SAMPLES.min(runs - first);
         let mut sums = MonteCarloSums::zeros(unit_rows.len());
         let samples = draw_samples(mean, uncertainty, seed, first, count)
             .iter()
@@ -96,7 +96,7 @@ pub(crate) fn prepare_exact<'a>(
         Ok(sums)
     };
     let t_s = rows.iter().map(|&r| mean_run.t_s[r]).collect();
-    Ok(Prepared { runs, seed, rows, t_s, shift, unit: BLOCK, process: Box::new(process) })
+    Ok(PreparedMonteCarlo { runs, seed, rows, t_s, shift, unit: EXACT_UNIT_SAMPLES, process: Box::new(process) })
 }
 
 /// The exact-error samples of a Monte Carlo in the batch engine's lanes

@@ -45,7 +45,7 @@
 //!   Monte Carlo removes that too.
 //!
 //! # Reproducibility
-//! Samples are drawn in chunks of [`CHUNK`]: chunk `c` uses `ChaCha8` seeded with `seed` on stream
+//! Samples are drawn in chunks of [`LINEAR_UNIT_SAMPLES`]: chunk `c` uses `ChaCha8` seeded with `seed` on stream
 //! `c`, each sample 33 draws in the order of [`ArticleParameters::values`] (all 33, zero spread or
 //! not). So sample `i` is the same whatever the number of threads or runs, the nonlinear and the
 //! linear Monte Carlo with one seed see the same samples, and sums are reduced in chunk order:

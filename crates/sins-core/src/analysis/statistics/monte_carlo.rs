@@ -1,7 +1,7 @@
 //! The Monte Carlo of the linear model: samples of the article's parameters drawn around their
-//! means ([`draw_samples`], reproducible by seed and sample index in chunks of [`CHUNK`]), pushed
+//! means ([`draw_samples`], reproducible by seed and sample index in chunks of [`LINEAR_UNIT_SAMPLES`]), pushed
 //! through the sensitivities, their sums reduced in chunk order ([`MonteCarloSums`]) into means and
-//! sigmas at the chosen output rows ([`Rows`]).
+//! sigmas at the chosen output rows ([`OutputRows`]).
 use crate::analysis::{Distribution, Uncertainty};
 use crate::error::{short, Result, SinsError};
 use crate::run::{
@@ -17,11 +17,11 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Samples per chunk of the Monte Carlo (one random stream each).
-pub const CHUNK: usize = 2048;
+pub const LINEAR_UNIT_SAMPLES: usize = 2048;
 
 /// Which output rows a Monte Carlo evaluates.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Rows {
+pub enum OutputRows {
     /// Every output time.
     All,
     /// The last output time only (final errors).
@@ -30,7 +30,7 @@ pub enum Rows {
     Indices(Vec<usize>),
 }
 
-impl Rows {
+impl OutputRows {
     pub(crate) fn resolve(&self, len: usize) -> Result<Vec<usize>> {
         match self {
             Self::All => Ok((0..len).collect()),
@@ -56,7 +56,7 @@ pub struct MonteCarloOptions<'a> {
     pub runs: usize,
     /// Seed of the random streams.
     pub seed: u64,
-    /// How many sample trajectories to keep (the first ones, at most [`CHUNK`]), for plots.
+    /// How many sample trajectories to keep (the first ones, at most [`LINEAR_UNIT_SAMPLES`]), for plots.
     pub keep: usize,
     /// Called with `(samples done, runs)` as the work proceeds.
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
@@ -125,11 +125,11 @@ pub fn draw_samples(
 ) -> Vec<ArticleParameters> {
     let mut out = Vec::with_capacity(count);
     let end = first.saturating_add(count);
-    let mut chunk = first / CHUNK;
-    while chunk * CHUNK < end {
-        let (start, stop) = ((chunk * CHUNK).max(first), ((chunk + 1) * CHUNK).min(end));
+    let mut chunk = first / LINEAR_UNIT_SAMPLES;
+    while chunk * LINEAR_UNIT_SAMPLES < end {
+        let (start, stop) = ((chunk * LINEAR_UNIT_SAMPLES).max(first), ((chunk + 1) * LINEAR_UNIT_SAMPLES).min(end));
         let mut rng = stream(seed, chunk);
-        for i in chunk * CHUNK..stop {
+        for i in chunk * LINEAR_UNIT_SAMPLES..stop {
             let x = draw_one(&mut rng, mean, uncertainty);
             if i >= start {
                 out.push(x);
@@ -160,7 +160,7 @@ fn draw_one(rng: &mut ChaCha8Rng, mean: &ArticleParameters, uncertainty: &Uncert
 }
 
 /// Sums of `x - shift` and `(x - shift)^2` per evaluated row and component, and the kept
-/// samples, of one unit of a Monte Carlo (a chunk of [`CHUNK`] samples, or a block of the noise
+/// samples, of one unit of a Monte Carlo (a chunk of [`LINEAR_UNIT_SAMPLES`] samples, or a block of the noise
 /// and exact-error paths), or of several merged in unit order. A Monte Carlo is the left fold of
 /// its units' sums in unit order from zero ([`MonteCarloSums::merge`]), so the sums of the units
 /// computed anywhere ([`partial_sums`](crate::analysis::partial_sums)) and merged in that order give its numbers bit for
@@ -221,7 +221,7 @@ impl MonteCarloSums {
 }
 
 /// A Monte Carlo made ready: its rows, times and shift, and the work of one unit.
-pub(crate) struct Prepared<'a> {
+pub(crate) struct PreparedMonteCarlo<'a> {
     pub(crate) runs: usize,
     pub(crate) seed: u64,
     pub(crate) rows: Vec<usize>,
@@ -234,7 +234,7 @@ pub(crate) struct Prepared<'a> {
     pub(crate) process: Box<dyn Fn(usize) -> Result<MonteCarloSums> + Sync + 'a>,
 }
 
-impl Prepared<'_> {
+impl PreparedMonteCarlo<'_> {
     pub(crate) fn units(&self) -> usize {
         self.runs.div_ceil(self.unit)
     }
@@ -288,21 +288,21 @@ pub fn monte_carlo(
     sensitivity: &Sensitivity,
     mean: &ArticleParameters,
     uncertainty: &Uncertainty,
-    rows: &Rows,
+    rows: &OutputRows,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
     prepare_linear(sensitivity, mean, uncertainty, rows, options)?.run(options)?.checked("the linear-model Monte Carlo")
 }
 
-/// [`monte_carlo`] made ready, by chunks of [`CHUNK`] samples.
+/// [`monte_carlo`] made ready, by chunks of [`LINEAR_UNIT_SAMPLES`] samples.
 #[allow(clippy::many_single_char_names)]
 pub(crate) fn prepare_linear<'a>(
     sensitivity: &'a Sensitivity,
     mean: &'a ArticleParameters,
     uncertainty: &'a Uncertainty,
-    rows: &Rows,
+    rows: &OutputRows,
     options: &MonteCarloOptions<'a>,
-) -> Result<Prepared<'a>> {
+) -> Result<PreparedMonteCarlo<'a>> {
     check_runs(options.runs)?;
     let rows = rows.resolve(sensitivity.len())?;
     let shift: Vec<Components> = {
@@ -310,10 +310,10 @@ pub(crate) fn prepare_linear<'a>(
         rows.iter().map(|&r| sensitivity.components(r, &p)).collect()
     };
     let (runs, seed, cancel) = (options.runs, options.seed, options.cancel);
-    let keep = options.keep.min(CHUNK).min(runs);
+    let keep = options.keep.min(LINEAR_UNIT_SAMPLES).min(runs);
     let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
     let process = move |chunk: usize| -> Result<MonteCarloSums> {
-        let n = CHUNK.min(runs - chunk * CHUNK);
+        let n = LINEAR_UNIT_SAMPLES.min(runs - chunk * LINEAR_UNIT_SAMPLES);
         let mut rng = stream(seed, chunk);
         let mut p = OMatrix::<f64, Const<LINEAR_PARAMETERS>, Dyn>::zeros(n);
         for k in 0..n {
@@ -325,7 +325,7 @@ pub(crate) fn prepare_linear<'a>(
         sums.kept = vec![Vec::with_capacity(unit_rows.len()); kept_here];
         for (ri, &row) in unit_rows.iter().enumerate() {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                return Err(SinsError::MonteCarloCancelled { done: chunk * CHUNK, runs });
+                return Err(SinsError::MonteCarloCancelled { done: chunk * LINEAR_UNIT_SAMPLES, runs });
             }
             e.gemm(1.0, &sensitivity.matrices[row], &p, 0.0);
             let a = &sensitivity.nominal[row].a;
@@ -344,7 +344,7 @@ pub(crate) fn prepare_linear<'a>(
         Ok(sums)
     };
     let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    Ok(Prepared { runs, seed, rows, t_s, shift, unit: CHUNK, process: Box::new(process) })
+    Ok(PreparedMonteCarlo { runs, seed, rows, t_s, shift, unit: LINEAR_UNIT_SAMPLES, process: Box::new(process) })
 }
 
 fn cancelled(options: &MonteCarloOptions<'_>) -> bool {
@@ -354,7 +354,7 @@ fn cancelled(options: &MonteCarloOptions<'_>) -> bool {
 /// Runs the units `units` of `prepared` in parallel batches and hands their sums to `sink` in unit
 /// order, so the sums do not depend on the number of threads.
 fn reduce_in_order(
-    prepared: &Prepared<'_>,
+    prepared: &PreparedMonteCarlo<'_>,
     units: std::ops::Range<usize>,
     options: &MonteCarloOptions<'_>,
     mut sink: impl FnMut(usize, MonteCarloSums),

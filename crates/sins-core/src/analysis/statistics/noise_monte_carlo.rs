@@ -4,9 +4,11 @@
 //! the phi form of (8) driven by it along the nominal, which is integrated once
 //! ([`NominalSteps`]) and shared by every sample.
 //!
-//! Samples are processed in blocks of [`BLOCK`] and their sums merged in block order, so a seed gives
+//! Samples are processed in blocks of [`NOISE_UNIT_SAMPLES`] and their sums merged in block order, so a seed gives
 //! bit-identical results whatever the number of threads.
-use crate::analysis::{draw_samples, MonteCarlo, MonteCarloOptions, MonteCarloSums, Prepared, Rows, Uncertainty};
+use crate::analysis::{
+    draw_samples, MonteCarlo, MonteCarloOptions, MonteCarloSums, OutputRows, PreparedMonteCarlo, Uncertainty,
+};
 use crate::analysis::{noise_step, noise_stream, sampling_plan, NoiseSampler, NominalSteps, SamplingPlan, StepFactors};
 use crate::error::{Result, SinsError};
 use crate::model::skew;
@@ -19,7 +21,7 @@ use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Samples per parallel block.
-pub const BLOCK: usize = 64;
+pub const NOISE_UNIT_SAMPLES: usize = 64;
 
 /// The noise part of one sample at every output row it reaches: `(phi, dV, dR)` handed to `at`.
 fn one_sample(
@@ -167,22 +169,22 @@ pub fn noise_monte_carlo(
     mean: &ArticleParameters,
     uncertainty: &Uncertainty,
     noise: &NoiseModel,
-    rows: &Rows,
+    rows: &OutputRows,
     options: &MonteCarloOptions<'_>,
 ) -> Result<MonteCarlo> {
     prepare_noise(sensitivity, nominal, mean, uncertainty, noise, rows, options)?.run(options)
 }
 
-/// [`noise_monte_carlo`] made ready, by blocks of [`BLOCK`] samples.
+/// [`noise_monte_carlo`] made ready, by blocks of [`NOISE_UNIT_SAMPLES`] samples.
 pub(crate) fn prepare_noise<'a>(
     sensitivity: &'a Sensitivity,
     nominal: &'a NominalSteps,
     mean: &'a ArticleParameters,
     uncertainty: &'a Uncertainty,
     noise: &NoiseModel,
-    rows: &Rows,
+    rows: &OutputRows,
     options: &MonteCarloOptions<'a>,
-) -> Result<Prepared<'a>> {
+) -> Result<PreparedMonteCarlo<'a>> {
     noise.validate()?;
     crate::analysis::check_runs(options.runs)?;
     if nominal.t_s != sensitivity.t_s {
@@ -208,8 +210,8 @@ pub(crate) fn prepare_noise<'a>(
     let keep = options.keep.min(runs);
     let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
     let process = move |b: usize| -> Result<MonteCarloSums> {
-        let first = b * BLOCK;
-        let count = BLOCK.min(runs - first);
+        let first = b * NOISE_UNIT_SAMPLES;
+        let count = NOISE_UNIT_SAMPLES.min(runs - first);
         let mut sums = MonteCarloSums::zeros(unit_rows.len());
         let constants = draw_samples(mean, uncertainty, seed, first, count);
         let weighted = weights.as_ref().map(|w| weighted_samples(w, &plan, seed, first, count));
@@ -252,5 +254,5 @@ pub(crate) fn prepare_noise<'a>(
         Ok(sums)
     };
     let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    Ok(Prepared { runs, seed, rows, t_s, shift, unit: BLOCK, process: Box::new(process) })
+    Ok(PreparedMonteCarlo { runs, seed, rows, t_s, shift, unit: NOISE_UNIT_SAMPLES, process: Box::new(process) })
 }
