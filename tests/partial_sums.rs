@@ -26,7 +26,7 @@ fn scenario(noise: bool) -> Scenario {
 /// The units `0..units` computed in pieces of `split` units, merged in unit order.
 fn merged(s: &Scenario, sampling: Sampling, runs: usize, rows: &OutputRows, split: usize) -> MonteCarloSums {
     let inputs = s.inputs().unwrap();
-    let units = unit_count(&inputs, sampling, runs);
+    let units = unit_count(&inputs.noise, sampling, runs);
     let plan = match sampling {
         Sampling::Linear => MonteCarloPlan::new(runs, 7, 0),
         Sampling::Exact => MonteCarloPlan::new(0, 7, runs),
@@ -85,7 +85,7 @@ fn statistics_from_merged_unit_sums_are_those_of_one_process_bit_for_bit() {
 fn unit_ranges_and_sums_of_the_wrong_shape_are_refused_naming_them() {
     let s = scenario(false);
     let inputs = s.inputs().unwrap();
-    let units = unit_count(&inputs, Sampling::Exact, 40);
+    let units = unit_count(&inputs.noise, Sampling::Exact, 40);
     assert_eq!(units, 3);
     let plan = MonteCarloPlan::new(0, 7, 40).at(OutputRows::Last);
     let e = partial_sums(&inputs, Sampling::Exact, &plan, 2..4).unwrap_err().to_string();

@@ -31,8 +31,9 @@ pub(crate) fn _monte_carlo_units(scenario: &Bound<'_, PyAny>, sampling: &str, ru
     let sampling = sampling_arg(sampling)?;
     let scenario = scenario_arg(scenario)?;
     Ok(guarded(|| {
-        let inputs = scenario.inputs()?;
-        Ok((unit_count(&inputs, sampling, runs), unit_samples(sampling, inputs.noise.is_zero())))
+        // The noise alone decides the unit: the flight is not loaded to count units.
+        let noise = scenario.noise_si()?;
+        Ok((unit_count(&noise, sampling, runs), unit_samples(sampling, noise.is_zero())))
     })?)
 }
 

@@ -46,6 +46,9 @@ impl Inputs {
     }
 }
 
+/// The end of the error for statistics asked of inputs without an uncertainty.
+pub(crate) const STATISTICS_NEED_ONE: &str = "statistics need one";
+
 /// The Monte Carlos of the statistics: `runs` samples of the linear model and `nonlinear_runs` of
 /// the exact error (0: none), drawn with `seed`, evaluated at `rows`.
 #[derive(Debug, Clone, PartialEq, Eq)]

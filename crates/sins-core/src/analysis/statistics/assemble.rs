@@ -4,7 +4,9 @@ use crate::analysis::{
     check_covariance, covariance, prepare_exact, prepare_linear, validity_warnings, Covariance, Distribution,
     MonteCarlo, MonteCarloOptions, MonteCarloSums, PreparedMonteCarlo, EXACT_UNIT_SAMPLES, LINEAR_UNIT_SAMPLES,
 };
-use crate::analysis::{prepare_noise, Inputs, MonteCarloPlan, NominalSteps, OutputRows, Uncertainty};
+use crate::analysis::{
+    prepare_noise, Inputs, MonteCarloPlan, NominalSteps, OutputRows, Uncertainty, STATISTICS_NEED_ONE,
+};
 use crate::error::{Result, SinsError};
 use crate::model::NoiseModel;
 use crate::run::{ArticleParameters, Problem};
@@ -176,11 +178,11 @@ pub fn unit_samples(sampling: Sampling, noise_is_zero: bool) -> usize {
     }
 }
 
-/// The number of units of `runs` samples of `sampling` for `inputs` (their noise decides the
-/// linear model's unit).
+/// The number of units of `runs` samples of `sampling` with sensor noise `noise` (which decides
+/// the linear model's unit).
 #[must_use]
-pub fn unit_count(inputs: &Inputs, sampling: Sampling, runs: usize) -> usize {
-    runs.div_ceil(unit_samples(sampling, inputs.noise.is_zero()))
+pub fn unit_count(noise: &NoiseModel, sampling: Sampling, runs: usize) -> usize {
+    runs.div_ceil(unit_samples(sampling, noise.is_zero()))
 }
 
 /// The sums of units `units` (a range of unit indices, [`unit_count`] in all) of the Monte Carlo
@@ -229,9 +231,6 @@ pub fn statistics_from_sums(
 ) -> Result<(Statistics, VarianceParts)> {
     assemble(inputs, plan, SumsSource::Given { linear, exact })
 }
-
-/// The end of the error for statistics asked of inputs without an uncertainty.
-const STATISTICS_NEED_ONE: &str = "statistics need one";
 
 /// The nominal per RK4 step that the linear model's Monte Carlo with noise integrates along
 /// (`None` without noise: the samples are pushed through the sensitivities alone).

@@ -36,8 +36,8 @@
 //! [`crate::run::component_rows`] (the angle errors (9) linearised at the mean, as for the
 //! random constants): `Sigma_c = C P C^T` with `C = R T`, `T` the map from `(phi, dV, dR)` to
 //! `(dV, dR, dA)`.
-use crate::analysis::Inputs;
 use crate::analysis::{Covariance, Propagation, Uncertainty};
+use crate::analysis::{Inputs, STATISTICS_NEED_ONE};
 use crate::error::{Result, SinsError};
 use crate::model::skew;
 use crate::model::BiasStep;
@@ -474,7 +474,7 @@ pub fn active_sources(noise: &NoiseModel) -> Vec<(usize, SourceModel)> {
 /// [`total_covariance`] of `inputs` (their uncertainty is required) at the problem's output rows,
 /// or at every RK4 step when `every_step`.
 pub fn total_covariance_of(inputs: &Inputs, every_step: bool) -> Result<TotalCovariance> {
-    let uncertainty = inputs.required_uncertainty("statistics need one")?;
+    let uncertainty = inputs.required_uncertainty(STATISTICS_NEED_ONE)?;
     let (problem, noise) = (&inputs.problem, &inputs.noise);
     if every_step {
         return total_covariance_every_step(problem, uncertainty, noise);
