@@ -481,10 +481,11 @@ def run_study(spec: Study, client: Any, progress: Any, started: float) -> StudyR
         for future in as_completed(futures):
             finished(future.result())
             future.release()
-    except KeyboardInterrupt:
+    except BaseException as e:
         client.cancel(futures)
-        raise StudyInterrupted(StudyResult(spec, rows, engine, time.perf_counter() - started)) from None
-    except BaseException:
-        client.cancel(futures)
+        # Ctrl-C can land inside Dask's `with thread_condition:` of as_completed, whose exit then
+        # fails to release a lock it no longer holds: a RuntimeError raised during the interrupt.
+        if isinstance(e, KeyboardInterrupt) or isinstance(e.__context__, KeyboardInterrupt):
+            raise StudyInterrupted(StudyResult(spec, rows, engine, time.perf_counter() - started)) from None
         raise
     return StudyResult(spec, rows, engine, time.perf_counter() - started)
