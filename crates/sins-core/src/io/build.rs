@@ -36,12 +36,15 @@ impl GravitySpec {
                 }
             }
         }
-        // With a site, J2's axis is the Earth's spin axis there.
+        // With a site the default is J2 (its axis the Earth's spin axis there): the point mass
+        // leans 0.19 deg off the site's up at 45 deg and leaks horizontal errors into the height.
+        let name =
+            self.model.unwrap_or(if launch.is_some() { GravityModelName::J2 } else { GravityModelName::PointMass });
         let polar_axis = match launch {
-            Some(l) => (self.model == GravityModelName::J2).then(|| l.polar_axis().into()),
+            Some(l) => (name == GravityModelName::J2).then(|| l.polar_axis().into()),
             None => self.polar_axis,
         };
-        let model = match (self.model, polar_axis) {
+        let model = match (name, polar_axis) {
             (GravityModelName::PointMass, None) => GravityModel::PointMass,
             (GravityModelName::PointMass, Some(_)) => {
                 return Err(SinsError::Invalid {

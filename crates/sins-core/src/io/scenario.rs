@@ -72,10 +72,11 @@ pub struct GravitySpec {
     /// `[launch]` the site sets it and this key is refused).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub earth_center_m: Option<[f64; 3]>,
-    /// `"point_mass"` (default) or `"j2"`; written out only when not the default, so that a
-    /// point-mass scenario reads back as it was written.
-    #[serde(default, skip_serializing_if = "GravityModelName::is_point_mass")]
-    pub model: GravityModelName,
+    /// `"point_mass"` or `"j2"`; absent: `"j2"` with a `[launch]` site (the point mass pulls
+    /// toward the Earth's centre, off the ellipsoid's normal that the site calls up), else
+    /// `"point_mass"`. Written out only when given, so a scenario reads back as it was written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<GravityModelName>,
     /// The Earth's spin axis, a unit vector in the inertial frame; required for `"j2"`, refused
     /// otherwise (it would have no effect).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -93,13 +94,6 @@ pub enum GravityModelName {
     J2,
 }
 
-impl GravityModelName {
-    #[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
-    fn is_point_mass(&self) -> bool {
-        *self == Self::PointMass
-    }
-}
-
 fn default_mu() -> f64 {
     MU_EARTH_M3_S2
 }
@@ -109,7 +103,7 @@ pub(crate) fn default_center() -> [f64; 3] {
 
 impl Default for GravitySpec {
     fn default() -> Self {
-        Self { mu_m3_s2: default_mu(), earth_center_m: None, model: GravityModelName::PointMass, polar_axis: None }
+        Self { mu_m3_s2: default_mu(), earth_center_m: None, model: None, polar_axis: None }
     }
 }
 

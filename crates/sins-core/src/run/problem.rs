@@ -94,6 +94,10 @@ pub struct Problem {
     /// section 9): the runs then also give the errors in the Earth-fixed frame
     /// ([`ErrorHistory::earth`](crate::run::ErrorHistory::earth)). Its Earth centre must be the gravity's.
     pub launch: Option<LaunchFrame>,
+    /// True when the flight was given as a geodetic (aircraft) trajectory, over `launch`'s site:
+    /// the runs then also give the errors in the local level, north-east-down with roll, pitch and
+    /// heading (docs/METHOD.md section 9).
+    pub geodetic_flight: bool,
     /// Set from another thread to stop a long run: it then returns [`SinsError::Cancelled`](crate::SinsError::Cancelled) within
     /// [`CANCEL_CHECK_STEPS`](crate::run::CANCEL_CHECK_STEPS) steps.
     pub cancel: Option<Arc<AtomicBool>>,
@@ -118,6 +122,7 @@ impl Problem {
             gyro: TriadErrors::ZERO,
             attitude_extraction: AttitudeExtraction::Article,
             launch: None,
+            geodetic_flight: false,
             cancel: None,
         }
     }
