@@ -12,7 +12,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sins_core::analysis::{
-    partial_sums, statistics_from_sums, unit_count, unit_samples, MonteCarloPlan, MonteCarloSums, Sampling,
+    partial_sums, statistics_from_sums, unit_count, unit_samples, ComponentCovariance, MonteCarloPlan, MonteCarloSums,
+    Sampling,
 };
 use sins_core::run::{Components, COMPONENT_COUNT};
 
@@ -44,7 +45,8 @@ fn rows_array<'py>(py: Python<'py>, rows: &[Components]) -> PyResult<Bound<'py, 
 /// The sums of units `start..stop` of the Monte Carlo `sampling` of `runs` samples with `seed` that
 /// `sins.statistics(scenario, ..., at=at)` runs: one dict per unit, in order, with `unit` (its
 /// index), `first` and `second` ((R, 12) float64: the sums of `x - shift` and its square per
-/// evaluated row and component) and `kept` ((K, R, 12): the samples it keeps for plots, K = 0 past
+/// evaluated row and component), with a site `products` ((R, 12, 12): the sums of the products of
+/// each pair, upper triangle) and `kept` ((K, R, 12): the samples it keeps for plots, K = 0 past
 /// the first units). Computed on all cores of this process with the interpreter released.
 #[pyfunction]
 #[pyo3(signature = (scenario, sampling, runs, seed, at, start, stop))]
@@ -79,6 +81,14 @@ pub(crate) fn _monte_carlo_partials<'py>(
         d.set_item("unit", start + k)?;
         d.set_item("first", rows_array(py, &part.first)?)?;
         d.set_item("second", rows_array(py, &part.second)?)?;
+        if !part.products.is_empty() {
+            let flat: Vec<f64> =
+                part.products.iter().flat_map(|p| p.transpose().iter().copied().collect::<Vec<_>>()).collect();
+            let products =
+                ArrayD::from_shape_vec(IxDyn(&[part.products.len(), COMPONENT_COUNT, COMPONENT_COUNT]), flat)
+                    .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+            d.set_item("products", products.into_pyarray(py))?;
+        }
         let width = part.first.len();
         let flat: Vec<f64> = part.kept.iter().flat_map(|s| s.iter().flatten().copied()).collect();
         let kept = ArrayD::from_shape_vec(IxDyn(&[part.kept.len(), width, COMPONENT_COUNT]), flat)
@@ -110,7 +120,18 @@ fn sums_arg(name: &str, sums: &Bound<'_, PyAny>) -> PyResult<MonteCarloSums> {
     let kept_rows = rows_of(part("kept")?, "kept")?;
     let width = first.len().max(1);
     let kept = kept_rows.chunks(width).map(<[Components]>::to_vec).collect();
-    Ok(MonteCarloSums { first, second, kept })
+    // The products' sums (row-major 12x12 per row), present when a site made the units sum them.
+    let products = if sums.contains("products")? {
+        let flat = part("products")?;
+        let square = COMPONENT_COUNT * COMPONENT_COUNT;
+        if flat.len() != first.len() * square {
+            return Err(sins_error(format!("{name}[\"products\"] must be ({}, 12, 12)", first.len())));
+        }
+        flat.chunks_exact(square).map(|c| ComponentCovariance::from_row_slice(c)).collect()
+    } else {
+        Vec::new()
+    };
+    Ok(MonteCarloSums { first, second, kept, products })
 }
 
 /// `sins.statistics(scenario, runs, seed, nonlinear_runs, at=at)` with its Monte Carlos finished from

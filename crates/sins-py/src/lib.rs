@@ -237,6 +237,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<analysis::PyBudget>()?;
     m.add_class::<analysis::PyInfluenceTable>()?;
     m.add_class::<analysis::PyStatistics>()?;
+    m.add_class::<analysis::PyEarthStatistics>()?;
     m.add_class::<analysis::PyVarianceBudget>()?;
     m.add_class::<analysis::PyVerdict>()?;
     m.add_function(wrap_pyfunction!(result::run, m)?)?;

@@ -23,7 +23,9 @@
 //! the initial errors), linearised about zero error: `d(component)/d(source)` at the nominal.
 //!
 //! Every value is SI with angles in radians (m, m/s, rad), like the run CSV ([`crate::CSV_HEADER`]).
+use crate::analysis::{earth_map_at, mapped, EarthRow};
 use crate::error::Result;
+use crate::flight::LaunchFrame;
 
 use crate::run::Problem;
 use crate::run::{
@@ -54,6 +56,23 @@ pub struct Budget {
     pub total: Components,
     /// The nine groups: name and the run with the whole group alone.
     pub groups: Vec<(&'static str, Components)>,
+    /// The same on the ground, with a launch site ([`Budget::with_earth`]); else `None`.
+    pub earth: Option<EarthBudget>,
+}
+
+/// A [`Budget`] in the Earth-fixed frame: each contribution's `dR`, `dV` mapped to the nine
+/// columns of `errors_earth.csv` (m, m/s) by the row's Earth map, linear, so they add up as the
+/// inertial ones do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EarthBudget {
+    /// Contribution of each source alone (the order of [`Budget::sources`]).
+    pub contributions: Vec<EarthRow>,
+    /// Their sum.
+    pub sum: EarthRow,
+    /// Every source at once.
+    pub total: EarthRow,
+    /// The nine groups.
+    pub groups: Vec<(&'static str, EarthRow)>,
 }
 
 impl Budget {
@@ -80,7 +99,24 @@ impl Budget {
             sum,
             total: sensitivity.components(row, &sensitivity.map.exact(x)),
             groups,
+            earth: None,
         }
+    }
+
+    /// This budget with its [`EarthBudget`] on the ground of `frame` (`None`: unchanged), the
+    /// budget's row of `sensitivity`.
+    #[must_use]
+    pub fn with_earth(mut self, frame: Option<&LaunchFrame>, sensitivity: &Sensitivity) -> Self {
+        if let Some(frame) = frame {
+            let m = earth_map_at(frame, sensitivity, self.row);
+            self.earth = Some(EarthBudget {
+                contributions: self.contributions.iter().map(|c| mapped(&m, c)).collect(),
+                sum: mapped(&m, &self.sum),
+                total: mapped(&m, &self.total),
+                groups: self.groups.iter().map(|(n, c)| (*n, mapped(&m, c))).collect(),
+            });
+        }
+        self
     }
 
     /// `(source index, contribution)` to component `component` (index into [`COMPONENTS`](crate::run::COMPONENTS)),
@@ -105,7 +141,8 @@ impl Budget {
 pub fn budget(problem: &Problem, at_s: Option<f64>) -> Result<Budget> {
     let sensitivity = Sensitivity::compute(problem)?;
     let row = sensitivity.row_at(at_s)?;
-    Ok(Budget::from_sensitivity(&sensitivity, &ArticleParameters::from_problem(problem), row))
+    let budget = Budget::from_sensitivity(&sensitivity, &ArticleParameters::from_problem(problem), row);
+    Ok(budget.with_earth(problem.launch.as_ref(), &sensitivity))
 }
 
 /// Influence coefficients: the first-order change of every component per engineering unit of each

@@ -4,11 +4,11 @@
 //! independent contributions, so the variances add: the sources sum to the total (the same
 //! covariance as [`crate::analysis::total_covariance`]) to rounding. The angle errors (9)
 //! are linearised at the mean for every source, as in the total.
+use crate::analysis::{earth_map_at, EarthRow, Inputs, NoiseCovariance};
 use crate::analysis::{parameter_warnings, spread_warnings, Propagation};
-use crate::analysis::{Inputs, NoiseCovariance};
 use crate::error::Result;
 use crate::model::{NoiseModel, NOISE_SOURCES, NOISE_SOURCE_NAMES};
-use crate::run::{component_rows, source_names, Components, Sensitivity, ARTICLE_PARAMETERS};
+use crate::run::{component_rows, source_names, Components, Sensitivity, ARTICLE_PARAMETERS, EARTH_COLUMNS};
 
 /// The variance of each component from each source at one time.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,9 +22,22 @@ pub struct VarianceBudget {
     pub total: Components,
     /// The time, s.
     pub t_s: f64,
+    /// The same on the ground, with a launch site: the variance of each of the nine columns of
+    /// `errors_earth.csv` from each source (m^2, (m/s)^2), then the total; else `None`.
+    pub earth: Option<EarthVarianceBudget>,
     /// Where the total spread passes the linear model's validity at that time (the rules of
     /// [`crate::analysis::spread_warnings`] and [`crate::analysis::parameter_warnings`]).
     pub warnings: Vec<String>,
+}
+
+/// A [`VarianceBudget`] on the ground: each source's covariance mapped by the Earth map `M` of the
+/// budget's time, `diag(M P_s M^T)`; the sources are independent, so they sum to the total's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EarthVarianceBudget {
+    /// Per source (the order of [`VarianceBudget::sources`]).
+    pub variance: Vec<EarthRow>,
+    /// Every source at once.
+    pub total: EarthRow,
 }
 
 impl VarianceBudget {
@@ -42,6 +55,14 @@ impl VarianceBudget {
         let mut variance: Vec<Components> =
             (0..ARTICLE_PARAMETERS).map(|j| std::array::from_fn(|k| c[(k, j)] * c[(k, j)])).collect();
         let mut total: Components = std::array::from_fn(|k| c.row(k).norm_squared());
+        let earth_map = problem.launch.as_ref().map(|frame| earth_map_at(frame, &sensitivity, row));
+        // On the ground: each constant's column mapped, squared; the noise's covariance mapped.
+        let mut earth: Option<EarthVarianceBudget> = earth_map.as_ref().map(|m| {
+            let mc = m * c;
+            let variance: Vec<EarthRow> =
+                (0..ARTICLE_PARAMETERS).map(|j| std::array::from_fn(|k| mc[(k, j)] * mc[(k, j)])).collect();
+            EarthVarianceBudget { variance, total: std::array::from_fn(|k| mc.row(k).norm_squared()) }
+        });
         let da = sensitivity.error_state(row, &sensitivity.map.exact(&mean)).da;
         let map = component_rows(&sensitivity.nominal[row].a, &da, sensitivity.attitude_extraction);
         // A problem that ends at the budget's time: nothing later matters.
@@ -49,21 +70,41 @@ impl VarianceBudget {
         until.duration_s = sensitivity.t_s[row] - sensitivity.t_s[0];
         // Only the last row is wanted (the start and the end are always kept).
         until.output_every = usize::MAX;
-        let noise_row = |model: &NoiseModel| -> Result<Components> {
+        // The noise's covariance of the components at the budget's time, and its Earth-fixed
+        // variance where there is a site.
+        let noise_row = |model: &NoiseModel| -> Result<(Components, EarthRow)> {
             if until.duration_s <= 0.0 {
-                return Ok([0.0; 12]);
+                return Ok(([0.0; 12], [0.0; EARTH_COLUMNS]));
             }
             let covariance = NoiseCovariance::compute(&until, model)?;
-            Ok(covariance.component_variance(covariance.len() - 1, &map))
+            let p = covariance.component_covariance(covariance.len() - 1, &map);
+            let on_ground = earth_map.as_ref().map_or([0.0; EARTH_COLUMNS], |m| {
+                let mp = m * p * m.transpose();
+                std::array::from_fn(|k| mp[(k, k)])
+            });
+            Ok((std::array::from_fn(|k| p[(k, k)]), on_ground))
         };
         for (j, name) in NOISE_SOURCE_NAMES.iter().enumerate() {
             sources.push((*name).to_owned());
-            variance.push(if noise.source(j).is_active() { noise_row(&noise.only(j))? } else { [0.0; 12] });
+            let (v, e) = if noise.source(j).is_active() {
+                noise_row(&noise.only(j))?
+            } else {
+                ([0.0; 12], [0.0; EARTH_COLUMNS])
+            };
+            variance.push(v);
+            if let Some(earth) = earth.as_mut() {
+                earth.variance.push(e);
+            }
         }
         if !noise.is_zero() {
-            let all = noise_row(noise)?;
+            let (all, on_ground) = noise_row(noise)?;
             for (t, n) in total.iter_mut().zip(all) {
                 *t += n;
+            }
+            if let Some(earth) = earth.as_mut() {
+                for (t, n) in earth.total.iter_mut().zip(on_ground) {
+                    *t += n;
+                }
             }
         }
         debug_assert_eq!(variance.len(), ARTICLE_PARAMETERS + NOISE_SOURCES);
@@ -73,6 +114,6 @@ impl VarianceBudget {
         let position = [sensitivity.nominal[row].r_m];
         let mut warnings = parameter_warnings(uncertainty);
         warnings.extend(spread_warnings(&[t_s], &[total.map(f64::sqrt)], centre.map(|c| (&position[..], c))));
-        Ok(Self { sources, variance, total, t_s, warnings })
+        Ok(Self { sources, variance, total, t_s, earth, warnings })
     }
 }

@@ -1,6 +1,8 @@
 //! The CSV files written: every number in its shortest exact form (`{:?}`, which reads back to the
 //! same f64), every file written atomically (a temporary file renamed over the target).
-use crate::analysis::{Budget, InfluenceTable, Statistics, VarianceBudget, BUDGET_CSV_COMPONENTS};
+use crate::analysis::{
+    Budget, EarthRow, EarthStatistics, InfluenceTable, Statistics, VarianceBudget, BUDGET_CSV_COMPONENTS,
+};
 use crate::error::{Result, SinsError};
 use crate::run::{
     time_row, Components, EarthErrors, ErrorHistory, SensorIncrements, SensorTruth, COMPONENTS, COMPONENT_COUNT,
@@ -46,6 +48,48 @@ impl Statistics {
     }
 
     /// Writes [`Statistics::write_csv`] to a file.
+    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
+        write_csv_file(path.as_ref(), |f| self.write_csv(f))
+    }
+}
+
+impl EarthStatistics {
+    /// Writes `stats_earth.csv`: `t`, `sigma_dx .. sigma_dup` (the nine of [`EARTH_CSV_HEADER`]),
+    /// `cep50_m`, `drms_m`, `mean_*` (the linear model at the mean), then with a Monte Carlo
+    /// `mc_mean_*`, `mc_sigma_*`, with a nonlinear one `nl_mean_*`, `nl_sigma_*` (m, m/s).
+    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
+        let names = &EARTH_CSV_HEADER[1..];
+        let mut header: Vec<String> = vec!["t".to_owned()];
+        header.extend(names.iter().map(|n| format!("sigma_{n}")));
+        header.extend(["cep50_m".to_owned(), "drms_m".to_owned()]);
+        let mut later: Vec<(&str, &[EarthRow])> = vec![("mean", &self.mean)];
+        for (mean, sigma, moments) in
+            [("mc_mean", "mc_sigma", &self.monte_carlo), ("nl_mean", "nl_sigma", &self.nonlinear)]
+        {
+            if let Some(m) = moments {
+                later.push((mean, &m.mean));
+                later.push((sigma, &m.sigma));
+            }
+        }
+        for (prefix, _) in &later {
+            header.extend(names.iter().map(|n| format!("{prefix}_{n}")));
+        }
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(&header)?;
+        for (i, t) in self.t_s.iter().enumerate() {
+            let mut record = vec![format!("{t:?}")];
+            record.extend(self.sigma[i].iter().map(|v| format!("{v:?}")));
+            record.extend([format!("{:?}", self.cep50_m[i]), format!("{:?}", self.drms_m[i])]);
+            for (_, values) in &later {
+                record.extend(values[i].iter().map(|v| format!("{v:?}")));
+            }
+            w.write_record(&record)?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+
+    /// Writes [`EarthStatistics::write_csv`] to a file.
     pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
         write_csv_file(path.as_ref(), |f| self.write_csv(f))
     }
@@ -123,6 +167,49 @@ impl Budget {
     /// Writes [`Budget::write_groups_csv`] to a file.
     pub fn to_groups_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
         write_csv_file(path.as_ref(), |f| self.write_groups_csv(f))
+    }
+}
+
+/// Writes `source` and the nine Earth-fixed columns ([`EARTH_CSV_HEADER`] after `t`), one row per
+/// named row.
+fn write_earth_table<'a, W: Write>(
+    out: W,
+    rows: impl Iterator<Item = (&'a str, &'a EarthRow)>,
+) -> std::result::Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    w.write_record(std::iter::once("source").chain(EARTH_CSV_HEADER[1..].iter().copied()))?;
+    for (name, values) in rows {
+        w.write_record(std::iter::once(name.to_owned()).chain(values.iter().map(|v| format!("{v:?}"))))?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+impl Budget {
+    /// Writes `budget_earth.csv` (with a site; `Ok(false)` and nothing written without):
+    /// `source,dx,..,dup`, each source's contribution on the ground, then `sum` and `total` (m,
+    /// m/s).
+    pub fn to_earth_csv_file(&self, path: impl AsRef<Path>) -> Result<bool> {
+        let Some(earth) = &self.earth else { return Ok(false) };
+        let rows = self
+            .sources
+            .iter()
+            .copied()
+            .zip(earth.contributions.iter())
+            .chain([("sum", &earth.sum), ("total", &earth.total)]);
+        write_csv_file(path.as_ref(), |f| write_earth_table(f, rows))?;
+        Ok(true)
+    }
+}
+
+impl VarianceBudget {
+    /// Writes `variance_budget_earth.csv` (with a site; `Ok(false)` and nothing written without):
+    /// `source,dx,..,dup` (variances, m^2, (m/s)^2), one row per source, then `total`.
+    pub fn to_earth_csv_file(&self, path: impl AsRef<Path>) -> Result<bool> {
+        let Some(earth) = &self.earth else { return Ok(false) };
+        let rows = self.sources.iter().map(String::as_str).zip(earth.variance.iter()).chain([("total", &earth.total)]);
+        write_csv_file(path.as_ref(), |f| write_earth_table(f, rows))?;
+        Ok(true)
     }
 }
 

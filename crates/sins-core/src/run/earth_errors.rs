@@ -3,7 +3,7 @@
 //! vehicle's geodetic position, for a run from a [`crate::flight`] site.
 use crate::flight::{meridian_radius_m, prime_vertical_radius_m, Geodetic, LaunchFrame};
 use crate::run::time_row;
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, Vector3};
 
 /// The header of `errors_earth.csv`, SI units. A public contract, as [`crate::CSV_HEADER`].
 pub const EARTH_CSV_HEADER: [&str; 10] = ["t", "dx", "dy", "dz", "dvx", "dvy", "dvz", "dnorth", "deast", "dup"];
@@ -49,6 +49,47 @@ pub struct EarthFinal {
     pub position: Geodetic,
 }
 
+/// The number of Earth-fixed error columns, those of [`EARTH_CSV_HEADER`] after `t`.
+pub const EARTH_COLUMNS: usize = 9;
+
+/// The Earth-fixed errors at one time as a linear map of the inertial `(dR, dV)` (eq. 9.8-9.9):
+/// rows `dx, dy, dz` = `C`, `dvx, dvy, dvz` = `C (. - skew(omega_E))`, `dnorth, deast, dup` =
+/// the local level's axes (ECEF) times `launch_to_ecef C`. The errors of a run are this map of its
+/// `dR`, `dV`, so a covariance of `(dR, dV)` maps to theirs as `E P E^T`, exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EarthMap {
+    /// The map from `(dR, dV)` (m, m/s, inertial axes) to the nine columns.
+    pub matrix: SMatrix<f64, EARTH_COLUMNS, 6>,
+    /// The nominal vehicle's geodetic position (where north, east and up are taken).
+    pub position: Geodetic,
+}
+
+impl EarthMap {
+    /// The map `elapsed_s` after the frame was frozen, for a vehicle at `r_m` (inertial).
+    #[must_use]
+    pub fn new(frame: &LaunchFrame, elapsed_s: f64, r_m: &Vector3<f64>) -> Self {
+        let c = frame.to_earth_fixed(elapsed_s);
+        // The vehicle in ECEF: its Earth-fixed launch-frame position from the site.
+        let r_e = c * (r_m - frame.earth_center_m) + frame.earth_center_m;
+        let position = Geodetic::from_ecef(&(frame.site_ecef_m + frame.launch_to_ecef * r_e));
+        let to_local = frame.launch_to_ecef * c;
+        let mut matrix = SMatrix::<f64, EARTH_COLUMNS, 6>::zeros();
+        matrix.fixed_view_mut::<3, 3>(0, 0).copy_from(&c);
+        matrix.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-c * crate::model::skew(&frame.earth_rate_rad_s)));
+        matrix.fixed_view_mut::<3, 3>(3, 3).copy_from(&c);
+        for (k, axis) in position.north_east_up().iter().enumerate() {
+            matrix.fixed_view_mut::<1, 3>(6 + k, 0).copy_from(&(axis.transpose() * to_local));
+        }
+        Self { matrix, position }
+    }
+
+    /// The nine columns for the errors `dr_m`, `dv_m_s`.
+    #[must_use]
+    pub fn apply(&self, dr_m: &Vector3<f64>, dv_m_s: &Vector3<f64>) -> SMatrix<f64, EARTH_COLUMNS, 1> {
+        self.matrix.fixed_columns::<3>(0) * dr_m + self.matrix.fixed_columns::<3>(3) * dv_m_s
+    }
+}
+
 impl EarthErrors {
     /// The errors `dr_m`, `dv_m_s` (inertial axes) of a vehicle at `r_m` at the times `t_s` in the
     /// Earth-fixed frame of `frame`, frozen at the first time.
@@ -70,18 +111,12 @@ impl EarthErrors {
             position: Vec::with_capacity(n),
         };
         for i in 0..n {
-            let c = frame.to_earth_fixed(t_s[i] - t0);
-            let (dr, dv) = (&dr_m[i], &dv_m_s[i]);
-            let dr_e = c * dr;
-            // The vehicle in ECEF: its Earth-fixed launch-frame position from the site.
-            let r_e = c * (r_m[i] - frame.earth_center_m) + frame.earth_center_m;
-            let position = Geodetic::from_ecef(&(frame.site_ecef_m + frame.launch_to_ecef * r_e));
-            let d_ecef = frame.launch_to_ecef * dr_e;
-            let [north, east, up] = position.north_east_up();
-            out.dr_m.push(dr_e);
-            out.dv_m_s.push(c * (dv - frame.earth_rate_rad_s.cross(dr)));
-            out.dneu_m.push(Vector3::new(north.dot(&d_ecef), east.dot(&d_ecef), up.dot(&d_ecef)));
-            out.position.push(position);
+            let map = EarthMap::new(frame, t_s[i] - t0, &r_m[i]);
+            let e = map.apply(&dr_m[i], &dv_m_s[i]);
+            out.dr_m.push(e.fixed_rows::<3>(0).into());
+            out.dv_m_s.push(e.fixed_rows::<3>(3).into());
+            out.dneu_m.push(e.fixed_rows::<3>(6).into());
+            out.position.push(map.position);
         }
         out
     }

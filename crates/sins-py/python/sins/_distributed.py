@@ -109,27 +109,26 @@ def _fold(
     client: Any, futures: list[Any], stage: str, runs: int, unit_samples: list[int], progress: Any
 ) -> dict[str, np.ndarray]:
     """The sums of every unit merged in unit order, from tasks over contiguous unit ranges:
-    element-wise float64 additions from zero in the local run's order."""
-    first: np.ndarray | None = None
-    second: np.ndarray | None = None
+    element-wise float64 additions from zero in the local run's order (``first``, ``second``, and
+    ``products`` when a site makes the units sum them)."""
+    sums: dict[str, np.ndarray] = {}
     kept: list[np.ndarray] = []
     done = 0
     for task, parts in _in_order(client, futures):
         for part in parts:
-            if first is None or second is None:
-                first = np.zeros_like(part["first"])
-                second = np.zeros_like(part["second"])
-            np.add(first, part["first"], out=first)
-            np.add(second, part["second"], out=second)
+            for key in ("first", "second", "products"):
+                if key in part:
+                    total = sums.setdefault(key, np.zeros_like(part[key]))
+                    np.add(total, part[key], out=total)
             if len(part["kept"]):
                 kept.append(part["kept"])
         done += unit_samples[task]
         if progress is not None:
             progress(stage, min(done, runs), runs)
-    assert first is not None and second is not None
+    first = sums["first"]
     width = first.shape[0]
     stacked = np.concatenate(kept) if kept else np.zeros((0, width, first.shape[1]))
-    return {"first": first, "second": second, "kept": np.ascontiguousarray(stacked, dtype=np.float64)}
+    return {**sums, "kept": np.ascontiguousarray(stacked, dtype=np.float64)}
 
 
 def statistics(

@@ -7,8 +7,10 @@ use crate::scenario::scenario_arg;
 use crate::{guarded, interruptible_run, sins_error};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sins_core::analysis::{Budget, InfluenceTable, VarianceBudget};
-use sins_core::run::{ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_UNITS};
+use sins_core::analysis::{Budget, EarthRow, InfluenceTable, VarianceBudget};
+use sins_core::run::{
+    ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_UNITS, EARTH_COLUMNS, EARTH_CSV_HEADER,
+};
 use std::sync::Arc;
 
 /// The index of a component name in `COMPONENTS`, or an error naming `component`.
@@ -16,6 +18,25 @@ fn component_index(component: &str) -> PyResult<usize> {
     COMPONENTS.iter().position(|c| *c == component).ok_or_else(|| {
         sins_error(format!("component = {component:?} is invalid: expected one of {}", COMPONENTS.join(", ")))
     })
+}
+
+/// Rows of the nine Earth-fixed errors as an owned, read-only `(N, 9)` array.
+fn earth_rows(py: Python<'_>, rows: &[EarthRow]) -> PyResult<Py<PyAny>> {
+    crate::convert::readonly(
+        crate::convert::array2(py, rows.len(), EARTH_COLUMNS, rows.iter().flatten().copied().collect())?.into_any(),
+    )
+}
+
+/// Writes an Earth-fixed CSV atomically, or refuses without a site.
+fn earth_csv(
+    has_site: bool,
+    path: &std::path::Path,
+    write: impl FnOnce(&std::path::Path) -> sins_core::Result<()>,
+) -> PyResult<()> {
+    if !has_site {
+        return Err(sins_error("no Earth-fixed budget: the scenario has no [launch] site (or geodetic trajectory)"));
+    }
+    atomic_file(path, write)
 }
 
 // --------------------------------------------------------------------------------------------
@@ -118,6 +139,19 @@ pub struct PyBudget {
     /// (12,): the sum of the contributions.
     #[pyo3(get)]
     sum: Py<PyAny>,
+    /// With a site: (33, 9), each source's contribution to the nine Earth-fixed errors of
+    /// `earth_columns` (m, m/s); else None.
+    #[pyo3(get)]
+    earth: Option<Py<PyAny>>,
+    /// With a site: (9,), the sum of `earth`; else None.
+    #[pyo3(get)]
+    earth_sum: Option<Py<PyAny>>,
+    /// With a site: (9,), every source at once on the ground; else None.
+    #[pyo3(get)]
+    earth_total: Option<Py<PyAny>>,
+    /// The nine Earth-fixed columns, those of errors_earth.csv after `t`.
+    #[pyo3(get)]
+    earth_columns: Vec<String>,
     /// (12,): every source at once (the linear run at that time).
     #[pyo3(get)]
     total: Py<PyAny>,
@@ -157,6 +191,14 @@ impl PyBudget {
         atomic_file(&path_arg(path, "path")?, |tmp| self.budget.to_groups_csv_file(tmp))
     }
 
+    /// Writes `budget_earth.csv`: `source,dx,..,dup`, each source's contribution on the ground,
+    /// then `sum` and `total`; a `SinsError` without a site.
+    fn to_earth_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        earth_csv(self.budget.earth.is_some(), &path_arg(path, "path")?, |tmp| {
+            self.budget.to_earth_csv_file(tmp).map(|_| ())
+        })
+    }
+
     /// A `pandas.DataFrame` indexed by source (then `sum` and `total`), one column per component.
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let b = &self.budget;
@@ -184,7 +226,8 @@ pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f
             let s = Sensitivity::compute(&problem)?;
             let row = s.row_at(at_s)?;
             let x = ArticleParameters::from_problem(&problem);
-            Ok((Budget::from_sensitivity(&s, &x, row), InfluenceTable::from_sensitivity(&s, row, x.attitude)))
+            let budget = Budget::from_sensitivity(&s, &x, row).with_earth(problem.launch.as_ref(), &s);
+            Ok((budget, InfluenceTable::from_sensitivity(&s, row, x.attitude)))
         })
     })??;
     let influence = PyInfluenceTable {
@@ -206,6 +249,10 @@ pub(crate) fn budget(py: Python<'_>, scenario: &Bound<'_, PyAny>, at_s: Option<f
         contributions: components_array(py, &budget.contributions)?,
         sum: frozen_vector(py, &budget.sum)?,
         total: frozen_vector(py, &budget.total)?,
+        earth: budget.earth.as_ref().map(|e| earth_rows(py, &e.contributions)).transpose()?,
+        earth_sum: budget.earth.as_ref().map(|e| frozen_vector(py, &e.sum)).transpose()?,
+        earth_total: budget.earth.as_ref().map(|e| frozen_vector(py, &e.total)).transpose()?,
+        earth_columns: strings(&EARTH_CSV_HEADER[1..]),
         group_names: budget.groups.iter().map(|(n, _)| (*n).to_owned()).collect(),
         groups: components_array(py, &group_rows)?,
         influence: Py::new(py, influence)?,
@@ -240,6 +287,16 @@ pub struct PyVarianceBudget {
     /// (12,): the variance with every source at once (the sum of `variance`).
     #[pyo3(get)]
     total: Py<PyAny>,
+    /// With a site: (S, 9), each source's variance of the nine Earth-fixed errors of
+    /// `earth_columns` (m^2, (m/s)^2); else None.
+    #[pyo3(get)]
+    earth: Option<Py<PyAny>>,
+    /// With a site: (9,), the Earth-fixed variance with every source at once; else None.
+    #[pyo3(get)]
+    earth_total: Option<Py<PyAny>>,
+    /// The nine Earth-fixed columns, those of errors_earth.csv after `t`.
+    #[pyo3(get)]
+    earth_columns: Vec<String>,
     /// Where the total spread passes the linear model's validity at `t` (also issued as
     /// `SinsWarning`).
     #[pyo3(get)]
@@ -268,6 +325,14 @@ impl PyVarianceBudget {
     /// Writes `variance_budget.csv`: `source,dx,..,phi_z`, one row per source, then `total`.
     fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
         atomic_file(&path_arg(path, "path")?, |tmp| self.budget.to_csv_file(tmp))
+    }
+
+    /// Writes `variance_budget_earth.csv`: `source,dx,..,dup`, one row per source, then `total`;
+    /// a `SinsError` without a site.
+    fn to_earth_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        earth_csv(self.budget.earth.is_some(), &path_arg(path, "path")?, |tmp| {
+            self.budget.to_earth_csv_file(tmp).map(|_| ())
+        })
     }
 
     /// A `pandas.DataFrame` indexed by source (then `total`), one column per component.
@@ -311,6 +376,9 @@ pub(crate) fn variance_budget(
         units: units.collect(),
         variance: components_array(py, &budget.variance)?,
         total: frozen_vector(py, &budget.total)?,
+        earth: budget.earth.as_ref().map(|e| earth_rows(py, &e.variance)).transpose()?,
+        earth_total: budget.earth.as_ref().map(|e| frozen_vector(py, &e.total)).transpose()?,
+        earth_columns: strings(&EARTH_CSV_HEADER[1..]),
         budget,
     })
 }

@@ -9,7 +9,7 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use sins_core::analysis::{MonteCarlo, MonteCarloPlan, OutputRows, Statistics};
+use sins_core::analysis::{ComponentCovariance, MonteCarlo, MonteCarloPlan, OutputRows, Statistics};
 use sins_core::run::{COMPONENTS, COMPONENT_COUNT};
 use sins_core::SinsError;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -30,6 +30,12 @@ pub struct PyStatistics {
     /// The linear model at the mean (the present values), (T, 12).
     #[pyo3(get)]
     mean: Py<PyAny>,
+    /// The covariance of the components (constants and noise), (T, 12, 12).
+    #[pyo3(get)]
+    covariance: Py<PyAny>,
+    /// The statistics in the Earth-fixed frame, with a site; else None.
+    #[pyo3(get)]
+    earth: Option<Py<super::PyEarthStatistics>>,
     /// Sample mean of the linear-model Monte Carlo, (T, 12), or None without runs.
     #[pyo3(get)]
     mc_mean: Option<Py<PyAny>>,
@@ -88,6 +94,14 @@ fn monte_carlo_arrays(py: Python<'_>, mc: Option<&MonteCarlo>) -> PyResult<Monte
         Some(readonly(array.into_pyarray(py).into_any())?)
     };
     Ok((Some(components_array(py, &mc.mean)?), Some(components_array(py, &mc.sigma)?), samples))
+}
+
+/// `(T, 12, 12)` covariances, row-major per time.
+fn component_covariances(py: Python<'_>, rows: &[ComponentCovariance]) -> PyResult<Py<PyAny>> {
+    let flat: Vec<f64> = rows.iter().flat_map(|p| p.transpose().iter().copied().collect::<Vec<_>>()).collect();
+    let array = ArrayD::from_shape_vec(IxDyn(&[rows.len(), COMPONENT_COUNT, COMPONENT_COUNT]), flat)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    readonly(array.into_pyarray(py).into_any())
 }
 
 #[pymethods]
@@ -358,6 +372,8 @@ pub(crate) fn statistics_object(
         t: frozen_vector(py, &c.t_s)?,
         sigma: components_array(py, &c.sigma)?,
         mean: components_array(py, &c.mean)?,
+        covariance: component_covariances(py, &c.covariance)?,
+        earth: statistics.earth.clone().map(|e| Py::new(py, super::PyEarthStatistics::new(py, e)?)).transpose()?,
         mc_mean,
         mc_sigma,
         samples,

@@ -5,7 +5,7 @@ use crate::analysis::{
     MonteCarlo, MonteCarloOptions, MonteCarloSums, PreparedMonteCarlo, EXACT_UNIT_SAMPLES, LINEAR_UNIT_SAMPLES,
 };
 use crate::analysis::{
-    prepare_noise, Inputs, MonteCarloPlan, NominalSteps, OutputRows, Uncertainty, STATISTICS_NEED_ONE,
+    prepare_noise, EarthStatistics, Inputs, MonteCarloPlan, NominalSteps, OutputRows, Uncertainty, STATISTICS_NEED_ONE,
 };
 use crate::error::{Result, SinsError};
 use crate::model::NoiseModel;
@@ -26,6 +26,8 @@ pub struct Statistics {
     pub monte_carlo: Option<MonteCarlo>,
     /// The nonlinear Monte Carlo (nonlinear runs > 0).
     pub nonlinear: Option<MonteCarlo>,
+    /// The statistics on the ground, with a launch site (or a geodetic flight's).
+    pub earth: Option<EarthStatistics>,
     /// Spreads beyond the linear model's validity ([`STATISTICS_LINEARITY_LIMIT`](crate::analysis::STATISTICS_LINEARITY_LIMIT) on 3 sigma).
     pub warnings: Vec<String>,
 }
@@ -105,7 +107,9 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
         SumsSource::Compute(progress) => *progress,
         SumsSource::Given { .. } => None,
     };
-    let options = |runs| MonteCarloOptions { runs, seed, keep: KEPT_SAMPLES, progress, cancel };
+    // With a site the Monte Carlos sum the products too: the Earth-fixed spread maps their covariance.
+    let products = problem.launch.is_some();
+    let options = |runs| MonteCarloOptions { runs, seed, keep: KEPT_SAMPLES, progress, cancel, products };
     let (mut given_linear, mut given_exact) = match source {
         SumsSource::Compute(_) => (None, None),
         SumsSource::Given { linear, exact } => (Some(linear), Some(exact)),
@@ -153,9 +157,30 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
         .transpose()?;
     let pick = |v: &[Components]| -> Vec<Components> { selected.iter().map(|&r| v[r]).collect() };
     let t_s: Vec<f64> = selected.iter().map(|&r| full.t_s[r]).collect();
-    let covariance = Covariance { t_s: t_s.clone(), mean: pick(&full.mean), sigma: pick(&full.sigma) };
+    let covariance = Covariance {
+        t_s: t_s.clone(),
+        mean: pick(&full.mean),
+        sigma: pick(&full.sigma),
+        covariance: selected.iter().map(|&r| full.covariance[r]).collect(),
+    };
+    let earth = problem
+        .launch
+        .as_ref()
+        .map(|frame| {
+            let r_m: Vec<_> = selected.iter().map(|&r| sensitivity.nominal[r].r_m).collect();
+            EarthStatistics::compute(
+                frame,
+                sensitivity.t_s[0],
+                &r_m,
+                &covariance,
+                monte_carlo.as_ref(),
+                nonlinear.as_ref(),
+            )
+        })
+        .transpose()?;
     let parts = VarianceParts { t_s, constants: pick(&constants_variance), noise: pick(&noise_variance) };
-    Ok((Statistics { distribution: uncertainty.distribution, covariance, monte_carlo, nonlinear, warnings }, parts))
+    let distribution = uncertainty.distribution;
+    Ok((Statistics { distribution, covariance, monte_carlo, nonlinear, earth, warnings }, parts))
 }
 
 /// Which Monte Carlo of the statistics.
@@ -207,7 +232,9 @@ pub fn partial_sums(
         Sampling::Linear => plan.runs,
         Sampling::Exact => plan.nonlinear_runs,
     };
-    let options = MonteCarloOptions { runs, seed: plan.seed, keep: KEPT_SAMPLES, progress: None, cancel: None };
+    let products = problem.launch.is_some();
+    let options =
+        MonteCarloOptions { runs, seed: plan.seed, keep: KEPT_SAMPLES, progress: None, cancel: None, products };
     match sampling {
         Sampling::Linear => {
             let sensitivity = Sensitivity::compute(problem)?;

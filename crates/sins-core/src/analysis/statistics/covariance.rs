@@ -9,16 +9,22 @@ use crate::run::{
 };
 use nalgebra::SMatrix;
 
-/// The linear propagation: the mean (the linear model at the present values) and the standard
-/// deviation of every component at every output time.
+/// The covariance of the 12 components at one time (m, m/s, rad; in the order of [`COMPONENTS`]).
+pub type ComponentCovariance = SMatrix<f64, COMPONENT_COUNT, COMPONENT_COUNT>;
+
+/// The linear propagation: the mean (the linear model at the present values), the covariance and
+/// the standard deviation of every component at every output time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Covariance {
     /// Output times, s.
     pub t_s: Vec<f64>,
     /// The linear model (8) at the mean, components of [`COMPONENTS`] (m, m/s, rad).
     pub mean: Vec<Components>,
-    /// 1-sigma of each component from `S Sigma S^T` (m, m/s, rad).
+    /// 1-sigma of each component, the square root of the covariance's diagonal (m, m/s, rad).
     pub sigma: Vec<Components>,
+    /// The covariance of the components, `(R S) Sigma (R S)^T` (plus the noise's, with noise): what
+    /// any linear map of the components (the Earth-fixed errors) takes its covariance from.
+    pub covariance: Vec<ComponentCovariance>,
 }
 
 /// The first-order map from standardised parameters (one unit = one standard deviation) to the
@@ -69,8 +75,9 @@ impl Propagation {
 #[must_use]
 pub fn covariance(sensitivity: &Sensitivity, mean: &ArticleParameters, uncertainty: &Uncertainty) -> Covariance {
     let propagation = Propagation::new(sensitivity, mean, uncertainty);
-    let (mut means, mut sigma) = (Vec::with_capacity(sensitivity.len()), Vec::with_capacity(sensitivity.len()));
-    for row in 0..sensitivity.len() {
+    let n = sensitivity.len();
+    let (mut means, mut sigma, mut full) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    for row in 0..n {
         let (m, c) = propagation.at(sensitivity, row);
         means.push(m);
         let mut s = [0.0; COMPONENT_COUNT];
@@ -78,8 +85,9 @@ pub fn covariance(sensitivity: &Sensitivity, mean: &ArticleParameters, uncertain
             *v = c.row(k).norm();
         }
         sigma.push(s);
+        full.push(c * c.transpose());
     }
-    Covariance { t_s: sensitivity.t_s.clone(), mean: means, sigma }
+    Covariance { t_s: sensitivity.t_s.clone(), mean: means, sigma, covariance: full }
 }
 
 /// Refuses a covariance with a non-finite sigma, naming the source whose spread overflows it.

@@ -59,7 +59,7 @@ pub(crate) fn prepare_exact<'a>(
     // The shift only steadies the sums: the linear model at the mean.
     let mean_run = mean.apply(problem)?.run_linear()?;
     let shift: Vec<Components> = rows.iter().map(|&r| row_components(&mean_run, r)).collect();
-    let (runs, seed) = (options.runs, options.seed);
+    let (runs, seed, products) = (options.runs, options.seed, options.products);
     let keep = options.keep.min(runs);
     // Without noise the samples differ only in their constant errors: the batch engine runs a
     // block of them in SIMD lanes, each equal bit for bit to its `run_nonlinear`.
@@ -68,7 +68,7 @@ pub(crate) fn prepare_exact<'a>(
     let process = move |b: usize| -> Result<MonteCarloSums> {
         let first = b * EXACT_UNIT_SAMPLES;
         let count = EXACT_UNIT_SAMPLES.min(runs - first);
-        let mut sums = MonteCarloSums::zeros(unit_rows.len());
+        let mut sums = MonteCarloSums::zeros(unit_rows.len(), products);
         let samples = draw_samples(mean, uncertainty, seed, first, count)
             .iter()
             .map(|x| x.apply(problem))
@@ -96,7 +96,16 @@ pub(crate) fn prepare_exact<'a>(
         Ok(sums)
     };
     let t_s = rows.iter().map(|&r| mean_run.t_s[r]).collect();
-    Ok(PreparedMonteCarlo { runs, seed, rows, t_s, shift, unit: EXACT_UNIT_SAMPLES, process: Box::new(process) })
+    Ok(PreparedMonteCarlo {
+        runs,
+        seed,
+        rows,
+        t_s,
+        shift,
+        unit: EXACT_UNIT_SAMPLES,
+        products,
+        process: Box::new(process),
+    })
 }
 
 /// The exact-error samples of a Monte Carlo in the batch engine's lanes

@@ -52,6 +52,7 @@
 //! a seed gives bit-identical results.
 mod assemble;
 mod covariance;
+mod earth;
 mod exact_monte_carlo;
 mod monte_carlo;
 mod noise_covariance;
@@ -63,6 +64,7 @@ mod warnings;
 
 pub use assemble::*;
 pub use covariance::*;
+pub use earth::*;
 pub use exact_monte_carlo::*;
 pub use monte_carlo::*;
 pub use noise_covariance::*;

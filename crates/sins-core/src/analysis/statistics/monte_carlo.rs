@@ -2,7 +2,7 @@
 //! means ([`draw_samples`], reproducible by seed and sample index in chunks of [`LINEAR_UNIT_SAMPLES`]), pushed
 //! through the sensitivities, their sums reduced in chunk order ([`MonteCarloSums`]) into means and
 //! sigmas at the chosen output rows ([`OutputRows`]).
-use crate::analysis::{Distribution, Uncertainty};
+use crate::analysis::{ComponentCovariance, Distribution, Uncertainty};
 use crate::error::{short, Result, SinsError};
 use crate::run::{
     components_of, error_state_from, ArticleParameters, Components, Sensitivity, COMPONENTS, COMPONENT_COUNT,
@@ -63,13 +63,16 @@ pub struct MonteCarloOptions<'a> {
     /// Set from another thread to stop: the Monte Carlo then returns
     /// [`SinsError::MonteCarloCancelled`] within one chunk's output row.
     pub cancel: Option<&'a AtomicBool>,
+    /// Also sum the products of every pair of components, for the samples' covariance
+    /// ([`MonteCarlo::covariance`]: what the Earth-fixed statistics map).
+    pub products: bool,
 }
 
 impl MonteCarloOptions<'_> {
-    /// `runs` samples with `seed`, none kept, no progress report, no cancel flag.
+    /// `runs` samples with `seed`, none kept, no progress report, no cancel flag, no products.
     #[must_use]
     pub fn new(runs: usize, seed: u64) -> Self {
-        Self { runs, seed, keep: 0, progress: None, cancel: None }
+        Self { runs, seed, keep: 0, progress: None, cancel: None, products: false }
     }
 }
 
@@ -90,6 +93,9 @@ pub struct MonteCarlo {
     pub sigma: Vec<Components>,
     /// The first kept samples: `samples[k][i]` is sample `k` at `rows[i]`.
     pub samples: Vec<Vec<Components>>,
+    /// The sample covariance (with `runs - 1`) of the components at each row, when the products
+    /// were summed ([`MonteCarloOptions::products`]); else empty.
+    pub covariance: Vec<ComponentCovariance>,
 }
 
 impl MonteCarlo {
@@ -173,20 +179,36 @@ pub struct MonteCarloSums {
     pub second: Vec<Components>,
     /// The kept samples of these units (`kept[k][i]`: sample `k` at evaluated row `i`).
     pub kept: Vec<Vec<Components>>,
+    /// Per evaluated row, when summed ([`MonteCarloOptions::products`]): the sum of
+    /// `(x - shift)_i (x - shift)_j` over `i <= j` (the upper triangle; the rest is zero). Else
+    /// empty.
+    pub products: Vec<ComponentCovariance>,
 }
 
 impl MonteCarloSums {
-    /// Zero sums for `rows` evaluated rows, nothing kept.
+    /// Zero sums for `rows` evaluated rows, nothing kept, the products summed when `products`.
     #[must_use]
-    pub fn zeros(rows: usize) -> Self {
-        Self { first: vec![[0.0; COMPONENT_COUNT]; rows], second: vec![[0.0; COMPONENT_COUNT]; rows], kept: Vec::new() }
+    pub fn zeros(rows: usize, products: bool) -> Self {
+        Self {
+            first: vec![[0.0; COMPONENT_COUNT]; rows],
+            second: vec![[0.0; COMPONENT_COUNT]; rows],
+            kept: Vec::new(),
+            products: if products { vec![ComponentCovariance::zeros(); rows] } else { Vec::new() },
+        }
     }
 
     pub(crate) fn add_sample(&mut self, ri: usize, x: &Components, shift: &Components) {
+        let d: Components = std::array::from_fn(|c| x[c] - shift[c]);
         for c in 0..COMPONENT_COUNT {
-            let d = x[c] - shift[c];
-            self.first[ri][c] += d;
-            self.second[ri][c] += d * d;
+            self.first[ri][c] += d[c];
+            self.second[ri][c] += d[c] * d[c];
+        }
+        if let Some(p) = self.products.get_mut(ri) {
+            for i in 0..COMPONENT_COUNT {
+                for j in i + 1..COMPONENT_COUNT {
+                    p[(i, j)] += d[i] * d[j];
+                }
+            }
         }
     }
 
@@ -198,6 +220,9 @@ impl MonteCarloSums {
                 *x += y;
             }
         }
+        for (a, b) in self.products.iter_mut().zip(&other.products) {
+            *a += b;
+        }
         self.kept.extend(other.kept);
     }
 
@@ -206,6 +231,16 @@ impl MonteCarloSums {
         let n = runs as f64;
         let mut mean = Vec::with_capacity(rows.len());
         let mut sigma = Vec::with_capacity(rows.len());
+        let mut covariance = Vec::with_capacity(self.products.len());
+        for (ri, products) in self.products.iter().enumerate() {
+            // (S2 - S1 S1^T / n) / (n - 1), the diagonal from `second`, mirrored below it.
+            let (s1, s2) = (&self.first[ri], &self.second[ri]);
+            covariance.push(ComponentCovariance::from_fn(|i, j| {
+                let (i, j) = (i.min(j), i.max(j));
+                let sum = if i == j { s2[i] } else { products[(i, j)] };
+                (sum - s1[i] * s1[j] / n) / (n - 1.0)
+            }));
+        }
         for (ri, s) in shift.iter().enumerate() {
             let (mut m, mut sd) = ([0.0; COMPONENT_COUNT], [0.0; COMPONENT_COUNT]);
             for c in 0..COMPONENT_COUNT {
@@ -216,7 +251,7 @@ impl MonteCarloSums {
             mean.push(m);
             sigma.push(sd);
         }
-        MonteCarlo { runs, seed, rows, t_s, mean, sigma, samples: self.kept }
+        MonteCarlo { runs, seed, rows, t_s, mean, sigma, samples: self.kept, covariance }
     }
 }
 
@@ -229,6 +264,8 @@ pub(crate) struct PreparedMonteCarlo<'a> {
     pub(crate) shift: Vec<Components>,
     /// Samples per unit.
     pub(crate) unit: usize,
+    /// Whether the units sum the products.
+    pub(crate) products: bool,
     /// The sums of one unit.
     #[allow(clippy::type_complexity)]
     pub(crate) process: Box<dyn Fn(usize) -> Result<MonteCarloSums> + Sync + 'a>,
@@ -245,7 +282,7 @@ impl PreparedMonteCarlo<'_> {
 
     /// Every unit, merged in order.
     pub(crate) fn run(self, options: &MonteCarloOptions<'_>) -> Result<MonteCarlo> {
-        let mut total = MonteCarloSums::zeros(self.rows.len());
+        let mut total = MonteCarloSums::zeros(self.rows.len(), self.products);
         reduce_in_order(&self, 0..self.units(), options, |_, sums| total.merge(sums))?;
         Ok(self.finish(total))
     }
@@ -309,7 +346,7 @@ pub(crate) fn prepare_linear<'a>(
         let p = sensitivity.map.exact(mean);
         rows.iter().map(|&r| sensitivity.components(r, &p)).collect()
     };
-    let (runs, seed, cancel) = (options.runs, options.seed, options.cancel);
+    let (runs, seed, cancel, products) = (options.runs, options.seed, options.cancel, options.products);
     let keep = options.keep.min(LINEAR_UNIT_SAMPLES).min(runs);
     let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
     let process = move |chunk: usize| -> Result<MonteCarloSums> {
@@ -320,7 +357,7 @@ pub(crate) fn prepare_linear<'a>(
             p.set_column(k, &sensitivity.map.exact(&draw_one(&mut rng, mean, uncertainty)));
         }
         let mut e = OMatrix::<f64, Const<STATE_ROWS>, Dyn>::zeros(n);
-        let mut sums = MonteCarloSums::zeros(unit_rows.len());
+        let mut sums = MonteCarloSums::zeros(unit_rows.len(), products);
         let kept_here = if chunk == 0 { keep } else { 0 };
         sums.kept = vec![Vec::with_capacity(unit_rows.len()); kept_here];
         for (ri, &row) in unit_rows.iter().enumerate() {
@@ -344,7 +381,16 @@ pub(crate) fn prepare_linear<'a>(
         Ok(sums)
     };
     let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    Ok(PreparedMonteCarlo { runs, seed, rows, t_s, shift, unit: LINEAR_UNIT_SAMPLES, process: Box::new(process) })
+    Ok(PreparedMonteCarlo {
+        runs,
+        seed,
+        rows,
+        t_s,
+        shift,
+        unit: LINEAR_UNIT_SAMPLES,
+        products,
+        process: Box::new(process),
+    })
 }
 
 fn cancelled(options: &MonteCarloOptions<'_>) -> bool {

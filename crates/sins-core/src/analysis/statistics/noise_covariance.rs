@@ -360,6 +360,17 @@ impl NoiseCovariance {
         let cp = c * self.p[row];
         std::array::from_fn(|k| cp.row(k).dot(&c.row(k)))
     }
+
+    /// The covariance of the 12 components at `row` (its diagonal is [`Self::component_variance`]).
+    #[must_use]
+    pub fn component_covariance(
+        &self,
+        row: usize,
+        rows: &SMatrix<f64, COMPONENT_COUNT, STATE_ROWS>,
+    ) -> crate::analysis::ComponentCovariance {
+        let c = noise_component_map(&self.nominal_a[row], rows);
+        c * self.p[row] * c.transpose()
+    }
 }
 
 /// `C = R T`: from `(phi, dV, dR)` to the 12 components, `T` taking `phi` to `dA = skew(phi) A`.
@@ -424,6 +435,7 @@ pub fn total_covariance(
             t_s: sensitivity.t_s.clone(),
             mean: Vec::with_capacity(rows_count),
             sigma: Vec::with_capacity(rows_count),
+            covariance: Vec::with_capacity(rows_count),
         },
         constants_variance: Vec::with_capacity(rows_count),
         noise_variance: Vec::with_capacity(rows_count),
@@ -433,7 +445,8 @@ pub fn total_covariance(
         let constants: Components = std::array::from_fn(|k| c.row(k).norm_squared());
         let da = sensitivity.error_state(row, &mean_p).da;
         let map = component_rows(&sensitivity.nominal[row].a, &da, sensitivity.attitude_extraction);
-        let noise_part = noise.component_variance(row, &map);
+        let noise_full = noise.component_covariance(row, &map);
+        let noise_part: Components = std::array::from_fn(|k| noise_full[(k, k)]);
         let sigma: Components = std::array::from_fn(|k| (constants[k] + noise_part[k]).sqrt());
         if let Some(k) = (0..COMPONENT_COUNT).find(|&k| !sigma[k].is_finite()) {
             return Err(SinsError::Invalid {
@@ -446,6 +459,7 @@ pub fn total_covariance(
         }
         out.covariance.mean.push(m);
         out.covariance.sigma.push(sigma);
+        out.covariance.covariance.push(c * c.transpose() + noise_full);
         out.constants_variance.push(constants);
         out.noise_variance.push(noise_part);
     }

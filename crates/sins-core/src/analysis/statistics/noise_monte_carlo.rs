@@ -206,13 +206,13 @@ pub(crate) fn prepare_noise<'a>(
     let extraction = sensitivity.attitude_extraction;
     // One row (the final errors, say): the weighted sum; several: the samples stepped forward.
     let weights = (rows.len() == 1).then(|| row_weights(nominal, rows[0]));
-    let (runs, seed) = (options.runs, options.seed);
+    let (runs, seed, products) = (options.runs, options.seed, options.products);
     let keep = options.keep.min(runs);
     let (unit_rows, unit_shift) = (rows.clone(), shift.clone());
     let process = move |b: usize| -> Result<MonteCarloSums> {
         let first = b * NOISE_UNIT_SAMPLES;
         let count = NOISE_UNIT_SAMPLES.min(runs - first);
-        let mut sums = MonteCarloSums::zeros(unit_rows.len());
+        let mut sums = MonteCarloSums::zeros(unit_rows.len(), products);
         let constants = draw_samples(mean, uncertainty, seed, first, count);
         let weighted = weights.as_ref().map(|w| weighted_samples(w, &plan, seed, first, count));
         let mut x = vec![[0.0; COMPONENT_COUNT]; unit_rows.len()];
@@ -254,5 +254,14 @@ pub(crate) fn prepare_noise<'a>(
         Ok(sums)
     };
     let t_s = rows.iter().map(|&r| sensitivity.t_s[r]).collect();
-    Ok(PreparedMonteCarlo { runs, seed, rows, t_s, shift, unit: NOISE_UNIT_SAMPLES, process: Box::new(process) })
+    Ok(PreparedMonteCarlo {
+        runs,
+        seed,
+        rows,
+        t_s,
+        shift,
+        unit: NOISE_UNIT_SAMPLES,
+        products,
+        process: Box::new(process),
+    })
 }
