@@ -87,5 +87,39 @@ fn monte_carlo_final(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, sensitivities, monte_carlo_final);
+/// The cost of the statistics on the ground (issue 19: at most 20 % more): the launch example with
+/// the article's sensor table as its uncertainty, with its site and with the same problem's site
+/// removed (the Earth-fixed map, CEP and the Monte Carlo's products are all that differs).
+fn earth_statistics_cost(c: &mut Criterion) {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/python/examples/launch.toml"))
+        .expect("the launch example");
+    let uncertainty = "[uncertainty]\ndistribution = \"normal\"\n\
+        [uncertainty.accelerometer]\nbias_m_s2 = [1e-3, 1e-3, 1e-3]\nscale = [1e-4, 1e-4, 1e-4]\n\
+        [uncertainty.gyro]\nbias_deg_h = [1.0, 1.0, 1.0]\nscale = [1e-4, 1e-4, 1e-4]\n";
+    let scenario = sins::Scenario::from_toml_str(&format!("{text}\n{uncertainty}")).expect("valid");
+    let with_site = scenario.inputs().expect("valid");
+    let mut without_site = with_site.clone();
+    without_site.problem.launch = None;
+    for runs in [0, 2000] {
+        let plan = sins::analysis::MonteCarloPlan::new(runs, 1, 0);
+        let time = |inputs: &sins::analysis::Inputs| {
+            mean_time(Duration::from_secs(3), || {
+                black_box(sins::analysis::statistics(inputs, &plan).expect("runs"));
+            })
+        };
+        let (site, none) = (time(&with_site), time(&without_site));
+        println!(
+            "launch example statistics, {runs} Monte Carlo runs: with the Earth-fixed part {site:?}, without \
+             {none:?}: ratio {:.3} (target <= 1.2)",
+            site.as_secs_f64() / none.as_secs_f64()
+        );
+    }
+    let plan = sins::analysis::MonteCarloPlan::new(0, 1, 0);
+    let mut group = c.benchmark_group("launch_statistics");
+    group.bench_function("with_site", |b| b.iter(|| black_box(sins::analysis::statistics(&with_site, &plan))));
+    group.bench_function("without_site", |b| b.iter(|| black_box(sins::analysis::statistics(&without_site, &plan))));
+    group.finish();
+}
+
+criterion_group!(benches, sensitivities, monte_carlo_final, earth_statistics_cost);
 criterion_main!(benches);

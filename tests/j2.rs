@@ -235,7 +235,7 @@ fn a_j2_scenario_reads_back_as_written() {
 fn point_mass_named_or_default_gives_the_same_bits() {
     let article = sins::article::article_example();
     let mut named = article.clone();
-    named.gravity.model = sins::io::GravityModelName::PointMass;
+    named.gravity.model = Some(sins::io::GravityModelName::PointMass);
     let text = article.to_toml_string().unwrap().replace("[gravity]\n", "[gravity]\nmodel = \"point_mass\"\n");
     assert!(text.contains("model = \"point_mass\""));
     let from_text = Scenario::from_toml_str(&text).unwrap();

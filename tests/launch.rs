@@ -376,3 +376,31 @@ fn statistics_of_a_long_pad_hold_warn_where_their_spread_means_little() {
         assert_eq!(verdict.to_json_string().unwrap().contains("\"warnings\""), warned);
     }
 }
+
+/// One hour on the pad at 45 N, 30 E with a 1e-3 m/s^2 accelerometer bias on the north axis (body X
+/// along the azimuth 0), read as the height error at the vehicle.
+fn pad_hour_up_error_m(gravity: &str) -> f64 {
+    let text = format!(
+        "duration_s = 3600.0\nstep_s = 1.0\noutput_every = 3600\n{gravity}\n\
+         [launch]\nlatitude_deg = 45.0\nlongitude_deg = 30.0\nheight_m = 0.0\nazimuth_deg = 0.0\n\
+         [[flight.segment]]\nduration_s = 3600.0\nhold = true\n\
+         [accelerometer]\nbias_m_s2 = [1e-3, 0.0, 0.0]\n"
+    );
+    let h = Scenario::from_toml_str(&text).unwrap().to_problem().unwrap().run_linear().unwrap();
+    h.earth.unwrap().final_errors().unwrap().local_up_m
+}
+
+#[test]
+fn a_site_without_a_gravity_model_is_j2_and_keeps_a_horizontal_bias_out_of_the_height() {
+    let site = pad_scenario(45.0, 0.0, 10.0, 0.0, "").to_problem().unwrap();
+    assert!(!site.gravity.is_point_mass(), "a [launch] site without [gravity] model is J2");
+    let named = pad_scenario(45.0, 0.0, 10.0, 0.0, "[gravity]\nmodel = \"j2\"").to_problem().unwrap();
+    assert_eq!(site.gravity, named.gravity);
+    // The point mass pulls 0.19 deg off the site's up at 45 deg: the north bias leaks into the height
+    // (the issue's numbers: -209 m with the point mass, -15 m with J2, -11 m from an independent
+    // local-level mechanization with normal gravity).
+    let point_mass = pad_hour_up_error_m("[gravity]\nmodel = \"point_mass\"");
+    let j2 = pad_hour_up_error_m("");
+    assert!((point_mass + 209.0).abs() < 5.0, "point mass: {point_mass} m");
+    assert!((j2 + 15.0).abs() < 2.0, "J2: {j2} m");
+}

@@ -420,7 +420,7 @@ fn the_noise_monte_carlo_agrees_with_the_covariance() {
     use sins::analysis::{MonteCarloOptions, OutputRows};
     let n = noise_only();
     let runs = 4000;
-    let options = MonteCarloOptions { runs, seed: 2018, keep: runs, progress: None, cancel: None };
+    let options = MonteCarloOptions { runs, seed: 2018, keep: runs, progress: None, cancel: None, products: false };
     let started = std::time::Instant::now();
     let mc = sins::analysis::noise_monte_carlo(
         &n.sensitivity,
@@ -464,7 +464,7 @@ fn the_noise_monte_carlo_agrees_with_the_covariance() {
 fn the_noise_monte_carlo_is_bit_identical_whatever_the_threads() {
     use sins::analysis::{MonteCarloOptions, OutputRows};
     let n = noise_only();
-    let options = MonteCarloOptions { runs: 300, seed: 7, keep: 3, progress: None, cancel: None };
+    let options = MonteCarloOptions { runs: 300, seed: 7, keep: 3, progress: None, cancel: None, products: false };
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
@@ -491,7 +491,7 @@ fn the_weighted_and_the_stepped_monte_carlo_see_the_same_samples() {
     // One row takes the weighted sum, two the samples stepped forward: the same draws.
     use sins::analysis::{MonteCarloOptions, OutputRows};
     let n = noise_only();
-    let options = MonteCarloOptions { runs: 200, seed: 3, keep: 200, progress: None, cancel: None };
+    let options = MonteCarloOptions { runs: 200, seed: 3, keep: 200, progress: None, cancel: None, products: false };
     let mc = |rows: OutputRows| {
         sins::analysis::noise_monte_carlo(
             &n.sensitivity,
@@ -750,7 +750,7 @@ fn the_gauss_markov_monte_carlo_is_unbiased_for_any_correlation_time() {
         let uncertainty = sc.uncertainty_si().unwrap().unwrap();
         let sensitivity = Sensitivity::compute(&problem).unwrap();
         let nominal = sins::analysis::NominalSteps::compute(&problem).unwrap();
-        let options = MonteCarloOptions { runs, seed: 17, keep: runs, progress: None, cancel: None };
+        let options = MonteCarloOptions { runs, seed: 17, keep: runs, progress: None, cancel: None, products: false };
         let mc = sins::analysis::noise_monte_carlo(
             &sensitivity,
             &nominal,

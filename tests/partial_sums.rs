@@ -41,7 +41,7 @@ fn merged(s: &Scenario, sampling: Sampling, runs: usize, rows: &OutputRows, spli
         for part in parts {
             match &mut total {
                 None => {
-                    let mut zero = MonteCarloSums::zeros(part.first.len());
+                    let mut zero = MonteCarloSums::zeros(part.first.len(), !part.products.is_empty());
                     zero.merge(part);
                     total = Some(zero);
                 }
@@ -90,7 +90,7 @@ fn unit_ranges_and_sums_of_the_wrong_shape_are_refused_naming_them() {
     let plan = MonteCarloPlan::new(0, 7, 40).at(OutputRows::Last);
     let e = partial_sums(&inputs, Sampling::Exact, &plan, 2..4).unwrap_err().to_string();
     assert!(e.contains("units"), "{e}");
-    let wrong = MonteCarloSums::zeros(2);
+    let wrong = MonteCarloSums::zeros(2, false);
     let e = statistics_from_sums(&inputs, &plan, None, Some(&wrong)).unwrap_err().to_string();
     assert!(e.contains("nonlinear sums") && e.contains("2 rows"), "{e}");
     let e = statistics_from_sums(&inputs, &plan, None, None).unwrap_err().to_string();

@@ -97,7 +97,7 @@ fn monte_carlo_is_reproducible_with_its_seed() {
     let sensitivity = Sensitivity::compute(&problem).unwrap();
     let uncertainty = article_table(Distribution::Normal).to_uncertainty().unwrap();
     let mean = uncertainty.mean_for(&problem).unwrap();
-    let options = MonteCarloOptions { runs: 5000, seed: 7, keep: 3, progress: None, cancel: None };
+    let options = MonteCarloOptions { runs: 5000, seed: 7, keep: 3, progress: None, cancel: None, products: false };
     let a = monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &options).unwrap();
     let b = monte_carlo(&sensitivity, &mean, &uncertainty, &OutputRows::Last, &options).unwrap();
     assert_eq!(a, b, "bit for bit with the same seed");

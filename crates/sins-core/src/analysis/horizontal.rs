@@ -24,3 +24,9 @@ pub fn cep_rate_nmi_h(t_s: &[f64], cep: &[f64]) -> f64 {
         0.0
     }
 }
+/// stub
+pub const THREE_SIGMA_PROBABILITY: f64 = 0.997_300_203_936_74;
+/// stub
+pub fn radius_holding(p: f64, mean_m: [f64; 2], c: [[f64; 2]; 2]) -> Result<f64> {
+    Ok((-2.0 * (1.0 - p).ln()).sqrt() * ((c[0][0] + c[1][1]) / 2.0).sqrt() + 0.0 * mean_m[0])
+}

@@ -20,6 +20,13 @@
 //! `dgamma` (deg, eq. (9)), `phi_x`, `phi_y`, `phi_z` (deg, the small rotation), or a norm:
 //! `position_error_norm` = |dR| (m), `velocity_error_norm` = |dV| (m/s), `attitude_error_norm` =
 //! |phi| (deg). A component is compared by its magnitude. Unknown keys and values are errors.
+//!
+//! With a launch site (`[launch]`, or a geodetic trajectory's) the errors on the ground too, in m,
+//! the names of `summary.json`'s `earth` block without `_m`: `downrange`, `crossrange`, `up` (the
+//! Earth-fixed launch axes X, Z, Y), `north`, `east`, `local_up` (at the vehicle), `horizontal`
+//! (`sqrt(north^2 + east^2)`; its `3sigma` is the radius about the truth holding 99.73 % of the
+//! horizontal Gaussian, exact for an ellipse), and `cep50` (needs `[uncertainty]`; basis `value`
+//! only: the CEP50 of the covariance, about the truth). Without a site they are refused.
 use crate::error::{in_user_words, short, Result, SinsError};
 use crate::units::DEG;
 use serde::{Deserialize, Serialize};
@@ -60,30 +67,77 @@ pub enum Quantity {
     VelocityErrorNorm,
     /// |phi|, deg.
     AttitudeErrorNorm,
+    /// Earth-fixed launch-frame X error, m (needs a site).
+    Downrange,
+    /// Earth-fixed launch-frame Z error, m.
+    Crossrange,
+    /// Earth-fixed launch-frame Y error (the site's up), m.
+    Up,
+    /// North error at the vehicle, m.
+    North,
+    /// East error at the vehicle, m.
+    East,
+    /// Up error at the vehicle (the height error), m.
+    LocalUp,
+    /// `sqrt(north^2 + east^2)`, m.
+    Horizontal,
+    /// The CEP50 of the horizontal error's Gaussian, m (needs `[uncertainty]`).
+    Cep50,
+}
+
+/// How a quantity is read from the errors.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum Measure {
+    /// Components of [`crate::run::COMPONENTS`], and whether their norm is taken.
+    Components(std::ops::Range<usize>, bool),
+    /// One of the nine Earth-fixed errors (index into [`crate::run::EARTH_CSV_HEADER`] after `t`).
+    Earth(usize),
+    /// The horizontal (north, east) error's length.
+    Horizontal,
+    /// The horizontal error's CEP50.
+    Cep50,
 }
 
 impl Quantity {
     /// The components (indices into [`crate::run::COMPONENTS`]) and whether their norm is
     /// taken.
-    pub(crate) fn components(self) -> (std::ops::Range<usize>, bool) {
+    pub(crate) fn measure(self) -> Measure {
         match self {
-            Self::PositionErrorNorm => (0..3, true),
-            Self::VelocityErrorNorm => (3..6, true),
-            Self::AttitudeErrorNorm => (9..12, true),
+            Self::PositionErrorNorm => Measure::Components(0..3, true),
+            Self::VelocityErrorNorm => Measure::Components(3..6, true),
+            Self::AttitudeErrorNorm => Measure::Components(9..12, true),
+            // The Earth-fixed columns dx, dy, dz: X downrange, Y up, Z crossrange.
+            Self::Downrange => Measure::Earth(0),
+            Self::Up => Measure::Earth(1),
+            Self::Crossrange => Measure::Earth(2),
+            Self::North => Measure::Earth(6),
+            Self::East => Measure::Earth(7),
+            Self::LocalUp => Measure::Earth(8),
+            Self::Horizontal => Measure::Horizontal,
+            Self::Cep50 => Measure::Cep50,
             other => {
                 let i = other as usize;
-                (i..i + 1, false)
+                Measure::Components(i..i + 1, false)
             }
         }
+    }
+
+    /// True for the errors on the ground, which need a launch site.
+    #[must_use]
+    pub fn on_the_ground(self) -> bool {
+        !matches!(self.measure(), Measure::Components(..))
     }
 
     /// The unit of its limit: `m`, `m/s` or `deg`.
     #[must_use]
     pub fn unit(self) -> &'static str {
-        match self.components().0.start {
-            0..3 => "m",
-            3..6 => "m/s",
-            _ => "deg",
+        match self.measure() {
+            Measure::Components(range, _) => match range.start {
+                0..3 => "m",
+                3..6 => "m/s",
+                _ => "deg",
+            },
+            _ => "m",
         }
     }
 
@@ -98,7 +152,7 @@ impl Quantity {
     /// Its name in the file.
     #[must_use]
     pub fn name(self) -> &'static str {
-        const NAMES: [&str; 15] = [
+        const NAMES: [&str; 23] = [
             "dx",
             "dy",
             "dz",
@@ -114,6 +168,14 @@ impl Quantity {
             "position_error_norm",
             "velocity_error_norm",
             "attitude_error_norm",
+            "downrange",
+            "crossrange",
+            "up",
+            "north",
+            "east",
+            "local_up",
+            "horizontal",
+            "cep50",
         ];
         NAMES[self as usize]
     }
@@ -266,6 +328,13 @@ impl Requirements {
                 return Err(SinsError::Invalid {
                     field: format!("requirement[{i}].limit"),
                     reason: format!("must be a finite number > 0, found {}", short(r.limit)),
+                });
+            }
+            if r.quantity == Quantity::Cep50 && r.basis != Basis::Value {
+                return Err(SinsError::Invalid {
+                    field: format!("requirement[{i}].basis"),
+                    reason: "cep50 is a statistic already (50 % of the horizontal Gaussian): its basis is \"value\""
+                        .into(),
                 });
             }
             if let At::Time(t) = r.at {

@@ -43,12 +43,16 @@
 //! requirement that binds first (null when none does) and `binding_index` its 0-based index.
 use crate::analysis::Inputs;
 use crate::analysis::NoiseCovariance;
+use crate::analysis::{earth_map_at, mapped, radius_holding, EarthRow, Measure, Quantity, THREE_SIGMA_PROBABILITY};
 use crate::analysis::{At, Basis, Requirement, Requirements};
 use crate::analysis::{Propagation, Uncertainty};
 use crate::error::{Result, SinsError};
 use crate::model::{NoiseModel, NOISE_SOURCES};
 use crate::run::Problem;
-use crate::run::{component_rows, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT, GROUPS, GROUP_COUNT};
+use crate::run::{
+    component_rows, ArticleParameters, Components, Sensitivity, COMPONENT_COUNT, EARTH_COLUMNS, GROUPS, GROUP_COUNT,
+};
+use nalgebra::SMatrix;
 use serde::Serialize;
 use std::fmt;
 
@@ -212,6 +216,13 @@ impl fmt::Display for Verdict {
     }
 }
 
+/// The radius about the truth holding `probability` of the horizontal Gaussian of mean `e` (north,
+/// east at 6, 7) and spread `v`; NaN (never met) should its covariance be invalid.
+fn horizontal_radius(probability: f64, e: &EarthRow, v: &EarthSpread) -> f64 {
+    let covariance = [[v[6], v[EARTH_COLUMNS]], [v[EARTH_COLUMNS], v[7]]];
+    radius_holding(probability, [e[6], e[7]], covariance).unwrap_or(f64::NAN)
+}
+
 /// `achieved <= limit`; a NaN never meets a limit.
 fn meets(achieved: f64, limit: f64) -> bool {
     achieved <= limit
@@ -232,9 +243,48 @@ struct Evaluator<'a> {
     /// variance of each component that the group's noise causes at its present size (empty
     /// without noise or without a 3-sigma requirement).
     noise_variance_by_group: Vec<(usize, Vec<Components>)>,
+    /// With a requirement on the ground: per evaluated row, the Earth map of the components.
+    earth_maps: Vec<EarthComponentMap>,
+    /// With those and a spread asked for: per evaluated row, per group, the Earth-fixed spread.
+    earth_spread_by_group: Option<Vec<[EarthSpread; GROUP_COUNT]>>,
+    /// Per noise group of `noise_variance_by_group`, per evaluated row, its Earth-fixed spread.
+    earth_noise_by_group: Vec<Vec<EarthSpread>>,
+}
+
+/// The Earth map of the 12 components at one time.
+type EarthComponentMap = SMatrix<f64, EARTH_COLUMNS, COMPONENT_COUNT>;
+
+/// The part of an Earth-fixed covariance a requirement reads: the nine variances, then the
+/// covariance of north and east (for the horizontal error's ellipse).
+type EarthSpread = [f64; EARTH_COLUMNS + 1];
+
+/// The [`EarthSpread`] of the covariance `p` of the components through `m`.
+fn earth_spread(m: &EarthComponentMap, p: &crate::analysis::ComponentCovariance) -> EarthSpread {
+    let e = m * p * m.transpose();
+    std::array::from_fn(|k| if k < EARTH_COLUMNS { e[(k, k)] } else { e[(6, 7)] })
 }
 
 impl Evaluator<'_> {
+    /// The Earth-fixed spread at evaluated row `ri` with the groups scaled by `scales` (`None`
+    /// without a spread or without a requirement on the ground).
+    fn earth_spread(&self, ri: usize, scales: &[f64; ALL_GROUPS]) -> Option<EarthSpread> {
+        self.earth_spread_by_group.as_ref().map(|v| {
+            let mut out = [0.0; EARTH_COLUMNS + 1];
+            for (g, spread) in v[ri].iter().enumerate() {
+                for (o, x) in out.iter_mut().zip(spread) {
+                    *o += x * scales[g] * scales[g];
+                }
+            }
+            for ((k, _), rows) in self.noise_variance_by_group.iter().zip(&self.earth_noise_by_group) {
+                let s = scales[GROUP_COUNT + k];
+                for (o, x) in out.iter_mut().zip(&rows[ri]) {
+                    *o += x * s * s;
+                }
+            }
+            out
+        })
+    }
+
     /// The variance of each component at evaluated row `ri` with the groups scaled by `scales`
     /// (`None` without a 3-sigma requirement).
     fn variance(&self, ri: usize, scales: &[f64; ALL_GROUPS]) -> Option<Components> {
@@ -285,16 +335,35 @@ impl Evaluator<'_> {
         for (ri, &row) in self.rows.iter().enumerate() {
             let mean = self.sensitivity.components(row, &p);
             let variance = self.variance(ri, scales);
+            let earth_mean = self.earth_maps.get(ri).map(|m| mapped(m, &mean));
+            let earth_spread = self.earth_spread(ri, scales);
             for ((r, o), target) in self.requirements.iter().zip(out.iter_mut()).zip(&self.targets) {
                 if target.is_some_and(|t| t != row) {
                     continue;
                 }
-                let (range, norm) = r.quantity.components();
-                let magnitude = |v: &[f64]| if norm { v.iter().map(|x| x * x).sum::<f64>().sqrt() } else { v[0].abs() };
-                let mut value = magnitude(&mean[range.clone()]);
-                if let (Basis::ThreeSigma, Some(var)) = (r.basis, &variance) {
-                    value += 3.0 * var[range].iter().sum::<f64>().sqrt();
-                }
+                let three_sigma = r.basis == Basis::ThreeSigma;
+                let value = match (r.quantity.measure(), &earth_mean) {
+                    (Measure::Components(range, norm), _) => {
+                        let magnitude =
+                            |v: &[f64]| if norm { v.iter().map(|x| x * x).sum::<f64>().sqrt() } else { v[0].abs() };
+                        let mut value = magnitude(&mean[range.clone()]);
+                        if let (true, Some(var)) = (three_sigma, &variance) {
+                            value += 3.0 * var[range].iter().sum::<f64>().sqrt();
+                        }
+                        value
+                    }
+                    (Measure::Earth(k), Some(e)) => {
+                        let spread = earth_spread.filter(|_| three_sigma).map_or(0.0, |v| 3.0 * v[k].max(0.0).sqrt());
+                        e[k].abs() + spread
+                    }
+                    (Measure::Horizontal, Some(e)) => match (three_sigma, &earth_spread) {
+                        (true, Some(v)) => horizontal_radius(THREE_SIGMA_PROBABILITY, e, v),
+                        _ => e[6].hypot(e[7]),
+                    },
+                    (Measure::Cep50, Some(e)) => earth_spread.map_or(f64::NAN, |v| horizontal_radius(0.5, e, &v)),
+                    // Refused before: a requirement on the ground needs a site.
+                    (_, None) => f64::NAN,
+                };
                 let value = value / r.quantity.si_per_unit();
                 if value > o.0 {
                     *o = (value, self.sensitivity.t_s[row]);
@@ -366,12 +435,26 @@ pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
     requirements.validate()?;
     noise.validate()?;
     let reqs = &requirements.requirement;
-    let three_sigma = reqs.iter().any(|r| r.basis == Basis::ThreeSigma);
+    // A spread is read by a 3-sigma requirement and by a CEP50.
+    let is_cep = |r: &Requirement| r.quantity == Quantity::Cep50;
+    let three_sigma = reqs.iter().any(|r| r.basis == Basis::ThreeSigma || is_cep(r));
     if let (true, None) = (three_sigma, uncertainty) {
-        let i = reqs.iter().position(|r| r.basis == Basis::ThreeSigma).unwrap_or(0);
+        let i = reqs.iter().position(|r| r.basis == Basis::ThreeSigma || is_cep(r)).unwrap_or(0);
+        let (key, what) = if is_cep(&reqs[i]) { ("quantity", "cep50") } else { ("basis", "3sigma") };
         return Err(SinsError::Invalid {
-            field: format!("requirement[{i}].basis"),
-            reason: "3sigma needs an [uncertainty] section in the scenario".into(),
+            field: format!("requirement[{i}].{key}"),
+            reason: format!("{what} needs an [uncertainty] section in the scenario"),
+        });
+    }
+    let on_the_ground = reqs.iter().any(|r| r.quantity.on_the_ground());
+    if let (true, None) = (on_the_ground, &problem.launch) {
+        let i = reqs.iter().position(|r| r.quantity.on_the_ground()).unwrap_or(0);
+        return Err(SinsError::Invalid {
+            field: format!("requirement[{i}].quantity"),
+            reason: format!(
+                "{} is an error on the ground: it needs a [launch] site (or a geodetic trajectory)",
+                reqs[i].quantity.name()
+            ),
         });
     }
     let present = match uncertainty {
@@ -385,20 +468,45 @@ pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
         if every_step { Sensitivity::compute_every_step(problem)? } else { Sensitivity::compute(problem)? };
     let targets = target_rows(&sensitivity, reqs)?;
     let rows = evaluated_rows(&targets, sensitivity.len());
-    let variance_by_group = match (three_sigma, uncertainty) {
+    let earth_maps: Vec<EarthComponentMap> = match (&problem.launch, on_the_ground) {
+        (Some(frame), true) => rows.iter().map(|&row| earth_map_at(frame, &sensitivity, row)).collect(),
+        _ => Vec::new(),
+    };
+    let (variance_by_group, earth_spread_by_group) = match (three_sigma, uncertainty) {
         (true, Some(u)) => {
             let propagation = Propagation::new(&sensitivity, &present, u);
-            Some(rows.iter().map(|&row| Propagation::variance_by_group(&propagation.at(&sensitivity, row).1)).collect())
+            let maps: Vec<_> = rows.iter().map(|&row| propagation.at(&sensitivity, row).1).collect();
+            let earth = (!earth_maps.is_empty()).then(|| {
+                maps.iter()
+                    .zip(&earth_maps)
+                    .map(|(c, m)| {
+                        let mc = m * c;
+                        std::array::from_fn(|g| {
+                            let range = GROUPS[g].1.clone();
+                            let var = |k: usize| range.clone().map(|j| mc[(k, j)] * mc[(k, j)]).sum::<f64>();
+                            std::array::from_fn(|k| {
+                                if k < EARTH_COLUMNS {
+                                    var(k)
+                                } else {
+                                    range.clone().map(|j| mc[(6, j)] * mc[(7, j)]).sum()
+                                }
+                            })
+                        })
+                    })
+                    .collect()
+            });
+            (Some(maps.iter().map(Propagation::variance_by_group).collect()), earth)
         }
-        _ => None,
+        _ => (None, None),
     };
     let noise_groups: Vec<usize> = if three_sigma && uncertainty.is_some() {
         (0..NOISE_GROUP_COUNT).filter(|&k| !noise_group(noise, k).is_zero()).collect()
     } else {
         Vec::new()
     };
-    let noise_variance_by_group =
-        noise_variance_by_group(problem, &sensitivity, &present, noise, &noise_groups, &rows, every_step)?;
+    let noise = NoiseRows { noise, groups: &noise_groups, rows: &rows, every_step, earth_maps: &earth_maps };
+    let (noise_variance_by_group, earth_noise_by_group) =
+        noise_variance_by_group(problem, &sensitivity, &present, &noise)?;
     let evaluator = Evaluator {
         sensitivity: &sensitivity,
         present,
@@ -407,6 +515,9 @@ pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
         targets,
         variance_by_group,
         noise_variance_by_group,
+        earth_maps,
+        earth_spread_by_group,
+        earth_noise_by_group,
     };
     let results = requirement_results(&evaluator, reqs);
     // The groups to allocate: the constants' groups with a present value or (for 3sigma) a spread,
@@ -473,21 +584,30 @@ fn requirement_results(evaluator: &Evaluator<'_>, reqs: &[Requirement]) -> Vec<R
         .collect()
 }
 
+/// The noise rows a verdict reads: the groups, the evaluated rows, whether on every step, and the
+/// Earth maps at those rows (empty without a requirement on the ground).
+struct NoiseRows<'a> {
+    noise: &'a NoiseModel,
+    groups: &'a [usize],
+    rows: &'a [usize],
+    every_step: bool,
+    earth_maps: &'a [EarthComponentMap],
+}
+
 /// Per noise group of `groups`, per row of `rows`, the variance of each component from that
 /// group's noise alone, through the component map linearised at the mean of the constants (as
-/// [`crate::analysis::total_covariance`] does). The covariance is recorded at the
-/// sensitivities' times (`every_step` as they were computed), checked to agree.
+/// [`crate::analysis::total_covariance`] does), and with Earth maps its Earth-fixed spread. The
+/// covariance is recorded at the sensitivities' times (`every_step` as they were computed),
+/// checked to agree.
 fn noise_variance_by_group(
     problem: &Problem,
     sensitivity: &Sensitivity,
     mean: &ArticleParameters,
-    noise: &NoiseModel,
-    groups: &[usize],
-    rows: &[usize],
-    every_step: bool,
-) -> Result<Vec<(usize, Vec<Components>)>> {
+    noise: &NoiseRows<'_>,
+) -> Result<(Vec<(usize, Vec<Components>)>, Vec<Vec<EarthSpread>>)> {
+    let NoiseRows { noise, groups, rows, every_step, earth_maps } = *noise;
     if groups.is_empty() {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), Vec::new()));
     }
     let mean_p = sensitivity.map.exact(mean);
     let maps: Vec<_> = rows
@@ -497,27 +617,34 @@ fn noise_variance_by_group(
             component_rows(&sensitivity.nominal[row].a, &da, sensitivity.attitude_extraction)
         })
         .collect();
-    groups
-        .iter()
-        .map(|&k| {
-            let model = noise_group(noise, k);
-            let covariance = if every_step {
-                NoiseCovariance::compute_every_step(problem, &model)?
-            } else {
-                NoiseCovariance::compute(problem, &model)?
-            };
-            if covariance.t_s != sensitivity.t_s {
-                return Err(SinsError::Invalid {
-                    field: "noise covariance".into(),
-                    reason: format!(
-                        "recorded at {} times, the sensitivities at {}: the rows do not align",
-                        covariance.len(),
-                        sensitivity.len()
-                    ),
-                });
-            }
-            let variance = rows.iter().zip(&maps).map(|(&row, map)| covariance.component_variance(row, map)).collect();
-            Ok((k, variance))
-        })
-        .collect()
+    let mut by_group = Vec::with_capacity(groups.len());
+    let mut earth_by_group = Vec::with_capacity(groups.len());
+    for &k in groups {
+        let model = noise_group(noise, k);
+        let covariance = if every_step {
+            NoiseCovariance::compute_every_step(problem, &model)?
+        } else {
+            NoiseCovariance::compute(problem, &model)?
+        };
+        if covariance.t_s != sensitivity.t_s {
+            return Err(SinsError::Invalid {
+                field: "noise covariance".into(),
+                reason: format!(
+                    "recorded at {} times, the sensitivities at {}: the rows do not align",
+                    covariance.len(),
+                    sensitivity.len()
+                ),
+            });
+        }
+        let variance = rows.iter().zip(&maps).map(|(&row, map)| covariance.component_variance(row, map)).collect();
+        by_group.push((k, variance));
+        earth_by_group.push(
+            rows.iter()
+                .zip(&maps)
+                .zip(earth_maps)
+                .map(|((&row, map), m)| earth_spread(m, &covariance.component_covariance(row, map)))
+                .collect(),
+        );
+    }
+    Ok((by_group, earth_by_group))
 }

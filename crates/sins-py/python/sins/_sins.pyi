@@ -451,6 +451,19 @@ class Budget:
     def total(self) -> NDArray[np.float64]:
         """(12,): every source at once (the linear run at ``t``)."""
     @property
+    def earth(self) -> NDArray[np.float64] | None:
+        """With a site: (33, 9), each source's contribution to the errors on the ground
+        (``earth_columns``, m, m/s); None without."""
+    @property
+    def earth_sum(self) -> NDArray[np.float64] | None:
+        """With a site: (9,), the sum of ``earth``."""
+    @property
+    def earth_total(self) -> NDArray[np.float64] | None:
+        """With a site: (9,), every source at once on the ground."""
+    @property
+    def earth_columns(self) -> list[str]:
+        """``dx, dy, dz, dvx, dvy, dvz, dnorth, deast, dup`` (errors_earth.csv after ``t``)."""
+    @property
     def group_names(self) -> list[str]:
         """The nine groups, ``accelerometer.bias`` .. ``initial.attitude``."""
     @property
@@ -466,6 +479,9 @@ class Budget:
         """Writes ``source,dx,..,dgamma``: one row per source, then ``sum`` and ``total``."""
     def to_groups_csv(self, path: _Path) -> None:
         """Writes ``group,dx,..,phi_z``: one row per group, then ``total``."""
+    def to_earth_csv(self, path: _Path) -> None:
+        """Writes ``budget_earth.csv``: ``source,dx,..,dup``, then ``sum`` and ``total``; a
+        ``SinsError`` without a site."""
     def to_pandas(self) -> Any:
         """A ``pandas.DataFrame`` indexed by source (then ``sum``, ``total``), 12 columns."""
 
@@ -491,17 +507,70 @@ class VarianceBudget:
     def total(self) -> NDArray[np.float64]:
         """(12,): every source at once."""
     @property
+    def earth(self) -> NDArray[np.float64] | None:
+        """With a site: (S, 9), each source's variance of the errors on the ground
+        (``earth_columns``, m^2, (m/s)^2); None without."""
+    @property
+    def earth_total(self) -> NDArray[np.float64] | None:
+        """With a site: (9,), every source at once on the ground."""
+    @property
+    def earth_columns(self) -> list[str]: ...
+    @property
     def warnings(self) -> list[str]:
         """Where the total spread passes the linear model's validity at ``t``."""
     def ranked(self, component: str) -> list[tuple[str, float]]:
         """``(source, share of the total variance)``, largest first."""
     def to_csv(self, path: _Path) -> None:
         """Writes ``source,dx,..,phi_z``, one row per source, then ``total``."""
+    def to_earth_csv(self, path: _Path) -> None:
+        """Writes ``variance_budget_earth.csv``: ``source,dx,..,dup``, then ``total``; a
+        ``SinsError`` without a site."""
     def to_pandas(self) -> Any: ...
 
 def variance_budget(scenario: Scenario | dict[str, Any], at_s: float | None = None) -> VarianceBudget:
     """The variance budget of ``scenario`` (with ``[uncertainty]``) at ``at_s`` (the nearest output
     time; None: the end)."""
+
+@final
+class EarthStatistics:
+    """The statistics in the Earth-fixed frame of the site, arrays (T, 9) over ``columns`` (m,
+    m/s): the covariance mapped, the Monte Carlos' own Earth-fixed errors, and the horizontal
+    CEP50, DRMS and CEP rate."""
+
+    @property
+    def columns(self) -> list[str]:
+        """``dx, dy, dz, dvx, dvy, dvz, dnorth, deast, dup`` (errors_earth.csv after ``t``)."""
+    @property
+    def t(self) -> NDArray[np.float64]: ...
+    @property
+    def sigma(self) -> NDArray[np.float64]: ...
+    @property
+    def covariance(self) -> NDArray[np.float64]:
+        """(T, 9, 9)."""
+    @property
+    def mean(self) -> NDArray[np.float64]: ...
+    @property
+    def mc_mean(self) -> NDArray[np.float64] | None: ...
+    @property
+    def mc_sigma(self) -> NDArray[np.float64] | None: ...
+    @property
+    def nl_mean(self) -> NDArray[np.float64] | None: ...
+    @property
+    def nl_sigma(self) -> NDArray[np.float64] | None: ...
+    @property
+    def cep50_m(self) -> NDArray[np.float64]:
+        """The radius about the truth holding 50 % of the horizontal Gaussian, m, (T,)."""
+    @property
+    def drms_m(self) -> NDArray[np.float64]:
+        """The root-mean-square horizontal error about the truth, m, (T,)."""
+    @property
+    def cep_rate_nmi_h(self) -> float:
+        """The least-squares slope of CEP50 against elapsed time through the origin, nmi/h."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes ``stats_earth.csv``: ``t``, ``sigma_*``, ``cep50_m``, ``drms_m``, ``mean_*``, then
+        the Monte Carlo blocks present."""
+    def to_pandas(self) -> Any: ...
+    def __len__(self) -> int: ...
 
 @final
 class Statistics:
@@ -517,6 +586,12 @@ class Statistics:
     @property
     def mean(self) -> NDArray[np.float64]:
         """The linear model at the mean (the present values), (T, 12)."""
+    @property
+    def covariance(self) -> NDArray[np.float64]:
+        """The covariance of the components (constants and noise), (T, 12, 12)."""
+    @property
+    def earth(self) -> EarthStatistics | None:
+        """The statistics on the ground, with a site; None without."""
     @property
     def mc_mean(self) -> NDArray[np.float64] | None: ...
     @property

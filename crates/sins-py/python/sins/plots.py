@@ -30,6 +30,9 @@ and for the error budget and the statistics (``sins budget``, ``sins stats``):
 ``stats.png``                 :func:`plot_statistics`: per component, the +-3 sigma envelope of
                               the covariance with Monte Carlo sample trajectories over it
                               (statistics at one time: error bars side by side)
+``stats_earth.png``           :func:`plot_earth_statistics`: with a site, the 3-sigma of the
+                              errors on the ground (launch axes, north/east/up at the vehicle,
+                              the velocity relative to the Earth) and the horizontal CEP50
 ``check.png``                 :func:`plot_check`: achieved / limit per requirement
 ``batch.png``                 :func:`plot_batch`: histograms of a batch's final errors
 ``allan.png``                 :func:`plot_allan`: the Allan deviation per axis, log-log, with
@@ -644,6 +647,64 @@ def save_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) ->
 def save_statistics(path: str | Path, statistics: Any, title: str = "") -> Path:
     """Writes :func:`plot_statistics` to ``path``."""
     return save_figure(plot_statistics(statistics, title=title), path)
+
+
+def plot_earth_statistics(statistics: Any, title: str = "") -> Figure:
+    """The statistics on the ground of a :class:`sins.Statistics` with a site (its ``earth``): four
+    panels of 3 sigma against time, the Earth-fixed launch axes (downrange, up, crossrange), north,
+    east and up at the vehicle, the velocity relative to the Earth, and the horizontal CEP50 with
+    its DRMS; a Monte Carlo's own 3 sigma dashed (the exact error's dotted). At one time: bars."""
+    earth = statistics.earth
+    if earth is None:
+        raise ValueError("these statistics have no Earth-fixed part: the scenario has no site")
+    fig, axes = _new_figure(2, 2, (11.0, 7.0))
+    t = np.asarray(earth.t)
+    columns = list(earth.columns)
+    sigma = np.asarray(earth.sigma)
+    panels = (
+        ("Earth-fixed launch axes", ("dx", "dy", "dz"), ("downrange", "up", "crossrange"), "m"),
+        ("at the vehicle", ("dnorth", "deast", "dup"), ("north", "east", "up"), "m"),
+        ("velocity relative to the Earth", ("dvx", "dvy", "dvz"), ("downrange", "up", "crossrange"), "m/s"),
+    )
+    for ax, (name, keys, labels, unit) in zip(axes.flat, panels):
+        for c, (key, label) in enumerate(zip(keys, labels)):
+            k = columns.index(key)
+            if t.size == 1:
+                ax.bar(c, 3 * sigma[0, k], color=COLORS[c], label=label)
+                continue
+            ax.plot(t, 3 * sigma[:, k], color=COLORS[c], lw=1.3, label=f"{label}, covariance")
+            for attr, style in (("mc_sigma", "--"), ("nl_sigma", ":")):
+                values = getattr(earth, attr)
+                if values is not None:
+                    ax.plot(t, 3 * np.asarray(values)[:, k], style, color=COLORS[c], lw=0.9)
+        ax.set_title(f"{name}: $3\\sigma$", fontsize=9)
+        ax.set_ylabel(f"$3\\sigma$, {unit}", fontsize=8)
+        ax.set_xlabel("t, s" if t.size > 1 else "", fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=6.5, loc="upper left")
+    ax = axes.flat[3]
+    cep, drms = np.asarray(earth.cep50_m), np.asarray(earth.drms_m)
+    if t.size == 1:
+        ax.bar([0, 1], [cep[0], drms[0]], color=COLORS[:2])
+        ax.set_xticks([0, 1], ["CEP50", "DRMS"])
+    else:
+        ax.plot(t, cep, color="tab:blue", lw=1.4, label="CEP50")
+        ax.plot(t, drms, "--", color="tab:gray", lw=1.0, label="DRMS")
+        elapsed = t - t[0]
+        ax.plot(t, earth.cep_rate_nmi_h * 1852.0 / 3600.0 * elapsed, ":", color="k", lw=0.9, label="CEP rate fit")
+        ax.legend(fontsize=6.5, loc="upper left")
+        ax.set_xlabel("t, s", fontsize=8)
+    ax.set_title(f"horizontal: CEP rate {earth.cep_rate_nmi_h:.3g} nmi/h", fontsize=9)
+    ax.set_ylabel("m", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    what = "errors on the ground"
+    _suptitle(fig, f"{title}: {what}" if title else what)
+    return fig
+
+
+def save_earth_statistics(path: str | Path, statistics: Any, title: str = "") -> Path:
+    """Writes :func:`plot_earth_statistics` to ``path``."""
+    return save_figure(plot_earth_statistics(statistics, title=title), path)
 
 
 def save_variance_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) -> Path:

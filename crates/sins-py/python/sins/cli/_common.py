@@ -232,3 +232,9 @@ def report_closure(scenario: Any) -> None:
     print_closure(closure)
     for w in caught:
         print(f"sins: warning: {w.message}", file=sys.stderr)
+
+
+def has_site(scenario: Any) -> bool:
+    """Whether the scenario has a site on the Earth: a ``[launch]`` section, or a geodetic
+    trajectory (whose first sample is the site)."""
+    return "launch" in scenario.to_dict() or bool(getattr(scenario, "geodetic", False))

@@ -20,6 +20,7 @@ from sins.cli._common import (
     at_flag_message,
     format_number,
     format_time,
+    has_site,
     in_shown_unit,
     print_written,
     report_closure,
@@ -61,8 +62,9 @@ def cmd_budget(args: argparse.Namespace) -> int:
     if args.top < 1:
         raise CliError(f"--top {args.top} {TOP_INVALID}")
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
-    od.check(["budget.csv", "budget_groups.csv", "influence.csv"] + (["budget.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
+    site = ["budget_earth.csv"] if has_site(scenario) else []
+    od.check(["budget.csv", "budget_groups.csv", "influence.csv"] + site + (["budget.png"] if args.plots else []))
     report_closure(scenario)
     try:
         budget = sins.budget(scenario, at_s=args.at)
@@ -73,6 +75,8 @@ def cmd_budget(args: argparse.Namespace) -> int:
         od.write("budget_groups.csv", budget.to_groups_csv),
         od.write("influence.csv", budget.influence.to_csv),
     ]
+    if budget.earth is not None:
+        written.append(od.write("budget_earth.csv", budget.to_earth_csv))
     print(f"{args.scenario}: error budget (linear model (8), each source alone at its present value)")
     print(format_budget(budget, BUDGET_COMPONENTS, top=args.top))
     if args.plots:

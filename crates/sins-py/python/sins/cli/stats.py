@@ -32,6 +32,7 @@ from sins.cli._common import (
     format_count,
     format_number,
     format_time,
+    has_site,
     in_shown_unit,
     open_client,
     print_written,
@@ -185,8 +186,12 @@ def cmd_stats(args: argparse.Namespace) -> int:
         if value == 1:
             raise CliError(f"{flag} 1 is invalid: a Monte Carlo needs at least 2 samples (0: none)")
     od = OutputDir(args.out, force=args.force, inputs=[args.scenario])
-    od.check(["stats.csv", "variance_budget.csv"] + (["stats.png", "variance_budget.png"] if args.plots else []))
     scenario = sins.Scenario.from_toml(str(args.scenario))
+    site = has_site(scenario)
+    names = ["stats.csv", "variance_budget.csv"] + (["stats.png", "variance_budget.png"] if args.plots else [])
+    if site:
+        names += ["stats_earth.csv", "variance_budget_earth.csv"] + (["stats_earth.png"] if args.plots else [])
+    od.check(names)
     report_closure(scenario)
     on_cluster = args.scheduler is not None or args.workers is not None
     _within_time_limit(scenario, args, on_cluster)
@@ -217,8 +222,13 @@ def cmd_stats(args: argparse.Namespace) -> int:
     except sins.SinsError as e:
         raise CliError(at_flag_message(e)) from None
     written = [od.write("stats.csv", stats.to_csv), od.write("variance_budget.csv", variance.to_csv)]
+    if stats.earth is not None:
+        written.append(od.write("stats_earth.csv", stats.earth.to_csv))
+        written.append(od.write("variance_budget_earth.csv", variance.to_earth_csv))
     print(f"{args.scenario}: statistics of the errors ({stats.distribution} errors, {elapsed:.2f} s)")
     print(format_statistics(stats))
+    if stats.earth is not None:
+        print(format_earth_statistics(stats))
     print(format_variance_budget(variance, BUDGET_COMPONENTS, top=3))
     if args.plots:
         from sins import plots
@@ -228,6 +238,10 @@ def cmd_stats(args: argparse.Namespace) -> int:
         written.append(
             od.write("variance_budget.png", lambda tmp: plots.save_variance_budget(tmp, variance, title=title))
         )
+        if stats.earth is not None:
+            written.append(
+                od.write("stats_earth.png", lambda tmp: plots.save_earth_statistics(tmp, stats, title=title))
+            )
     od.finish()
     print_written(written)
     return EXIT_OK
@@ -249,6 +263,48 @@ def format_variance_budget(budget: Any, components: Sequence[str] = BUDGET_COMPO
             lines.append("    (no source contributes)")
         for i, (source, share) in enumerate(ranked, start=1):
             lines.append(f"  {i:2d}. {source:<{width}}  {100.0 * share:6.1f} %")
+    return "\n".join(lines)
+
+
+#: The Earth-fixed errors printed by ``sins stats`` with a site: name, column, unit.
+EARTH_ROWS = (
+    ("downrange", "dx", "m"),
+    ("crossrange", "dz", "m"),
+    ("up (site)", "dy", "m"),
+    ("north", "dnorth", "m"),
+    ("east", "deast", "m"),
+    ("up (vehicle)", "dup", "m"),
+)
+
+
+def format_earth_statistics(stats: Any) -> str:
+    """The final (or only) 1-sigma on the ground (launch axes, north/east/up at the vehicle, with
+    the Monte Carlos' own when run), then CEP50 and DRMS at the end and the CEP rate."""
+    earth = stats.earth
+    columns = list(earth.columns)
+    header = ["on the ground", "unit", "mean", "sigma (cov.)"]
+    blocks = [np.asarray(earth.mean)[-1], np.asarray(earth.sigma)[-1]]
+    for attr, label in (
+        ("mc_sigma", f"sigma (MC, {format_count(stats.runs)})"),
+        ("nl_sigma", f"sigma (exact, {format_count(stats.nonlinear_runs)})"),
+    ):
+        values = getattr(earth, attr)
+        if values is not None:
+            header.append(label)
+            blocks.append(np.asarray(values)[-1])
+    body = [
+        [name, unit] + [format_number(float(b[columns.index(column)])) for b in blocks]
+        for name, column, unit in EARTH_ROWS
+    ]
+    widths = [max(len(r[c]) for r in [header, *body]) for c in range(len(header))]
+    lines = [
+        "  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths)))
+        for row in [header, *body]
+    ]
+    cep, drms = float(np.asarray(earth.cep50_m)[-1]), float(np.asarray(earth.drms_m)[-1])
+    lines.append(f"horizontal: CEP50 {format_number(cep)} m, DRMS {format_number(drms)} m at the end")
+    if len(earth) > 1:
+        lines.append(f"CEP rate: {earth.cep_rate_nmi_h:.4g} nmi/h (the slope of CEP50 against time, through zero)")
     return "\n".join(lines)
 
 
