@@ -123,7 +123,7 @@ fn pad_specific_force_is_the_closed_form() {
     //               + Omega^2 rho cos B_c sin B_c toward geocentric north,
     // resolved in the geodetic local level (tilted by B - B_c), then in the launch axes.
     let (lat, az, height) = (45.0 * DEG, 30.0 * DEG, 100.0);
-    let problem = pad_scenario(45.0, 30.0, 60.0, 0.0, "").to_problem().unwrap();
+    let problem = pad_scenario(45.0, 30.0, 60.0, 0.0, "[gravity]\nmodel = \"point_mass\"").to_problem().unwrap();
     let h = problem.run_linear().unwrap();
     let site_ecef = Geodetic { latitude_rad: lat, longitude_rad: 10.0 * DEG, height_m: height }.to_ecef();
     let rho = site_ecef.norm();
