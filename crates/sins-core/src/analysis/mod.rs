@@ -20,6 +20,7 @@
 //! # Ok::<(), sins_core::SinsError>(())
 //! ```
 mod budget;
+mod horizontal;
 mod inputs;
 mod requirements;
 mod statistics;
@@ -27,6 +28,7 @@ mod variance_budget;
 mod verdict;
 
 pub use budget::*;
+pub use horizontal::*;
 pub use inputs::*;
 pub use requirements::*;
 pub use statistics::*;
