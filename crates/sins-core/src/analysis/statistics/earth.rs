@@ -113,7 +113,7 @@ impl EarthStatistics {
         for (p, x) in full.iter().zip(&mean) {
             let horizontal = [[p[(6, 6)], p[(6, 7)]], [p[(7, 6)], p[(7, 7)]]];
             cep.push(cep50_m([x[6], x[7]], horizontal)?);
-            drms.push(drms_m([x[6], x[7]], horizontal));
+            drms.push(drms_m([x[6], x[7]], horizontal)?);
         }
         Ok(Self {
             t_s: covariance.t_s.clone(),
@@ -122,7 +122,7 @@ impl EarthStatistics {
             covariance: full,
             monte_carlo: monte_carlo.and_then(|mc| moments(&maps, mc)),
             nonlinear: nonlinear.and_then(|mc| moments(&maps, mc)),
-            cep_rate_nmi_h: cep_rate_nmi_h(&covariance.t_s, &cep),
+            cep_rate_nmi_h: cep_rate_nmi_h(&covariance.t_s, &cep)?,
             cep50_m: cep,
             drms_m: drms,
         })
