@@ -45,6 +45,8 @@ pub enum AttitudeSamples<'a> {
     AnglesRad(&'a [[f64; 3]]),
     /// Unit quaternions `[q0, q1, q2, q3]`, scalar first, body to inertial (`v_I = q v_B q*`).
     Quaternions(&'a [[f64; 4]]),
+    /// Body-to-inertial direction-cosine matrices (each checked to be a rotation).
+    Dcm(&'a [Matrix3<f64>]),
 }
 
 /// The fitted state at one instant, inertial frame.
@@ -407,6 +409,14 @@ fn attitude_dcms(attitude: AttitudeSamples<'_>) -> Result<Vec<Matrix3<f64>>> {
                 Ok(UnitQuaternion::from_quaternion(q).to_rotation_matrix().into_inner())
             })
             .collect(),
+        AttitudeSamples::Dcm(dcms) => dcms
+            .iter()
+            .enumerate()
+            .map(|(row, a)| {
+                crate::model::check_rotation(&format!("flight.attitude[{row}]"), a)?;
+                Ok(*a)
+            })
+            .collect(),
     }
 }
 
@@ -426,6 +436,7 @@ impl Trajectory {
         let attitude_len = match attitude {
             AttitudeSamples::AnglesRad(a) => a.len(),
             AttitudeSamples::Quaternions(q) => q.len(),
+            AttitudeSamples::Dcm(a) => a.len(),
         };
         for (field, len) in [("flight.position_m", position_m.len()), ("flight.attitude", attitude_len)] {
             if len != n {

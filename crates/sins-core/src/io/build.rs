@@ -4,10 +4,11 @@ use crate::analysis::Inputs;
 use crate::error::{all_finite, in_user_words, Result, SinsError};
 use crate::flight::{AttitudeSamples, Trajectory, TrajectoryFlight};
 use crate::flight::{Flight, FlightTable, Segment, Segments};
+use crate::flight::{GeodeticColumns, GeodeticTrajectory, MAX_SITE_DISTANCE_M};
 use crate::flight::{LaunchFrame, LaunchSite};
 use crate::io::{
-    default_center, read_flight_csv, read_trajectory_csv, FlightSpec, GravityModelName, GravitySpec, InitialSpec,
-    LaunchSpec, Scenario, SegmentSpec,
+    default_center, read_flight_csv, read_trajectory_file, FlightSpec, GeodeticFile, GravityModelName, GravitySpec,
+    InitialSpec, LaunchSpec, Scenario, SegmentSpec, TrajectoryFile,
 };
 use crate::model::BodyInputs;
 use crate::model::TriadErrors;
@@ -145,10 +146,17 @@ impl Scenario {
         Ok(Inputs { problem: self.to_problem()?, uncertainty, noise })
     }
 
-    /// Converts to SI, loads the flight, and checks everything a run checks.
+    /// Converts to SI, loads the flight, and checks everything a run checks. A geodetic trajectory
+    /// sets the launch frame (the `[launch]` site's, else its first sample's, docs/METHOD.md
+    /// section 9) and is turned into that frame's inertial trajectory.
     pub fn to_problem(&self) -> Result<Problem> {
-        let launch = self.launch.as_ref().map(LaunchSpec::to_frame).transpose()?;
-        let gravity = self.gravity.to_gravity(launch.as_ref())?;
+        let site = self.launch.as_ref().map(LaunchSpec::to_frame).transpose()?;
+        // Without a site, a geodetic trajectory brings its own: the gravity waits for the flight.
+        let early_gravity = if site.is_some() || !self.flight.may_be_geodetic() {
+            Some(self.gravity.to_gravity(site.as_ref())?)
+        } else {
+            None
+        };
         let initial = self.initial.clone().unwrap_or_default();
         let attitude = match (initial.attitude_deg, initial.dcm) {
             (Some(_), Some(_)) => return Err(both("initial", "attitude_deg", "dcm")),
@@ -157,15 +165,30 @@ impl Scenario {
             (None, None) => InitialAttitude::Angles(Vector3::zeros()),
         };
         let position_m = Vector3::from(initial.position_m);
-        let pad = match &launch {
-            Some(frame) if self.flight.has_hold() => Some(pad_inputs(frame, &gravity, &initial, &attitude)?),
+        let pad = match (&site, &early_gravity) {
+            (Some(frame), Some(gravity)) if self.flight.has_hold() => {
+                Some(pad_inputs(frame, gravity, &initial, &attitude)?)
+            }
             _ => None,
         };
-        let mut p = Problem::new(
-            self.flight.to_flight_with_pad(self.base_dir.as_deref(), pad.as_ref())?,
-            self.duration_s,
-            self.step_s,
-        );
+        let (flight, launch, geodetic_flight) = match self.flight.load(self.base_dir.as_deref(), pad.as_ref())? {
+            LoadedFlight::Built(flight) => (flight, site, false),
+            LoadedFlight::Geodetic(geodetic) => {
+                let frame = match site {
+                    Some(frame) => {
+                        check_site_distance(geodetic.samples(), &frame)?;
+                        frame
+                    }
+                    None => geodetic.samples().first_sample_site().frame(),
+                };
+                (geodetic.to_flight(&frame)?, Some(frame), true)
+            }
+        };
+        let gravity = match early_gravity {
+            Some(gravity) => gravity,
+            None => self.gravity.to_gravity(launch.as_ref())?,
+        };
+        let mut p = Problem::new(flight, self.duration_s, self.step_s);
         p.output_every = self.output_every;
         p.attitude_extraction = self.attitude_extraction;
         p.gravity = gravity;
@@ -175,6 +198,7 @@ impl Scenario {
             + launch.as_ref().map_or_else(Vector3::zeros, |frame| frame.earth_velocity_m_s(&position_m));
         p.attitude = attitude;
         p.launch = launch;
+        p.geodetic_flight = geodetic_flight;
         let e = &self.initial_errors;
         p.initial_errors = InitialErrors {
             position_m: e.position_m.into(),
@@ -255,6 +279,70 @@ fn pad_inputs(
     Ok(frame.pad_inputs(&r, &a, gravity))
 }
 
+/// A `[launch]` site beside a geodetic trajectory is where the flight starts: its first sample
+/// within [`MAX_SITE_DISTANCE_M`] of it.
+fn check_site_distance(samples: &GeodeticTrajectory, frame: &LaunchFrame) -> Result<()> {
+    let distance_m = samples.site_distance_m(frame);
+    if distance_m > MAX_SITE_DISTANCE_M {
+        let first = &samples.position[0];
+        return Err(SinsError::Invalid {
+            field: "launch".into(),
+            reason: format!(
+                "the geodetic trajectory's first sample ({:.6} deg, {:.6} deg, {:.1} m) is {:.0} km from the [launch] \
+                 site: a site beside a geodetic trajectory is where the flight starts, within {:.0} km (check the \
+                 signs of the latitudes and longitudes, or remove [launch]: the first sample is then the site)",
+                first.latitude_rad.to_degrees(),
+                first.longitude_rad.to_degrees(),
+                first.height_m,
+                distance_m / 1000.0,
+                MAX_SITE_DISTANCE_M / 1000.0
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// A `[flight]` as loaded: built, or a geodetic trajectory that becomes one only in its frame.
+enum LoadedFlight {
+    Built(Flight),
+    Geodetic(GeodeticFlight),
+}
+
+/// A geodetic trajectory from a CSV (its messages name lines) or inline arrays.
+enum GeodeticFlight {
+    File(Box<GeodeticFile>),
+    Inline(GeodeticTrajectory),
+}
+
+impl GeodeticFlight {
+    fn samples(&self) -> &GeodeticTrajectory {
+        match self {
+            Self::File(file) => &file.trajectory,
+            Self::Inline(samples) => samples,
+        }
+    }
+
+    /// The trajectory flight in `frame`; its sensor truth is derived with [`Gravity::default`]
+    /// until [`Scenario::to_problem`] puts the scenario's own gravity in its place.
+    fn to_flight(&self, frame: &LaunchFrame) -> Result<Flight> {
+        let trajectory = match self {
+            Self::File(file) => file.to_trajectory(frame)?,
+            Self::Inline(samples) => samples.to_trajectory(frame).map_err(|e| match e {
+                // The trajectory names its attitude samples; the user wrote three arrays.
+                SinsError::OutOfRange { field, value, reason } if field.starts_with("flight.attitude[") => {
+                    SinsError::OutOfRange {
+                        field: field.replacen("flight.attitude", "flight.roll_deg/pitch_deg/heading_deg", 1),
+                        value,
+                        reason,
+                    }
+                }
+                other => other,
+            })?,
+        };
+        Ok(Flight::Trajectory(TrajectoryFlight { trajectory: Arc::new(trajectory), gravity: Gravity::default() }))
+    }
+}
+
 fn both(section: &str, a: &str, b: &str) -> SinsError {
     SinsError::Invalid {
         field: format!("{section}.{a}"),
@@ -265,9 +353,105 @@ fn both(section: &str, a: &str, b: &str) -> SinsError {
 impl FlightSpec {
     /// Builds the flight: from the CSV (relative paths from `base_dir`), the segments, or the arrays.
     /// A trajectory's sensor truth is derived here with [`Gravity::default`]; [`Scenario::to_problem`]
-    /// puts the scenario's own gravity in its place.
+    /// puts the scenario's own gravity in its place. A geodetic trajectory is put in the launch frame
+    /// of its first sample ([`GeodeticTrajectory::first_sample_site`]; `to_problem` uses the
+    /// scenario's `[launch]` site instead when it has one).
     pub fn to_flight(&self, base_dir: Option<&Path>) -> Result<Flight> {
-        self.to_flight_with_pad(base_dir, None)
+        match self.load(base_dir, None)? {
+            LoadedFlight::Built(flight) => Ok(flight),
+            LoadedFlight::Geodetic(geodetic) => geodetic.to_flight(&geodetic.samples().first_sample_site().frame()),
+        }
+    }
+
+    /// Whether `[flight]` may hold a geodetic trajectory: a trajectory CSV (its header says) or
+    /// geodetic arrays.
+    fn may_be_geodetic(&self) -> bool {
+        self.trajectory_csv.is_some() || self.has_geodetic_arrays()
+    }
+
+    /// Whether any inline geodetic array is given.
+    fn has_geodetic_arrays(&self) -> bool {
+        [
+            &self.lat_deg,
+            &self.lon_deg,
+            &self.alt_m,
+            &self.roll_deg,
+            &self.pitch_deg,
+            &self.heading_deg,
+            &self.vn_m_s,
+            &self.ve_m_s,
+            &self.vd_m_s,
+        ]
+        .iter()
+        .any(|a| a.is_some())
+    }
+
+    /// The inline geodetic trajectory, alone in `[flight]` beside its `t_s`, checked.
+    fn geodetic_arrays(&self) -> Result<GeodeticTrajectory> {
+        let others = self.csv.is_some()
+            || self.segment.is_some()
+            || self.accel_m_s2.is_some()
+            || self.rate_rad_s.is_some()
+            || self.rate_deg_s.is_some()
+            || self.trajectory_csv.is_some()
+            || self.position_m.is_some()
+            || self.attitude_deg.is_some()
+            || self.quaternion.is_some()
+            || self.velocity_m_s.is_some();
+        if others {
+            return Err(SinsError::Invalid {
+                field: "flight".into(),
+                reason: "a geodetic trajectory (t_s + lat_deg, lon_deg, alt_m, roll_deg, pitch_deg, heading_deg, \
+                         optionally vn_m_s, ve_m_s, vd_m_s) is the whole flight: give no csv, trajectory_csv, segment, \
+                         sensor-truth or inertial trajectory arrays (position_m, attitude_deg, quaternion, \
+                         velocity_m_s) beside it"
+                    .into(),
+            });
+        }
+        let required = |name: &str, a: &Option<Vec<f64>>| -> Result<Vec<f64>> {
+            a.clone().ok_or_else(|| SinsError::Invalid {
+                field: format!("flight.{name}"),
+                reason: "an inline geodetic trajectory needs t_s, lat_deg, lon_deg, alt_m, roll_deg, pitch_deg and \
+                         heading_deg (optionally vn_m_s, ve_m_s, vd_m_s)"
+                    .into(),
+            })
+        };
+        let (t, lat, lon, alt) = (
+            required("t_s", &self.t_s)?,
+            required("lat_deg", &self.lat_deg)?,
+            required("lon_deg", &self.lon_deg)?,
+            required("alt_m", &self.alt_m)?,
+        );
+        let (roll, pitch, heading) = (
+            required("roll_deg", &self.roll_deg)?,
+            required("pitch_deg", &self.pitch_deg)?,
+            required("heading_deg", &self.heading_deg)?,
+        );
+        let velocity = match (&self.vn_m_s, &self.ve_m_s, &self.vd_m_s) {
+            (Some(n), Some(e), Some(d)) => Some([&n[..], &e[..], &d[..]]),
+            (None, None, None) => None,
+            _ => {
+                let missing = [("vn_m_s", &self.vn_m_s), ("ve_m_s", &self.ve_m_s), ("vd_m_s", &self.vd_m_s)]
+                    .into_iter()
+                    .find(|(_, a)| a.is_none())
+                    .map_or("vn_m_s", |(name, _)| name);
+                return Err(SinsError::Invalid {
+                    field: format!("flight.{missing}"),
+                    reason: "the velocity relative to the Earth needs all of vn_m_s, ve_m_s, vd_m_s, or none".into(),
+                });
+            }
+        };
+        GeodeticTrajectory::from_columns(&GeodeticColumns {
+            t_s: &t,
+            lat_deg: &lat,
+            lon_deg: &lon,
+            alt_m: &alt,
+            roll_deg: &roll,
+            pitch_deg: &pitch,
+            heading_deg: &heading,
+            velocity_ned_m_s: velocity,
+        })
+        .map_err(|fault| fault.to_error())
     }
 
     /// Whether a segment holds on the pad.
@@ -275,12 +459,21 @@ impl FlightSpec {
         self.segment.iter().flatten().any(|s| s.hold)
     }
 
-    /// [`FlightSpec::to_flight`], with `pad` the sensor truth of the `hold = true` segments (the
-    /// launch site's, `None` without one).
-    fn to_flight_with_pad(&self, base_dir: Option<&Path>, pad: Option<&BodyInputs>) -> Result<Flight> {
+    /// The flight of [`FlightSpec::to_flight`], with `pad` the sensor truth of the `hold = true`
+    /// segments (the launch site's, `None` without one), or the geodetic trajectory still to be
+    /// put in its frame.
+    fn load(&self, base_dir: Option<&Path>, pad: Option<&BodyInputs>) -> Result<LoadedFlight> {
+        if self.has_geodetic_arrays() {
+            return Ok(LoadedFlight::Geodetic(GeodeticFlight::Inline(self.geodetic_arrays()?)));
+        }
         if let Some(flight) = self.trajectory_flight(base_dir) {
             return flight;
         }
+        self.to_flight_with_pad(base_dir, pad).map(LoadedFlight::Built)
+    }
+
+    /// The flight of a table, segments or the sensor-truth arrays, with `pad` as for [`Self::load`].
+    fn to_flight_with_pad(&self, base_dir: Option<&Path>, pad: Option<&BodyInputs>) -> Result<Flight> {
         let arrays =
             self.t_s.is_some() || self.accel_m_s2.is_some() || self.rate_rad_s.is_some() || self.rate_deg_s.is_some();
         match (&self.csv, &self.segment, arrays) {
@@ -394,8 +587,9 @@ fn hold_inputs(name: &str, s: &SegmentSpec, moved: bool, pad: Option<&BodyInputs
 }
 
 impl FlightSpec {
-    /// The trajectory flight when `[flight]` holds one (`None` otherwise).
-    fn trajectory_flight(&self, base_dir: Option<&Path>) -> Option<Result<Flight>> {
+    /// The trajectory flight when `[flight]` holds one (`None` otherwise): inertial, or geodetic
+    /// (by the CSV's header).
+    fn trajectory_flight(&self, base_dir: Option<&Path>) -> Option<Result<LoadedFlight>> {
         let arrays = self.position_m.is_some() || self.attitude_deg.is_some() || self.quaternion.is_some();
         if self.trajectory_csv.is_none() && !arrays {
             return self.velocity_m_s.is_some().then(|| {
@@ -406,13 +600,17 @@ impl FlightSpec {
                 })
             });
         }
-        Some(self.to_trajectory(base_dir, arrays).map(|trajectory| {
-            Flight::Trajectory(TrajectoryFlight { trajectory: Arc::new(trajectory), gravity: Gravity::default() })
+        Some(self.to_trajectory(base_dir, arrays).map(|file| match file {
+            TrajectoryFile::Inertial(trajectory) => LoadedFlight::Built(Flight::Trajectory(TrajectoryFlight {
+                trajectory: Arc::new(trajectory),
+                gravity: Gravity::default(),
+            })),
+            TrajectoryFile::Geodetic(file) => LoadedFlight::Geodetic(GeodeticFlight::File(Box::new(file))),
         }))
     }
 
     /// The trajectory of `trajectory_csv` or of the inline arrays (`arrays`), alone in `[flight]`.
-    fn to_trajectory(&self, base_dir: Option<&Path>, arrays: bool) -> Result<Trajectory> {
+    fn to_trajectory(&self, base_dir: Option<&Path>, arrays: bool) -> Result<TrajectoryFile> {
         let sensor_truth = self.csv.is_some()
             || self.segment.is_some()
             || self.accel_m_s2.is_some()
@@ -437,7 +635,7 @@ impl FlightSpec {
                 Some(dir) if csv.is_relative() => dir.join(csv),
                 _ => csv.clone(),
             };
-            return read_trajectory_csv(&path);
+            return read_trajectory_file(&path);
         }
         let missing = |name: &str| SinsError::Invalid {
             field: format!("flight.{name}"),
@@ -456,12 +654,12 @@ impl FlightSpec {
             (None, Some(q)) => AttitudeSamples::Quaternions(q),
         };
         let trajectory = Trajectory::new(t, r, attitude)?;
-        match self.velocity_m_s {
+        Ok(TrajectoryFile::Inertial(match self.velocity_m_s {
             Some(v) => {
                 all_finite("flight.velocity_m_s", &v)?;
-                Ok(trajectory.with_initial_velocity(v.into()))
+                trajectory.with_initial_velocity(v.into())
             }
-            None => Ok(trajectory),
-        }
+            None => trajectory,
+        }))
     }
 }

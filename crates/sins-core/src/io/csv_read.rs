@@ -4,6 +4,7 @@
 use crate::error::{short, Result, SinsError};
 use crate::flight::FlightTable;
 use crate::flight::{AttitudeSamples, Trajectory, MIN_TRAJECTORY_SAMPLES};
+use crate::flight::{GeodeticColumn, GeodeticColumns, GeodeticTrajectory, LaunchFrame};
 use crate::units::{DEG, DEG_PER_S};
 use nalgebra::Vector3;
 use std::path::Path;
@@ -23,8 +24,11 @@ struct CsvNumbers {
 
 impl CsvNumbers {
     /// Reads `path`; `columns(header)` takes the header (what it returns comes back beside the rows)
-    /// or says what is wrong with it.
-    fn read<T>(path: &Path, columns: impl FnOnce(&[&str]) -> std::result::Result<T, String>) -> Result<(Self, T)> {
+    /// or says which column is wrong (`header` for the whole) and why.
+    fn read<T>(
+        path: &Path,
+        columns: impl FnOnce(&[&str]) -> std::result::Result<T, (String, String)>,
+    ) -> Result<(Self, T)> {
         let mut out = Self { shown: path.display().to_string(), header_line: 1, rows: Vec::new(), lines: Vec::new() };
         let bytes =
             std::fs::read(path).map_err(|e| SinsError::Io { path: out.shown.clone(), reason: e.to_string() })?;
@@ -36,7 +40,7 @@ impl CsvNumbers {
         out.header_line = line_at(header_record.position());
         let header: Vec<String> = header_record.iter().map(|c| String::from_utf8_lossy(c).into_owned()).collect();
         let names: Vec<&str> = header.iter().map(String::as_str).collect();
-        let taken = columns(&names).map_err(|reason| out.error(out.header_line, "header", reason))?;
+        let taken = columns(&names).map_err(|(column, reason)| out.error(out.header_line, &column, reason))?;
         for record in reader.records() {
             let record = record.map_err(|e| {
                 let reason = match e.kind() {
@@ -63,7 +67,7 @@ impl CsvNumbers {
                 if values[0] <= previous_s {
                     return Err(out.error(
                         line,
-                        "t_s",
+                        &header[0],
                         format!("time {} s does not increase after {} s", short(values[0]), short(previous_s)),
                     ));
                 }
@@ -121,10 +125,11 @@ pub fn read_flight_csv(path: &Path) -> Result<FlightTable> {
             })
             .map(|unit| if unit == "_deg_s" { DEG_PER_S } else { 1.0 })
             .ok_or_else(|| {
-                format!(
+                let reason = format!(
                     "expected t_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s (or wx_deg_s,...), found {}",
                     names.join(",")
-                )
+                );
+                ("header".to_owned(), reason)
             })
     })?;
     let (lines, header_line) = (&csv.lines, csv.header_line);
@@ -222,22 +227,230 @@ fn fit_csv_rows(
     })
 }
 
-/// Reads a trajectory CSV (docs/METHOD.md section 9): header `t_s,x_m,y_m,z_m` (inertial position),
-/// then `psi_deg,theta_deg,gamma_deg` (eq. (2)) or `q0,q1,q2,q3` (body-to-inertial quaternion, scalar
-/// first), then optionally `vx_m_s,vy_m_s,vz_m_s` (the first row's is the initial velocity); `#`
-/// lines and blank lines are skipped. Errors ([`SinsError::Csv`]) name the file, the line as an
-/// editor shows it and the column, as those of [`read_flight_csv`].
-pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
-    let (csv, (attitude_width, with_velocity)) = CsvNumbers::read(path, |names| {
-        trajectory_columns(names).ok_or_else(|| {
+/// The columns of an inertial trajectory CSV header: they name a position in a frame, not on the
+/// Earth, and may not stand beside the geodetic ones.
+const INERTIAL_ONLY_COLUMNS: [&str; 13] =
+    ["x_m", "y_m", "z_m", "psi_deg", "theta_deg", "gamma_deg", "q0", "q1", "q2", "q3", "vx_m_s", "vy_m_s", "vz_m_s"];
+
+/// The geodetic column a header name stands for: its sins name (`lat_deg`) or pyins's (`lat`).
+fn geodetic_column(name: &str) -> Option<GeodeticColumn> {
+    GeodeticColumn::ALL.into_iter().find(|c| c.name() == name || c.pyins_name() == name)
+}
+
+/// Where each geodetic column is in a header, by [`GeodeticColumn::ALL`]'s order (the velocities
+/// `None` when not given), and the names the header gives them.
+type GeodeticHeader = ([Option<usize>; 10], Vec<String>);
+
+/// The [`GeodeticHeader`] of a header; `Ok(None)` if it is not a geodetic one (it names no
+/// latitude, longitude, height or Euler angle), `Err` with the column at fault (`header` for the
+/// whole) and why if it mixes the two kinds or is otherwise wrong.
+fn geodetic_header(names: &[&str]) -> std::result::Result<Option<GeodeticHeader>, (String, String)> {
+    let geodetic: Vec<&str> =
+        names.iter().copied().filter(|n| geodetic_column(n).is_some_and(|c| c != GeodeticColumn::Time)).collect();
+    if geodetic.is_empty() {
+        return Ok(None);
+    }
+    if let Some(inertial) = names.iter().find(|n| INERTIAL_ONLY_COLUMNS.contains(n)) {
+        return Err((
+            (*inertial).to_owned(),
             format!(
+                "the header mixes the inertial trajectory's columns ({inertial}) with the geodetic ones ({}): a \
+                 trajectory is either t_s,x_m,y_m,z_m,... (a frame's inertial axes) or \
+                 t_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,heading_deg[,vn_m_s,ve_m_s,vd_m_s] (on the Earth)",
+                geodetic[0]
+            ),
+        ));
+    }
+    let mut at: [Option<usize>; 10] = [None; 10];
+    for (i, name) in names.iter().enumerate() {
+        let Some(column) = geodetic_column(name) else {
+            return Err((
+                (*name).to_owned(),
+                format!(
+                    "not a column of a geodetic trajectory, which has {} (or pyins's {})",
+                    GeodeticColumn::ALL.map(GeodeticColumn::name).join(","),
+                    GeodeticColumn::ALL.map(GeodeticColumn::pyins_name).join(",")
+                ),
+            ));
+        };
+        let slot = GeodeticColumn::ALL.iter().position(|c| *c == column).unwrap_or(0);
+        if let Some(first) = at[slot] {
+            return Err((
+                (*name).to_owned(),
+                format!(
+                    "the {} column again (column {} is {}): give each once",
+                    column.name(),
+                    first + 1,
+                    names[first]
+                ),
+            ));
+        }
+        at[slot] = Some(i);
+    }
+    if at[0] != Some(0) {
+        return Err((
+            names[0].to_owned(),
+            "a geodetic trajectory's first column is its time, t_s (or pyins's time)".to_owned(),
+        ));
+    }
+    for (slot, column) in GeodeticColumn::ALL.iter().enumerate().take(7) {
+        if at[slot].is_none() {
+            return Err((
+                "header".to_owned(),
+                format!(
+                    "a geodetic trajectory needs t_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,heading_deg (or pyins's \
+                     time,lat,lon,alt,roll,pitch,heading); {} is missing",
+                    column.name()
+                ),
+            ));
+        }
+    }
+    let velocities = at[7..].iter().filter(|a| a.is_some()).count();
+    if velocities != 0 && velocities != 3 {
+        return Err((
+            "header".to_owned(),
+            "the velocity relative to the Earth needs all of vn_m_s,ve_m_s,vd_m_s (or VN,VE,VD), or none".to_owned(),
+        ));
+    }
+    Ok(Some((at, names.iter().map(|n| (*n).to_owned()).collect())))
+}
+
+/// What a trajectory CSV holds, by its header: an inertial trajectory, fitted; or a geodetic one,
+/// checked, which becomes a trajectory once its frame is known ([`GeodeticFile::to_trajectory`]).
+#[derive(Debug, Clone)]
+pub enum TrajectoryFile {
+    /// `t_s,x_m,y_m,z_m,...`: positions and attitudes in the scenario's inertial frame.
+    Inertial(Trajectory),
+    /// `t_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,heading_deg[,vn_m_s,ve_m_s,vd_m_s]`.
+    Geodetic(GeodeticFile),
+}
+
+/// A geodetic trajectory read from a CSV, with what its messages need: the file and each
+/// sample's line.
+#[derive(Debug, Clone)]
+pub struct GeodeticFile {
+    /// The samples, checked.
+    pub trajectory: GeodeticTrajectory,
+    shown: String,
+    lines: Vec<usize>,
+    /// The header's names of roll, pitch and heading, for a message on the attitude.
+    attitude_columns: String,
+}
+
+impl GeodeticFile {
+    /// The file as shown in messages.
+    #[must_use]
+    pub fn source(&self) -> &str {
+        &self.shown
+    }
+
+    /// The inertial trajectory in `frame` ([`GeodeticTrajectory::to_trajectory`]), its errors
+    /// naming the file's line and columns.
+    pub fn to_trajectory(&self, frame: &LaunchFrame) -> Result<Trajectory> {
+        let csv = |row: usize, column: &str, reason: String| SinsError::Csv {
+            path: self.shown.clone(),
+            row,
+            column: column.into(),
+            reason,
+        };
+        let trajectory = self.trajectory.to_trajectory(frame).map_err(|e| match e {
+            SinsError::OutOfRange { field, value, .. } if field.starts_with("flight.attitude[") => {
+                let row = field["flight.attitude[".len()..field.len() - 1].parse::<usize>().unwrap_or(0);
+                csv(
+                    self.lines[row],
+                    &self.attitude_columns,
+                    format!(
+                        "the attitude turns {} deg from line {}: at most {} deg between consecutive samples (sample faster)",
+                        short(value),
+                        self.lines[row.saturating_sub(1)],
+                        crate::flight::MAX_SAMPLE_ROTATION_RAD.to_degrees().round()
+                    ),
+                )
+            }
+            other => other,
+        })?;
+        Ok(trajectory.with_source(self.shown.clone()))
+    }
+}
+
+/// Reads a trajectory CSV (docs/METHOD.md section 9), inertial or geodetic by its header. An
+/// inertial one: `t_s,x_m,y_m,z_m` (inertial position), then `psi_deg,theta_deg,gamma_deg` (eq. (2))
+/// or `q0,q1,q2,q3` (body-to-inertial quaternion, scalar first), then optionally
+/// `vx_m_s,vy_m_s,vz_m_s` (the first row's is the initial velocity). A geodetic one: `t_s` (or
+/// `time`) first, then in any order `lat_deg,lon_deg,alt_m` (WGS84, ellipsoidal height),
+/// `roll_deg,pitch_deg,heading_deg` (ZYX from north-east-down to forward-right-down), optionally
+/// `vn_m_s,ve_m_s,vd_m_s` (relative to the Earth), or pyins's names of the same
+/// (`lat,lon,alt,VN,VE,VD,roll,pitch,heading`). `#` lines and blank lines are skipped. Errors
+/// ([`SinsError::Csv`]) name the file, the line as an editor shows it and the column, as those of
+/// [`read_flight_csv`].
+pub fn read_trajectory_file(path: &Path) -> Result<TrajectoryFile> {
+    let (csv, header) = CsvNumbers::read(path, |names| {
+        if let Some(geodetic) = geodetic_header(names)? {
+            return Ok(Err(geodetic));
+        }
+        trajectory_columns(names).map(Ok).ok_or_else(|| {
+            let reason = format!(
                 "expected t_s,x_m,y_m,z_m,psi_deg,theta_deg,gamma_deg or t_s,x_m,y_m,z_m,q0,q1,q2,q3, optionally \
-                 followed by vx_m_s,vy_m_s,vz_m_s; found {}",
+                 followed by vx_m_s,vy_m_s,vz_m_s; or a geodetic trajectory, \
+                 t_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,heading_deg, optionally followed by vn_m_s,ve_m_s,vd_m_s \
+                 (or pyins's time,lat,lon,alt,VN,VE,VD,roll,pitch,heading); found {}",
                 names.join(",")
-            )
+            );
+            ("header".to_owned(), reason)
         })
     })?;
     let (lines, header_line) = (&csv.lines, csv.header_line);
+    let err = |row: usize, column: &str, reason: String| csv.error(row, column, reason);
+    if csv.rows.len() < MIN_TRAJECTORY_SAMPLES {
+        return Err(err(
+            lines.last().copied().unwrap_or(header_line),
+            "-",
+            format!(
+                "{} data row(s) after the header; a trajectory needs at least {MIN_TRAJECTORY_SAMPLES}",
+                csv.rows.len()
+            ),
+        ));
+    }
+    match header {
+        Ok((attitude_width, with_velocity)) => {
+            Ok(TrajectoryFile::Inertial(inertial_trajectory(&csv, attitude_width, with_velocity)?))
+        }
+        Err((at, names)) => {
+            let column = |slot: usize| -> Vec<f64> {
+                at[slot].map_or_else(Vec::new, |i| csv.rows.iter().map(|row| row[i]).collect())
+            };
+            let values: Vec<Vec<f64>> = (0..10).map(column).collect();
+            let columns = GeodeticColumns {
+                t_s: &values[0],
+                lat_deg: &values[1],
+                lon_deg: &values[2],
+                alt_m: &values[3],
+                roll_deg: &values[4],
+                pitch_deg: &values[5],
+                heading_deg: &values[6],
+                velocity_ned_m_s: at[7].is_some().then(|| [&values[7][..], &values[8][..], &values[9][..]]),
+            };
+            let name_of = |c: GeodeticColumn| {
+                let slot = GeodeticColumn::ALL.iter().position(|x| *x == c).unwrap_or(0);
+                at[slot].map_or_else(|| c.name().to_owned(), |i| names[i].clone())
+            };
+            let trajectory = GeodeticTrajectory::from_columns(&columns)
+                .map_err(|fault| err(lines[fault.sample], &name_of(fault.column), fault.reason()))?;
+            let attitude_columns =
+                [GeodeticColumn::Roll, GeodeticColumn::Pitch, GeodeticColumn::Heading].map(name_of).join(",");
+            Ok(TrajectoryFile::Geodetic(GeodeticFile {
+                trajectory,
+                shown: csv.shown.clone(),
+                lines: lines.clone(),
+                attitude_columns,
+            }))
+        }
+    }
+}
+
+/// The inertial trajectory of a CSV's rows (`attitude_width` 3: angles, 4: a quaternion).
+fn inertial_trajectory(csv: &CsvNumbers, attitude_width: usize, with_velocity: bool) -> Result<Trajectory> {
+    let lines = &csv.lines;
     let err = |row: usize, column: &str, reason: String| csv.error(row, column, reason);
     if attitude_width == 4 {
         for (values, &line) in csv.rows.iter().zip(lines) {
@@ -262,16 +475,23 @@ pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
     let r: Vec<[f64; 3]> = csv.rows.iter().map(|row| [row[1], row[2], row[3]]).collect();
     let attitude: Vec<[f64; 4]> =
         csv.rows.iter().map(|row| [row[4], row[5], row[6], row.get(7).copied().unwrap_or(0.0)]).collect();
-    if t.len() < MIN_TRAJECTORY_SAMPLES {
-        return Err(err(
-            lines.last().copied().unwrap_or(header_line),
-            "-",
-            format!("{} data row(s) after the header; a trajectory needs at least {MIN_TRAJECTORY_SAMPLES}", t.len()),
-        ));
-    }
     let trajectory = fit_csv_rows(&t, &r, &attitude, attitude_width == 4, lines, &err)?.with_source(csv.shown.clone());
     Ok(match initial_velocity_m_s {
         Some(v) => trajectory.with_initial_velocity(v),
         None => trajectory,
     })
+}
+
+/// Reads an inertial trajectory CSV ([`read_trajectory_file`]); a geodetic one is refused, since
+/// it becomes a trajectory only in a frame ([`GeodeticFile::to_trajectory`]).
+pub fn read_trajectory_csv(path: &Path) -> Result<Trajectory> {
+    match read_trajectory_file(path)? {
+        TrajectoryFile::Inertial(trajectory) => Ok(trajectory),
+        TrajectoryFile::Geodetic(file) => Err(SinsError::Invalid {
+            field: file.shown.clone(),
+            reason: "a geodetic trajectory becomes an inertial one only in a launch frame: read it with \
+                     read_trajectory_file and GeodeticFile::to_trajectory"
+                .into(),
+        }),
+    }
 }

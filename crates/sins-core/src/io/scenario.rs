@@ -145,7 +145,9 @@ pub struct InitialSpec {
 
 /// `[flight]`: exactly one of a CSV file, segments, or inline arrays of the sensor truth; or a
 /// trajectory, as a CSV file or inline arrays (`t_s`, `position_m`, `attitude_deg` or
-/// `quaternion`).
+/// `quaternion`); or a geodetic trajectory, as a CSV file or inline arrays (`t_s`, `lat_deg`,
+/// `lon_deg`, `alt_m`, `roll_deg`, `pitch_deg`, `heading_deg`, optionally `vn_m_s`, `ve_m_s`,
+/// `vd_m_s`; or pyins's names).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlightSpec {
@@ -156,8 +158,8 @@ pub struct FlightSpec {
     /// Piecewise-constant segments, in order, from t = 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub segment: Option<Vec<SegmentSpec>>,
-    /// Inline samples: times, s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Inline samples: times, s (pyins's name, `time`, is read too).
+    #[serde(default, alias = "time", skip_serializing_if = "Option::is_none")]
     pub t_s: Option<Vec<f64>>,
     /// Inline samples: body apparent acceleration, m/s^2.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -171,7 +173,9 @@ pub struct FlightSpec {
     /// A trajectory CSV (docs/METHOD.md section 9), relative to the scenario file: columns
     /// `t_s,x_m,y_m,z_m` (inertial position), then `psi_deg,theta_deg,gamma_deg` (eq. (2)) or
     /// `q0,q1,q2,q3` (body-to-inertial quaternion, scalar first), then optionally
-    /// `vx_m_s,vy_m_s,vz_m_s` (used for the initial velocity).
+    /// `vx_m_s,vy_m_s,vz_m_s` (used for the initial velocity); or a geodetic trajectory, recognised
+    /// by its header: `t_s,lat_deg,lon_deg,alt_m,roll_deg,pitch_deg,heading_deg`, optionally
+    /// `vn_m_s,ve_m_s,vd_m_s` (or pyins's `time,lat,lon,alt,VN,VE,VD,roll,pitch,heading`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trajectory_csv: Option<PathBuf>,
     /// Inline trajectory: inertial position at `t_s`, m.
@@ -186,6 +190,36 @@ pub struct FlightSpec {
     /// Inline trajectory: the initial velocity, m/s (inertial; default: the fitted `R'(t0)`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity_m_s: Option<[f64; 3]>,
+    /// Inline geodetic trajectory (docs/METHOD.md section 9) at `t_s`: WGS84 geodetic latitude,
+    /// deg (pyins: `lat`).
+    #[serde(default, alias = "lat", skip_serializing_if = "Option::is_none")]
+    pub lat_deg: Option<Vec<f64>>,
+    /// Inline geodetic trajectory: longitude, deg, east positive (pyins: `lon`).
+    #[serde(default, alias = "lon", skip_serializing_if = "Option::is_none")]
+    pub lon_deg: Option<Vec<f64>>,
+    /// Inline geodetic trajectory: height above the WGS84 ellipsoid, m (pyins: `alt`).
+    #[serde(default, alias = "alt", skip_serializing_if = "Option::is_none")]
+    pub alt_m: Option<Vec<f64>>,
+    /// Inline geodetic trajectory: roll, deg (ZYX from north-east-down to forward-right-down; pyins:
+    /// `roll`).
+    #[serde(default, alias = "roll", skip_serializing_if = "Option::is_none")]
+    pub roll_deg: Option<Vec<f64>>,
+    /// Inline geodetic trajectory: pitch, deg (pyins: `pitch`).
+    #[serde(default, alias = "pitch", skip_serializing_if = "Option::is_none")]
+    pub pitch_deg: Option<Vec<f64>>,
+    /// Inline geodetic trajectory: heading, deg, clockwise from true north (pyins: `heading`).
+    #[serde(default, alias = "heading", skip_serializing_if = "Option::is_none")]
+    pub heading_deg: Option<Vec<f64>>,
+    /// Inline geodetic trajectory, optional: velocity relative to the Earth, north, m/s (pyins:
+    /// `VN`); the first sample's is the initial velocity.
+    #[serde(default, alias = "VN", skip_serializing_if = "Option::is_none")]
+    pub vn_m_s: Option<Vec<f64>>,
+    /// Inline geodetic trajectory, optional: east velocity, m/s (pyins: `VE`).
+    #[serde(default, alias = "VE", skip_serializing_if = "Option::is_none")]
+    pub ve_m_s: Option<Vec<f64>>,
+    /// Inline geodetic trajectory, optional: down velocity, m/s (pyins: `VD`).
+    #[serde(default, alias = "VD", skip_serializing_if = "Option::is_none")]
+    pub vd_m_s: Option<Vec<f64>>,
 }
 
 /// `[[flight.segment]]`: constant inputs for a duration. Give `rate_deg_s` or `rate_rad_s`; or

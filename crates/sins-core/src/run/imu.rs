@@ -3,6 +3,7 @@
 //! tools can then read; written as a flight CSV, sins reads it back as a tabulated flight. The
 //! same truth as increments over each step (`imu_increments.csv`), as integrating sensors output.
 use crate::error::Result;
+use crate::flight::frd_from_sins_body;
 use crate::run::{for_each_step, Problem};
 use nalgebra::Vector3;
 
@@ -18,6 +19,20 @@ pub struct SensorTruth {
     pub accel_m_s2: Vec<Vector3<f64>>,
     /// Absolute angular rate `omega`, rad/s (body axes).
     pub rate_rad_s: Vec<Vector3<f64>>,
+}
+
+impl SensorTruth {
+    /// The same truth in forward-right-down body axes (`sins imu --body frd`): each vector of sins'
+    /// body axes (X forward, Y up, Z right) as `(x, y, z)_frd = (X, Z, -Y)`
+    /// ([`frd_from_sins_body`]), for a navigation algorithm of the aircraft convention.
+    #[must_use]
+    pub fn in_frd(&self) -> Self {
+        Self {
+            t_s: self.t_s.clone(),
+            accel_m_s2: self.accel_m_s2.iter().map(frd_from_sins_body).collect(),
+            rate_rad_s: self.rate_rad_s.iter().map(frd_from_sins_body).collect(),
+        }
+    }
 }
 
 impl Problem {
@@ -58,6 +73,18 @@ pub struct SensorIncrements {
     pub dv_m_s: Vec<Vector3<f64>>,
     /// `int omega dt` over the step, rad.
     pub dtheta_rad: Vec<Vector3<f64>>,
+}
+
+impl SensorIncrements {
+    /// The same increments in forward-right-down body axes, as [`SensorTruth::in_frd`].
+    #[must_use]
+    pub fn in_frd(&self) -> Self {
+        Self {
+            t_s: self.t_s.clone(),
+            dv_m_s: self.dv_m_s.iter().map(frd_from_sins_body).collect(),
+            dtheta_rad: self.dtheta_rad.iter().map(frd_from_sins_body).collect(),
+        }
+    }
 }
 
 impl Problem {
