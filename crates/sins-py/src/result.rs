@@ -379,6 +379,10 @@ pub struct PyImu {
     /// scatter puts noise above `warning_ratio` of the flight's acceleration into W.
     #[pyo3(get)]
     warnings: Vec<String>,
+    /// The body axes of the vectors: `"sins"` (X forward, Y up, Z right) or `"frd"` (forward,
+    /// right, down).
+    #[pyo3(get)]
+    body: &'static str,
 }
 
 #[pymethods]
@@ -403,16 +407,31 @@ impl PyImu {
     }
 }
 
+/// The body axes `sins.imu` writes its vectors in: sins's own, or forward-right-down.
+fn body_arg(body: &str) -> PyResult<bool> {
+    match body {
+        "sins" => Ok(false),
+        "frd" => Ok(true),
+        other => Err(crate::sins_error(format!(
+            "body = {other:?} is invalid: expected \"sins\" (X forward, Y up, Z right) or \"frd\" (forward, right, down)"
+        ))),
+    }
+}
+
 /// The sensor truth of `scenario` (a `Scenario`, or a dict as for `Scenario.from_dict`) at every
-/// step time of its run; for a trajectory flight, the derived `W` and `omega`.
+/// step time of its run; for a trajectory flight, the derived `W` and `omega`. `body="frd"` gives
+/// the vectors in forward-right-down axes, `(x, y, z)_frd = (X, Z, -Y)` of sins's body axes.
 #[pyfunction]
-pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu> {
+#[pyo3(signature = (scenario, *, body = "sins"))]
+pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>, body: &str) -> PyResult<PyImu> {
+    let frd = body_arg(body)?;
     let scenario = scenario_arg(scenario)?;
     let (truth, increments, fit) = py
         .detach(|| {
             scenario.to_problem().and_then(|p| Ok((p.sensor_truth()?, p.sensor_increments()?, p.trajectory_fit())))
         })
         .map_err(|e| crate::core_error(&e))?;
+    let (truth, increments) = if frd { (truth.in_frd(), increments.in_frd()) } else { (truth, increments) };
     let warnings = fit.as_ref().map(sins_core::flight::TrajectoryFit::warnings).unwrap_or_default();
     crate::warn_all(py, &warnings)?;
     Ok(PyImu {
@@ -426,5 +445,6 @@ pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu
         accel_m_s2: readonly(vectors(py, &truth.accel_m_s2)?.into_any())?,
         rate_rad_s: readonly(vectors(py, &truth.rate_rad_s)?.into_any())?,
         truth,
+        body: if frd { "frd" } else { "sins" },
     })
 }

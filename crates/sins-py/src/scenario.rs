@@ -23,17 +23,57 @@ pub struct PyScenario {
 /// The inline flight arrays of `[flight]`, which may be numpy arrays.
 const FLIGHT_ARRAYS: [&str; 6] = ["t_s", "accel_m_s2", "rate_rad_s", "position_m", "attitude_deg", "quaternion"];
 
+/// The inline geodetic trajectory's arrays of `[flight]` (N,), which may be numpy arrays: the sins
+/// name and pyins's (`t_s` is the first of [`FLIGHT_ARRAYS`]; pyins calls it `time`).
+const GEODETIC_ARRAYS: [(&str, &str); 9] = [
+    ("lat_deg", "lat"),
+    ("lon_deg", "lon"),
+    ("alt_m", "alt"),
+    ("roll_deg", "roll"),
+    ("pitch_deg", "pitch"),
+    ("heading_deg", "heading"),
+    ("vn_m_s", "VN"),
+    ("ve_m_s", "VE"),
+    ("vd_m_s", "VD"),
+];
+
+/// The geodetic arrays of a `[flight]` dict (by sins name or pyins's; both is an error), taken out
+/// of it, and its `time` renamed `t_s`.
+fn take_geodetic_arrays<'py>(flight: &Bound<'py, PyDict>) -> PyResult<Vec<(&'static str, Bound<'py, PyAny>)>> {
+    let mut taken = Vec::new();
+    for (name, pyins) in [("t_s", "time")].into_iter().chain(GEODETIC_ARRAYS) {
+        let (own, theirs) = (flight.get_item(name)?, flight.get_item(pyins)?);
+        if own.is_some() && theirs.is_some() {
+            return Err(sins_error(format!("flight.{name}: give {name} or its pyins name {pyins}, not both")));
+        }
+        if let Some(value) = theirs {
+            flight.del_item(pyins)?;
+            flight.set_item(name, value)?;
+        }
+        if name != "t_s" {
+            if let Some(value) = flight.get_item(name)?.filter(|v| !v.is_none()) {
+                flight.del_item(name)?;
+                taken.push((name, value));
+            }
+        }
+    }
+    Ok(taken)
+}
+
 /// A dict mirroring the TOML file. The arrays `flight.t_s` (N,), `flight.accel_m_s2` (N, 3) and
-/// `flight.rate_rad_s` (N, 3), and those of a trajectory, `flight.position_m` (N, 3),
-/// `flight.attitude_deg` (N, 3) and `flight.quaternion` (N, 4), are read as numpy arrays (float64 in place, other numbers converted);
+/// `flight.rate_rad_s` (N, 3), those of a trajectory, `flight.position_m` (N, 3),
+/// `flight.attitude_deg` (N, 3) and `flight.quaternion` (N, 4), and those of a geodetic trajectory
+/// (N,) by sins's names or pyins's ([`GEODETIC_ARRAYS`]), are read as numpy arrays (float64 in place, other numbers converted);
 /// the rest goes through a TOML value tree into the core's deserialiser, with the key path in
 /// errors.
 pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf>) -> PyResult<Scenario> {
     let d = d.copy()?;
     let mut arrays: [Option<Bound<'_, PyAny>>; 6] = Default::default();
+    let mut geodetic = Vec::new();
     if let Some(flight) = d.get_item("flight")? {
         if let Ok(flight) = flight.cast::<PyDict>() {
             let flight = flight.copy()?;
+            geodetic = take_geodetic_arrays(&flight)?;
             for (slot, key) in arrays.iter_mut().zip(FLIGHT_ARRAYS) {
                 *slot = flight.get_item(key)?.filter(|v| !v.is_none());
                 if slot.is_some() {
@@ -71,6 +111,22 @@ pub(crate) fn scenario_from_dict(d: &Bound<'_, PyDict>, base_dir: Option<PathBuf
     }
     if let Some(quaternion) = quaternion {
         scenario.flight.quaternion = Some(rows4_of(&quaternion, "flight.quaternion")?);
+    }
+    for (name, value) in geodetic {
+        let values = Some(vector_of(&value, &format!("flight.{name}"))?);
+        let f = &mut scenario.flight;
+        let slot = match name {
+            "lat_deg" => &mut f.lat_deg,
+            "lon_deg" => &mut f.lon_deg,
+            "alt_m" => &mut f.alt_m,
+            "roll_deg" => &mut f.roll_deg,
+            "pitch_deg" => &mut f.pitch_deg,
+            "heading_deg" => &mut f.heading_deg,
+            "vn_m_s" => &mut f.vn_m_s,
+            "ve_m_s" => &mut f.ve_m_s,
+            _ => &mut f.vd_m_s,
+        };
+        *slot = values;
     }
     scenario.base_dir = base_dir;
     Ok(scenario)
@@ -152,7 +208,10 @@ impl PyScenario {
     /// From a dict with the keys of the TOML file. `flight` may hold numpy arrays `t_s` (N,),
     /// `accel_m_s2` (N, 3), `rate_rad_s` (N, 3), or `segment` (a list of dicts), or `csv` (a path,
     /// relative to `base_dir`); or a trajectory: `t_s` (N,), `position_m` (N, 3) and `attitude_deg`
-    /// (N, 3) or `quaternion` (N, 4), optionally `velocity_m_s` (3,), or `trajectory_csv` (a path). Unknown keys are errors; `None` means "not given".
+    /// (N, 3) or `quaternion` (N, 4), optionally `velocity_m_s` (3,), or `trajectory_csv` (a path);
+    /// or a geodetic trajectory: `t_s`, `lat_deg`, `lon_deg`, `alt_m`, `roll_deg`, `pitch_deg`,
+    /// `heading_deg`, optionally `vn_m_s`, `ve_m_s`, `vd_m_s`, each (N,), or the same under pyins's
+    /// names (`time`, `lat`, `lon`, `alt`, `roll`, `pitch`, `heading`, `VN`, `VE`, `VD`). Unknown keys are errors; `None` means "not given".
     #[staticmethod]
     #[pyo3(signature = (d, base_dir = None))]
     fn from_dict(d: &Bound<'_, PyAny>, base_dir: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
@@ -172,6 +231,18 @@ impl PyScenario {
         let position = rest.flight.position_m.take();
         let attitude = rest.flight.attitude_deg.take();
         let quaternion = rest.flight.quaternion.take();
+        let f = &mut rest.flight;
+        let geodetic = [
+            ("lat_deg", f.lat_deg.take()),
+            ("lon_deg", f.lon_deg.take()),
+            ("alt_m", f.alt_m.take()),
+            ("roll_deg", f.roll_deg.take()),
+            ("pitch_deg", f.pitch_deg.take()),
+            ("heading_deg", f.heading_deg.take()),
+            ("vn_m_s", f.vn_m_s.take()),
+            ("ve_m_s", f.ve_m_s.take()),
+            ("vd_m_s", f.vd_m_s.take()),
+        ];
         let value = toml::Value::try_from(&rest).map_err(|e| sins_error(format!("scenario cannot be written: {e}")))?;
         let d = from_toml(py, &value)?.cast_into::<PyDict>()?;
         let flight = match d.get_item("flight")? {
@@ -190,6 +261,11 @@ impl PyScenario {
         }
         if let Some(rows) = quaternion {
             flight.set_item("quaternion", array2(py, rows.len(), 4, rows.iter().flatten().copied().collect())?)?;
+        }
+        for (key, values) in geodetic {
+            if let Some(values) = values {
+                flight.set_item(key, vector(py, &values))?;
+            }
         }
         d.set_item("flight", flight)?;
         Ok(d)

@@ -93,8 +93,12 @@ class Scenario:
         dicts; or ``csv``, a path; or a trajectory (inertial position and attitude, the sensor
         truth derived from smooth curves through them): ``t_s`` (N,), ``position_m`` (N, 3) and
         ``attitude_deg`` (N, 3) or ``quaternion`` (N, 4, scalar first, body to inertial),
-        optionally ``velocity_m_s`` (3,), or ``trajectory_csv``, a path. Unknown keys are errors;
-        ``None`` means "not given"."""
+        optionally ``velocity_m_s`` (3,), or ``trajectory_csv``, a path (inertial or geodetic, by
+        its header); or a geodetic (aircraft) trajectory: ``t_s``, ``lat_deg``, ``lon_deg``,
+        ``alt_m``, ``roll_deg``, ``pitch_deg``, ``heading_deg``, optionally ``vn_m_s``,
+        ``ve_m_s``, ``vd_m_s``, each (N,), or the same under pyins's names (``time``, ``lat``,
+        ``lon``, ``alt``, ``roll``, ``pitch``, ``heading``, ``VN``, ``VE``, ``VD``). Unknown keys
+        are errors; ``None`` means "not given"."""
     def to_dict(self) -> dict[str, Any]:
         """The dict form; inline flight arrays as numpy arrays."""
     def to_toml(self, path: _Path | None = None) -> str:
@@ -333,15 +337,20 @@ class Imu:
     def warnings(self) -> list[str]:
         """Warnings about the sensor truth (also issued as ``SinsWarning``): trajectory samples
         whose scatter puts noise above ``warning_ratio`` of the flight's acceleration into W."""
+    @property
+    def body(self) -> Literal["sins", "frd"]:
+        """The body axes of the vectors: "sins" (X forward, Y up, Z right) or "frd" (forward,
+        right, down)."""
     def to_csv(self, path: _Path) -> None:
         """Writes imu.csv (t_s,ax_m_s2,..,wz_rad_s), the flight CSV format sins reads."""
     def to_increments_csv(self, path: _Path) -> None:
         """Writes imu_increments.csv (t_s,dvx_m_s,dvy_m_s,dvz_m_s,dthx_rad,dthy_rad,dthz_rad)."""
     def __len__(self) -> int: ...
 
-def imu(scenario: Scenario | dict[str, Any]) -> Imu:
+def imu(scenario: Scenario | dict[str, Any], *, body: Literal["sins", "frd"] = "sins") -> Imu:
     """The sensor truth at every step time of the scenario's run; for a trajectory flight, the
-    derived W and omega."""
+    derived W and omega. ``body="frd"``: in forward-right-down axes, (x, y, z) = (X, Z, -Y) of
+    sins's body axes (X forward, Y up, Z right)."""
 
 def closure(scenario: Scenario | dict[str, Any]) -> dict[str, float] | None:
     """For a trajectory flight, how closely the nominal its derived inputs fly reproduces the

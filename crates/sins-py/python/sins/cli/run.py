@@ -380,7 +380,7 @@ def cmd_imu(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         # Printed below from truth.warnings, with the fit's numbers.
         warnings.simplefilter("ignore", sins.SinsWarning)
-        truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)))
+        truth = sins.imu(sins.Scenario.from_toml(str(args.scenario)), body=args.body)
     if truth.trajectory_fit is not None:
         _print_fit(truth.trajectory_fit)
     for w in truth.warnings:
@@ -452,6 +452,14 @@ def add_parser(sub: Any) -> None:
         "step's end), as integrating sensors output them.",
     )
     imu.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="the scenario file")
+    imu.add_argument(
+        "--body",
+        choices=["sins", "frd"],
+        default="sins",
+        help="the body axes of the vectors: sins (X forward, Y up, Z right; the default, the flight CSV "
+        "sins reads back) or frd (forward, right, down: x, y, z = X, Z, -Y), for a navigation algorithm "
+        "of the aircraft convention",
+    )
     add_out(imu, "imu.csv and imu_increments.csv")
     imu.set_defaults(handler=cmd_imu)
 
