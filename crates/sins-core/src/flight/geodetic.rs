@@ -274,6 +274,63 @@ fn heading_step_deg(a: f64, b: f64) -> f64 {
     (b - a + 180.0).rem_euclid(360.0) - 180.0
 }
 
+/// The range and order checks of sample `k` (its values finite): time increasing, latitude,
+/// height, the heading's step from the sample before.
+fn check_sample(c: &GeodeticColumns<'_>, k: usize) -> std::result::Result<(), GeodeticFault> {
+    let fault = |column: GeodeticColumn, value: f64, reason: String| GeodeticFault {
+        sample: k,
+        column,
+        kind: GeodeticFaultKind::Value { value, reason },
+    };
+    let (lowest, highest) = SITE_HEIGHT_RANGE_M;
+    let (t, lat, alt, heading) = (c.t_s[k], c.lat_deg[k], c.alt_m[k], c.heading_deg[k]);
+    if k > 0 && t <= c.t_s[k - 1] {
+        return Err(fault(
+            GeodeticColumn::Time,
+            t,
+            format!(
+                "time {} s does not increase after {} s",
+                crate::error::short(t),
+                crate::error::short(c.t_s[k - 1])
+            ),
+        ));
+    }
+    if lat.abs() > 90.0 {
+        return Err(fault(
+            GeodeticColumn::Latitude,
+            lat,
+            format!("latitude {} deg: a geodetic latitude lies within -90 ..= 90 deg", crate::error::short(lat)),
+        ));
+    }
+    if !(lowest..=highest).contains(&alt) {
+        return Err(fault(
+            GeodeticColumn::Altitude,
+            alt,
+            format!(
+                "height {} m: an aircraft flies between {lowest:.0} and {highest:.0} m above the ellipsoid",
+                crate::error::short(alt)
+            ),
+        ));
+    }
+    if k > 0 {
+        let step = heading_step_deg(c.heading_deg[k - 1], heading);
+        if step.abs() > MAX_HEADING_STEP_DEG {
+            return Err(fault(
+                GeodeticColumn::Heading,
+                heading,
+                format!(
+                    "heading {} deg after {} deg: a turn of {} deg between samples (more than {MAX_HEADING_STEP_DEG:.0} \
+                     deg, and not a wrap through 360; headings in degrees, sampled faster)",
+                    crate::error::short(heading),
+                    crate::error::short(c.heading_deg[k - 1]),
+                    crate::error::short(step.abs())
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl GeodeticTrajectory {
     /// Checks the columns (equal lengths, at least [`MIN_TRAJECTORY_SAMPLES`], every value finite,
     /// time strictly increasing, latitude within +-90 deg, height within [`SITE_HEIGHT_RANGE_M`],
@@ -298,11 +355,6 @@ impl GeodeticTrajectory {
                 (GeodeticColumn::VelocityDown, vd),
             ]);
         }
-        let fault = |sample: usize, column: GeodeticColumn, value: f64, reason: String| GeodeticFault {
-            sample,
-            column,
-            kind: GeodeticFaultKind::Value { value, reason },
-        };
         for (column, values) in &all {
             if values.len() != n {
                 let kind = GeodeticFaultKind::Length { found: values.len(), expected: n };
@@ -313,7 +365,6 @@ impl GeodeticTrajectory {
             let kind = GeodeticFaultKind::TooFewSamples(n);
             return Err(GeodeticFault { sample: n.saturating_sub(1), column: GeodeticColumn::Time, kind });
         }
-        let (lowest, highest) = SITE_HEIGHT_RANGE_M;
         for k in 0..n {
             for (column, values) in &all {
                 if !values[k].is_finite() {
@@ -324,58 +375,7 @@ impl GeodeticTrajectory {
                     });
                 }
             }
-            let (t, lat, alt, heading) = (c.t_s[k], c.lat_deg[k], c.alt_m[k], c.heading_deg[k]);
-            if k > 0 && t <= c.t_s[k - 1] {
-                return Err(fault(
-                    k,
-                    GeodeticColumn::Time,
-                    t,
-                    format!(
-                        "time {} s does not increase after {} s",
-                        crate::error::short(t),
-                        crate::error::short(c.t_s[k - 1])
-                    ),
-                ));
-            }
-            if lat.abs() > 90.0 {
-                return Err(fault(
-                    k,
-                    GeodeticColumn::Latitude,
-                    lat,
-                    format!(
-                        "latitude {} deg: a geodetic latitude lies within -90 ..= 90 deg",
-                        crate::error::short(lat)
-                    ),
-                ));
-            }
-            if !(lowest..=highest).contains(&alt) {
-                return Err(fault(
-                    k,
-                    GeodeticColumn::Altitude,
-                    alt,
-                    format!(
-                        "height {} m: an aircraft flies between {lowest:.0} and {highest:.0} m above the ellipsoid",
-                        crate::error::short(alt)
-                    ),
-                ));
-            }
-            if k > 0 {
-                let step = heading_step_deg(c.heading_deg[k - 1], heading);
-                if step.abs() > MAX_HEADING_STEP_DEG {
-                    return Err(fault(
-                        k,
-                        GeodeticColumn::Heading,
-                        heading,
-                        format!(
-                            "heading {} deg after {} deg: a turn of {} deg between samples (more than {MAX_HEADING_STEP_DEG:.0} \
-                             deg, and not a wrap through 360; headings in degrees, sampled faster)",
-                            crate::error::short(heading),
-                            crate::error::short(c.heading_deg[k - 1]),
-                            crate::error::short(step.abs())
-                        ),
-                    ));
-                }
-            }
+            check_sample(c, k)?;
         }
         Ok(Self {
             t_s: c.t_s.to_vec(),
