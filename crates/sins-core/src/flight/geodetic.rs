@@ -22,8 +22,9 @@ use nalgebra::{Matrix3, Vector3};
 
 /// Largest change of heading between consecutive samples, deg, that is not a wrap through 360:
 /// the attitude may turn at most 30 deg between samples anyway (the trajectory's own limit,
-/// [`crate::flight::MAX_SAMPLE_ROTATION_RAD`]); a larger jump of the heading alone is a
-/// bad column (degrees against radians, a heading in [-180, 180] beside one in [0, 360]).
+/// [`crate::flight::MAX_SAMPLE_ROTATION_RAD`]); a larger jump of the heading alone is a bad column
+/// or a bad sample (radians read as degrees, a column out of place, a glitch in a log). Headings in
+/// [0, 360) and in [-180, 180) are both read: the step is taken through the shorter way round.
 pub const MAX_HEADING_STEP_DEG: f64 = 30.0;
 
 /// Farthest a `[launch]` site may be from a geodetic trajectory's first sample, m: the site is

@@ -327,17 +327,20 @@ impl GeodeticFlight {
     fn to_flight(&self, frame: &LaunchFrame) -> Result<Flight> {
         let trajectory = match self {
             Self::File(file) => file.to_trajectory(frame)?,
-            Self::Inline(samples) => samples.to_trajectory(frame).map_err(|e| match e {
-                // The trajectory names its attitude samples; the user wrote three arrays.
-                SinsError::OutOfRange { field, value, reason } if field.starts_with("flight.attitude[") => {
-                    SinsError::OutOfRange {
-                        field: field.replacen("flight.attitude", "flight.roll_deg/pitch_deg/heading_deg", 1),
-                        value,
-                        reason,
+            Self::Inline(samples) => samples
+                .to_trajectory(frame)
+                .map_err(|e| match e {
+                    // The trajectory names its attitude samples; the user wrote three arrays.
+                    SinsError::OutOfRange { field, value, reason } if field.starts_with("flight.attitude[") => {
+                        SinsError::OutOfRange {
+                            field: field.replacen("flight.attitude", "flight.roll_deg/pitch_deg/heading_deg", 1),
+                            value,
+                            reason,
+                        }
                     }
-                }
-                other => other,
-            })?,
+                    other => other,
+                })?
+                .with_source("the inline geodetic trajectory (flight.lat_deg, ...)"),
         };
         Ok(Flight::Trajectory(TrajectoryFlight { trajectory: Arc::new(trajectory), gravity: Gravity::default() }))
     }
