@@ -3,8 +3,8 @@
 use crate::analysis::{Budget, InfluenceTable, Statistics, VarianceBudget, BUDGET_CSV_COMPONENTS};
 use crate::error::{Result, SinsError};
 use crate::run::{
-    time_row, Components, EarthErrors, ErrorHistory, SensorIncrements, SensorTruth, COMPONENTS, COMPONENT_COUNT,
-    CSV_HEADER, EARTH_CSV_HEADER, IMU_CSV_HEADER, IMU_INCREMENTS_CSV_HEADER,
+    time_row, Components, EarthErrors, ErrorHistory, NedErrors, SensorIncrements, SensorTruth, COMPONENTS,
+    COMPONENT_COUNT, CSV_HEADER, EARTH_CSV_HEADER, IMU_CSV_HEADER, IMU_INCREMENTS_CSV_HEADER, NED_CSV_HEADER,
 };
 use nalgebra::Vector3;
 use std::io::Write;
@@ -67,6 +67,19 @@ impl EarthErrors {
     /// Writes `errors_earth.csv` ([`EARTH_CSV_HEADER`]), every number in its shortest exact form.
     pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
         write_rows(out, &EARTH_CSV_HEADER, self.len(), |i| self.row(i))
+    }
+
+    /// Writes the CSV to a file, atomically (as [`ErrorHistory::to_csv_file`]).
+    pub fn to_csv_file(&self, path: impl AsRef<Path>) -> Result<()> {
+        write_csv_file(path.as_ref(), |f| self.write_csv(f))
+    }
+}
+
+impl NedErrors {
+    /// Writes `errors_ned.csv` ([`NED_CSV_HEADER`]: m, m/s, and degrees for the three angles),
+    /// every number in its shortest exact form (NaN where [`crate::run::ned_map`] refuses).
+    pub fn write_csv<W: Write>(&self, out: W) -> std::result::Result<(), csv::Error> {
+        write_rows(out, &NED_CSV_HEADER, self.len(), |i| self.row(i))
     }
 
     /// Writes the CSV to a file, atomically (as [`ErrorHistory::to_csv_file`]).

@@ -1,5 +1,6 @@
 //! Time series of a run: the errors and the nominal flight at the output times.
 use crate::error::{Result, SinsError};
+use crate::model::{dcm_from_angles, NavState};
 use crate::run::time_row;
 use nalgebra::Vector3;
 
@@ -50,6 +51,10 @@ pub struct ErrorHistory {
     /// For a run from a launch site, the errors in the Earth-fixed frame at the output times
     /// (docs/METHOD.md section 9); `None` otherwise.
     pub earth: Option<crate::run::EarthErrors>,
+    /// For a geodetic (aircraft) flight over a launch site, the errors in the local level: north,
+    /// east, down, the velocity relative to the Earth, roll, pitch and heading (docs/METHOD.md
+    /// section 9); `None` otherwise.
+    pub ned: Option<crate::run::NedErrors>,
 }
 
 /// The error columns of a history, `dx .. phi_z` (columns 1..=12 of [`CSV_HEADER`]).
@@ -110,6 +115,7 @@ impl ErrorHistory {
             closure: None,
             trajectory_fit: None,
             earth: None,
+            ned: None,
         }
     }
 
@@ -159,6 +165,21 @@ impl ErrorHistory {
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.t_s.is_empty()
+    }
+
+    /// The nominal state at output row `i`: `R`, `V` and the attitude rebuilt from the angles by
+    /// eq. (2) (exact to rounding away from pitch +-90 deg, where it is `1e-16 / cos(pitch)`).
+    #[must_use]
+    pub fn nominal_state(&self, i: usize) -> NavState {
+        NavState { r_m: self.r_m[i], v_m_s: self.v_m_s[i], a: dcm_from_angles(&self.angles_rad[i]) }
+    }
+
+    /// The 12 error components of output row `i`, `dx .. phi_z` ([`ERROR_COLUMNS`]), SI.
+    #[must_use]
+    pub fn error_components(&self, i: usize) -> [f64; ERROR_COLUMNS] {
+        let mut out = [0.0; ERROR_COLUMNS];
+        out.copy_from_slice(&self.row(i)[1..=ERROR_COLUMNS]);
+        out
     }
 
     /// Row `i` in the order of [`CSV_HEADER`].

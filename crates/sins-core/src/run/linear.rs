@@ -1,6 +1,7 @@
 //! The linear run: the error model (8) integrated along the nominal by the fused RK4 step, the
 //! history of every output time, its maxima and warnings over every step (the linearity of the
-//! errors, the pitch singularity of (9), a trajectory's closure), the Earth-fixed errors with a site.
+//! errors, the pitch singularity of (9), a trajectory's closure), the Earth-fixed errors with a site
+//! and the errors in the local level of a geodetic flight.
 use crate::error::Result;
 use crate::flight::{Flight, TrajectoryFit};
 use crate::model::angles_from_dcm;
@@ -8,9 +9,9 @@ use crate::model::NavState;
 
 use crate::model::{angle_errors_with, small_rotation, PitchSingularityWatch};
 use crate::model::{joint_rk4_step, ErrorState};
-use crate::run::EarthErrors;
 use crate::run::{check_attitude, integrate_with, Problem};
 use crate::run::{Closure, ClosureWatch};
+use crate::run::{EarthErrors, NedErrors};
 use crate::run::{ErrorHistory, Sample};
 use crate::units::DEG;
 use nalgebra::{Matrix3, Vector3};
@@ -107,8 +108,8 @@ impl Problem {
     }
 
     /// What every run adds to its history once the steps are done: a trajectory's closure and the
-    /// fit of its samples, with their warnings, and the errors in the Earth-fixed frame for a run
-    /// from a launch site.
+    /// fit of its samples, with their warnings, the errors in the Earth-fixed frame for a run
+    /// from a launch site, and in the local level for a geodetic flight over it.
     pub(crate) fn finish_history(&self, history: &mut ErrorHistory, closure: Option<Closure>) {
         history.closure = closure;
         history.warnings.extend(history.closure.iter().flat_map(Closure::warnings));
@@ -116,7 +117,12 @@ impl Problem {
         history.warnings.extend(history.trajectory_fit.iter().flat_map(TrajectoryFit::warnings));
         let h = &*history;
         let earth = self.launch.as_ref().map(|frame| EarthErrors::new(&h.t_s, &h.r_m, &h.dr_m, &h.dv_m_s, frame));
+        let rows = (0..h.len()).map(|i| (h.nominal_state(i), h.error_components(i)));
+        let ned =
+            self.launch.as_ref().filter(|_| self.geodetic_flight).map(|frame| NedErrors::new(&h.t_s, rows, frame));
         history.earth = earth;
+        history.warnings.extend(ned.iter().flat_map(NedErrors::warnings));
+        history.ned = ned;
     }
 
     /// The final error state of (8) only, without building a history (for batches). It checks what
