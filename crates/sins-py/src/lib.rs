@@ -232,6 +232,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<result::RunResult>()?;
     m.add_class::<result::PyImu>()?;
     m.add_class::<result::PyEarthErrors>()?;
+    m.add_class::<result::PyNedErrors>()?;
     m.add_class::<batch::BatchResult>()?;
     m.add_class::<analysis::PySensitivity>()?;
     m.add_class::<analysis::PyBudget>()?;
@@ -240,6 +241,7 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<analysis::PyVarianceBudget>()?;
     m.add_class::<analysis::PyVerdict>()?;
     m.add_function(wrap_pyfunction!(result::run, m)?)?;
+    m.add_function(wrap_pyfunction!(result::_run_as_geodetic_flight, m)?)?;
     m.add_function(wrap_pyfunction!(result::imu, m)?)?;
     m.add_function(wrap_pyfunction!(result::closure, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;

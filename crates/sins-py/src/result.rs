@@ -4,7 +4,7 @@ use crate::scenario::scenario_arg;
 use crate::{guarded, interruptible_run, Method};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sins_core::run::{EarthErrors, EARTH_CSV_HEADER};
+use sins_core::run::{EarthErrors, NedErrors, EARTH_CSV_HEADER, NED_CSV_HEADER};
 use sins_core::{ErrorHistory, CSV_HEADER};
 use std::sync::Arc;
 
@@ -74,6 +74,10 @@ pub struct RunResult {
     /// None otherwise.
     #[pyo3(get)]
     earth: Option<Py<PyEarthErrors>>,
+    /// For a geodetic (aircraft) flight over a `[launch]` site, the errors in the local level
+    /// (`NedErrors`); None otherwise.
+    #[pyo3(get)]
+    ned: Option<Py<PyNedErrors>>,
 }
 
 impl RunResult {
@@ -98,6 +102,7 @@ impl RunResult {
             closure: h.closure.map(|c| closure_dict(py, &c)).transpose()?,
             trajectory_fit: h.trajectory_fit.as_ref().map(|f| fit_dict(py, f)).transpose()?,
             earth: h.earth.as_ref().map(|e| Py::new(py, PyEarthErrors::new(py, e.clone())?)).transpose()?,
+            ned: h.ned.as_ref().map(|e| Py::new(py, PyNedErrors::new(py, e.clone())?)).transpose()?,
             history,
         })
     }
@@ -307,6 +312,119 @@ impl PyEarthErrors {
     }
 }
 
+/// The errors of a geodetic (aircraft) flight in the local level (docs/METHOD.md section 9, "Errors
+/// in the local level (aircraft)"), with the columns of `errors_ned.csv`: `t`, `dnorth_m, deast_m,
+/// ddown_m` (the position error at the vehicle), `dvn_m_s, dve_m_s, dvd_m_s` (the velocity relative
+/// to the Earth, each in the north-east-down of its own position), `droll_deg, dpitch_deg,
+/// dheading_deg` (against the local level of each position, the heading error in (-180, 180]);
+/// each (T,). What the SINS indicates minus the truth, to first order.
+#[pyclass(name = "NedErrors", module = "sins._sins", frozen)]
+pub struct PyNedErrors {
+    errors: NedErrors,
+    columns: Vec<Py<PyAny>>,
+    /// Geodetic latitude of the nominal vehicle, rad, (T,).
+    #[pyo3(get)]
+    latitude: Py<PyAny>,
+    /// Longitude of the nominal vehicle, rad, (T,).
+    #[pyo3(get)]
+    longitude: Py<PyAny>,
+    /// Height of the nominal vehicle above the WGS84 ellipsoid, m, (T,).
+    #[pyo3(get)]
+    height: Py<PyAny>,
+    /// The nominal vehicle's roll, pitch and heading, rad, (T, 3).
+    #[pyo3(get)]
+    attitude: Py<PyAny>,
+}
+
+impl PyNedErrors {
+    fn new(py: Python<'_>, errors: NedErrors) -> PyResult<Self> {
+        let columns = (0..NED_CSV_HEADER.len())
+            .map(|c| {
+                let values: Vec<f64> = (0..errors.len()).map(|i| errors.row(i)[c]).collect();
+                readonly(vector(py, &values).into_any())
+            })
+            .collect::<PyResult<_>>()?;
+        let of = |f: fn(&sins_core::flight::Geodetic) -> f64| -> PyResult<Py<PyAny>> {
+            readonly(vector(py, &errors.position.iter().map(f).collect::<Vec<_>>()).into_any())
+        };
+        Ok(Self {
+            columns,
+            latitude: of(|g| g.latitude_rad)?,
+            longitude: of(|g| g.longitude_rad)?,
+            height: of(|g| g.height_m)?,
+            attitude: readonly(vectors(py, &errors.euler_rad)?.into_any())?,
+            errors,
+        })
+    }
+}
+
+#[pymethods]
+impl PyNedErrors {
+    /// The column names of `errors_ned.csv`, in order.
+    #[classattr]
+    fn columns() -> Vec<&'static str> {
+        NED_CSV_HEADER.to_vec()
+    }
+
+    #[getter]
+    fn t(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[0].clone_ref(py)
+    }
+    #[getter]
+    fn dnorth_m(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[1].clone_ref(py)
+    }
+    #[getter]
+    fn deast_m(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[2].clone_ref(py)
+    }
+    #[getter]
+    fn ddown_m(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[3].clone_ref(py)
+    }
+    #[getter]
+    fn dvn_m_s(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[4].clone_ref(py)
+    }
+    #[getter]
+    fn dve_m_s(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[5].clone_ref(py)
+    }
+    #[getter]
+    fn dvd_m_s(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[6].clone_ref(py)
+    }
+    #[getter]
+    fn droll_deg(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[7].clone_ref(py)
+    }
+    #[getter]
+    fn dpitch_deg(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[8].clone_ref(py)
+    }
+    #[getter]
+    fn dheading_deg(&self, py: Python<'_>) -> Py<PyAny> {
+        self.columns[9].clone_ref(py)
+    }
+
+    /// Writes `errors_ned.csv` (the columns above) through a temporary file in the same folder.
+    fn to_csv(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = path_arg(path, "path")?;
+        atomic_file(&path, |tmp| self.errors.to_csv_file(tmp))
+    }
+
+    /// A `pandas.DataFrame` with the columns of `errors_ned.csv` (needs pandas).
+    fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let rows = self.errors.len();
+        data_frame(py, "NedErrors", &NED_CSV_HEADER, rows, (0..rows).flat_map(|i| self.errors.row(i)).collect())
+    }
+
+    /// Number of output times T.
+    fn __len__(&self) -> usize {
+        self.errors.len()
+    }
+}
+
 /// One run of `scenario` (a `Scenario`, or a dict as for `Scenario.from_dict`): the linear error
 /// model (8) (`method="linear"`) or the exact error of two nonlinear navigation runs
 /// (`method="nonlinear"`). The interpreter is released while it integrates; Ctrl-C stops it
@@ -427,4 +545,28 @@ pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyImu
         rate_rad_s: readonly(vectors(py, &truth.rate_rad_s)?.into_any())?,
         truth,
     })
+}
+
+/// `run` with the problem marked a geodetic (aircraft) flight (`Problem.geodetic_flight`), so that a
+/// `[launch]` scenario flown as an aircraft gives `Result.ned`: for the tests of `Result.ned` and
+/// `errors_ned.csv` until a scenario can say so itself. Not part of the API.
+#[pyfunction]
+#[pyo3(signature = (scenario, method = "linear"))]
+pub(crate) fn _run_as_geodetic_flight(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    method: &str,
+) -> PyResult<RunResult> {
+    let method = Method::parse(method)?;
+    let scenario = scenario_arg(scenario)?;
+    let history = interruptible_run(py, move |cancel| {
+        guarded(|| {
+            let mut problem = scenario.to_problem()?;
+            problem.cancel = Some(Arc::clone(cancel));
+            problem.geodetic_flight = true;
+            method.run(&problem)
+        })
+    })??;
+    crate::warn_all(py, &history.warnings)?;
+    RunResult::new(py, history, method)
 }

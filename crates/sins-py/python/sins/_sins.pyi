@@ -16,6 +16,7 @@ __all__ = [
     "EarthErrors",
     "Imu",
     "InfluenceTable",
+    "NedErrors",
     "Result",
     "Scenario",
     "Sensitivity",
@@ -37,6 +38,7 @@ __all__ = [
     "statistics",
     "variance_budget",
     "_batch_from_parts",
+    "_run_as_geodetic_flight",
     "_monte_carlo_partials",
     "_monte_carlo_units",
     "_statistics_from_sums",
@@ -177,6 +179,10 @@ class Result:
     def earth(self) -> EarthErrors | None:
         """For a run from a ``[launch]`` site, the errors in the Earth-fixed frame; None otherwise."""
     @property
+    def ned(self) -> NedErrors | None:
+        """For a geodetic (aircraft) flight over a ``[launch]`` site, the errors in the local level
+        (north, east, down; roll, pitch, heading); None otherwise."""
+    @property
     def max_abs(self) -> NDArray[np.float64]:
         """The largest |value| of dx .. phi_z over every RK4 step, whatever ``output_every``
         kept (m, m/s, rad), (12,)."""
@@ -255,6 +261,9 @@ class _Figure(TypedDict):
 def run(scenario: Scenario | dict[str, Any], method: _Method = "linear") -> Result:
     """One run (the interpreter is released while it integrates)."""
 
+def _run_as_geodetic_flight(scenario: Scenario | dict[str, Any], method: _Method = "linear") -> Result:
+    """``run`` with the flight marked geodetic (for the tests of ``Result.ned``; not the API)."""
+
 @final
 class EarthErrors:
     """The errors of a launch-site run in the Earth-fixed launch frame, with the columns of
@@ -300,6 +309,54 @@ class EarthErrors:
         """Writes errors_earth.csv."""
     def to_pandas(self) -> Any:
         """A pandas.DataFrame with the columns of errors_earth.csv (needs pandas)."""
+    def __len__(self) -> int: ...
+
+@final
+class NedErrors:
+    """The errors of a geodetic (aircraft) flight in the local level, with the columns of
+    errors_ned.csv: t; dnorth_m, deast_m, ddown_m (at the vehicle); dvn_m_s, dve_m_s, dvd_m_s (the
+    velocity relative to the Earth, each in the NED of its own position); droll_deg, dpitch_deg,
+    dheading_deg (against the local level of each position; heading in (-180, 180]). Indicated
+    minus true, to first order; NaN where undefined (roll and heading within 1 deg of pitch
+    +-90 deg; north and east velocity and heading at a pole)."""
+
+    columns: ClassVar[list[str]]
+    @property
+    def t(self) -> NDArray[np.float64]: ...
+    @property
+    def dnorth_m(self) -> NDArray[np.float64]: ...
+    @property
+    def deast_m(self) -> NDArray[np.float64]: ...
+    @property
+    def ddown_m(self) -> NDArray[np.float64]: ...
+    @property
+    def dvn_m_s(self) -> NDArray[np.float64]: ...
+    @property
+    def dve_m_s(self) -> NDArray[np.float64]: ...
+    @property
+    def dvd_m_s(self) -> NDArray[np.float64]: ...
+    @property
+    def droll_deg(self) -> NDArray[np.float64]: ...
+    @property
+    def dpitch_deg(self) -> NDArray[np.float64]: ...
+    @property
+    def dheading_deg(self) -> NDArray[np.float64]: ...
+    @property
+    def latitude(self) -> NDArray[np.float64]:
+        """Geodetic latitude of the nominal vehicle, rad, (T,)."""
+    @property
+    def longitude(self) -> NDArray[np.float64]:
+        """Longitude of the nominal vehicle, rad, (T,)."""
+    @property
+    def height(self) -> NDArray[np.float64]:
+        """Height of the nominal vehicle above the WGS84 ellipsoid, m, (T,)."""
+    @property
+    def attitude(self) -> NDArray[np.float64]:
+        """The nominal vehicle's roll, pitch and heading, rad, (T, 3)."""
+    def to_csv(self, path: _Path) -> None:
+        """Writes errors_ned.csv."""
+    def to_pandas(self) -> Any:
+        """A pandas.DataFrame with the columns of errors_ned.csv (needs pandas)."""
     def __len__(self) -> int: ...
 
 @final

@@ -20,6 +20,9 @@ angle errors where dashed already marks ``phi``):
 ``earth_errors.png``          for a run from a ``[launch]`` site: the position errors in the
                               Earth-fixed launch frame (downrange, up, crossrange) and at the
                               vehicle (north, east, up), :func:`plot_earth_errors`
+``errors_ned.png``            for a geodetic (aircraft) flight: the errors in the local level,
+                              north, east, down position and velocity, roll, pitch, heading,
+                              :func:`plot_ned_errors`
 ============================  =============================================================
 
 and for the error budget and the statistics (``sins budget``, ``sins stats``):
@@ -286,6 +289,32 @@ def plot_earth_errors(results: Any, title: str = "") -> Figure:
     return fig
 
 
+def plot_ned_errors(results: Any, title: str = "") -> Figure:
+    """The errors of a geodetic (aircraft) flight in the local level (``Result.ned``): position
+    north, east, down (m), velocity relative to the Earth (m/s), roll, pitch, heading (deg); a
+    second (nonlinear) result dashed."""
+    styled = [(label, r, style) for label, r, style in _styled(_normalise(results)) if r.ned is not None]
+    if not styled:
+        raise ValueError("no result has errors in the local level (the flight is not a geodetic one)")
+    fig, axes = _new_figure(1, 3, (15.0, 4.4))
+    panels = (
+        (("dnorth_m", "deast_m", "ddown_m"), ("north", "east", "down"), "Position errors", "position error, m"),
+        (("dvn_m_s", "dve_m_s", "dvd_m_s"), ("north", "east", "down"), "Velocity errors", "velocity error, m/s"),
+        (("droll_deg", "dpitch_deg", "dheading_deg"), ("roll", "pitch", "heading"), "Attitude errors", "attitude error, deg"),
+    )
+    for ax, (columns, names, what, ylabel) in zip(axes[0], panels):
+        for i, (_, result, style) in enumerate(styled):
+            ned = result.ned
+            for c, column in enumerate(columns):
+                ax.plot(ned.t, getattr(ned, column), style, color=COLORS[c], label=names[c] if i == 0 else None)
+        caption = f"{what}, local level"
+        _finish(ax, "t, s", ylabel, caption if len(styled) > 1 else f"{caption}, {styled[0][0]}")
+        if len(styled) > 1:
+            _style_legend(ax, [(label, style, 1.5) for label, _, style in styled])
+    _suptitle(fig, title)
+    return fig
+
+
 FIGURES = (
     ("inputs.png", "inputs"),
     ("trajectory.png", "trajectory"),
@@ -295,6 +324,8 @@ FIGURES = (
 )
 #: The figure a run from a ``[launch]`` site adds.
 EARTH_FIGURE = ("earth_errors.png", "earth")
+#: The figure a geodetic (aircraft) flight adds.
+NED_FIGURE = ("errors_ned.png", "ned")
 
 
 def save_all(
@@ -303,8 +334,8 @@ def save_all(
     title: str = "",
     save: Callable[[str, Figure], Path] | None = None,
 ) -> list[Path]:
-    """Writes the five figures (six with ``earth_errors.png`` for a launch-site run) into ``out_dir``
-    and returns their paths. ``results`` is one result
+    """Writes the five figures (six with ``earth_errors.png`` for a launch-site run, seven with
+    ``errors_ned.png`` for a geodetic flight) into ``out_dir`` and returns their paths. ``results`` is one result
     or a mapping from method name to result (the nominal inputs and trajectory come from the
     first). ``save(name, figure)``, if given, writes each figure instead of :func:`save_figure`
     (the command line records what it wrote)."""
@@ -323,6 +354,9 @@ def save_all(
     if first.earth is not None:
         makers["earth"] = lambda: plot_earth_errors(results, title)
         figures.append(EARTH_FIGURE)
+    if first.ned is not None:
+        makers["ned"] = lambda: plot_ned_errors(results, title)
+        figures.append(NED_FIGURE)
     if save is None:
         return [save_figure(makers[key](), out / name) for name, key in figures]
     return [save(name, makers[key]()) for name, key in figures]

@@ -240,6 +240,13 @@ def run_names(method: str, make_plots: bool, earth: bool = False) -> list[str]:
     return names + (figures if make_plots else [])
 
 
+def ned_names(make_plots: bool) -> list[str]:
+    """The files a geodetic (aircraft) flight adds: its errors in the local level and their figure.
+    Whether a flight is one is known once it has run, so ``execute`` checks these then, before it
+    writes anything."""
+    return ["errors_ned.csv"] + (["errors_ned.png"] if make_plots else [])
+
+
 def has_launch_site(scenario: Any) -> bool:
     """Whether the scenario has a ``[launch]`` site (and so errors in the Earth-fixed frame)."""
     return "launch" in scenario.to_dict()
@@ -266,12 +273,16 @@ def execute(
     methods = _methods(method)
     results = {m: sins.run(scenario, method=m) for m in methods}
     primary = results[methods[0]]
+    if primary.ned is not None:
+        od.check(ned_names(make_plots))
 
     written: list[Path] = []
     for m, result in results.items():
         written.append(od.write(_csv_name(m, methods), result.to_csv))
     if primary.earth is not None:
         written.append(od.write("errors_earth.csv", primary.earth.to_csv))
+    if primary.ned is not None:
+        written.append(od.write("errors_ned.csv", primary.ned.to_csv))
 
     summary: dict[str, Any] = {"method": method, "methods": methods}
     summary.update(summarize(primary))
@@ -430,7 +441,8 @@ def add_parser(sub: Any) -> None:
         "run",
         help="run a scenario file (TOML)",
         description="Run a scenario file and write errors.csv and summary.json (and, for a scenario with a "
-        "[launch] site, errors_earth.csv: the errors in the Earth-fixed frame and on the ground).",
+        "[launch] site, errors_earth.csv: the errors in the Earth-fixed frame and on the ground; for a geodetic "
+        "(aircraft) flight, errors_ned.csv: the errors in the local level, with roll, pitch and heading).",
     )
     run.add_argument(
         "scenario",
