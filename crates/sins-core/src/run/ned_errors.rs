@@ -11,7 +11,7 @@
 //! error relative to the indicated level is `psi = Q phi - dtheta` (9.13), read as first-order roll,
 //! pitch and heading errors (9.14). [`ned_map`] is the whole map, first order, from the 12 reported
 //! components; the rows of [`NedErrors`] are that map times each row's components, so a history and
-//! its statistics (`M P M^T`) agree exactly.
+//! its statistics (`ned_map P ned_map^T`) agree exactly.
 //!
 //! Roll and heading errors are undefined at pitch +-90 deg (the Euler set's singularity, where
 //! they are amplified by `1/cos(pitch)`): within [`NED_PITCH_LIMIT_RAD`] of it their rows of the

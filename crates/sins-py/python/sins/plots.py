@@ -300,7 +300,12 @@ def plot_ned_errors(results: Any, title: str = "") -> Figure:
     panels = (
         (("dnorth_m", "deast_m", "ddown_m"), ("north", "east", "down"), "Position errors", "position error, m"),
         (("dvn_m_s", "dve_m_s", "dvd_m_s"), ("north", "east", "down"), "Velocity errors", "velocity error, m/s"),
-        (("droll_deg", "dpitch_deg", "dheading_deg"), ("roll", "pitch", "heading"), "Attitude errors", "attitude error, deg"),
+        (
+            ("droll_deg", "dpitch_deg", "dheading_deg"),
+            ("roll", "pitch", "heading"),
+            "Attitude errors",
+            "attitude error, deg",
+        ),
     )
     for ax, (columns, names, what, ylabel) in zip(axes[0], panels):
         for i, (_, result, style) in enumerate(styled):
