@@ -239,10 +239,10 @@ fn _sins(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<analysis::PyInfluenceTable>()?;
     m.add_class::<analysis::PyStatistics>()?;
     m.add_class::<analysis::PyEarthStatistics>()?;
+    m.add_class::<analysis::PyNedStatistics>()?;
     m.add_class::<analysis::PyVarianceBudget>()?;
     m.add_class::<analysis::PyVerdict>()?;
     m.add_function(wrap_pyfunction!(result::run, m)?)?;
-    m.add_function(wrap_pyfunction!(result::_run_as_geodetic_flight, m)?)?;
     m.add_function(wrap_pyfunction!(result::imu, m)?)?;
     m.add_function(wrap_pyfunction!(result::closure, m)?)?;
     m.add_function(wrap_pyfunction!(batch::run_batch, m)?)?;

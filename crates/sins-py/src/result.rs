@@ -566,27 +566,3 @@ pub(crate) fn imu(py: Python<'_>, scenario: &Bound<'_, PyAny>, body: &str) -> Py
         body: if frd { "frd" } else { "sins" },
     })
 }
-
-/// `run` with the problem marked a geodetic (aircraft) flight (`Problem.geodetic_flight`), so that a
-/// `[launch]` scenario flown as an aircraft gives `Result.ned`: for the tests of `Result.ned` and
-/// `errors_ned.csv` until a scenario can say so itself. Not part of the API.
-#[pyfunction]
-#[pyo3(signature = (scenario, method = "linear"))]
-pub(crate) fn _run_as_geodetic_flight(
-    py: Python<'_>,
-    scenario: &Bound<'_, PyAny>,
-    method: &str,
-) -> PyResult<RunResult> {
-    let method = Method::parse(method)?;
-    let scenario = scenario_arg(scenario)?;
-    let history = interruptible_run(py, move |cancel| {
-        guarded(|| {
-            let mut problem = scenario.to_problem()?;
-            problem.cancel = Some(Arc::clone(cancel));
-            problem.geodetic_flight = true;
-            method.run(&problem)
-        })
-    })??;
-    crate::warn_all(py, &history.warnings)?;
-    RunResult::new(py, history, method)
-}

@@ -305,6 +305,21 @@ impl PyScenario {
         self.inner.to_problem().map(|_| ()).map_err(|e| core_error(&e))
     }
 
+    /// True when the scenario has a site on the Earth (a `[launch]` section, or a geodetic
+    /// trajectory, whose first sample is the site): its runs and statistics are then also given
+    /// on the ground. Loads the flight as `validate` does.
+    #[getter]
+    fn has_site(&self) -> PyResult<bool> {
+        self.inner.to_problem().map(|p| p.launch.is_some()).map_err(|e| core_error(&e))
+    }
+
+    /// True when the flight is a geodetic (aircraft) trajectory: its runs and statistics are then
+    /// also given in the local level (north-east-down, roll, pitch, heading). Loads the flight.
+    #[getter]
+    fn is_geodetic(&self) -> PyResult<bool> {
+        self.inner.to_problem().map(|p| p.geodetic_flight).map_err(|e| core_error(&e))
+    }
+
     /// The sensor errors as one `run_batch` row: 24 SI numbers in the order of `PARAMETER_NAMES`.
     fn sensor_parameters<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
         let (a, g) = (&self.inner.accelerometer, &self.inner.gyro);

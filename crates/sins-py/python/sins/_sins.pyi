@@ -38,7 +38,6 @@ __all__ = [
     "statistics",
     "variance_budget",
     "_batch_from_parts",
-    "_run_as_geodetic_flight",
     "_monte_carlo_partials",
     "_monte_carlo_units",
     "_statistics_from_sums",
@@ -109,6 +108,12 @@ class Scenario:
         """The JSON text (NaN and infinity become null)."""
     def validate(self) -> None:
         """Checks everything a run checks, raising ``SinsError`` naming the field."""
+    @property
+    def has_site(self) -> bool:
+        """A site on the Earth: ``[launch]``, or a geodetic trajectory (loads the flight)."""
+    @property
+    def is_geodetic(self) -> bool:
+        """The flight is a geodetic (aircraft) trajectory (loads the flight)."""
     def sensor_parameters(self) -> NDArray[np.float64]:
         """The scenario's sensor errors as one ``run_batch`` row, (24,), SI."""
     @property
@@ -264,9 +269,6 @@ class _Figure(TypedDict):
 
 def run(scenario: Scenario | dict[str, Any], method: _Method = "linear") -> Result:
     """One run (the interpreter is released while it integrates)."""
-
-def _run_as_geodetic_flight(scenario: Scenario | dict[str, Any], method: _Method = "linear") -> Result:
-    """``run`` with the flight marked geodetic (for the tests of ``Result.ned``; not the API)."""
 
 @final
 class EarthErrors:
@@ -639,6 +641,32 @@ class EarthStatistics:
     def __len__(self) -> int: ...
 
 @final
+class NedStatistics:
+    """The statistics of a geodetic flight in the local level, arrays (T, 9) over ``columns``
+    (m, m/s, rad): the covariance mapped as the runs' ``errors_ned.csv``, and the Monte Carlos'
+    own."""
+
+    @property
+    def columns(self) -> list[str]: ...
+    @property
+    def t(self) -> NDArray[np.float64]: ...
+    @property
+    def sigma(self) -> NDArray[np.float64]: ...
+    @property
+    def covariance(self) -> NDArray[np.float64]: ...
+    @property
+    def mean(self) -> NDArray[np.float64]: ...
+    @property
+    def mc_mean(self) -> NDArray[np.float64] | None: ...
+    @property
+    def mc_sigma(self) -> NDArray[np.float64] | None: ...
+    @property
+    def nl_mean(self) -> NDArray[np.float64] | None: ...
+    @property
+    def nl_sigma(self) -> NDArray[np.float64] | None: ...
+    def __len__(self) -> int: ...
+
+@final
 class Statistics:
     """Statistics of the errors for the scenario's ``[uncertainty]``; arrays (T, 12) over
     ``components`` (m, m/s, rad)."""
@@ -658,6 +686,9 @@ class Statistics:
     @property
     def earth(self) -> EarthStatistics | None:
         """The statistics on the ground, with a site; None without."""
+    @property
+    def ned(self) -> NedStatistics | None:
+        """The statistics in the local level, for a geodetic (aircraft) flight; None otherwise."""
     @property
     def mc_mean(self) -> NDArray[np.float64] | None: ...
     @property

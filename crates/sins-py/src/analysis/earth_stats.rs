@@ -7,8 +7,8 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sins_core::analysis::{EarthCovariance, EarthMoments, EarthRow, EarthStatistics};
-use sins_core::run::{EARTH_COLUMNS, EARTH_CSV_HEADER};
+use sins_core::analysis::{EarthCovariance, EarthMoments, EarthRow, EarthStatistics, NedStatistics};
+use sins_core::run::{EARTH_COLUMNS, EARTH_CSV_HEADER, NED_CSV_HEADER};
 
 /// The statistics in the Earth-fixed frame of the site, arrays (T, 9) over `columns` (m, m/s):
 /// the covariance mapped, the Monte Carlos' own Earth-fixed errors, and the horizontal CEP50,
@@ -144,5 +144,76 @@ impl PyEarthStatistics {
             end(&self.statistics.cep50_m),
             sins_core::error::short(self.cep_rate_nmi_h)
         )
+    }
+}
+
+/// The statistics of a geodetic (aircraft) flight in the local level, arrays (T, 9) over
+/// `columns` (m, m/s, rad; the columns of errors_ned.csv, whose angles are in deg): the covariance
+/// mapped by the first-order map of the runs' local-level errors, and the Monte Carlos' own.
+#[pyclass(name = "NedStatistics", module = "sins._sins", frozen)]
+pub struct PyNedStatistics {
+    /// The nine columns of errors_ned.csv after `t`; the three angles here in rad.
+    #[pyo3(get)]
+    columns: Vec<String>,
+    /// Output times, s, (T,).
+    #[pyo3(get)]
+    t: Py<PyAny>,
+    /// 1-sigma, (T, 9).
+    #[pyo3(get)]
+    sigma: Py<PyAny>,
+    /// The covariance, (T, 9, 9).
+    #[pyo3(get)]
+    covariance: Py<PyAny>,
+    /// The linear model at the mean, (T, 9).
+    #[pyo3(get)]
+    mean: Py<PyAny>,
+    /// The linear-model Monte Carlo's sample mean, (T, 9), or None.
+    #[pyo3(get)]
+    mc_mean: Option<Py<PyAny>>,
+    /// Its sample standard deviation, (T, 9), or None.
+    #[pyo3(get)]
+    mc_sigma: Option<Py<PyAny>>,
+    /// The exact-error Monte Carlo's sample mean, (T, 9), or None.
+    #[pyo3(get)]
+    nl_mean: Option<Py<PyAny>>,
+    /// Its sample standard deviation, (T, 9), or None.
+    #[pyo3(get)]
+    nl_sigma: Option<Py<PyAny>>,
+    rows: usize,
+}
+
+fn pair(py: Python<'_>, m: Option<&(Vec<EarthRow>, Vec<EarthRow>)>) -> PyResult<Moments> {
+    let Some((mean, sigma)) = m else { return Ok((None, None)) };
+    Ok((Some(rows_array(py, mean)?), Some(rows_array(py, sigma)?)))
+}
+
+impl PyNedStatistics {
+    pub(crate) fn new(py: Python<'_>, statistics: &NedStatistics) -> PyResult<Self> {
+        let (mc_mean, mc_sigma) = pair(py, statistics.monte_carlo.as_ref())?;
+        let (nl_mean, nl_sigma) = pair(py, statistics.nonlinear.as_ref())?;
+        Ok(Self {
+            columns: strings(&NED_CSV_HEADER[1..]),
+            t: frozen_vector(py, &statistics.t_s)?,
+            sigma: rows_array(py, &statistics.sigma)?,
+            covariance: covariance_array(py, &statistics.covariance)?,
+            mean: rows_array(py, &statistics.mean)?,
+            mc_mean,
+            mc_sigma,
+            nl_mean,
+            nl_sigma,
+            rows: statistics.t_s.len(),
+        })
+    }
+}
+
+#[pymethods]
+impl PyNedStatistics {
+    /// Number of output times T.
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    fn __repr__(&self) -> String {
+        format!("NedStatistics({} times)", self.rows)
     }
 }

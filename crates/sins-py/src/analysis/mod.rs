@@ -15,7 +15,7 @@ mod sensitivities;
 mod stats;
 
 pub(crate) use budgets::{budget, variance_budget, PyBudget, PyInfluenceTable, PyVarianceBudget};
-pub(crate) use earth_stats::PyEarthStatistics;
+pub(crate) use earth_stats::{PyEarthStatistics, PyNedStatistics};
 pub(crate) use requirements::{check, PyVerdict};
 pub(crate) use sensitivities::{sensitivity, PySensitivity};
 pub(crate) use stats::{statistics, statistics_object, stats_rows, PyStatistics, StatsAt};

@@ -36,6 +36,9 @@ pub struct PyStatistics {
     /// The statistics in the Earth-fixed frame, with a site; else None.
     #[pyo3(get)]
     earth: Option<Py<super::PyEarthStatistics>>,
+    /// The statistics in the local level, for a geodetic (aircraft) flight; else None.
+    #[pyo3(get)]
+    ned: Option<Py<super::PyNedStatistics>>,
     /// Sample mean of the linear-model Monte Carlo, (T, 12), or None without runs.
     #[pyo3(get)]
     mc_mean: Option<Py<PyAny>>,
@@ -374,6 +377,7 @@ pub(crate) fn statistics_object(
         mean: components_array(py, &c.mean)?,
         covariance: component_covariances(py, &c.covariance)?,
         earth: statistics.earth.clone().map(|e| Py::new(py, super::PyEarthStatistics::new(py, e)?)).transpose()?,
+        ned: statistics.ned.as_ref().map(|n| Py::new(py, super::PyNedStatistics::new(py, n)?)).transpose()?,
         mc_mean,
         mc_sigma,
         samples,

@@ -5,7 +5,8 @@ use crate::analysis::{
     MonteCarlo, MonteCarloOptions, MonteCarloSums, PreparedMonteCarlo, EXACT_UNIT_SAMPLES, LINEAR_UNIT_SAMPLES,
 };
 use crate::analysis::{
-    prepare_noise, EarthStatistics, Inputs, MonteCarloPlan, NominalSteps, OutputRows, Uncertainty, STATISTICS_NEED_ONE,
+    prepare_noise, EarthStatistics, Inputs, MonteCarloPlan, NedStatistics, NominalSteps, OutputRows, Uncertainty,
+    STATISTICS_NEED_ONE,
 };
 use crate::error::{Result, SinsError};
 use crate::model::NoiseModel;
@@ -28,6 +29,9 @@ pub struct Statistics {
     pub nonlinear: Option<MonteCarlo>,
     /// The statistics on the ground, with a launch site (or a geodetic flight's).
     pub earth: Option<EarthStatistics>,
+    /// The statistics in the local level (north-east-down, roll, pitch, heading), for a geodetic
+    /// (aircraft) flight.
+    pub ned: Option<NedStatistics>,
     /// Spreads beyond the linear model's validity ([`STATISTICS_LINEARITY_LIMIT`](crate::analysis::STATISTICS_LINEARITY_LIMIT) on 3 sigma).
     pub warnings: Vec<String>,
 }
@@ -178,9 +182,20 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
             )
         })
         .transpose()?;
+    let ned = problem.launch.as_ref().filter(|_| problem.geodetic_flight).map(|frame| {
+        let nominal: Vec<_> = selected.iter().map(|&r| sensitivity.nominal[r]).collect();
+        NedStatistics::compute(
+            frame,
+            sensitivity.t_s[0],
+            &nominal,
+            &covariance,
+            monte_carlo.as_ref(),
+            nonlinear.as_ref(),
+        )
+    });
     let parts = VarianceParts { t_s, constants: pick(&constants_variance), noise: pick(&noise_variance) };
     let distribution = uncertainty.distribution;
-    Ok((Statistics { distribution, covariance, monte_carlo, nonlinear, earth, warnings }, parts))
+    Ok((Statistics { distribution, covariance, monte_carlo, nonlinear, earth, ned, warnings }, parts))
 }
 
 /// Which Monte Carlo of the statistics.

@@ -68,22 +68,34 @@ pub fn earth_map_at(
     earth_component_map(&EarthMap::new(frame, elapsed_s, &sensitivity.nominal[row].r_m))
 }
 
-/// The nine Earth-fixed errors of the components `x` through the map `m`.
+/// The `N` errors of the components `x` through the linear map `m` (the Earth-fixed ones of
+/// [`earth_map_at`], the local-level ones of `ned_map`).
 #[must_use]
-pub fn mapped(m: &SMatrix<f64, EARTH_COLUMNS, COMPONENT_COUNT>, x: &Components) -> EarthRow {
+pub fn mapped<const N: usize>(m: &SMatrix<f64, N, COMPONENT_COUNT>, x: &Components) -> [f64; N] {
     (m * SMatrix::<f64, COMPONENT_COUNT, 1>::from_column_slice(x)).into()
 }
 
-fn sigma_of(p: &EarthCovariance) -> EarthRow {
+/// The square roots of a covariance's diagonal (a rounding below zero read as zero).
+pub(crate) fn sigma_of<const N: usize>(p: &SMatrix<f64, N, N>) -> [f64; N] {
     std::array::from_fn(|k| p[(k, k)].max(0.0).sqrt())
 }
 
-fn moments(maps: &[SMatrix<f64, EARTH_COLUMNS, COMPONENT_COUNT>], mc: &MonteCarlo) -> Option<EarthMoments> {
-    // Without the samples' products (the Monte Carlo was run without a site) there is no spread.
-    (mc.covariance.len() == maps.len()).then(|| EarthMoments {
-        mean: maps.iter().zip(&mc.mean).map(|(m, x)| mapped(m, x)).collect(),
-        sigma: maps.iter().zip(&mc.covariance).map(|(m, p)| sigma_of(&(m * p * m.transpose()))).collect(),
+/// A Monte Carlo's mean and spread through the maps of its rows: the samples' own mapped errors,
+/// from their summed products (`None` when the Monte Carlo did not sum them).
+pub(crate) fn mapped_moments<const N: usize>(
+    maps: &[SMatrix<f64, N, COMPONENT_COUNT>],
+    mc: &MonteCarlo,
+) -> Option<(Vec<[f64; N]>, Vec<[f64; N]>)> {
+    (mc.covariance.len() == maps.len()).then(|| {
+        (
+            maps.iter().zip(&mc.mean).map(|(m, x)| mapped(m, x)).collect(),
+            maps.iter().zip(&mc.covariance).map(|(m, p)| sigma_of(&(m * p * m.transpose()))).collect(),
+        )
     })
+}
+
+fn moments(maps: &[SMatrix<f64, EARTH_COLUMNS, COMPONENT_COUNT>], mc: &MonteCarlo) -> Option<EarthMoments> {
+    mapped_moments(maps, mc).map(|(mean, sigma)| EarthMoments { mean, sigma })
 }
 
 impl EarthStatistics {

@@ -237,4 +237,4 @@ def report_closure(scenario: Any) -> None:
 def has_site(scenario: Any) -> bool:
     """Whether the scenario has a site on the Earth: a ``[launch]`` section, or a geodetic
     trajectory (whose first sample is the site)."""
-    return "launch" in scenario.to_dict() or bool(getattr(scenario, "geodetic", False))
+    return bool(scenario.has_site)

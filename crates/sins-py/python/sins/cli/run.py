@@ -248,8 +248,9 @@ def ned_names(make_plots: bool) -> list[str]:
 
 
 def has_launch_site(scenario: Any) -> bool:
-    """Whether the scenario has a ``[launch]`` site (and so errors in the Earth-fixed frame)."""
-    return "launch" in scenario.to_dict()
+    """Whether the scenario has a site on the Earth, a ``[launch]`` section or a geodetic
+    trajectory (and so errors in the Earth-fixed frame)."""
+    return bool(scenario.has_site)
 
 
 def summarize_earth(result: Any) -> dict[str, Any]:
