@@ -46,7 +46,7 @@ fn rows_array<'py>(py: Python<'py>, rows: &[Components]) -> PyResult<Bound<'py, 
 /// `sins.statistics(scenario, ..., at=at)` runs: one dict per unit, in order, with `unit` (its
 /// index), `first` and `second` ((R, 12) float64: the sums of `x - shift` and its square per
 /// evaluated row and component), with a site `products` ((R, 12, 12): the sums of the products of
-/// each pair, upper triangle) and `kept` ((K, R, 12): the samples it keeps for plots, K = 0 past
+/// each pair) and `kept` ((K, R, 12): the samples it keeps for plots, K = 0 past
 /// the first units). Computed on all cores of this process with the interpreter released.
 #[pyfunction]
 #[pyo3(signature = (scenario, sampling, runs, seed, at, start, stop))]

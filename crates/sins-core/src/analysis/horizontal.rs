@@ -55,6 +55,18 @@ const MAX_PANELS: usize = 2000;
 /// relative. `probability` must lie strictly between 0 and 1; the covariance must be finite,
 /// symmetric and positive semi-definite (to rounding).
 pub fn radius_holding(probability: f64, mean_m: [f64; 2], covariance_m2: [[f64; 2]; 2]) -> Result<f64> {
+    radius_holding_near(probability, mean_m, covariance_m2, None)
+}
+
+/// [`radius_holding`] with a first guess of the radius, m (the previous time's, along a history:
+/// Newton then starts close and needs fewer probabilities); the result is the same to its
+/// tolerance whatever the guess.
+pub fn radius_holding_near(
+    probability: f64,
+    mean_m: [f64; 2],
+    covariance_m2: [[f64; 2]; 2],
+    guess_m: Option<f64>,
+) -> Result<f64> {
     if probability.is_nan() {
         return Err(SinsError::NonFinite { field: "probability".into(), value: probability });
     }
@@ -66,7 +78,7 @@ pub fn radius_holding(probability: f64, mean_m: [f64; 2], covariance_m2: [[f64; 
         });
     }
     let axes = PrincipalAxes::new(mean_m, covariance_m2)?;
-    Ok(axes.radius_holding(probability))
+    Ok(axes.radius_holding(probability, guess_m))
 }
 
 /// [`radius_holding`]`(0.5, ..)`: the CEP50, m.
@@ -196,7 +208,7 @@ impl PrincipalAxes {
     }
 
     /// The radius holding `p` (0 < p < 1), m.
-    fn radius_holding(&self, p: f64) -> f64 {
+    fn radius_holding(&self, p: f64, guess_m: Option<f64>) -> f64 {
         if self.scale_m == 0.0 {
             return 0.0;
         }
@@ -209,7 +221,10 @@ impl PrincipalAxes {
         let k = (-2.0 * (-p).ln_1p()).sqrt();
         // Exact for a circular error about the truth, within tens of percent otherwise.
         let spread2 = self.sigma_major.powi(2) + self.sigma_minor.powi(2);
-        let guess = (mean * mean - spread2 * (-p).ln_1p()).sqrt();
+        let guess = guess_m
+            .map(|g| g / self.scale_m)
+            .filter(|g| g.is_finite() && *g > 0.0)
+            .unwrap_or_else(|| (mean * mean - spread2 * (-p).ln_1p()).sqrt());
         // r dP/dr is about 2p near the centre and (1 - p) r^2/sigma^2 = -2 (1 - p) ln(1 - p) in the
         // tail: the probability's tolerance that gives the radius to RADIUS_TOLERANCE.
         let slope_scale = if p < 0.5 { 2.0 * p } else { -2.0 * (1.0 - p) * (-p).ln_1p() };
@@ -828,6 +843,18 @@ mod tests {
         for n in 0..=13 {
             let (_, error, _) = kronrod15(&|x: f64| [x.powi(n), 0.0], 0.0, 1.0);
             assert!(error < 1e-15, "x^{n}: {error}");
+        }
+    }
+
+    #[test]
+    fn a_first_guess_changes_nothing_but_the_start() {
+        let (mean, covariance) = ([30.0, -12.0], [[625.0, 40.0], [40.0, 49.0]]);
+        for p in [0.5, THREE_SIGMA_PROBABILITY] {
+            let r = radius_holding(p, mean, covariance).unwrap();
+            for guess in [1e-6, 0.5 * r, 0.999 * r, r, 3.0 * r, 1e9, f64::NAN, -1.0] {
+                let near = radius_holding_near(p, mean, covariance, Some(guess)).unwrap();
+                assert!((near - r).abs() <= 1e-11 * r, "p {p}, guess {guess}: {near} against {r}");
+            }
         }
     }
 }

@@ -2,7 +2,7 @@
 //! Carlos of the components mapped to the nine Earth-fixed errors of `errors_earth.csv` by the
 //! map of [`EarthMap`] (eq. 9.8-9.9, linear in `dR`, `dV`, so the map of a covariance is exact),
 //! and the horizontal error's CEP50, DRMS and CEP rate.
-use crate::analysis::{cep50_m, cep_rate_nmi_h, drms_m, ComponentCovariance, Covariance, MonteCarlo};
+use crate::analysis::{cep_rate_nmi_h, drms_m, radius_holding_near, ComponentCovariance, Covariance, MonteCarlo};
 use crate::error::Result;
 use crate::flight::LaunchFrame;
 use crate::run::{Components, EarthMap, Sensitivity, COMPONENT_COUNT, EARTH_COLUMNS};
@@ -124,7 +124,8 @@ impl EarthStatistics {
         let (mut cep, mut drms) = (Vec::with_capacity(full.len()), Vec::with_capacity(full.len()));
         for (p, x) in full.iter().zip(&mean) {
             let horizontal = [[p[(6, 6)], p[(6, 7)]], [p[(7, 6)], p[(7, 7)]]];
-            cep.push(cep50_m([x[6], x[7]], horizontal)?);
+            // The previous time's CEP is close: Newton starts there.
+            cep.push(radius_holding_near(0.5, [x[6], x[7]], horizontal, cep.last().copied())?);
             drms.push(drms_m([x[6], x[7]], horizontal)?);
         }
         Ok(Self {

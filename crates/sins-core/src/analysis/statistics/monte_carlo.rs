@@ -179,9 +179,8 @@ pub struct MonteCarloSums {
     pub second: Vec<Components>,
     /// The kept samples of these units (`kept[k][i]`: sample `k` at evaluated row `i`).
     pub kept: Vec<Vec<Components>>,
-    /// Per evaluated row, when summed ([`MonteCarloOptions::products`]): the sum of
-    /// `(x - shift)_i (x - shift)_j` over `i <= j` (the upper triangle; the rest is zero). Else
-    /// empty.
+    /// Per evaluated row, when summed ([`MonteCarloOptions::products`]): the sums of
+    /// `(x - shift)_i (x - shift)_j`, every pair (the diagonal is `second`'s). Else empty.
     pub products: Vec<ComponentCovariance>,
 }
 
@@ -204,9 +203,11 @@ impl MonteCarloSums {
             self.second[ri][c] += d[c] * d[c];
         }
         if let Some(p) = self.products.get_mut(ri) {
-            for i in 0..COMPONENT_COUNT {
-                for j in i + 1..COMPONENT_COUNT {
-                    p[(i, j)] += d[i] * d[j];
+            // The whole d d^T, column by column: fixed-length slices the compiler vectorises
+            // (cheaper than the 66 products of the triangle through bounds-checked indexing).
+            for (column, dj) in p.as_mut_slice().chunks_exact_mut(COMPONENT_COUNT).zip(d) {
+                for (x, di) in column.iter_mut().zip(&d) {
+                    *x += di * dj;
                 }
             }
         }
@@ -233,10 +234,9 @@ impl MonteCarloSums {
         let mut sigma = Vec::with_capacity(rows.len());
         let mut covariance = Vec::with_capacity(self.products.len());
         for (ri, products) in self.products.iter().enumerate() {
-            // (S2 - S1 S1^T / n) / (n - 1), the diagonal from `second`, mirrored below it.
+            // (S2 - S1 S1^T / n) / (n - 1), the diagonal from `second` (the same sums).
             let (s1, s2) = (&self.first[ri], &self.second[ri]);
             covariance.push(ComponentCovariance::from_fn(|i, j| {
-                let (i, j) = (i.min(j), i.max(j));
                 let sum = if i == j { s2[i] } else { products[(i, j)] };
                 (sum - s1[i] * s1[j] / n) / (n - 1.0)
             }));
