@@ -127,7 +127,7 @@ fn sums_arg(name: &str, sums: &Bound<'_, PyAny>) -> PyResult<MonteCarloSums> {
         if flat.len() != first.len() * square {
             return Err(sins_error(format!("{name}[\"products\"] must be ({}, 12, 12)", first.len())));
         }
-        flat.chunks_exact(square).map(|c| ComponentCovariance::from_row_slice(c)).collect()
+        flat.chunks_exact(square).map(ComponentCovariance::from_row_slice).collect()
     } else {
         Vec::new()
     };

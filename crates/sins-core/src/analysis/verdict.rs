@@ -594,6 +594,10 @@ struct NoiseRows<'a> {
     earth_maps: &'a [EarthComponentMap],
 }
 
+/// Per noise group (its index), per evaluated row, the variance of each component; and per group,
+/// per row, the Earth-fixed spread (empty without Earth maps).
+type NoiseSpreads = (Vec<(usize, Vec<Components>)>, Vec<Vec<EarthSpread>>);
+
 /// Per noise group of `groups`, per row of `rows`, the variance of each component from that
 /// group's noise alone, through the component map linearised at the mean of the constants (as
 /// [`crate::analysis::total_covariance`] does), and with Earth maps its Earth-fixed spread. The
@@ -604,7 +608,7 @@ fn noise_variance_by_group(
     sensitivity: &Sensitivity,
     mean: &ArticleParameters,
     noise: &NoiseRows<'_>,
-) -> Result<(Vec<(usize, Vec<Components>)>, Vec<Vec<EarthSpread>>)> {
+) -> Result<NoiseSpreads> {
     let NoiseRows { noise, groups, rows, every_step, earth_maps } = *noise;
     if groups.is_empty() {
         return Ok((Vec::new(), Vec::new()));

@@ -149,7 +149,7 @@ pub struct PyBudget {
     /// With a site: (9,), every source at once on the ground; else None.
     #[pyo3(get)]
     earth_total: Option<Py<PyAny>>,
-    /// The nine Earth-fixed columns, those of errors_earth.csv after `t`.
+    /// The nine Earth-fixed columns, those of `errors_earth.csv` after `t`.
     #[pyo3(get)]
     earth_columns: Vec<String>,
     /// (12,): every source at once (the linear run at that time).
@@ -294,7 +294,7 @@ pub struct PyVarianceBudget {
     /// With a site: (9,), the Earth-fixed variance with every source at once; else None.
     #[pyo3(get)]
     earth_total: Option<Py<PyAny>>,
-    /// The nine Earth-fixed columns, those of errors_earth.csv after `t`.
+    /// The nine Earth-fixed columns, those of `errors_earth.csv` after `t`.
     #[pyo3(get)]
     earth_columns: Vec<String>,
     /// Where the total spread passes the linear model's validity at `t` (also issued as

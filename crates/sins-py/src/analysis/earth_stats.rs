@@ -16,7 +16,7 @@ use sins_core::run::{EARTH_COLUMNS, EARTH_CSV_HEADER, NED_CSV_HEADER};
 #[pyclass(name = "EarthStatistics", module = "sins._sins", frozen)]
 pub struct PyEarthStatistics {
     statistics: EarthStatistics,
-    /// The nine columns of errors_earth.csv after `t`.
+    /// The nine columns of `errors_earth.csv` after `t`.
     #[pyo3(get)]
     columns: Vec<String>,
     /// Output times, s, (T,).
@@ -148,11 +148,11 @@ impl PyEarthStatistics {
 }
 
 /// The statistics of a geodetic (aircraft) flight in the local level, arrays (T, 9) over
-/// `columns` (m, m/s, rad; the columns of errors_ned.csv, whose angles are in deg): the covariance
+/// `columns` (m, m/s, rad; the columns of `errors_ned.csv`, whose angles are in deg): the covariance
 /// mapped by the first-order map of the runs' local-level errors, and the Monte Carlos' own.
 #[pyclass(name = "NedStatistics", module = "sins._sins", frozen)]
 pub struct PyNedStatistics {
-    /// The nine columns of errors_ned.csv after `t`; the three angles here in rad.
+    /// The nine columns of `errors_ned.csv` after `t`; the three angles here in rad.
     #[pyo3(get)]
     columns: Vec<String>,
     /// Output times, s, (T,).

@@ -167,35 +167,30 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
         sigma: pick(&full.sigma),
         covariance: selected.iter().map(|&r| full.covariance[r]).collect(),
     };
-    let earth = problem
-        .launch
-        .as_ref()
-        .map(|frame| {
-            let r_m: Vec<_> = selected.iter().map(|&r| sensitivity.nominal[r].r_m).collect();
-            EarthStatistics::compute(
-                frame,
-                sensitivity.t_s[0],
-                &r_m,
-                &covariance,
-                monte_carlo.as_ref(),
-                nonlinear.as_ref(),
-            )
-        })
-        .transpose()?;
-    let ned = problem.launch.as_ref().filter(|_| problem.geodetic_flight).map(|frame| {
-        let nominal: Vec<_> = selected.iter().map(|&r| sensitivity.nominal[r]).collect();
-        NedStatistics::compute(
-            frame,
-            sensitivity.t_s[0],
-            &nominal,
-            &covariance,
-            monte_carlo.as_ref(),
-            nonlinear.as_ref(),
-        )
-    });
+    let (earth, ned) = on_the_earth(problem, &sensitivity, &selected, &covariance, [&monte_carlo, &nonlinear])?;
     let parts = VarianceParts { t_s, constants: pick(&constants_variance), noise: pick(&noise_variance) };
     let distribution = uncertainty.distribution;
     Ok((Statistics { distribution, covariance, monte_carlo, nonlinear, earth, ned, warnings }, parts))
+}
+
+/// The statistics on the ground (with a site) and in the local level (a geodetic flight) of the
+/// covariance and Monte Carlos at the rows `selected` of `sensitivity`.
+fn on_the_earth(
+    problem: &Problem,
+    sensitivity: &Sensitivity,
+    selected: &[usize],
+    covariance: &Covariance,
+    [monte_carlo, nonlinear]: [&Option<MonteCarlo>; 2],
+) -> Result<(Option<EarthStatistics>, Option<NedStatistics>)> {
+    let Some(frame) = problem.launch.as_ref() else { return Ok((None, None)) };
+    let (start_s, nominal): (f64, Vec<_>) =
+        (sensitivity.t_s[0], selected.iter().map(|&r| sensitivity.nominal[r]).collect());
+    let r_m: Vec<_> = nominal.iter().map(|n| n.r_m).collect();
+    let earth = EarthStatistics::compute(frame, start_s, &r_m, covariance, monte_carlo.as_ref(), nonlinear.as_ref())?;
+    let ned = problem.geodetic_flight.then(|| {
+        NedStatistics::compute(frame, start_s, &nominal, covariance, monte_carlo.as_ref(), nonlinear.as_ref())
+    });
+    Ok((Some(earth), ned))
 }
 
 /// Which Monte Carlo of the statistics.

@@ -80,12 +80,15 @@ pub(crate) fn sigma_of<const N: usize>(p: &SMatrix<f64, N, N>) -> [f64; N] {
     std::array::from_fn(|k| p[(k, k)].max(0.0).sqrt())
 }
 
+/// A Monte Carlo's mean and sigma at each row, mapped.
+pub(crate) type MappedMoments<const N: usize> = (Vec<[f64; N]>, Vec<[f64; N]>);
+
 /// A Monte Carlo's mean and spread through the maps of its rows: the samples' own mapped errors,
 /// from their summed products (`None` when the Monte Carlo did not sum them).
 pub(crate) fn mapped_moments<const N: usize>(
     maps: &[SMatrix<f64, N, COMPONENT_COUNT>],
     mc: &MonteCarlo,
-) -> Option<(Vec<[f64; N]>, Vec<[f64; N]>)> {
+) -> Option<MappedMoments<N>> {
     (mc.covariance.len() == maps.len()).then(|| {
         (
             maps.iter().zip(&mc.mean).map(|(m, x)| mapped(m, x)).collect(),

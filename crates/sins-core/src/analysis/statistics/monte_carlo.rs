@@ -198,9 +198,9 @@ impl MonteCarloSums {
 
     pub(crate) fn add_sample(&mut self, ri: usize, x: &Components, shift: &Components) {
         let d: Components = std::array::from_fn(|c| x[c] - shift[c]);
-        for c in 0..COMPONENT_COUNT {
-            self.first[ri][c] += d[c];
-            self.second[ri][c] += d[c] * d[c];
+        for ((first, second), dc) in self.first[ri].iter_mut().zip(self.second[ri].iter_mut()).zip(&d) {
+            *first += dc;
+            *second += dc * dc;
         }
         if let Some(p) = self.products.get_mut(ri) {
             // The whole d d^T, column by column: fixed-length slices the compiler vectorises
