@@ -19,7 +19,7 @@
 //! bound with an east error (`tan B`): within `1e-9` rad of one the north and east velocity errors
 //! and the heading error are NaN, with a warning.
 use crate::error::short;
-use crate::flight::{meridian_radius_m, prime_vertical_radius_m, Geodetic, LaunchFrame};
+use crate::flight::{meridian_radius_m, ned_to_ecef, prime_vertical_radius_m, sins_body_to_frd, Geodetic, LaunchFrame};
 use crate::model::{skew, wrap_pi, NavState, PITCH_WARNING_RAD};
 use crate::run::COMPONENT_COUNT;
 use crate::units::DEG;
@@ -43,12 +43,6 @@ pub const NED_PITCH_LIMIT_RAD: f64 = PITCH_WARNING_RAD;
 /// error are NaN: the local level turns by `tan B` per unit of east error. The same bound as the
 /// longitude error of [`crate::run::EarthFinal`].
 pub const NED_POLE_LIMIT: f64 = 1e-9;
-
-/// sins' body axes (X forward, Y up, Z right) to forward-right-down: `x = X`, `y = Z`, `z = -Y`.
-#[must_use]
-pub fn body_to_frd() -> Matrix3<f64> {
-    Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0)
-}
 
 /// Roll, pitch, heading (rad) of a body-to-NED matrix `c` (forward-right-down body axes), the
 /// ZYX set: `C = R_z(heading) R_y(pitch) R_x(roll)`, heading clockwise from north, pitch nose up,
@@ -84,11 +78,10 @@ impl LocalLevel {
         // As in EarthErrors: the Earth-fixed launch-frame position from the site, in ECEF.
         let r_e = c * rho + frame.earth_center_m;
         let position = Geodetic::from_ecef(&(frame.site_ecef_m + frame.launch_to_ecef * r_e));
-        let [north, east, up] = position.north_east_up();
-        let ecef_to_ned = Matrix3::from_rows(&[north.transpose(), east.transpose(), -up.transpose()]);
+        let ecef_to_ned = ned_to_ecef(&position).transpose();
         let inertial_to_ned = ecef_to_ned * frame.launch_to_ecef * c;
         let velocity_ned_m_s = inertial_to_ned * (nominal.v_m_s - frame.earth_rate_rad_s.cross(&rho));
-        let body_to_ned = inertial_to_ned * nominal.a * body_to_frd().transpose();
+        let body_to_ned = inertial_to_ned * nominal.a * sins_body_to_frd().transpose();
         Self {
             position,
             inertial_to_ned,
@@ -321,7 +314,7 @@ mod tests {
 
     #[test]
     fn ned_body_axes_map_to_forward_right_down() {
-        let t = body_to_frd();
+        let t = sins_body_to_frd();
         assert_eq!(t.determinant(), 1.0);
         // Forward stays forward, sins' up (Y) is FRD's -z, sins' right (Z) is FRD's y.
         assert_eq!(t * Vector3::x(), Vector3::x());
