@@ -1,7 +1,7 @@
 //! What every analysis reads, once: the problem, the random constants' spread and the sensor noise,
 //! in SI ([`Inputs`], built from a scenario by `Scenario::inputs`), and what the statistics' Monte
 //! Carlos run ([`MonteCarloPlan`]).
-use crate::analysis::{OutputRows, Uncertainty};
+use crate::analysis::{Aided, OutputRows, Uncertainty};
 use crate::error::{Result, SinsError};
 use crate::model::NoiseModel;
 use crate::run::Problem;
@@ -15,19 +15,27 @@ pub struct Inputs {
     pub uncertainty: Option<Uncertainty>,
     /// The sensors' random processes (zero: none).
     pub noise: NoiseModel,
+    /// The fixes that aid the SINS and the filter's model (`[[aiding]]`, `[filter]`), if any.
+    pub aiding: Option<Aided>,
 }
 
 impl Inputs {
     /// A problem with nothing random about it.
     #[must_use]
     pub fn new(problem: Problem) -> Self {
-        Self { problem, uncertainty: None, noise: NoiseModel::default() }
+        Self { problem, uncertainty: None, noise: NoiseModel::default(), aiding: None }
     }
 
     /// The same inputs with the random constants spread as `uncertainty`.
     #[must_use]
     pub fn with_uncertainty(self, uncertainty: Uncertainty) -> Self {
         Self { uncertainty: Some(uncertainty), ..self }
+    }
+
+    /// The same inputs aided as `aiding`.
+    #[must_use]
+    pub fn with_aiding(self, aiding: Aided) -> Self {
+        Self { aiding: Some(aiding), ..self }
     }
 
     /// The same inputs with the sensor noise `noise`.

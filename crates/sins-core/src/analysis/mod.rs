@@ -19,6 +19,7 @@
 //! assert!((end[9] - expected_rad).abs() < 1e-9 * expected_rad);
 //! # Ok::<(), sins_core::SinsError>(())
 //! ```
+mod aided;
 mod budget;
 mod horizontal;
 mod inputs;
@@ -27,6 +28,7 @@ mod statistics;
 mod variance_budget;
 mod verdict;
 
+pub use aided::*;
 pub use budget::*;
 pub use horizontal::*;
 pub use inputs::*;

@@ -50,6 +50,9 @@ impl VarianceBudget {
         let mean = uncertainty.mean_for(problem)?;
         let sensitivity = Sensitivity::compute(problem)?;
         let row = sensitivity.row_at(at_s)?;
+        if let Some(setup) = crate::analysis::Setup::new(inputs)? {
+            return Self::aided(inputs, &setup, &sensitivity, row);
+        }
         let (_, c) = Propagation::new(&sensitivity, &mean, uncertainty).at(&sensitivity, row);
         let mut sources: Vec<String> = source_names(mean.attitude).iter().map(|s| (*s).to_owned()).collect();
         let mut variance: Vec<Components> =
@@ -109,6 +112,73 @@ impl VarianceBudget {
         }
         debug_assert_eq!(variance.len(), ARTICLE_PARAMETERS + NOISE_SOURCES);
         let t_s = sensitivity.t_s[row];
+        let gravity = &problem.gravity;
+        let centre = (gravity.mu_m3_s2 > 0.0).then_some(gravity.earth_center_m);
+        let position = [sensitivity.nominal[row].r_m];
+        let mut warnings = parameter_warnings(uncertainty);
+        warnings.extend(spread_warnings(&[t_s], &[total.map(f64::sqrt)], centre.map(|c| (&position[..], c))));
+        Ok(Self { sources, variance, total, t_s, earth, warnings })
+    }
+
+    /// The budget with `[[aiding]]` (docs/METHOD.md section 10): with the filter's gains fixed the
+    /// corrected error is linear in each source, so each constant, noise process and fix row is
+    /// propagated alone through the same steps and fixes, and the parts sum to the true total.
+    fn aided(
+        inputs: &Inputs,
+        setup: &crate::analysis::Setup<'_>,
+        sensitivity: &Sensitivity,
+        row: usize,
+    ) -> Result<Self> {
+        let problem = &inputs.problem;
+        let uncertainty = setup.uncertainty;
+        let t_s = sensitivity.t_s[row];
+        // A problem that ends at the budget's time, its last row the only one kept.
+        let mut until = inputs.clone();
+        until.problem.duration_s = t_s - sensitivity.t_s[0];
+        until.problem.output_every = usize::MAX;
+        let mean_p = sensitivity.map.exact(&setup.mean);
+        let da = sensitivity.error_state(row, &mean_p).da;
+        let a = &sensitivity.nominal[row].a;
+        let c = crate::analysis::noise_component_map(a, &component_rows(a, &da, sensitivity.attitude_extraction));
+        let earth_map = problem.launch.as_ref().map(|frame| earth_map_at(frame, sensitivity, row));
+        let (sources, parts, truth) = if until.problem.duration_s > 0.0 {
+            let short = crate::analysis::Setup::new(&until)?.ok_or_else(|| crate::error::SinsError::Invalid {
+                field: "aiding".into(),
+                reason: "the budget's problem lost its aiding".into(),
+            })?;
+            let cov =
+                crate::analysis::aided_covariance(&short, crate::analysis::Keep { parts: true, ..Default::default() })?;
+            let last = cov.truth.len() - 1;
+            (cov.source_names, cov.parts, cov.truth[last])
+        } else {
+            // At the start: the constants alone, no fix yet.
+            let cov =
+                crate::analysis::aided_covariance(setup, crate::analysis::Keep { parts: false, ..Default::default() })?;
+            let names = setup.source_names();
+            let p0 = cov.truth[0];
+            let mut parts = vec![nalgebra::SMatrix::zeros(); names.len()];
+            if let Some(first) = parts.first_mut() {
+                *first = p0;
+            }
+            (names, parts, p0)
+        };
+        let component = |p: &nalgebra::SMatrix<f64, 9, 9>| -> (Components, Option<EarthRow>) {
+            let cp = c * p * c.transpose();
+            let on_ground = earth_map.as_ref().map(|m| {
+                let mp = m * cp * m.transpose();
+                std::array::from_fn(|k| mp[(k, k)])
+            });
+            (std::array::from_fn(|k| cp[(k, k)]), on_ground)
+        };
+        let mut variance = Vec::with_capacity(parts.len());
+        let mut earth_variance = Vec::with_capacity(parts.len());
+        for p in &parts {
+            let (v, e) = component(p);
+            variance.push(v);
+            earth_variance.extend(e);
+        }
+        let (total, earth_total) = component(&truth);
+        let earth = earth_total.map(|total| EarthVarianceBudget { variance: earth_variance, total });
         let gravity = &problem.gravity;
         let centre = (gravity.mu_m3_s2 > 0.0).then_some(gravity.earth_center_m);
         let position = [sensitivity.nominal[row].r_m];

@@ -143,7 +143,7 @@ impl Scenario {
     pub fn inputs(&self) -> Result<Inputs> {
         let uncertainty = self.uncertainty_si()?;
         let noise = self.noise_si()?;
-        Ok(Inputs { problem: self.to_problem()?, uncertainty, noise })
+        Ok(Inputs { problem: self.to_problem()?, uncertainty, noise, aiding: self.aiding_si()? })
     }
 
     /// Converts to SI, loads the flight, and checks everything a run checks. A geodetic trajectory

@@ -9,11 +9,13 @@
 //! let e = Scenario::from_toml_str("duration_s = 1.0\nstep_s = 0.1\nstep = 0.2\n").unwrap_err();
 //! assert!(e.to_string().contains("step"), "{e}");
 //! ```
+mod aiding;
 mod build;
 mod csv_read;
 mod csv_write;
 mod scenario;
 mod uncertainty;
 
+pub use aiding::*;
 pub use csv_read::*;
 pub use scenario::*;

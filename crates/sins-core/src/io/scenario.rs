@@ -52,6 +52,13 @@ pub struct Scenario {
     /// [`crate::analysis`] for what the numbers mean); absent by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uncertainty: Option<UncertaintySpec>,
+    /// `[[aiding]]`: fixes that correct the SINS through a Kalman filter, for the statistics
+    /// (docs/METHOD.md section 10); none by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub aiding: Vec<crate::io::AidingSpec>,
+    /// `[filter]`: the aided filter's states (with `[[aiding]]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<crate::io::FilterSpec>,
     /// Folder that a relative `flight.csv` path is taken from (the scenario file's folder).
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,

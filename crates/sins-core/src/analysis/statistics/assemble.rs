@@ -32,6 +32,9 @@ pub struct Statistics {
     /// The statistics in the local level (north-east-down, roll, pitch, heading), for a geodetic
     /// (aircraft) flight.
     pub ned: Option<NedStatistics>,
+    /// What aiding adds (`[[aiding]]`): the filter's own and the free sigma, the fixes, the NEES;
+    /// `covariance` is then the true covariance of the corrected error.
+    pub aided: Option<crate::analysis::AidedStatistics>,
     /// Spreads beyond the linear model's validity ([`STATISTICS_LINEARITY_LIMIT`](crate::analysis::STATISTICS_LINEARITY_LIMIT) on 3 sigma).
     pub warnings: Vec<String>,
 }
@@ -89,6 +92,11 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
     let uncertainty = inputs.required_uncertainty(STATISTICS_NEED_ONE)?;
     let MonteCarloPlan { runs, seed, nonlinear_runs, ref rows } = *plan;
     noise.validate()?;
+    let aided_setup = crate::analysis::Setup::new(inputs)?;
+    if aided_setup.is_some() {
+        refuse_with_aiding(nonlinear_runs, matches!(source, SumsSource::Given { .. }))?;
+    }
+    let with_fixes = aided_setup.as_ref().is_some_and(|s| !s.fixes.is_empty());
     let mean = uncertainty.mean_for(problem)?;
     let sensitivity = Sensitivity::compute(problem)?;
     let selected = rows.resolve(sensitivity.len())?;
@@ -105,6 +113,16 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
         check_covariance(&total.covariance, &sensitivity, &mean, uncertainty)?;
         (total.covariance, total.constants_variance, total.noise_variance)
     };
+    // With aiding the true covariance of the corrected error replaces the free one.
+    let products = problem.launch.is_some();
+    let (full, aided, filter_mc) = match &aided_setup {
+        Some(setup) => {
+            let plan = (runs, seed, KEPT_SAMPLES, products);
+            let (truth, aided, mc) = crate::analysis::aided_statistics(setup, &sensitivity, &full, &selected, plan)?;
+            (truth, Some(aided), mc)
+        }
+        None => (full, None, None),
+    };
     let warnings = validity_warnings(&full, uncertainty, &sensitivity, &problem.gravity);
     let cancel = problem.cancel.as_deref();
     let progress = match &source {
@@ -112,7 +130,6 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
         SumsSource::Given { .. } => None,
     };
     // With a site the Monte Carlos sum the products too: the Earth-fixed spread maps their covariance.
-    let products = problem.launch.is_some();
     let options = |runs| MonteCarloOptions { runs, seed, keep: KEPT_SAMPLES, progress, cancel, products };
     let (mut given_linear, mut given_exact) = match source {
         SumsSource::Compute(_) => (None, None),
@@ -142,8 +159,9 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
                 }),
             }
         };
-    let noise_nominal = if runs > 0 { nominal_for_noise(problem, noise)? } else { None };
-    let monte_carlo = (runs > 0)
+    let noise_nominal = if runs > 0 && !with_fixes { nominal_for_noise(problem, noise)? } else { None };
+    let filter_mc = filter_mc.map(|m| m.monte_carlo).map(|m| m.checked("the filter's Monte Carlo")).transpose()?;
+    let monte_carlo = (runs > 0 && !with_fixes)
         .then(|| {
             let given = given_linear.take().map(Option::<&MonteCarloSums>::cloned);
             let nominal = noise_nominal.as_ref();
@@ -151,7 +169,8 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
                 prepare_linear_model(&sensitivity, nominal, &mean, uncertainty, noise, rows, &options(runs))?;
             finish(prepared, given, "linear")?.checked("the linear-model Monte Carlo")
         })
-        .transpose()?;
+        .transpose()?
+        .or(filter_mc);
     let nonlinear = (nonlinear_runs > 0)
         .then(|| {
             let given = given_exact.take().map(Option::<&MonteCarloSums>::cloned);
@@ -170,7 +189,30 @@ fn assemble(inputs: &Inputs, plan: &MonteCarloPlan, source: SumsSource<'_>) -> R
     let (earth, ned) = on_the_earth(problem, &sensitivity, &selected, &covariance, [&monte_carlo, &nonlinear])?;
     let parts = VarianceParts { t_s, constants: pick(&constants_variance), noise: pick(&noise_variance) };
     let distribution = uncertainty.distribution;
-    Ok((Statistics { distribution, covariance, monte_carlo, nonlinear, earth, ned, warnings }, parts))
+    Ok((Statistics { distribution, covariance, monte_carlo, nonlinear, earth, ned, aided, warnings }, parts))
+}
+
+/// What the statistics do not do with `[[aiding]]`: the exact error in closed loop, and the
+/// Monte Carlo sums merged elsewhere (Dask).
+fn refuse_with_aiding(nonlinear_runs: usize, given: bool) -> Result<()> {
+    if nonlinear_runs > 0 {
+        return Err(SinsError::CountOutOfRange {
+            field: "nonlinear_runs".into(),
+            value: nonlinear_runs,
+            reason: "with [[aiding]] the exact SINS would need the filter's corrections fed back into the nonlinear \
+                     navigation (closed loop), which is not implemented: use runs (the filter's Monte Carlo on the \
+                     linear model) and nonlinear_runs = 0"
+                .into(),
+        });
+    }
+    if given {
+        return Err(SinsError::Invalid {
+            field: "aiding".into(),
+            reason: "the filter's Monte Carlo runs in this process: its sums are not split into units for a cluster"
+                .into(),
+        });
+    }
+    Ok(())
 }
 
 /// The statistics on the ground (with a site) and in the local level (a geodetic flight) of the

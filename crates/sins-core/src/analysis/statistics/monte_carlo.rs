@@ -227,7 +227,14 @@ impl MonteCarloSums {
         self.kept.extend(other.kept);
     }
 
-    fn finish(self, runs: usize, seed: u64, rows: Vec<usize>, t_s: Vec<f64>, shift: &[Components]) -> MonteCarlo {
+    pub(crate) fn finish(
+        self,
+        runs: usize,
+        seed: u64,
+        rows: Vec<usize>,
+        t_s: Vec<f64>,
+        shift: &[Components],
+    ) -> MonteCarlo {
         #[allow(clippy::cast_precision_loss)]
         let n = runs as f64;
         let mut mean = Vec::with_capacity(rows.len());
