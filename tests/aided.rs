@@ -54,7 +54,7 @@ fn double_integrator_posterior_is_the_discrete_riccati_solution() {
     }
     // Every row (one a second, each a fix time) holds the posterior: the whole transient too.
     for (i, t) in s.covariance.t_s.iter().enumerate().skip(1) {
-        let fix = t.round() as usize - 1;
+        let fix = i - 1;
         let (reference, c) = (posterior[fix], &s.covariance.covariance[i]);
         for (got, want) in
             [(c[(0, 0)], reference[(0, 0)]), (c[(3, 3)], reference[(1, 1)]), (c[(0, 3)], reference[(0, 1)])]

@@ -723,6 +723,27 @@ class Statistics:
     @property
     def warnings(self) -> list[str]:
         """Spreads beyond the linear model's validity (also issued as ``SinsWarning``)."""
+    @property
+    def aided(self) -> bool:
+        """True with ``[[aiding]]``: ``sigma`` is then the true sigma of the corrected error."""
+    @property
+    def filter_sigma(self) -> NDArray[np.float64] | None:
+        """The filter's own 1-sigma, (T, 12); None without aiding."""
+    @property
+    def free_sigma(self) -> NDArray[np.float64] | None:
+        """The 1-sigma of the same scenario without aiding, (T, 12); None without aiding."""
+    @property
+    def fix_times(self) -> NDArray[np.float64]:
+        """The fixes applied (after the outages), s, (F,); empty without aiding."""
+    @property
+    def outages(self) -> NDArray[np.float64]:
+        """Every aiding's outages ``[a, b)``, s, (K, 2)."""
+    @property
+    def nees(self) -> NDArray[np.float64] | None:
+        """The filter Monte Carlo's mean NEES at each row, (T,); None without runs or aiding."""
+    @property
+    def nees_dof(self) -> NDArray[np.int64] | None:
+        """The states the NEES is taken over at each row, (T,)."""
     def to_csv(self, path: _Path) -> None:
         """Writes ``t, sigma_dx .. sigma_phi_z, mean_*`` (then ``mc_mean_*, mc_sigma_*``,
         ``nl_mean_*, nl_sigma_*`` when present)."""

@@ -80,6 +80,27 @@ pub struct PyStatistics {
     /// or of |phi|, above 0.05), also issued as `SinsWarning`.
     #[pyo3(get)]
     warnings: Vec<String>,
+    /// True when the scenario has `[[aiding]]`: `sigma` is then the true sigma of the corrected error.
+    #[pyo3(get)]
+    aided: bool,
+    /// The filter's own 1-sigma, (T, 12), or None without aiding.
+    #[pyo3(get)]
+    filter_sigma: Option<Py<PyAny>>,
+    /// The 1-sigma of the same scenario without aiding, (T, 12), or None without aiding.
+    #[pyo3(get)]
+    free_sigma: Option<Py<PyAny>>,
+    /// The fixes applied (after the outages), s, (F,); empty without aiding.
+    #[pyo3(get)]
+    fix_times: Py<PyAny>,
+    /// Every aiding's outages `[a, b)`, s, (K, 2).
+    #[pyo3(get)]
+    outages: Py<PyAny>,
+    /// The filter Monte Carlo's mean NEES at each row, (T,), or None.
+    #[pyo3(get)]
+    nees: Option<Py<PyAny>>,
+    /// The states the NEES is taken over at each row, (T,), or None.
+    #[pyo3(get)]
+    nees_dof: Option<Py<PyAny>>,
 }
 
 /// The mean, sigma and kept samples of a Monte Carlo as numpy arrays.
@@ -371,6 +392,7 @@ pub(crate) fn statistics_object(
     let (mc_mean, mc_sigma, samples) = monte_carlo_arrays(py, statistics.monte_carlo.as_ref())?;
     let (nl_mean, nl_sigma, nl_samples) = monte_carlo_arrays(py, statistics.nonlinear.as_ref())?;
     let c = &statistics.covariance;
+    let aided = statistics.aided.as_ref();
     Ok(PyStatistics {
         t: frozen_vector(py, &c.t_s)?,
         sigma: components_array(py, &c.sigma)?,
@@ -394,6 +416,25 @@ pub(crate) fn statistics_object(
         at: at.name(),
         components: strings(&COMPONENTS),
         warnings: statistics.warnings.clone(),
+        aided: statistics.aided.is_some(),
+        filter_sigma: aided.map(|a| components_array(py, &a.filter_sigma)).transpose()?,
+        free_sigma: aided.map(|a| components_array(py, &a.free_sigma)).transpose()?,
+        fix_times: frozen_vector(py, aided.map_or(&[][..], |a| &a.fix_times_s[..]))?,
+        outages: {
+            let pairs = aided.map_or(&[][..], |a| &a.outages_s[..]);
+            let flat: Vec<f64> = pairs.iter().flatten().copied().collect();
+            let array = ArrayD::from_shape_vec(IxDyn(&[pairs.len(), 2]), flat)
+                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+            readonly(array.into_pyarray(py).into_any())?
+        },
+        nees: aided.and_then(|a| a.nees.as_deref()).map(|n| frozen_vector(py, n)).transpose()?,
+        nees_dof: aided
+            .and_then(|a| a.nees_dof.as_deref())
+            .map(|n| {
+                let v: Vec<i64> = n.iter().map(|&d| i64::try_from(d).unwrap_or(i64::MAX)).collect();
+                readonly(numpy::PyArray1::from_vec(py, v).into_any())
+            })
+            .transpose()?,
         statistics,
     })
 }

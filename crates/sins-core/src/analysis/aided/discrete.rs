@@ -167,11 +167,6 @@ impl Discrete {
         }
     }
 
-    /// The bias steps of this step's length.
-    pub(crate) fn bias_steps(&self) -> &[BiasStep] {
-        &self.steps
-    }
-
     /// `Y`'s columns of the white noise (9 x 6: gyro x, y, z, accelerometer x, y, z): the response
     /// to a unit white input held over the step (the Monte Carlo's draw).
     pub(crate) fn white_response(&self) -> nalgebra::DMatrixView<'_, f64> {
@@ -369,8 +364,132 @@ impl Discrete {
     }
 }
 
-/// `P <- Phi P Phi^T` in place for `Phi` with dense navigation rows `phi_nav` (9 x d) and the
-/// diagonal `diagonal` below them; `scratch` is 9 x d and d x 9 scratch space.
+/// One step's discrete model as the filter's Monte Carlo reads it (from a live [`Discrete`] or
+/// from [`StepModels`]).
+pub(crate) struct StepView<'a> {
+    /// `Phi`'s navigation rows, 9 x d.
+    pub phi_nav: nalgebra::DMatrixView<'a, f64>,
+    /// `Phi`'s diagonal below them.
+    pub diagonal: &'a [f64],
+    /// The present values' response.
+    pub present: &'a [f64],
+    /// The response to unit white inputs held over the step, 9 x 6.
+    pub white: nalgebra::DMatrixView<'a, f64>,
+    /// The biases' `(m0, m1)` responses, 9 x biases each.
+    pub m0: nalgebra::DMatrixView<'a, f64>,
+    pub m1: nalgebra::DMatrixView<'a, f64>,
+    /// Each bias's step-noise factor `L` (row-major 3 x 3).
+    pub factors: &'a [f64],
+    /// The step's length, s.
+    pub h_s: f64,
+}
+
+impl Discrete {
+    /// The view of the current step.
+    pub(crate) fn view<'a>(&'a self, factors: &'a [f64], h_s: f64) -> StepView<'a> {
+        let (m0, m1) = self.bias_blocks();
+        StepView {
+            phi_nav: self.phi_nav.columns(0, self.d),
+            diagonal: self.diagonal.as_slice(),
+            present: self.present_response.as_slice(),
+            white: self.white_response(),
+            m0,
+            m1,
+            factors,
+            h_s,
+        }
+    }
+
+    /// The biases' step-noise factors of the current step, row-major 3 x 3 each.
+    pub(crate) fn factors(&self) -> Vec<f64> {
+        self.steps.iter().flat_map(|s| s.cholesky().into_iter().flatten()).collect()
+    }
+}
+
+/// Every step's discrete model, recorded once by the covariance for the Monte Carlo's units.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct StepModels {
+    /// Per step: `Phi`'s navigation rows, the diagonal, the present response, the white
+    /// response, the biases' `m0`, `m1` and factors, flat.
+    data: Vec<f64>,
+    stride: usize,
+    d: usize,
+    nb: usize,
+    /// Per step: its length, s.
+    pub h_s: Vec<f64>,
+    /// Per step: true at an output time.
+    pub output: Vec<bool>,
+    /// Per step: the grid step it ends (0 for a split point inside one).
+    pub grid_step: Vec<usize>,
+}
+
+impl StepModels {
+    /// Bytes per step for `d` states and `nb` biases.
+    pub(crate) fn bytes_per_step(d: usize, nb: usize) -> usize {
+        8 * Self::stride_of(d, nb)
+    }
+
+    fn stride_of(d: usize, nb: usize) -> usize {
+        NAV_STATES * d + (d - NAV_STATES) + NAV_STATES + NAV_STATES * 6 + 2 * NAV_STATES * nb + 9 * nb
+    }
+
+    pub(crate) fn new(d: usize, nb: usize, steps: usize) -> Self {
+        let stride = Self::stride_of(d, nb);
+        Self { data: Vec::with_capacity(stride * steps), stride, d, nb, ..Self::default() }
+    }
+
+    /// Records the current step of `disc`.
+    pub(crate) fn push(&mut self, disc: &Discrete, h_s: f64, output: bool, grid_step: usize) {
+        let (m0, m1) = disc.bias_blocks();
+        self.data.extend_from_slice(disc.phi_nav.as_slice());
+        self.data.extend_from_slice(disc.diagonal.as_slice());
+        self.data.extend_from_slice(disc.present_response.as_slice());
+        self.data.extend(disc.white_response().iter());
+        self.data.extend(m0.iter());
+        self.data.extend(m1.iter());
+        self.data.extend(disc.factors());
+        self.h_s.push(h_s);
+        self.output.push(output);
+        self.grid_step.push(grid_step);
+    }
+
+    /// Number of steps recorded.
+    pub(crate) fn len(&self) -> usize {
+        self.h_s.len()
+    }
+
+    /// Step `k`.
+    pub(crate) fn view(&self, k: usize) -> StepView<'_> {
+        let (d, nb) = (self.d, self.nb);
+        let mut rest = &self.data[k * self.stride..(k + 1) * self.stride];
+        let mut take = |n: usize| {
+            let (a, b) = rest.split_at(n);
+            rest = b;
+            a
+        };
+        let phi = take(NAV_STATES * d);
+        let diagonal = take(d - NAV_STATES);
+        let present = take(NAV_STATES);
+        let white = take(NAV_STATES * 6);
+        let m0 = take(NAV_STATES * nb);
+        let m1 = take(NAV_STATES * nb);
+        let factors = take(9 * nb);
+        StepView {
+            phi_nav: nalgebra::DMatrixView::from_slice(phi, NAV_STATES, d),
+            diagonal,
+            present,
+            white: nalgebra::DMatrixView::from_slice(white, NAV_STATES, 6),
+            m0: nalgebra::DMatrixView::from_slice(m0, NAV_STATES, nb),
+            m1: nalgebra::DMatrixView::from_slice(m1, NAV_STATES, nb),
+            factors,
+            h_s: self.h_s[k],
+        }
+    }
+}
+
+/// `P <- Phi P Phi^T` in place for `Phi` whose first `n` rows are dense (`phi_nav`, n x d, and
+/// its transpose `phi_nav_t`) and the rest diagonal (`diagonal`, d - n); `top` (n x d) and `left`
+/// (d x n) are scratch space.
 pub(crate) fn propagate(
     p: &mut DMatrix<f64>,
     phi_nav: &DMatrix<f64>,
@@ -379,25 +498,25 @@ pub(crate) fn propagate(
     top: &mut DMatrix<f64>,
     left: &mut DMatrix<f64>,
 ) {
-    let d = p.nrows();
-    // Y = Phi P: the navigation rows dense, the others scaled.
+    let (n, d) = phi_nav.shape();
+    // Y = Phi P: the dense rows, the others scaled.
     top.gemm(1.0, phi_nav, p, 0.0);
-    for i in NAV_STATES..d {
-        let s = diagonal[i - NAV_STATES];
+    for i in n..d {
+        let s = diagonal[i - n];
         if s != 1.0 {
             p.row_mut(i).scale_mut(s);
         }
     }
-    p.rows_mut(0, NAV_STATES).copy_from(top);
-    // P' = Y Phi^T: the navigation columns dense, the others scaled.
+    p.rows_mut(0, n).copy_from(top);
+    // P' = Y Phi^T: the dense columns, the others scaled.
     left.gemm(1.0, p, phi_nav_t, 0.0);
-    for j in NAV_STATES..d {
-        let s = diagonal[j - NAV_STATES];
+    for j in n..d {
+        let s = diagonal[j - n];
         if s != 1.0 {
             p.column_mut(j).scale_mut(s);
         }
     }
-    p.columns_mut(0, NAV_STATES).copy_from(left);
+    p.columns_mut(0, n).copy_from(left);
 }
 
 /// `V <- Phi V` for state vectors (columns of `v`); `top` is 9 x (columns of v).

@@ -10,13 +10,17 @@
 //! with the true `H` and `P_f+` with the filter's `H_f`. The filter's covariance propagates with
 //! its own model: the rows and columns of the states it does not carry are zero, and so is their
 //! process noise. Rows at a fix time hold the covariance after the fix.
-use super::discrete::{propagate, propagate_vectors, Discrete, Nav9};
+use super::discrete::{propagate, propagate_vectors, Discrete, Nav9, StepModels};
 use super::fixes::{measurement, FixPoint, Measurement};
 use crate::analysis::{Aided, FixTime, Inputs, StateLayout, Uncertainty, NAV_STATES, STATISTICS_NEED_ONE};
 use crate::error::{short, Result, SinsError};
 use crate::model::{NoiseModel, Process, Triad, NOISE_SOURCES};
 use crate::run::{for_each_step, ArticleParameters, ParameterJacobian, Problem, ARTICLE_PARAMETERS};
 use nalgebra::{DMatrix, DVector, Matrix3, SVector, Vector3};
+
+/// The most memory the Monte Carlo's record of the step models may take, bytes (else each unit
+/// recomputes them).
+pub const MAX_STEP_MODEL_BYTES: usize = 1 << 30;
 
 /// The navigation error `(phi, dV, dR)` as a vector.
 pub type NavVector = SVector<f64, NAV_STATES>;
@@ -63,6 +67,10 @@ pub struct AidedCovariance {
     /// The states.
     pub layout: StateLayout,
     pub(crate) gains: Vec<Gain>,
+    /// Every step's discrete model, for the Monte Carlo (with the gains, when it fits in memory).
+    pub(crate) steps: Option<StepModels>,
+    /// The filter's covariance over its states (`layout.modelled`, in order) at each output row,
+    /// when asked.
     pub(crate) filter_full: Vec<DMatrix<f64>>,
     /// Per source (the order of [`AidedCovariance::source_names`]), its part of the truth's
     /// `(phi, dV, dR)` covariance at the last row, when asked.
@@ -260,18 +268,12 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
     let modelled = &layout.modelled;
     let nav_modelled: Vec<bool> = modelled[..NAV_STATES].to_vec();
     let all_nav = [true; NAV_STATES];
-    let mask = |m: &mut DMatrix<f64>| {
-        for i in 0..d {
-            for j in 0..d {
-                if !(modelled[i] && modelled[j]) {
-                    m[(i, j)] = 0.0;
-                }
-            }
-        }
-    };
     let mut p = setup.initial_truth();
-    let mut p_f = p.clone();
-    mask(&mut p_f);
+    // The filter's covariance over its own states only (the navigation ones first).
+    let fs: Vec<usize> = (0..d).filter(|&s| modelled[s]).collect();
+    let (m, nav_f) = (fs.len(), fs.iter().filter(|&&s| s < NAV_STATES).count());
+    let mut p_f = p.select_rows(&fs).select_columns(&fs);
+    let mut diagonal_f = DVector::from_element(m - nav_f, 1.0);
     let mut mean = DVector::zeros(d);
     mean.rows_mut(0, NAV_STATES).copy_from(&setup.initial_mean);
     let mut free_mean = setup.initial_mean;
@@ -307,6 +309,7 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
         fix_times_s: setup.fixes.iter().map(|f| f.t_s).collect(),
         layout: layout.clone(),
         gains: Vec::new(),
+        steps: None,
         filter_full: Vec::new(),
         parts: Vec::new(),
         source_names: Vec::new(),
@@ -320,7 +323,10 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
         out.t_s.push(t_s);
         out.free_nav.push(free);
         out.truth.push(nav_block(p));
-        out.filter.push(nav_block(p_f));
+        out.filter.push(Nav9::from_fn(|i, j| {
+            let (a, b) = (fs.iter().position(|&s| s == i), fs.iter().position(|&s| s == j));
+            a.zip(b).map_or(0.0, |(a, b)| p_f[(a, b)])
+        }));
         out.mean_shift.push(shift);
         if keep.filter_full {
             out.filter_full.push(p_f.clone());
@@ -330,12 +336,18 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
 
     let (mut top, mut left) = (DMatrix::zeros(NAV_STATES, d), DMatrix::zeros(d, NAV_STATES));
     let mut top_columns = DMatrix::zeros(NAV_STATES, columns.ncols());
-    let mut phi_f = DMatrix::zeros(NAV_STATES, d);
-    let mut phi_f_t = DMatrix::zeros(d, NAV_STATES);
+    let mut phi_f = DMatrix::zeros(nav_f, m);
+    let mut phi_f_t = DMatrix::zeros(m, nav_f);
+    let (mut top_f, mut left_f) = (DMatrix::zeros(nav_f, m), DMatrix::zeros(m, nav_f));
     let mut q = DMatrix::zeros(d, d);
     let mut next_fix = 0;
     let mut grid_step = 0;
     let bias_modelled: Vec<bool> = layout.biases.iter().map(|b| modelled[b.state]).collect();
+    // The Monte Carlo reads every step's model from memory when it fits (else recomputes it).
+    let pieces = grid.steps + grid.steps / 8 + 16;
+    let mut models = (keep.gains
+        && pieces.saturating_mul(StepModels::bytes_per_step(d, layout.biases.len())) <= MAX_STEP_MODEL_BYTES)
+        .then(|| StepModels::new(d, layout.biases.len(), pieces));
     for_each_step(grid, &problem.flight, problem.cancel.as_deref(), |step| {
         disc.advance(step);
         let (phi, phi_t, diagonal) = (&disc.phi_nav, &disc.phi_nav_t, &disc.diagonal);
@@ -344,22 +356,23 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
         disc.add_noise(&mut q, &disc.white_q, &all_nav, |_| true);
         p += &q;
         // The filter's own model: its states only.
-        phi_f.copy_from(phi);
-        for j in 0..d {
-            if !modelled[j] {
-                phi_f.column_mut(j).fill(0.0);
+        for (c, &j) in fs.iter().enumerate() {
+            for (r, &i) in fs[..nav_f].iter().enumerate() {
+                phi_f[(r, c)] = phi[(i, j)];
             }
-        }
-        for i in 0..NAV_STATES {
-            if !modelled[i] {
-                phi_f.row_mut(i).fill(0.0);
+            if c >= nav_f {
+                diagonal_f[c - nav_f] = diagonal[j - NAV_STATES];
             }
         }
         phi_f.transpose_to(&mut phi_f_t);
-        propagate(&mut p_f, &phi_f, &phi_f_t, diagonal, &mut top, &mut left);
+        propagate(&mut p_f, &phi_f, &phi_f_t, &diagonal_f, &mut top_f, &mut left_f);
         q.fill(0.0);
         disc.add_noise(&mut q, &disc.white_q, &nav_modelled, |k| bias_modelled[k]);
-        p_f += &q;
+        for (c, &j) in fs.iter().enumerate() {
+            for (r, &i) in fs.iter().enumerate() {
+                p_f[(r, c)] += q[(i, j)];
+            }
+        }
         // The means: with the fixes and without.
         let nav_mean = phi * &mean + disc.present_response;
         for i in NAV_STATES..d {
@@ -373,15 +386,12 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
                 propagate(part, phi, phi_t, diagonal, &mut top, &mut left);
                 q.fill(0.0);
                 let source = setup.noise.source(j);
-                match source.bias_state {
-                    None => {
-                        let axis = source.axis + if source.triad == Triad::Gyro { 0 } else { 3 };
-                        disc.add_noise(&mut q, &disc.white_q_axis[axis], &all_nav, |_| false);
-                    }
-                    Some(_) => {
-                        let k = layout.biases.iter().position(|b| b.source == j);
-                        disc.add_noise(&mut q, &Nav9::zeros(), &all_nav, |b| Some(b) == k);
-                    }
+                if source.bias_state.is_none() {
+                    let axis = source.axis + if source.triad == Triad::Gyro { 0 } else { 3 };
+                    disc.add_noise(&mut q, &disc.white_q_axis[axis], &all_nav, |_| false);
+                } else {
+                    let k = layout.biases.iter().position(|b| b.source == j);
+                    disc.add_noise(&mut q, &Nav9::zeros(), &all_nav, |b| Some(b) == k);
                 }
                 *part += &q;
             }
@@ -392,6 +402,9 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
         problem.gravity.check_distance("the nominal position", step.end_s, &disc.nominal.r_m)?;
         // A grid step's end (not a split point inside it) may hold fixes.
         let is_grid_end = grid_step < grid.steps && step.end_s == crate::analysis::step_end_s(grid, grid_step + 1);
+        if let Some(models) = models.as_mut() {
+            models.push(&disc, step.h_s, step.output, if is_grid_end { grid_step + 1 } else { 0 });
+        }
         if is_grid_end {
             grid_step += 1;
             while next_fix < setup.fixes.len() && setup.fixes[next_fix].step == grid_step {
@@ -399,8 +412,9 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
                 next_fix += 1;
                 let (truth, filter) = setup.measurements(&fix, &disc, &step.inputs[2].rate_rad_s);
                 let r = truth.r();
-                let hp = &filter.h * &p_f;
-                let s = &hp * filter.h.transpose() + &r;
+                let h_f = filter.h.select_columns(&fs);
+                let hp = &h_f * &p_f;
+                let s = &hp * h_f.transpose() + &r;
                 let Some(chol) = s.clone().cholesky() else {
                     return Err(SinsError::Invalid {
                         field: format!("aiding[{}]", fix.aiding),
@@ -410,18 +424,19 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
                         ),
                     });
                 };
-                let mut k = chol.solve(&hp).transpose();
-                for i in 0..d {
-                    if !layout.corrected[i] {
-                        k.row_mut(i).fill(0.0);
+                let mut k_f = chol.solve(&hp).transpose();
+                let mut k = DMatrix::zeros(d, r.nrows());
+                for (row, &i) in fs.iter().enumerate() {
+                    if layout.corrected[i] {
+                        k.row_mut(i).copy_from(&k_f.row(row));
+                    } else {
+                        k_f.row_mut(row).fill(0.0);
                     }
                 }
-                let identity = DMatrix::<f64>::identity(d, d);
-                let a = &identity - &k * &truth.h;
-                let a_f = &identity - &k * &filter.h;
-                let krk = &k * &r * k.transpose();
-                joseph(&mut p, &a, &krk);
-                joseph(&mut p_f, &a_f, &krk);
+                let a = DMatrix::<f64>::identity(d, d) - &k * &truth.h;
+                let a_f = DMatrix::<f64>::identity(m, m) - &k_f * &h_f;
+                joseph(&mut p, &a, &(&k * &r * k.transpose()));
+                joseph(&mut p_f, &a_f, &(&k_f * &r * k_f.transpose()));
                 mean = &a * &mean;
                 if keep.parts {
                     columns = &a * &columns;
@@ -444,10 +459,10 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
                 }
             }
         }
-        if !(p.iter().all(|v| v.is_finite()) && p_f.iter().all(|v| v.is_finite())) {
-            return Err(SinsError::Diverged { t_s: step.end_s });
-        }
         if step.output {
+            if !(p.iter().all(|v| v.is_finite()) && p_f.iter().all(|v| v.is_finite())) {
+                return Err(SinsError::Diverged { t_s: step.end_s });
+            }
             check_covariance(&p, "the aided covariance", step.end_s)?;
             check_covariance(&p_f, "the filter's covariance", step.end_s)?;
             let shift = NavVector::from_iterator(mean.rows(0, NAV_STATES).iter().copied()) - free_mean;
@@ -455,6 +470,7 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
         }
         Ok(())
     })?;
+    out.steps = models;
     if keep.parts {
         out.source_names = setup.source_names();
         let mut parts: Vec<Nav9> = (0..ARTICLE_PARAMETERS)

@@ -11,7 +11,7 @@
 //! keyed by the seed and `i`, in a fixed order (the 33 constants, the bias states' start, then per
 //! step the white axes and each bias's three, per fix its rows), and the units' sums merge in unit
 //! order: a seed gives the same bits on any number of threads.
-use super::discrete::Discrete;
+use super::discrete::StepView;
 use super::lincov::{AidedCovariance, Setup};
 use crate::analysis::{Distribution, MonteCarlo, MonteCarloSums, NAV_STATES};
 use crate::error::Result;
@@ -66,10 +66,9 @@ fn stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
 
 /// The whitening `W` (rank x modelled states) of the filter's covariance over its states: `|W e|^2`
 /// is `e^T P_f^+ e`.
-fn whitening(p_f: &DMatrix<f64>, states: &[usize]) -> DMatrix<f64> {
-    let m = states.len();
-    let sub = DMatrix::from_fn(m, m, |i, j| p_f[(states[i], states[j])]);
-    let eigen = sub.symmetric_eigen();
+fn whitening(p_f: &DMatrix<f64>) -> DMatrix<f64> {
+    let m = p_f.nrows();
+    let eigen = p_f.clone().symmetric_eigen();
     let largest = eigen.eigenvalues.amax();
     let kept: Vec<usize> = (0..m).filter(|&k| eigen.eigenvalues[k] > 1e-12 * largest && largest > 0.0).collect();
     DMatrix::from_fn(kept.len(), m, |r, c| eigen.eigenvectors[(c, kept[r])] / eigen.eigenvalues[kept[r]].sqrt())
@@ -88,8 +87,7 @@ pub(crate) fn filter_monte_carlo(
     products: bool,
 ) -> Result<FilterMonteCarlo> {
     let states: Vec<usize> = (0..setup.layout.dim()).filter(|&s| setup.layout.modelled[s]).collect();
-    let whitenings: Vec<DMatrix<f64>> =
-        at.rows.iter().map(|&r| whitening(&covariance.filter_full[r], &states)).collect();
+    let whitenings: Vec<DMatrix<f64>> = at.rows.iter().map(|&r| whitening(&covariance.filter_full[r])).collect();
     let units = runs.div_ceil(AIDED_UNIT_SAMPLES);
     let sums: Vec<Result<(MonteCarloSums, Vec<f64>)>> = (0..units)
         .into_par_iter()
@@ -197,86 +195,112 @@ fn unit(
         evaluate(0, &e);
         row_cursor = 1;
     }
-    let mut disc: Discrete = setup.discrete(false);
     let (mut top, mut w6, mut xi0, mut xi1, mut xi2) = (
         DMatrix::zeros(NAV_STATES, n),
         DMatrix::zeros(6, n),
-        DMatrix::zeros(nb, n),
-        DMatrix::zeros(nb, n),
-        DMatrix::zeros(nb, n),
+        DMatrix::zeros(nb.max(1), n),
+        DMatrix::zeros(nb.max(1), n),
+        DMatrix::zeros(nb.max(1), n),
     );
     let gains = &covariance.gains;
-    let (mut next_gain, mut grid_step) = (0, 0);
-    let grid = &setup.grid;
+    let mut next_gain = 0;
     let white_axes: Vec<usize> = (0..6).filter(|&a| setup.white_psd[a] > 0.0).collect();
-    for_each_step(grid, &setup.problem.flight, setup.problem.cancel.as_deref(), |step| {
-        disc.advance(step);
-        let h = step.h_s;
-        let factors: Vec<[[f64; 3]; 3]> = disc.bias_steps().iter().map(crate::model::BiasStep::cholesky).collect();
-        let white_scale: Vec<f64> = white_axes.iter().map(|&a| (setup.white_psd[a] / h).sqrt()).collect();
-        for (i, rng) in rngs.iter_mut().enumerate() {
+    let bias_states: Vec<usize> = layout.biases.iter().map(|b| b.state).collect();
+    // One step: the draws, the propagation, the fixes that end it, the evaluation at an output.
+    let mut step = |v: &StepView<'_>, output: bool, grid_step: usize| {
+        let white_scale: Vec<f64> = white_axes.iter().map(|&a| (setup.white_psd[a] / v.h_s).sqrt()).collect();
+        // The draws, sample by sample (each from its own stream), into column-major buffers.
+        let columns = rngs.iter_mut().zip(w6.as_mut_slice().chunks_exact_mut(6));
+        let bias_columns = xi0
+            .as_mut_slice()
+            .chunks_exact_mut(nb.max(1))
+            .zip(xi1.as_mut_slice().chunks_exact_mut(nb.max(1)))
+            .zip(xi2.as_mut_slice().chunks_exact_mut(nb.max(1)));
+        for ((rng, w), ((x0, x1), x2)) in columns.zip(bias_columns) {
             for (&a, s) in white_axes.iter().zip(&white_scale) {
                 let g: f64 = rng.sample(StandardNormal);
-                w6[(a, i)] = s * g;
+                w[a] = s * g;
             }
-            for (k, l) in factors.iter().enumerate() {
+            for (k, l) in v.factors.chunks_exact(9).enumerate() {
                 let g: [f64; 3] = std::array::from_fn(|_| rng.sample(StandardNormal));
-                xi0[(k, i)] = l[0][0] * g[0];
-                xi1[(k, i)] = l[1][0] * g[0] + l[1][1] * g[1];
-                xi2[(k, i)] = l[2][0] * g[0] + l[2][1] * g[1] + l[2][2] * g[2];
+                x0[k] = l[0] * g[0];
+                x1[k] = l[3] * g[0] + l[4] * g[1];
+                x2[k] = l[6] * g[0] + l[7] * g[1] + l[8] * g[2];
             }
         }
-        top.gemm(1.0, &disc.phi_nav, &e, 0.0);
+        top.gemm(1.0, &v.phi_nav, &e, 0.0);
         if !white_axes.is_empty() {
-            top.gemm(1.0, &disc.white_response(), &w6, 1.0);
+            top.gemm(1.0, &v.white, &w6, 1.0);
         }
         if nb > 0 {
-            let (m0, m1) = disc.bias_blocks();
-            top.gemm(1.0, &m0, &xi0, 1.0);
-            top.gemm(1.0, &m1, &xi1, 1.0);
+            top.gemm(1.0, &v.m0, &xi0, 1.0);
+            top.gemm(1.0, &v.m1, &xi1, 1.0);
         }
-        for i in NAV_STATES..d {
-            let s = disc.diagonal[i - NAV_STATES];
-            if s != 1.0 {
-                e.row_mut(i).scale_mut(s);
+        // Column by column: the navigation rows, the diagonal, the biases' step noise.
+        let rest = v.diagonal;
+        for ((column, nav), x2) in e
+            .as_mut_slice()
+            .chunks_exact_mut(d)
+            .zip(top.as_slice().chunks_exact(NAV_STATES))
+            .zip(xi2.as_slice().chunks_exact(nb.max(1)))
+        {
+            for ((x, t), p) in column[..NAV_STATES].iter_mut().zip(nav).zip(v.present) {
+                *x = t + p;
+            }
+            for (x, s) in column[NAV_STATES..].iter_mut().zip(rest) {
+                *x *= s;
+            }
+            for (b, x) in bias_states.iter().zip(x2) {
+                column[*b] += x;
             }
         }
-        for (k, b) in layout.biases.iter().enumerate() {
-            let mut row = e.row_mut(b.state);
-            row += xi2.row(k);
-        }
-        for i in 0..n {
-            for r in 0..NAV_STATES {
-                e[(r, i)] = top[(r, i)] + disc.present_response[r];
-            }
-        }
-        if grid_step < grid.steps && step.end_s == crate::analysis::step_end_s(grid, grid_step + 1) {
-            grid_step += 1;
-            while next_gain < gains.len() && gains[next_gain].step == grid_step {
-                let g = &gains[next_gain];
-                next_gain += 1;
-                let m = g.sigma.len();
-                let mut v = DMatrix::zeros(m, n);
-                for (i, rng) in rngs.iter_mut().enumerate() {
-                    for r in 0..m {
-                        let x: f64 = rng.sample(StandardNormal);
-                        v[(r, i)] = g.sigma[r] * x;
-                    }
+        while grid_step > 0 && next_gain < gains.len() && gains[next_gain].step == grid_step {
+            let g = &gains[next_gain];
+            next_gain += 1;
+            let m = g.sigma.len();
+            let mut noise = DMatrix::zeros(m, n);
+            for (i, rng) in rngs.iter_mut().enumerate() {
+                for r in 0..m {
+                    let x: f64 = rng.sample(StandardNormal);
+                    noise[(r, i)] = g.sigma[r] * x;
                 }
-                let mut innovation = &g.axes * v;
-                innovation.gemm(1.0, &g.h, &e, 1.0);
-                e.gemm(-1.0, &g.k, &innovation, 1.0);
             }
+            let mut innovation = &g.axes * noise;
+            innovation.gemm(1.0, &g.h, &e, 1.0);
+            e.gemm(-1.0, &g.k, &innovation, 1.0);
         }
-        if step.output {
+        if output {
             output_row += 1;
             if at.rows.get(row_cursor) == Some(&output_row) {
                 evaluate(row_cursor, &e);
                 row_cursor += 1;
             }
         }
-        Ok(())
-    })?;
+    };
+    let cancel = setup.problem.cancel.as_deref();
+    if let Some(models) = covariance.steps.as_ref() {
+        let mut t_s = setup.grid.start_s;
+        for k in 0..models.len() {
+            if k % crate::run::CANCEL_CHECK_STEPS == 0
+                && cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+            {
+                return Err(crate::error::SinsError::Cancelled { t_s });
+            }
+            step(&models.view(k), models.output[k], models.grid_step[k]);
+            t_s += models.h_s[k];
+        }
+    } else {
+        // Too long a flight to keep every step's model: each unit recomputes them.
+        let (grid, mut disc, mut grid_step) = (&setup.grid, setup.discrete(false), 0);
+        for_each_step(grid, &setup.problem.flight, cancel, |s| {
+            disc.advance(s);
+            let end = grid_step < grid.steps && s.end_s == crate::analysis::step_end_s(grid, grid_step + 1);
+            grid_step += usize::from(end);
+            let factors = disc.factors();
+            step(&disc.view(&factors, s.h_s), s.output, if end { grid_step } else { 0 });
+            Ok(())
+        })?;
+    }
     sums.kept = kept;
     Ok((sums, nees))
 }

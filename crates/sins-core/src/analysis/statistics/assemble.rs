@@ -279,6 +279,9 @@ pub fn partial_sums(
     let uncertainty = inputs.required_uncertainty(STATISTICS_NEED_ONE)?;
     let (problem, noise, rows) = (&inputs.problem, &inputs.noise, &plan.rows);
     noise.validate()?;
+    if crate::analysis::Setup::new(inputs)?.is_some() {
+        refuse_with_aiding(0, true)?;
+    }
     let mean = uncertainty.mean_for(problem)?;
     let runs = match sampling {
         Sampling::Linear => plan.runs,
