@@ -185,3 +185,110 @@ fn the_budget_with_aiding_sums_to_the_total() {
     let end = stats.covariance.sigma.last().expect("rows");
     assert!((budget.total[0].sqrt() - end[0]).abs() <= 1e-9 * end[0]);
 }
+
+/// A vehicle turning at 10 deg/s under a specific force, gravity off, position fixes from an
+/// antenna 20 m ahead of the IMU; `filter` is the `[filter]` section.
+fn turning_with_antenna(filter: &str) -> Scenario {
+    let text = format!(
+        "duration_s = 60.0\nstep_s = 0.05\noutput_every = 20\n[gravity]\nmu_m3_s2 = 0.0\n\
+         [flight]\n[[flight.segment]]\nduration_s = 60.0\naccel_m_s2 = [2.0, 9.8, 0.0]\nrate_deg_s = [0.0, 3.0, 10.0]\n\
+         [uncertainty]\ndistribution = \"normal\"\n[uncertainty.initial_errors]\nposition_m = [1.0, 1.0, 1.0]\n\
+         velocity_m_s = [0.1, 0.1, 0.1]\nattitude_deg = [1.0, 1.0, 1.0]\n\
+         [uncertainty.gyro]\nbias_deg_h = [10.0, 10.0, 10.0]\nangle_random_walk_deg_rt_h = [0.1, 0.1, 0.1]\n\
+         [uncertainty.accelerometer]\nbias_m_s2 = [1e-3, 1e-3, 1e-3]\nvelocity_random_walk_m_s_rt_h = [0.05, 0.05, 0.05]\n\
+         [[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [0.05, 0.05, 0.05]\nlever_arm_m = [20.0, 0.0, 0.0]\n{filter}"
+    );
+    Scenario::from_toml_str(&text).expect("parses")
+}
+
+#[test]
+fn a_modelled_lever_arm_keeps_the_filter_consistent_and_an_ignored_one_does_not() {
+    let runs = 2000;
+    let band = |n: f64| 3.0 * (2.0 * n / runs as f64).sqrt();
+    let sigma_band = 4.0 / (2.0 * (runs as f64 - 1.0)).sqrt();
+    let modelled = stats(&turning_with_antenna(""), runs);
+    let ignored = stats(&turning_with_antenna("[filter]\nmodel_lever_arm = false\n"), runs);
+    for (s, honest) in [(&modelled, true), (&ignored, false)] {
+        let mc = s.monte_carlo.as_ref().expect("monte carlo");
+        let aided = s.aided.as_ref().expect("aided");
+        let last = s.covariance.sigma.len() - 1;
+        // The Monte Carlo follows the true covariance either way: it predicts the inconsistency.
+        for k in [0, 1, 2, 3, 4, 5, 9, 10, 11] {
+            let ratio = mc.sigma[last][k] / s.covariance.sigma[last][k];
+            assert!((ratio - 1.0).abs() < sigma_band, "component {k}: MC / true {ratio} (honest {honest})");
+        }
+        let (nees, n) = (aided.nees.as_ref().expect("nees")[last], aided.nees_dof.as_ref().expect("dof")[last] as f64);
+        let ratios: Vec<f64> =
+            [0, 1, 2, 9, 10, 11].iter().map(|&k| s.covariance.sigma[last][k] / aided.filter_sigma[last][k]).collect();
+        let worst = ratios.iter().copied().fold(0.0, f64::max);
+        if honest {
+            assert!((nees - n).abs() < band(n), "NEES {nees} over {n} states");
+            assert!((worst - 1.0).abs() < 1e-9, "the filter models everything: P = P_f ({ratios:?})");
+        } else {
+            assert!(nees > n + 10.0 * band(n), "ignoring the lever arm: NEES {nees} over {n} states");
+            assert!(worst > 1.1, "true over filter sigma {ratios:?}");
+        }
+    }
+}
+
+/// The error of the double integrator's scenario with `aiding` as its `[[aiding]]` (and `rest`).
+fn refused(aiding: &str, rest: &str, runs: (usize, usize)) -> String {
+    let text = format!(
+        "duration_s = 20.0\nstep_s = 0.1\n[gravity]\nmu_m3_s2 = 0.0\n[flight]\n[[flight.segment]]\nduration_s = 20.0\n\
+         accel_m_s2 = [0.0, 0.0, 0.0]\n[uncertainty]\ndistribution = \"normal\"\n[uncertainty.accelerometer]\n\
+         bias_m_s2 = [1e-3, 1e-3, 1e-3]\n{aiding}\n{rest}"
+    );
+    let inputs = match Scenario::from_toml_str(&text).and_then(|s| s.inputs()) {
+        Ok(inputs) => inputs,
+        Err(e) => return e.to_string(),
+    };
+    match statistics(&inputs, &MonteCarloPlan::new(runs.0, 1, runs.1)) {
+        Ok(_) => panic!("accepted: {aiding} {rest}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_aiding_is_refused_naming_the_key_and_the_index() {
+    let fix = "[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = 1.0\n";
+    for (aiding, rest, runs, names) in [
+        ("[[aiding]]\nkind = \"position\"\nevery_s = 0.15\nsigma_m = 1.0\n", "", (0, 0), vec!["aiding[0].every_s", "off the step grid"]),
+        ("[[aiding]]\nkind = \"gnss\"\nevery_s = 1.0\nsigma_m = 1.0\n", "", (0, 0), vec!["aiding[0].kind", "gnss"]),
+        ("[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [1.0, 0.0, 1.0]\n", "", (0, 0), vec!["aiding[0].sigma_m[1]"]),
+        ("[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [1.0, nan, 1.0]\n", "", (0, 0), vec!["aiding[0].sigma_m[1]", "not finite"]),
+        ("[[aiding]]\nkind = \"velocity\"\nevery_s = 1.0\nsigma_m = 1.0\n", "", (0, 0), vec!["aiding[0].sigma_m", "sigma_m_s"]),
+        (&format!("{fix}outages_s = [[5.0, 5.0]]\n"), "", (0, 0), vec!["aiding[0].outages_s[0][1]"]),
+        (fix, "[filter]\nestimate = [\"position\", \"velocity\", \"attitude\", \"gyro.bais\"]\n", (0, 0), vec!["filter.estimate[3]", "gyro.bais"]),
+        (fix, "[filter]\nestimate = [\"position\", \"gyro.scale\"]\n", (0, 0), vec!["filter.estimate[1]", "no spread"]),
+        (
+            &format!("{fix}[[aiding]]\nkind = \"attitude\"\nevery_s = 1.0\nsigma_arcsec = 5.0\n"),
+            "[filter]\nestimate = [\"position\", \"velocity\"]\n",
+            (0, 0),
+            vec!["aiding[1].kind", "attitude"],
+        ),
+        ("[[aiding]]\nkind = \"zero_velocity\"\nevery_s = 1.0\nsigma_m_s = 0.01\n", "", (0, 0), vec!["aiding[0].start_s", "hold"]),
+        (fix, "", (0, 10), vec!["nonlinear_runs", "closed loop"]),
+        ("", "[filter]\nconsider = [\"accelerometer.bias\"]\n", (0, 0), vec!["filter", "[[aiding]]"]),
+    ] {
+        let message = refused(aiding, rest, runs);
+        for name in names {
+            assert!(message.contains(name), "{name} not in: {message}");
+        }
+    }
+}
+
+#[test]
+fn zero_velocity_fixes_fall_in_the_hold_segments() {
+    let text = "duration_s = 30.0\nstep_s = 0.1\n[flight]\n[[flight.segment]]\nduration_s = 10.0\nhold = true\n\
+        [[flight.segment]]\nduration_s = 20.0\naccel_m_s2 = [10.0, 0.0, 0.0]\n[launch]\nlatitude_deg = 45.0\n\
+        longitude_deg = 10.0\nazimuth_deg = 90.0\n[initial]\nattitude_deg = [0.0, 80.0, 0.0]\n[uncertainty]\ndistribution = \"normal\"\n\
+        [uncertainty.accelerometer]\nbias_m_s2 = [1e-3, 1e-3, 1e-3]\n[uncertainty.initial_errors]\nvelocity_m_s = [0.1, 0.1, 0.1]\n\
+        [[aiding]]\nkind = \"zero_velocity\"\nevery_s = 0.5\nsigma_m_s = 0.01\n";
+    let s = stats(&Scenario::from_toml_str(text).expect("parses"), 0);
+    let fixes = &s.aided.as_ref().expect("aided").fix_times_s;
+    assert_eq!(fixes.len(), 20, "{fixes:?}");
+    assert!(fixes.iter().all(|t| *t <= 10.0 + 1e-9));
+    // At rest on the pad the velocity relative to the Earth is held near its fix sigma.
+    let row = s.covariance.t_s.iter().position(|t| (t - 10.0).abs() < 1e-9).expect("row");
+    assert!(s.covariance.sigma[row][3] < 0.02, "{:?}", s.covariance.sigma[row]);
+}
