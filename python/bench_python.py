@@ -166,6 +166,34 @@ def main(n: int = 4_000, numpy_rows: int | None = None, million: bool = False) -
         '[[requirement]]\nquantity = "position_error_norm"\nbasis = "3sigma"\nlimit = 500.0\n'
         '[[requirement]]\nquantity = "dtheta"\nat = "max"\nbasis = "3sigma"\nlimit = 1.0\n'
     )
+    # The same flight with GNSS position fixes at 1 Hz (issue 20): beside the free statistics.
+    aided_dict = noisy.to_dict()
+    aided_dict["aiding"] = [{"kind": "position", "every_s": 1.0, "sigma_m": [3.0, 3.0, 3.0]}]
+    aided = sins.Scenario.from_dict(aided_dict)
+    free_statistics, _ = timed(lambda: sins.statistics(noisy), 5)
+    aided_statistics, _ = timed(lambda: sins.statistics(aided), 5)
+    rows.append(
+        (
+            f"statistics with noise and position fixes at 1 Hz, covariance only "
+            f"({aided_statistics / free_statistics:.2f} x the free statistics)",
+            aided_statistics,
+            nan,
+            nan,
+            nan,
+        )
+    )
+    free_mc, _ = timed(lambda: sins.statistics(noisy, runs=2000, at="end"), 1)
+    filter_mc, _ = timed(lambda: sins.statistics(aided, runs=2000, at="end"), 1)
+    rows.append(
+        (
+            f"filter Monte Carlo, 2000 samples at the end ({filter_mc / free_mc:.2f} x the free noise Monte Carlo's "
+            f"{free_mc:.2f} s)",
+            filter_mc,
+            nan,
+            nan,
+            nan,
+        )
+    )
     for name, call, repeat in (
         ("statistics with noise, covariance only", lambda: sins.statistics(noisy), 5),
         ("statistics with noise, 10 000 samples at the end", lambda: sins.statistics(noisy, runs=10_000, at="end"), 1),

@@ -252,13 +252,38 @@ fn refused(aiding: &str, rest: &str, runs: (usize, usize)) -> String {
 fn bad_aiding_is_refused_naming_the_key_and_the_index() {
     let fix = "[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = 1.0\n";
     for (aiding, rest, runs, names) in [
-        ("[[aiding]]\nkind = \"position\"\nevery_s = 0.15\nsigma_m = 1.0\n", "", (0, 0), vec!["aiding[0].every_s", "off the step grid"]),
+        (
+            "[[aiding]]\nkind = \"position\"\nevery_s = 0.15\nsigma_m = 1.0\n",
+            "",
+            (0, 0),
+            vec!["aiding[0].every_s", "off the step grid"],
+        ),
         ("[[aiding]]\nkind = \"gnss\"\nevery_s = 1.0\nsigma_m = 1.0\n", "", (0, 0), vec!["aiding[0].kind", "gnss"]),
-        ("[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [1.0, 0.0, 1.0]\n", "", (0, 0), vec!["aiding[0].sigma_m[1]"]),
-        ("[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [1.0, nan, 1.0]\n", "", (0, 0), vec!["aiding[0].sigma_m[1]", "not finite"]),
-        ("[[aiding]]\nkind = \"velocity\"\nevery_s = 1.0\nsigma_m = 1.0\n", "", (0, 0), vec!["aiding[0].sigma_m", "sigma_m_s"]),
+        (
+            "[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [1.0, 0.0, 1.0]\n",
+            "",
+            (0, 0),
+            vec!["aiding[0].sigma_m[1]"],
+        ),
+        (
+            "[[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [1.0, nan, 1.0]\n",
+            "",
+            (0, 0),
+            vec!["aiding[0].sigma_m[1]", "not finite"],
+        ),
+        (
+            "[[aiding]]\nkind = \"velocity\"\nevery_s = 1.0\nsigma_m = 1.0\n",
+            "",
+            (0, 0),
+            vec!["aiding[0].sigma_m", "sigma_m_s"],
+        ),
         (&format!("{fix}outages_s = [[5.0, 5.0]]\n"), "", (0, 0), vec!["aiding[0].outages_s[0][1]"]),
-        (fix, "[filter]\nestimate = [\"position\", \"velocity\", \"attitude\", \"gyro.bais\"]\n", (0, 0), vec!["filter.estimate[3]", "gyro.bais"]),
+        (
+            fix,
+            "[filter]\nestimate = [\"position\", \"velocity\", \"attitude\", \"gyro.bais\"]\n",
+            (0, 0),
+            vec!["filter.estimate[3]", "gyro.bais"],
+        ),
         (fix, "[filter]\nestimate = [\"position\", \"gyro.scale\"]\n", (0, 0), vec!["filter.estimate[1]", "no spread"]),
         (
             &format!("{fix}[[aiding]]\nkind = \"attitude\"\nevery_s = 1.0\nsigma_arcsec = 5.0\n"),
@@ -266,7 +291,12 @@ fn bad_aiding_is_refused_naming_the_key_and_the_index() {
             (0, 0),
             vec!["aiding[1].kind", "attitude"],
         ),
-        ("[[aiding]]\nkind = \"zero_velocity\"\nevery_s = 1.0\nsigma_m_s = 0.01\n", "", (0, 0), vec!["aiding[0].start_s", "hold"]),
+        (
+            "[[aiding]]\nkind = \"zero_velocity\"\nevery_s = 1.0\nsigma_m_s = 0.01\n",
+            "",
+            (0, 0),
+            vec!["aiding[0].start_s", "hold"],
+        ),
         (fix, "", (0, 10), vec!["nonlinear_runs", "closed loop"]),
         ("", "[filter]\nconsider = [\"accelerometer.bias\"]\n", (0, 0), vec!["filter", "[[aiding]]"]),
     ] {
@@ -291,4 +321,49 @@ fn zero_velocity_fixes_fall_in_the_hold_segments() {
     // At rest on the pad the velocity relative to the Earth is held near its fix sigma.
     let row = s.covariance.t_s.iter().position(|t| (t - 10.0).abs() < 1e-9).expect("row");
     assert!(s.covariance.sigma[row][3] < 0.02, "{:?}", s.covariance.sigma[row]);
+}
+
+/// The launch of the example, its errors as 1-sigma, with GNSS position fixes at 1 Hz (north, east,
+/// up sigmas) and an outage.
+fn aided_launch() -> Scenario {
+    let text = "duration_s = 100.0\nstep_s = 0.01\noutput_every = 50\n[launch]\nlatitude_deg = 45.9\n\
+        longitude_deg = 63.3\nheight_m = 90.0\nazimuth_deg = 65.0\n[initial]\nattitude_deg = [0.0, 88.0, 0.0]\n\
+        [[flight.segment]]\nduration_s = 30.0\nhold = true\n[[flight.segment]]\nduration_s = 70.0\n\
+        accel_m_s2 = [25.0, 0.0, 0.0]\nrate_deg_s = [0.0, 0.0, -0.35]\n[uncertainty]\ndistribution = \"normal\"\n\
+        [uncertainty.initial_errors]\nposition_m = [1.0, 1.0, 1.0]\nattitude_deg = [0.05, 0.01, 0.01]\n\
+        [uncertainty.accelerometer]\nbias_m_s2 = [1e-3, 1e-3, 1e-3]\nscale = [1e-4, 1e-4, 1e-4]\n\
+        velocity_random_walk_m_s_rt_h = [0.03, 0.03, 0.03]\n[uncertainty.gyro]\nbias_deg_h = [1.0, 1.0, 1.0]\n\
+        angle_random_walk_deg_rt_h = [0.05, 0.05, 0.05]\n\
+        [[aiding]]\nkind = \"position\"\nevery_s = 1.0\nsigma_m = [3.0, 3.0, 5.0]\nlever_arm_m = [2.0, 0.0, 0.0]\n\
+        outages_s = [[60.0, 80.0]]\n";
+    Scenario::from_toml_str(text).expect("parses")
+}
+
+#[test]
+fn requirements_with_aiding_read_the_true_covariance_on_the_ground() {
+    let s = aided_launch();
+    let inputs = s.inputs().expect("inputs");
+    let stats = statistics(&inputs, &MonteCarloPlan::default()).expect("statistics");
+    let earth = stats.earth.as_ref().expect("on the ground");
+    let requirements = sins::analysis::Requirements::from_toml_str(
+        "[[requirement]]\nquantity = \"north\"\nbasis = \"3sigma\"\nlimit = 100.0\n\
+         [[requirement]]\nquantity = \"dx\"\nbasis = \"3sigma\"\nlimit = 100.0\nat = 50.0\n",
+    )
+    .expect("requirements");
+    let verdict = sins::analysis::check(&inputs, &requirements).expect("verdict");
+    let last = earth.t_s.len() - 1;
+    let north = sins::run::EARTH_CSV_HEADER[1..].iter().position(|c| *c == "dnorth").expect("north");
+    let want = 3.0 * earth.sigma[last][north];
+    assert!((verdict.results[0].achieved - want).abs() <= 1e-9 * want, "{} vs {want}", verdict.results[0].achieved);
+    let row = stats.covariance.t_s.iter().position(|t| (t - 50.0).abs() < 1e-9).expect("row");
+    let want = 3.0 * stats.covariance.sigma[row][0];
+    assert!((verdict.results[1].achieved - want).abs() <= 1e-9 * want);
+    // The uniform allocation of a requirement met with room to spare scales every group up.
+    assert!(verdict.all_met());
+    let refused = sins::analysis::Requirements::from_toml_str(
+        "[[requirement]]\nquantity = \"dx\"\nbasis = \"value\"\nlimit = 100.0\n",
+    )
+    .expect("requirements");
+    let message = sins::analysis::check(&inputs, &refused).expect_err("value with aiding").to_string();
+    assert!(message.contains("requirement[0].basis"), "{message}");
 }

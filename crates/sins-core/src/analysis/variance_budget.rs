@@ -132,36 +132,17 @@ impl VarianceBudget {
         let problem = &inputs.problem;
         let uncertainty = setup.uncertainty;
         let t_s = sensitivity.t_s[row];
-        // A problem that ends at the budget's time, its last row the only one kept.
-        let mut until = inputs.clone();
-        until.problem.duration_s = t_s - sensitivity.t_s[0];
-        until.problem.output_every = usize::MAX;
         let mean_p = sensitivity.map.exact(&setup.mean);
         let da = sensitivity.error_state(row, &mean_p).da;
         let a = &sensitivity.nominal[row].a;
         let c = crate::analysis::noise_component_map(a, &component_rows(a, &da, sensitivity.attitude_extraction));
         let earth_map = problem.launch.as_ref().map(|frame| earth_map_at(frame, sensitivity, row));
-        let (sources, parts, truth) = if until.problem.duration_s > 0.0 {
-            let short = crate::analysis::Setup::new(&until)?.ok_or_else(|| crate::error::SinsError::Invalid {
-                field: "aiding".into(),
-                reason: "the budget's problem lost its aiding".into(),
-            })?;
-            let cov =
-                crate::analysis::aided_covariance(&short, crate::analysis::Keep { parts: true, ..Default::default() })?;
-            let last = cov.truth.len() - 1;
-            (cov.source_names, cov.parts, cov.truth[last])
-        } else {
-            // At the start: the constants alone, no fix yet.
-            let cov =
-                crate::analysis::aided_covariance(setup, crate::analysis::Keep { parts: false, ..Default::default() })?;
-            let names = setup.source_names();
-            let p0 = cov.truth[0];
-            let mut parts = vec![nalgebra::SMatrix::zeros(); names.len()];
-            if let Some(first) = parts.first_mut() {
-                *first = p0;
-            }
-            (names, parts, p0)
-        };
+        // Each source's part at the budget's row (the sweep runs on to the end: simpler than a
+        // shorter problem, whose grid could differ).
+        let keep = crate::analysis::Keep { parts_at: vec![row], ..Default::default() };
+        let mut cov = crate::analysis::aided_covariance(setup, &keep)?;
+        let (truth, parts) = (cov.truth[row], cov.parts.pop().unwrap_or_default());
+        let sources = cov.source_names;
         let component = |p: &nalgebra::SMatrix<f64, 9, 9>| -> (Components, Option<EarthRow>) {
             let cp = c * p * c.transpose();
             let on_ground = earth_map.as_ref().map(|m| {

@@ -249,6 +249,11 @@ struct Evaluator<'a> {
     earth_spread_by_group: Option<Vec<[EarthSpread; GROUP_COUNT]>>,
     /// Per noise group of `noise_variance_by_group`, per evaluated row, its Earth-fixed spread.
     earth_noise_by_group: Vec<Vec<EarthSpread>>,
+    /// With `[[aiding]]`: per evaluated row, the variance the fixes' own noise leaves (no group
+    /// scales it); else empty.
+    fixed_variance: Vec<Components>,
+    /// The same on the ground.
+    fixed_earth: Vec<EarthSpread>,
 }
 
 /// The Earth map of the 12 components at one time.
@@ -281,6 +286,11 @@ impl Evaluator<'_> {
                     *o += x * s * s;
                 }
             }
+            if let Some(fixed) = self.fixed_earth.get(ri) {
+                for (o, x) in out.iter_mut().zip(fixed) {
+                    *o += x;
+                }
+            }
             out
         })
     }
@@ -299,6 +309,11 @@ impl Evaluator<'_> {
                 let s = scales[GROUP_COUNT + k];
                 for (c, n) in var.iter_mut().zip(&rows[ri]) {
                     *c += n * s * s;
+                }
+            }
+            if let Some(fixed) = self.fixed_variance.get(ri) {
+                for (c, n) in var.iter_mut().zip(fixed) {
+                    *c += n;
                 }
             }
             var
@@ -430,6 +445,7 @@ impl Evaluator<'_> {
 /// `3sigma` one the sigma of the random constants of `inputs.uncertainty` (required then) and of the
 /// sensor noise together (the noise plays no part in a `value` requirement: its mean is zero). A
 /// noise group with any noise is allocated when some requirement is `3sigma`.
+#[allow(clippy::too_many_lines)]
 pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
     let (problem, uncertainty, noise) = (&inputs.problem, inputs.uncertainty.as_ref(), &inputs.noise);
     requirements.validate()?;
@@ -472,8 +488,22 @@ pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
         (Some(frame), true) => rows.iter().map(|&row| earth_map_at(frame, &sensitivity, row)).collect(),
         _ => Vec::new(),
     };
-    let (variance_by_group, earth_spread_by_group) = match (three_sigma, uncertainty) {
-        (true, Some(u)) => {
+    // The aided covariance at the sensitivities' rows (every step for a requirement at a time).
+    let dense_inputs;
+    let aided_inputs = if every_step {
+        let mut dense = inputs.clone();
+        dense.problem.output_every = 1;
+        dense_inputs = dense;
+        &dense_inputs
+    } else {
+        inputs
+    };
+    let aided = crate::analysis::Setup::new(aided_inputs)?.filter(|s| !s.fixes.is_empty());
+    if aided.is_some() {
+        refuse_with_aiding(reqs)?;
+    }
+    let (variance_by_group, earth_spread_by_group) = match (three_sigma, uncertainty, aided.is_some()) {
+        (true, Some(u), false) => {
             let propagation = Propagation::new(&sensitivity, &present, u);
             let maps: Vec<_> = rows.iter().map(|&row| propagation.at(&sensitivity, row).1).collect();
             let earth = (!earth_maps.is_empty()).then(|| {
@@ -505,8 +535,16 @@ pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
         Vec::new()
     };
     let noise = NoiseRows { noise, groups: &noise_groups, rows: &rows, every_step, earth_maps: &earth_maps };
-    let (noise_variance_by_group, earth_noise_by_group) =
-        noise_variance_by_group(problem, &sensitivity, &present, &noise)?;
+    let (mut variance_by_group, mut earth_spread_by_group) = (variance_by_group, earth_spread_by_group);
+    let (noise_variance_by_group, earth_noise_by_group, fixed_variance, fixed_earth) = if let Some(setup) = &aided {
+        let spreads = aided_spreads(setup, &sensitivity, &rows, &earth_maps, &noise_groups)?;
+        variance_by_group = Some(spreads.constants);
+        earth_spread_by_group = spreads.earth_constants;
+        (spreads.noise, spreads.earth_noise, spreads.fixed, spreads.earth_fixed)
+    } else {
+        let (n, e) = noise_variance_by_group(problem, &sensitivity, &present, &noise)?;
+        (n, e, Vec::new(), Vec::new())
+    };
     let evaluator = Evaluator {
         sensitivity: &sensitivity,
         present,
@@ -518,6 +556,8 @@ pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
         earth_maps,
         earth_spread_by_group,
         earth_noise_by_group,
+        fixed_variance,
+        fixed_earth,
     };
     let results = requirement_results(&evaluator, reqs);
     // The groups to allocate: the constants' groups with a present value or (for 3sigma) a spread,
@@ -534,6 +574,117 @@ pub fn check(inputs: &Inputs, requirements: &Requirements) -> Result<Verdict> {
     let uniform = evaluator.allocate("uniform", &all);
     let warnings = evaluator.warnings(uncertainty, &problem.gravity);
     Ok(Verdict { results, allocation, uniform, warnings })
+}
+
+/// What the requirements cannot read with `[[aiding]]`: a `value` (the deterministic run is not
+/// what an aided SINS shows), a CEP50 (a value too), a maximum (the sawtooth between fixes would
+/// need every step's parts).
+fn refuse_with_aiding(reqs: &[Requirement]) -> Result<()> {
+    for (i, r) in reqs.iter().enumerate() {
+        let (key, reason) = if r.quantity == Quantity::Cep50 {
+            ("quantity", "cep50 reads the mean error, which the fixes change: with [[aiding]] use horizontal at basis = \"3sigma\"")
+        } else if r.basis != Basis::ThreeSigma {
+            ("basis", "with [[aiding]] a requirement reads the aided statistics: basis = \"3sigma\"")
+        } else if r.at == At::Max {
+            ("at", "with [[aiding]] a maximum over every step is not evaluated: give the time (at = t) or \"end\"")
+        } else {
+            continue;
+        };
+        return Err(SinsError::Invalid { field: format!("requirement[{i}].{key}"), reason: reason.into() });
+    }
+    Ok(())
+}
+
+/// The spreads of an aided scenario at the evaluated rows, per group (docs/METHOD.md section 10:
+/// with the filter's gains fixed, each source's part of the true covariance; scaling a group
+/// scales its part's variance by the square, the gains held).
+struct AidedSpreads {
+    constants: Vec<[[f64; GROUP_COUNT]; COMPONENT_COUNT]>,
+    earth_constants: Option<Vec<[EarthSpread; GROUP_COUNT]>>,
+    noise: Vec<(usize, Vec<Components>)>,
+    earth_noise: Vec<Vec<EarthSpread>>,
+    fixed: Vec<Components>,
+    earth_fixed: Vec<EarthSpread>,
+}
+
+fn aided_spreads(
+    setup: &crate::analysis::Setup<'_>,
+    sensitivity: &Sensitivity,
+    rows: &[usize],
+    earth_maps: &[EarthComponentMap],
+    noise_groups: &[usize],
+) -> Result<AidedSpreads> {
+    let mut sorted = rows.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let keep = crate::analysis::Keep { parts_at: sorted.clone(), ..Default::default() };
+    let cov = crate::analysis::aided_covariance(setup, &keep)?;
+    if cov.parts.len() != sorted.len() {
+        return Err(SinsError::Invalid {
+            field: "aiding".into(),
+            reason: format!(
+                "the aided covariance kept {} rows of parts, the requirements read {}: the rows do not align",
+                cov.parts.len(),
+                sorted.len()
+            ),
+        });
+    }
+    let parts_at = |row: usize| &cov.parts[sorted.binary_search(&row).unwrap_or(0)];
+    let maps = crate::analysis::component_maps(sensitivity, &setup.mean);
+    let zero_earth = [0.0; EARTH_COLUMNS + 1];
+    let mut out = AidedSpreads {
+        constants: Vec::with_capacity(rows.len()),
+        earth_constants: (!earth_maps.is_empty()).then(Vec::new),
+        noise: noise_groups.iter().map(|&k| (k, Vec::with_capacity(rows.len()))).collect(),
+        earth_noise: noise_groups.iter().map(|_| Vec::new()).collect(),
+        fixed: Vec::with_capacity(rows.len()),
+        earth_fixed: Vec::new(),
+    };
+    for (ri, &row) in rows.iter().enumerate() {
+        let parts = parts_at(row);
+        let c = &maps[row];
+        let mut constants = [[0.0; GROUP_COUNT]; COMPONENT_COUNT];
+        let mut earth_constants = [zero_earth; GROUP_COUNT];
+        let mut noise = vec![[0.0; COMPONENT_COUNT]; NOISE_GROUP_COUNT];
+        let mut earth_noise = vec![zero_earth; NOISE_GROUP_COUNT];
+        let (mut fixed, mut earth_fixed) = ([0.0; COMPONENT_COUNT], zero_earth);
+        for (s, part) in parts.iter().enumerate() {
+            let p = c * part * c.transpose();
+            let e = earth_maps.get(ri).map_or(zero_earth, |m| earth_spread(m, &p));
+            let add = |to: &mut EarthSpread| to.iter_mut().zip(&e).for_each(|(t, x)| *t += x);
+            if s < crate::run::ARTICLE_PARAMETERS {
+                let g = crate::run::group_of(s);
+                for (k, row) in constants.iter_mut().enumerate() {
+                    row[g] += p[(k, k)];
+                }
+                add(&mut earth_constants[g]);
+            } else if s < crate::run::ARTICLE_PARAMETERS + crate::model::NOISE_SOURCES {
+                let k = (s - crate::run::ARTICLE_PARAMETERS) / 3;
+                for (c, v) in noise[k].iter_mut().enumerate() {
+                    *v += p[(c, c)];
+                }
+                add(&mut earth_noise[k]);
+            } else {
+                for (c, v) in fixed.iter_mut().enumerate() {
+                    *v += p[(c, c)];
+                }
+                add(&mut earth_fixed);
+            }
+        }
+        out.constants.push(constants);
+        if let Some(e) = out.earth_constants.as_mut() {
+            e.push(earth_constants);
+        }
+        for ((k, rows), earth) in out.noise.iter_mut().zip(out.earth_noise.iter_mut()) {
+            rows.push(noise[*k]);
+            earth.push(earth_noise[*k]);
+        }
+        out.fixed.push(fixed);
+        if !earth_maps.is_empty() {
+            out.earth_fixed.push(earth_fixed);
+        }
+    }
+    Ok(out)
 }
 
 /// The row each requirement reads: the last for `end`, the step nearest a time (a time outside the

@@ -37,14 +37,21 @@ pub(crate) struct Gain {
 }
 
 /// What a sweep keeps besides the covariances at the output rows.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Keep {
     /// The gains (for the Monte Carlo).
     pub gains: bool,
     /// The filter's full covariance at the output rows (for the NEES).
     pub filter_full: bool,
-    /// Each source's part (for the variance budget).
-    pub parts: bool,
+    /// Each source's part at these output rows (for the variance budget and the requirements),
+    /// in increasing order; none when empty.
+    pub parts_at: Vec<usize>,
+}
+
+impl Keep {
+    fn parts(&self) -> bool {
+        !self.parts_at.is_empty()
+    }
 }
 
 /// The aided covariance at the output rows of a problem.
@@ -72,9 +79,9 @@ pub struct AidedCovariance {
     /// The filter's covariance over its states (`layout.modelled`, in order) at each output row,
     /// when asked.
     pub(crate) filter_full: Vec<DMatrix<f64>>,
-    /// Per source (the order of [`AidedCovariance::source_names`]), its part of the truth's
-    /// `(phi, dV, dR)` covariance at the last row, when asked.
-    pub parts: Vec<Nav9>,
+    /// Per row of `Keep::parts_at`, per source (the order of [`AidedCovariance::source_names`]),
+    /// its part of the truth's `(phi, dV, dR)` covariance.
+    pub parts: Vec<Vec<Nav9>>,
     /// The sources' names of `parts`.
     pub source_names: Vec<String>,
 }
@@ -260,11 +267,11 @@ fn nav_block(p: &DMatrix<f64>) -> Nav9 {
 
 /// The aided covariance of `setup` at its problem's output rows; `keep` says what else to keep.
 #[allow(clippy::too_many_lines)]
-pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCovariance> {
+pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: &Keep) -> Result<AidedCovariance> {
     let (problem, layout) = (setup.problem, &setup.layout);
     let d = layout.dim();
     let grid = &setup.grid;
-    let mut disc = setup.discrete(keep.parts);
+    let mut disc = setup.discrete(keep.parts());
     let modelled = &layout.modelled;
     let nav_modelled: Vec<bool> = modelled[..NAV_STATES].to_vec();
     let all_nav = [true; NAV_STATES];
@@ -279,9 +286,9 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
     let mut free_mean = setup.initial_mean;
 
     // The budget's parts: each constant's column, each noise source's and each fix row's covariance.
-    let mut columns = if keep.parts { setup.initial_columns.clone() } else { DMatrix::zeros(d, 0) };
+    let mut columns = if keep.parts() { setup.initial_columns.clone() } else { DMatrix::zeros(d, 0) };
     let noise_sources: Vec<usize> =
-        (0..NOISE_SOURCES).filter(|&j| keep.parts && setup.noise.source(j).is_active()).collect();
+        (0..NOISE_SOURCES).filter(|&j| keep.parts() && setup.noise.source(j).is_active()).collect();
     let mut noise_parts: Vec<DMatrix<f64>> = noise_sources
         .iter()
         .map(|&j| {
@@ -292,7 +299,7 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
             m
         })
         .collect();
-    let fix_rows: Vec<(usize, usize)> = if keep.parts {
+    let fix_rows: Vec<(usize, usize)> = if keep.parts() {
         setup.aided.aidings.iter().enumerate().flat_map(|(i, a)| (0..a.kind.dimension()).map(move |r| (i, r))).collect()
     } else {
         Vec::new()
@@ -333,6 +340,9 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
         }
     };
     record(&mut out, grid.start_s, &p, &p_f, NavVector::zeros(), free_mean);
+    if keep.parts_at.first() == Some(&0) {
+        out.parts.push(snapshot(&columns, &noise_parts, &noise_sources, &fix_parts));
+    }
 
     let (mut top, mut left) = (DMatrix::zeros(NAV_STATES, d), DMatrix::zeros(d, NAV_STATES));
     let mut top_columns = DMatrix::zeros(NAV_STATES, columns.ncols());
@@ -380,7 +390,7 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
         }
         mean.rows_mut(0, NAV_STATES).copy_from(&nav_mean);
         free_mean = phi.columns(0, NAV_STATES) * free_mean + disc.present_response;
-        if keep.parts {
+        if keep.parts() {
             propagate_vectors(&mut columns, phi, diagonal, &mut top_columns);
             for (part, &j) in noise_parts.iter_mut().zip(&noise_sources) {
                 propagate(part, phi, phi_t, diagonal, &mut top, &mut left);
@@ -438,7 +448,7 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
                 joseph(&mut p, &a, &(&k * &r * k.transpose()));
                 joseph(&mut p_f, &a_f, &(&k_f * &r * k_f.transpose()));
                 mean = &a * &mean;
-                if keep.parts {
+                if keep.parts() {
                     columns = &a * &columns;
                     for part in &mut noise_parts {
                         joseph(part, &a, &DMatrix::zeros(d, d));
@@ -467,25 +477,38 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: Keep) -> Result<AidedCov
             check_covariance(&p_f, "the filter's covariance", step.end_s)?;
             let shift = NavVector::from_iterator(mean.rows(0, NAV_STATES).iter().copied()) - free_mean;
             record(&mut out, step.end_s, &p, &p_f, shift, free_mean);
+            if keep.parts_at.binary_search(&(out.t_s.len() - 1)).is_ok() {
+                out.parts.push(snapshot(&columns, &noise_parts, &noise_sources, &fix_parts));
+            }
         }
         Ok(())
     })?;
     out.steps = models;
-    if keep.parts {
+    if keep.parts() {
         out.source_names = setup.source_names();
-        let mut parts: Vec<Nav9> = (0..ARTICLE_PARAMETERS)
-            .map(|j| {
-                let c = columns.column(j);
-                Nav9::from_fn(|a, b| c[a] * c[b])
-            })
-            .collect();
-        let mut by_source = vec![Nav9::zeros(); NOISE_SOURCES];
-        for (part, &j) in noise_parts.iter().zip(&noise_sources) {
-            by_source[j] = nav_block(part);
-        }
-        parts.extend(by_source);
-        parts.extend(fix_parts.iter().map(nav_block));
-        out.parts = parts;
     }
     Ok(out)
+}
+
+/// Every source's part of the navigation block: the constants' columns (33), the noise
+/// processes' (18, zero where inactive), the fix rows'.
+fn snapshot(
+    columns: &DMatrix<f64>,
+    noise: &[DMatrix<f64>],
+    noise_sources: &[usize],
+    fixes: &[DMatrix<f64>],
+) -> Vec<Nav9> {
+    let mut parts: Vec<Nav9> = (0..ARTICLE_PARAMETERS)
+        .map(|j| {
+            let c = columns.column(j);
+            Nav9::from_fn(|a, b| c[a] * c[b])
+        })
+        .collect();
+    let mut by_source = vec![Nav9::zeros(); NOISE_SOURCES];
+    for (part, &j) in noise.iter().zip(noise_sources) {
+        by_source[j] = nav_block(part);
+    }
+    parts.extend(by_source);
+    parts.extend(fixes.iter().map(nav_block));
+    parts
 }

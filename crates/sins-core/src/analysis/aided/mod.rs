@@ -30,5 +30,5 @@ pub(crate) use lincov::{aided_covariance, Keep, Setup};
 pub use lincov::{AidedCovariance, NavVector};
 pub use monte_carlo::*;
 pub use spec::*;
-pub(crate) use statistics::aided_statistics;
 pub use statistics::AidedStatistics;
+pub(crate) use statistics::{aided_statistics, component_maps};

@@ -29,7 +29,7 @@ pub struct AidedStatistics {
 
 /// The component maps `(phi, dV, dR)` -> components at every row of `sensitivity`, linearised at
 /// the free mean (as the free statistics are).
-fn component_maps(
+pub(crate) fn component_maps(
     sensitivity: &Sensitivity,
     mean: &crate::run::ArticleParameters,
 ) -> Vec<SMatrix<f64, COMPONENT_COUNT, NAV_STATES>> {
@@ -57,7 +57,7 @@ pub(crate) fn aided_statistics(
     let with_fixes = !setup.fixes.is_empty();
     let monte_carlo = runs > 0 && with_fixes;
     let cov: AidedCovariance =
-        aided_covariance(setup, Keep { gains: monte_carlo, filter_full: monte_carlo, parts: false })?;
+        aided_covariance(setup, &Keep { gains: monte_carlo, filter_full: monte_carlo, parts_at: Vec::new() })?;
     let maps = component_maps(sensitivity, &setup.mean);
     let mut truth = free.clone();
     let mut filter_covariance = Vec::with_capacity(maps.len());
