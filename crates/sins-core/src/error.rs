@@ -117,8 +117,8 @@ pub fn short(value: f64) -> String {
 
 /// The Rust type names that serde puts in its messages, and what the user wrote instead. Those
 /// of a struct read from a sequence (`struct Scenario with 11 elements`, a JSON array) come first.
-const SERDE_WORDS: [(&str, &str); 22] = [
-    ("struct Scenario with 12 elements", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
+const SERDE_WORDS: [(&str, &str); 25] = [
+    ("struct Scenario with 14 elements", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
     ("struct Scenario", "a table of the scenario's keys (duration_s, step_s, [flight], ...)"),
     ("struct GravitySpec", "the [gravity] section (a table)"),
     ("struct LaunchSpec", "the [launch] section (a table)"),
@@ -129,6 +129,9 @@ const SERDE_WORDS: [(&str, &str); 22] = [
     ("struct AccelerometerSpec", "the [accelerometer] section (a table)"),
     ("struct GyroSpec", "the [gyro] section (a table)"),
     ("struct UncertaintySpec", "the [uncertainty] section (a table)"),
+    ("struct AidingSpec", "an [[aiding]] table"),
+    ("struct FilterSpec", "the [filter] section (a table)"),
+    ("untagged enum SigmaSpec", "a sigma (a number, or a list of numbers)"),
     ("struct Requirements", "a requirements file of [[requirement]] tables"),
     ("struct Requirement", "a [[requirement]] table"),
     ("expected usize", "expected a whole number >= 0"),

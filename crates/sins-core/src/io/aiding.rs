@@ -1,8 +1,7 @@
 //! `[[aiding]]` and `[filter]` as written in a scenario, and their conversion to SI
 //! ([`crate::analysis::Aided`]); the checks name the key and the `[[aiding]]` index.
-use crate::analysis::{Aided, Aiding, AidingKind, FilterModel, AIDING_KINDS};
+use crate::analysis::{Aiding, AidingKind, AIDING_KINDS};
 use crate::error::{Result, SinsError};
-use crate::io::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// A sigma: one number for every row, or one per row.
@@ -75,7 +74,8 @@ fn is_true(b: &bool) -> bool {
 const ARCSEC_RAD: f64 = std::f64::consts::PI / 180.0 / 3600.0;
 
 impl AidingSpec {
-    fn to_aiding(&self, i: usize) -> Result<Aiding> {
+    /// This aiding in SI, `i` its index (which the errors name).
+    pub(crate) fn to_aiding(&self, i: usize) -> Result<Aiding> {
         let field = |k: &str| format!("aiding[{i}].{k}");
         let kind = AidingKind::from_name(&self.kind).ok_or_else(|| SinsError::Invalid {
             field: field("kind"),
@@ -117,36 +117,5 @@ impl AidingSpec {
         // The SI sigma of an attitude is checked in arcsec's place: its key names it.
         aiding.validate(i)?;
         Ok(aiding)
-    }
-}
-
-impl Scenario {
-    /// `[[aiding]]` and `[filter]` in SI (`None` without aiding); `[filter]` alone is refused.
-    pub fn aiding_si(&self) -> Result<Option<Aided>> {
-        if self.aiding.is_empty() {
-            if self.filter.is_some() {
-                return Err(SinsError::Invalid {
-                    field: "filter".into(),
-                    reason: "a [filter] needs fixes to filter: add an [[aiding]] section".into(),
-                });
-            }
-            return Ok(None);
-        }
-        let aidings = self.aiding.iter().enumerate().map(|(i, a)| a.to_aiding(i)).collect::<Result<Vec<_>>>()?;
-        let filter = self.filter.as_ref().map_or_else(FilterModel::default, |f| FilterModel {
-            estimate: f.estimate.clone(),
-            consider: f.consider.clone(),
-            model_lever_arm: f.model_lever_arm,
-        });
-        // The hold segments: segments run from t = 0 one after the other.
-        let mut holds_s = Vec::new();
-        let mut t = 0.0;
-        for s in self.flight.segment.iter().flatten() {
-            if s.hold {
-                holds_s.push([t, t + s.duration_s]);
-            }
-            t += s.duration_s;
-        }
-        Ok(Some(Aided { aidings, filter, holds_s }))
     }
 }

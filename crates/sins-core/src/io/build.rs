@@ -1,6 +1,6 @@
 //! Building a run from a scenario: the flight (a table, segments, a pad hold, a trajectory), the
 //! initial state, gravity and the launch site, checked, into a [`Problem`].
-use crate::analysis::Inputs;
+use crate::analysis::{Aided, FilterModel, Inputs};
 use crate::error::{all_finite, in_user_words, Result, SinsError};
 use crate::flight::{AttitudeSamples, Trajectory, TrajectoryFlight};
 use crate::flight::{Flight, FlightTable, Segment, Segments};
@@ -664,5 +664,36 @@ impl FlightSpec {
             }
             None => trajectory,
         }))
+    }
+}
+
+impl Scenario {
+    /// `[[aiding]]` and `[filter]` in SI (`None` without aiding); `[filter]` alone is refused.
+    pub fn aiding_si(&self) -> Result<Option<Aided>> {
+        if self.aiding.is_empty() {
+            if self.filter.is_some() {
+                return Err(SinsError::Invalid {
+                    field: "filter".into(),
+                    reason: "a [filter] needs fixes to filter: add an [[aiding]] section".into(),
+                });
+            }
+            return Ok(None);
+        }
+        let aidings = self.aiding.iter().enumerate().map(|(i, a)| a.to_aiding(i)).collect::<Result<Vec<_>>>()?;
+        let filter = self.filter.as_ref().map_or_else(FilterModel::default, |f| FilterModel {
+            estimate: f.estimate.clone(),
+            consider: f.consider.clone(),
+            model_lever_arm: f.model_lever_arm,
+        });
+        // The hold segments: segments run from t = 0 one after the other.
+        let mut holds_s = Vec::new();
+        let mut t = 0.0;
+        for s in self.flight.segment.iter().flatten() {
+            if s.hold {
+                holds_s.push([t, t + s.duration_s]);
+            }
+            t += s.duration_s;
+        }
+        Ok(Some(Aided { aidings, filter, holds_s }))
     }
 }
