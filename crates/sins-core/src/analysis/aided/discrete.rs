@@ -15,7 +15,7 @@
 use crate::analysis::{BiasSlot, StateLayout, NAV_STATES};
 use crate::model::{derivative_with_gravity, skew, BiasStep, Gravity, NavState, OdeState, Triad};
 use crate::run::{LinearParameters, ParameterJacobian, Step};
-use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
 
 /// `x += h k`, element by element.
 #[inline]
@@ -320,46 +320,63 @@ impl Discrete {
         }
     }
 
-    /// Adds to `q` (d x d, zeroed by the caller) the step's process noise: the white noise on the
-    /// navigation rows (`white`, masked by `nav_rows`) and the step noise of the biases `take`
-    /// accepts (index into the layout's biases).
-    pub(crate) fn add_noise(
-        &self,
-        q: &mut DMatrix<f64>,
-        white: &Nav9,
-        nav_rows: &[bool],
-        take: impl Fn(usize) -> bool,
-    ) {
-        for i in 0..NAV_STATES {
-            for j in 0..NAV_STATES {
-                if nav_rows[i] && nav_rows[j] {
-                    q[(i, j)] += white[(i, j)];
+    /// The step's process noise in blocks, into `out`: the white noise `white` on the navigation
+    /// block and the step noise of the biases `take` accepts (index into the layout's biases).
+    pub(crate) fn noise_blocks(&self, white: &Nav9, take: impl Fn(usize) -> bool, out: &mut NoiseBlocks) {
+        out.nav = *white;
+        let c = self.model.columns;
+        for (k, st) in self.steps.iter().enumerate() {
+            if !take(k) {
+                out.cross[k] = SVector::zeros();
+                out.variance[k] = 0.0;
+                continue;
+            }
+            let g0 = SVector::<f64, NAV_STATES>::from_iterator(self.y.column(c.m0 + k).iter().copied());
+            let g1 = SVector::<f64, NAV_STATES>::from_iterator(self.y.column(c.m1 + k).iter().copied());
+            let m = &st.covariance;
+            // [g0 g1] C01 [g0 g1]^T as two outer products.
+            let (a, b) = (m[0][0] * g0 + m[0][1] * g1, m[0][1] * g0 + m[1][1] * g1);
+            out.nav += g0 * a.transpose() + g1 * b.transpose();
+            out.cross[k] = m[0][2] * g0 + m[1][2] * g1;
+            out.variance[k] = m[2][2];
+        }
+    }
+}
+
+/// A step's process noise: the navigation block, and per bias its cross-covariance with the
+/// navigation error and its variance (every other entry is zero).
+#[derive(Debug, Clone)]
+pub(crate) struct NoiseBlocks {
+    pub nav: Nav9,
+    pub cross: Vec<SVector<f64, NAV_STATES>>,
+    pub variance: Vec<f64>,
+}
+
+impl NoiseBlocks {
+    pub(crate) fn new(biases: usize) -> Self {
+        Self { nav: Nav9::zeros(), cross: vec![SVector::zeros(); biases], variance: vec![0.0; biases] }
+    }
+
+    /// Adds them to `p`, whose index of navigation state `i` is `nav[i]` and of bias `k`'s state
+    /// `bias[k]` (`None`: not in `p`).
+    pub(crate) fn add_to(&self, p: &mut DMatrix<f64>, nav: &[Option<usize>], bias: &[Option<usize>]) {
+        for (i, a) in nav.iter().enumerate() {
+            let Some(a) = *a else { continue };
+            for (j, b) in nav.iter().enumerate() {
+                if let Some(b) = *b {
+                    p[(a, b)] += self.nav[(i, j)];
                 }
             }
         }
-        let c = self.model.columns;
-        for (k, (b, st)) in self.model.biases.iter().zip(&self.steps).enumerate() {
-            if !take(k) {
-                continue;
-            }
-            let (g0, g1) = (self.y.column(c.m0 + k), self.y.column(c.m1 + k));
-            let m = &st.covariance;
-            for i in 0..NAV_STATES {
-                if !nav_rows[i] {
-                    continue;
+        for ((cross, variance), s) in self.cross.iter().zip(&self.variance).zip(bias) {
+            let Some(s) = *s else { continue };
+            for (i, a) in nav.iter().enumerate() {
+                if let Some(a) = *a {
+                    p[(a, s)] += cross[i];
+                    p[(s, a)] += cross[i];
                 }
-                for j in 0..NAV_STATES {
-                    if nav_rows[j] {
-                        q[(i, j)] += m[0][0] * g0[i] * g0[j]
-                            + m[0][1] * (g0[i] * g1[j] + g1[i] * g0[j])
-                            + m[1][1] * g1[i] * g1[j];
-                    }
-                }
-                let cross = m[0][2] * g0[i] + m[1][2] * g1[i];
-                q[(i, b.state)] += cross;
-                q[(b.state, i)] += cross;
             }
-            q[(b.state, b.state)] += m[2][2];
+            p[(s, s)] += variance;
         }
     }
 }

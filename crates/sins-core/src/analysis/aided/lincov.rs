@@ -10,7 +10,7 @@
 //! with the true `H` and `P_f+` with the filter's `H_f`. The filter's covariance propagates with
 //! its own model: the rows and columns of the states it does not carry are zero, and so is their
 //! process noise. Rows at a fix time hold the covariance after the fix.
-use super::discrete::{propagate, propagate_vectors, Discrete, Nav9, StepModels};
+use super::discrete::{propagate, propagate_vectors, Discrete, Nav9, NoiseBlocks, StepModels};
 use super::fixes::{measurement, FixPoint, Measurement};
 use crate::analysis::{Aided, FixTime, Inputs, StateLayout, Uncertainty, NAV_STATES, STATISTICS_NEED_ONE};
 use crate::error::{short, Result, SinsError};
@@ -242,9 +242,15 @@ fn joseph(p: &mut DMatrix<f64>, a: &DMatrix<f64>, krk: &DMatrix<f64>) {
 
 /// Refuses a covariance that has lost its symmetry or positivity beyond rounding.
 fn check_covariance(p: &DMatrix<f64>, what: &str, t_s: f64) -> Result<()> {
-    let scale = p.diagonal().amax();
-    let asymmetry = (p - p.transpose()).amax();
-    let negative = p.diagonal().iter().copied().fold(0.0_f64, f64::min);
+    let n = p.nrows();
+    let scale = (0..n).map(|i| p[(i, i)].abs()).fold(0.0_f64, f64::max);
+    let negative = (0..n).map(|i| p[(i, i)]).fold(0.0_f64, f64::min);
+    let mut asymmetry = 0.0_f64;
+    for j in 0..n {
+        for i in 0..j {
+            asymmetry = asymmetry.max((p[(i, j)] - p[(j, i)]).abs());
+        }
+    }
     if !(scale.is_finite() && asymmetry <= 1e-9 * scale && negative >= -1e-9 * scale) {
         return Err(SinsError::Invalid {
             field: what.into(),
@@ -273,8 +279,6 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: &Keep) -> Result<AidedCo
     let grid = &setup.grid;
     let mut disc = setup.discrete(keep.parts());
     let modelled = &layout.modelled;
-    let nav_modelled: Vec<bool> = modelled[..NAV_STATES].to_vec();
-    let all_nav = [true; NAV_STATES];
     let mut p = setup.initial_truth();
     // The filter's covariance over its own states only (the navigation ones first).
     let fs: Vec<usize> = (0..d).filter(|&s| modelled[s]).collect();
@@ -349,10 +353,18 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: &Keep) -> Result<AidedCo
     let mut phi_f = DMatrix::zeros(nav_f, m);
     let mut phi_f_t = DMatrix::zeros(m, nav_f);
     let (mut top_f, mut left_f) = (DMatrix::zeros(nav_f, m), DMatrix::zeros(m, nav_f));
-    let mut q = DMatrix::zeros(d, d);
     let mut next_fix = 0;
     let mut grid_step = 0;
     let bias_modelled: Vec<bool> = layout.biases.iter().map(|b| modelled[b.state]).collect();
+    // Where each navigation state and bias sits in the truth's and in the filter's covariance.
+    let nav_truth: Vec<Option<usize>> = (0..NAV_STATES).map(Some).collect();
+    let bias_truth: Vec<Option<usize>> = layout.biases.iter().map(|b| Some(b.state)).collect();
+    let compact = |s: usize| fs.iter().position(|&f| f == s);
+    let nav_filter: Vec<Option<usize>> = (0..NAV_STATES).map(compact).collect();
+    let bias_filter: Vec<Option<usize>> = layout.biases.iter().map(|b| compact(b.state)).collect();
+    let mut blocks = NoiseBlocks::new(layout.biases.len());
+    let mut part_blocks = NoiseBlocks::new(layout.biases.len());
+    let mut nav_buffer = DVector::zeros(NAV_STATES);
     // The Monte Carlo reads every step's model from memory when it fits (else recomputes it).
     let pieces = grid.steps + grid.steps / 8 + 16;
     let mut models = (keep.gains
@@ -362,9 +374,8 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: &Keep) -> Result<AidedCo
         disc.advance(step);
         let (phi, phi_t, diagonal) = (&disc.phi_nav, &disc.phi_nav_t, &disc.diagonal);
         propagate(&mut p, phi, phi_t, diagonal, &mut top, &mut left);
-        q.fill(0.0);
-        disc.add_noise(&mut q, &disc.white_q, &all_nav, |_| true);
-        p += &q;
+        disc.noise_blocks(&disc.white_q, |_| true, &mut blocks);
+        blocks.add_to(&mut p, &nav_truth, &bias_truth);
         // The filter's own model: its states only.
         for (c, &j) in fs.iter().enumerate() {
             for (r, &i) in fs[..nav_f].iter().enumerate() {
@@ -376,34 +387,32 @@ pub(crate) fn aided_covariance(setup: &Setup<'_>, keep: &Keep) -> Result<AidedCo
         }
         phi_f.transpose_to(&mut phi_f_t);
         propagate(&mut p_f, &phi_f, &phi_f_t, &diagonal_f, &mut top_f, &mut left_f);
-        q.fill(0.0);
-        disc.add_noise(&mut q, &disc.white_q, &nav_modelled, |k| bias_modelled[k]);
-        for (c, &j) in fs.iter().enumerate() {
-            for (r, &i) in fs.iter().enumerate() {
-                p_f[(r, c)] += q[(i, j)];
-            }
+        if bias_modelled.iter().any(|m| !m) {
+            disc.noise_blocks(&disc.white_q, |k| bias_modelled[k], &mut blocks);
         }
+        blocks.add_to(&mut p_f, &nav_filter, &bias_filter);
         // The means: with the fixes and without.
-        let nav_mean = phi * &mean + disc.present_response;
+        nav_buffer.gemv(1.0, phi, &mean, 0.0);
         for i in NAV_STATES..d {
             mean[i] *= diagonal[i - NAV_STATES];
         }
-        mean.rows_mut(0, NAV_STATES).copy_from(&nav_mean);
-        free_mean = phi.columns(0, NAV_STATES) * free_mean + disc.present_response;
+        for i in 0..NAV_STATES {
+            mean[i] = nav_buffer[i] + disc.present_response[i];
+        }
+        free_mean = phi.fixed_view::<NAV_STATES, NAV_STATES>(0, 0) * free_mean + disc.present_response;
         if keep.parts() {
             propagate_vectors(&mut columns, phi, diagonal, &mut top_columns);
             for (part, &j) in noise_parts.iter_mut().zip(&noise_sources) {
                 propagate(part, phi, phi_t, diagonal, &mut top, &mut left);
-                q.fill(0.0);
                 let source = setup.noise.source(j);
                 if source.bias_state.is_none() {
                     let axis = source.axis + if source.triad == Triad::Gyro { 0 } else { 3 };
-                    disc.add_noise(&mut q, &disc.white_q_axis[axis], &all_nav, |_| false);
+                    disc.noise_blocks(&disc.white_q_axis[axis], |_| false, &mut part_blocks);
                 } else {
                     let k = layout.biases.iter().position(|b| b.source == j);
-                    disc.add_noise(&mut q, &Nav9::zeros(), &all_nav, |b| Some(b) == k);
+                    disc.noise_blocks(&Nav9::zeros(), |b| Some(b) == k, &mut part_blocks);
                 }
-                *part += &q;
+                part_blocks.add_to(part, &nav_truth, &bias_truth);
             }
             for part in &mut fix_parts {
                 propagate(part, phi, phi_t, diagonal, &mut top, &mut left);
