@@ -238,3 +238,9 @@ def has_site(scenario: Any) -> bool:
     """Whether the scenario has a site on the Earth: a ``[launch]`` section, or a geodetic
     trajectory (whose first sample is the site)."""
     return bool(scenario.has_site)
+
+
+def has_aiding(scenario: Any) -> bool:
+    """Whether the scenario has ``[[aiding]]`` fixes (its dict form lists them): ``sins stats``
+    then also writes ``aided.csv`` (and ``aided.png``)."""
+    return bool(scenario.to_dict().get("aiding"))

@@ -1,7 +1,8 @@
 """``sins stats``: the spread of the errors for the scenario's ``[uncertainty]`` (covariance, and
 Monte Carlos of the linear model and of the exact error, in this process or on a Dask cluster)
 and the variance budget: ``stats.csv``, ``variance_budget.csv`` and their figures, with progress
-lines on stderr. A Monte Carlo estimated to take more than :data:`STATS_LIMIT_S` on this machine is
+lines on stderr; with ``[[aiding]]`` also ``aided.csv`` (the true, the filter's and the free
+sigma) and ``aided.png``. A Monte Carlo estimated to take more than :data:`STATS_LIMIT_S` on this machine is
 refused without ``--no-time-limit``."""
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from sins.cli._common import (
     format_count,
     format_number,
     format_time,
+    has_aiding,
     has_site,
     in_shown_unit,
     open_client,
@@ -191,6 +193,9 @@ def cmd_stats(args: argparse.Namespace) -> int:
     names = ["stats.csv", "variance_budget.csv"] + (["stats.png", "variance_budget.png"] if args.plots else [])
     if site:
         names += ["stats_earth.csv", "variance_budget_earth.csv"] + (["stats_earth.png"] if args.plots else [])
+    aided_names = ["aided.csv"] + (["aided.png"] if args.plots else [])
+    if has_aiding(scenario):
+        names += aided_names
     od.check(names)
     report_closure(scenario)
     on_cluster = args.scheduler is not None or args.workers is not None
@@ -221,15 +226,22 @@ def cmd_stats(args: argparse.Namespace) -> int:
         variance = sins.variance_budget(scenario, at_s=args.at if isinstance(args.at, float) else None)
     except sins.SinsError as e:
         raise CliError(at_flag_message(e)) from None
+    aided = is_aided(stats)
+    if aided and not has_aiding(scenario):  # (not foreseen above: checked now, before any write)
+        od.check(aided_names)
     written = [od.write("stats.csv", stats.to_csv), od.write("variance_budget.csv", variance.to_csv)]
     if stats.earth is not None:
         written.append(od.write("stats_earth.csv", stats.earth.to_csv))
         written.append(od.write("variance_budget_earth.csv", variance.to_earth_csv))
+    if aided:
+        written.append(od.write_text("aided.csv", aided_csv(stats)))
     print(f"{args.scenario}: statistics of the errors ({stats.distribution} errors, {elapsed:.2f} s)")
     print(format_statistics(stats))
     if stats.earth is not None:
         print(format_earth_statistics(stats))
     print(format_variance_budget(variance, BUDGET_COMPONENTS, top=3))
+    if aided:
+        print(format_aided(stats))
     if args.plots:
         from sins import plots
 
@@ -242,9 +254,80 @@ def cmd_stats(args: argparse.Namespace) -> int:
             written.append(
                 od.write("stats_earth.png", lambda tmp: plots.save_earth_statistics(tmp, stats, title=title))
             )
+        if aided:
+            written.append(od.write("aided.png", lambda tmp: plots.save_aided(tmp, stats, title=title)))
     od.finish()
     print_written(written)
     return EXIT_OK
+
+
+def is_aided(stats: Any) -> bool:
+    """Whether ``stats`` come from a scenario with ``[[aiding]]`` fixes (``Statistics.aided``; a
+    wheel from before aiding has no such field: not aided)."""
+    return bool(getattr(stats, "aided", False))
+
+
+#: The blocks of ``aided.csv`` after ``t``, each over the 12 components: (column prefix, field).
+AIDED_BLOCKS = (("sigma", "sigma"), ("filter_sigma", "filter_sigma"), ("free_sigma", "free_sigma"))
+
+
+def aided_csv(stats: Any) -> str:
+    """The text of ``aided.csv``: ``t``, then ``sigma_*`` (the true 1-sigma of the aided
+    navigation), ``filter_sigma_*`` (the filter's own, formal) and ``free_sigma_*`` (the same
+    scenario without aiding), each over the 12 components (m, m/s, rad); numbers in their
+    shortest exact form, as the core's CSV files."""
+    components = list(stats.components)
+    t = np.asarray(stats.t, dtype=float)
+    blocks = []
+    for _, field in AIDED_BLOCKS:
+        values = getattr(stats, field)
+        if values is None:
+            raise CliError(f"aided statistics without {field}: the wheel and this command disagree")
+        blocks.append(np.asarray(values, dtype=float).reshape(len(t), len(components)))
+    header = ["t"] + [f"{prefix}_{c}" for prefix, _ in AIDED_BLOCKS for c in components]
+    lines = [",".join(header)]
+    for i, ti in enumerate(t):
+        row = [ti, *(float(v) for block in blocks for v in block[i])]
+        lines.append(",".join(repr(float(v)) for v in row))
+    return "\n".join(lines) + "\n"
+
+
+def format_aided(stats: Any) -> str:
+    """The final (or only) row of the aided statistics: per component the true 1-sigma, the
+    filter's own (formal) one, their ratio true / filter (above 1: the filter is optimistic), and
+    the free-inertial 1-sigma of the same scenario; then the fixes applied and the outages."""
+    units = ("m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad")
+    names = list(stats.components)
+    true = np.asarray(stats.sigma, dtype=float)[-1]
+    own = None if stats.filter_sigma is None else np.asarray(stats.filter_sigma, dtype=float)[-1]
+    free = None if stats.free_sigma is None else np.asarray(stats.free_sigma, dtype=float)[-1]
+    header = ["component", "unit", "true", "filter", "true/filter", "free (no aiding)"]
+    body = []
+    for name, unit in zip(BUDGET_COMPONENTS, units):
+        k = names.index(name)
+        _, shown_unit = in_shown_unit(0.0, unit)
+        f = None if own is None else float(own[k])
+        ratio = float(true[k]) / f if f is not None and f > 0.0 else None
+        body.append(
+            [
+                name,
+                shown_unit,
+                format_number(in_shown_unit(float(true[k]), unit)[0]),
+                format_number(None if f is None else in_shown_unit(f, unit)[0]),
+                format_number(ratio),
+                format_number(None if free is None else in_shown_unit(float(free[k]), unit)[0]),
+            ]
+        )
+    widths = [max(len(r[c]) for r in [header, *body]) for c in range(len(header))]
+    t_end = format_time(float(np.asarray(stats.t)[-1]))
+    lines = [f"aided (true / filter at t = {t_end} s): the true 1-sigma, the filter's own and their ratio"]
+    for row in [header, *body]:
+        lines.append("  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths))))
+    fixes = np.asarray(stats.fix_times, dtype=float).reshape(-1)
+    outages = np.asarray(stats.outages, dtype=float).reshape(-1, 2)
+    shown = ", ".join(f"[{format_time(a)}, {format_time(b)}) s" for a, b in outages)
+    lines.append(f"{fixes.size} fixes applied" + (f"; outages {shown}" if outages.size else ""))
+    return "\n".join(lines)
 
 
 def format_variance_budget(budget: Any, components: Sequence[str] = BUDGET_COMPONENTS, top: int = 3) -> str:
@@ -340,7 +423,8 @@ def add_parser(sub: Any) -> None:
         help="the statistics of the errors for the scenario's [uncertainty]",
         description="Standard deviation of every error component against time by linear propagation "
         "(covariance) and, with --runs, by a seeded Monte Carlo of the linear model; with --nonlinear-runs "
-        "also a Monte Carlo of the exact error: stats.csv and stats.png. A computation estimated to take more "
+        "also a Monte Carlo of the exact error: stats.csv and stats.png; with [[aiding]] fixes also aided.csv and "
+        "aided.png (the true, the filter's and the free-inertial sigma). A computation estimated to take more "
         f"than {STATS_LIMIT_S:g} s (timed on CPU time, so whatever the load) is refused without --no-time-limit "
         "(on this machine; not with --scheduler or "
         "--workers, whose Dask workers run the samples with the same numbers, bit for bit).",
