@@ -36,6 +36,10 @@ and for the error budget and the statistics (``sins budget``, ``sins stats``):
 ``stats_earth.png``           :func:`plot_earth_statistics`: with a site, the 3-sigma of the
                               errors on the ground (launch axes, north/east/up at the vehicle,
                               the velocity relative to the Earth) and the horizontal CEP50
+``aided.png``                 :func:`plot_aided`: with ``[[aiding]]``, per component the true
+                              1-sigma of the aided navigation, the filter's own and the
+                              free-inertial one (dashed), log scale, the fixes as ticks at the
+                              bottom and the outages shaded
 ``check.png``                 :func:`plot_check`: achieved / limit per requirement
 ``batch.png``                 :func:`plot_batch`: histograms of a batch's final errors
 ``allan.png``                 :func:`plot_allan`: the Allan deviation per axis, log-log, with
@@ -744,6 +748,104 @@ def plot_earth_statistics(statistics: Any, title: str = "") -> Figure:
 def save_earth_statistics(path: str | Path, statistics: Any, title: str = "") -> Path:
     """Writes :func:`plot_earth_statistics` to ``path``."""
     return save_figure(plot_earth_statistics(statistics, title=title), path)
+
+
+#: The line of each sigma of :func:`plot_aided`: (field, label, colour, style, width).
+AIDED_LINES = (
+    ("sigma", "true (aided)", "tab:blue", "-", 1.6),
+    ("filter_sigma", "filter's own", "tab:green", "-", 1.1),
+    ("free_sigma", "free inertial (no aiding)", "0.35", "--", 1.1),
+    ("mc_sigma", "filter Monte Carlo", "k", ":", 1.1),
+)
+
+
+def _positive(values: Any) -> Any:
+    """``values`` with the zeros (and negatives) as NaN: not drawn on a log scale."""
+    out = np.array(values, dtype=float)
+    out[~(out > 0.0)] = np.nan
+    return out
+
+
+def plot_aided(statistics: Any, components: Sequence[str] = ANALYSIS_COMPONENTS, title: str = "") -> Figure:
+    """The statistics of an aided navigation (a :class:`sins.Statistics` of a scenario with
+    ``[[aiding]]``): per component (a panel each) the true 1-sigma (the filter's gain applied to
+    every source of the truth), the filter's own formal 1-sigma, the free-inertial 1-sigma of the
+    same scenario (dashed) and, with ``runs``, the filter Monte Carlo's sample 1-sigma (dotted), on
+    a log scale, in m, m/s or deg; the fixes applied as ticks along the bottom, the outages shaded.
+    At one time: bars."""
+    if not getattr(statistics, "aided", False):
+        raise ValueError("these statistics have no aiding: the scenario has no [[aiding]] fixes")
+    rows, cols = _grid(len(components))
+    fig, axes = _new_figure(rows, cols, (5.0 * cols, 3.1 * rows))
+    names = list(statistics.components)
+    t = np.asarray(statistics.t, dtype=float)
+    lines = [
+        (np.asarray(values, dtype=float), label, color, style, width)
+        for field, label, color, style, width in AIDED_LINES
+        if (values := getattr(statistics, field)) is not None
+    ]
+    fixes = np.asarray(statistics.fix_times, dtype=float).reshape(-1)
+    outages = np.asarray(statistics.outages, dtype=float).reshape(-1, 2)
+    if t.size > 1:  # what falls inside the flight drawn (the x axis stays the flight's)
+        fixes = fixes[(fixes >= t[0]) & (fixes <= t[-1])]
+        outages = np.clip(outages, t[0], t[-1])
+        outages = outages[outages[:, 1] > outages[:, 0]]
+    for i, ax in enumerate(axes.flat):
+        if i >= len(components):
+            ax.set_visible(False)
+            continue
+        name = components[i]
+        k = names.index(name)
+        unit, scale = display_unit(COMPONENT_UNITS[name])
+        if t.size == 1:
+            for x, (values, label, color, _, _) in enumerate(lines):
+                ax.bar(x, values[0, k] * scale, color=color, label=label)
+            ax.set_xticks(range(len(lines)), [label for _, label, *_ in lines], fontsize=6.5, rotation=15)
+            if all(values[0, k] > 0.0 for values, *_ in lines):
+                ax.set_yscale("log")  # the free-inertial bar is often orders of magnitude taller
+                ax.set_ylim(bottom=0.2 * min(float(values[0, k]) for values, *_ in lines) * scale)
+                ax.tick_params(which="minor", labelsize=6)
+        else:
+            for j, (a, b) in enumerate(outages):
+                ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0, label="outage" if j == 0 else None)
+            for values, label, color, style, width in lines:
+                ax.plot(t, _positive(values[:, k] * scale), style, color=color, lw=width, label=label)
+            if fixes.size:  # a rug along the bottom, in axes coordinates: not a line per fix
+                ax.plot(
+                    fixes,
+                    np.zeros_like(fixes),
+                    "|",
+                    color="k",
+                    ms=5,
+                    alpha=0.5,
+                    transform=ax.get_xaxis_transform(),
+                    label="fixes",
+                )
+            if np.any(np.isfinite(_positive(lines[0][0][:, k]))):
+                ax.set_yscale("log")
+            ax.set_xlabel("t, s", fontsize=8)
+        true_end = lines[0][0][-1, k] * scale
+        own = statistics.filter_sigma
+        own_end = None if own is None else float(np.asarray(own)[-1, k]) * scale
+        caption = f"{_LABELS.get(name, name)}: $\\sigma$ = {true_end:.3g} {unit}"
+        if own_end is not None:
+            caption += f" (filter {own_end:.3g})"
+        ax.set_title(caption, fontsize=9)
+        ax.set_ylabel(f"1-sigma {name}, {unit}", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, which="both" if t.size > 1 else "major", axis="both" if t.size > 1 else "y", alpha=0.3)
+        if i == 0:
+            ax.legend(fontsize=6.5, loc="best")
+    what = f"aided navigation, 1-sigma: {fixes.size} fixes" + (
+        f", {len(outages)} outage" + ("s" if len(outages) != 1 else "") if len(outages) else ""
+    )
+    _suptitle(fig, f"{title}: {what}" if title else what)
+    return fig
+
+
+def save_aided(path: str | Path, statistics: Any, title: str = "") -> Path:
+    """Writes :func:`plot_aided` to ``path``."""
+    return save_figure(plot_aided(statistics, title=title), path)
 
 
 def save_variance_budget(path: str | Path, budget: Any, title: str = "", top: int = 8) -> Path:
