@@ -804,7 +804,6 @@ def plot_aided(statistics: Any, components: Sequence[str] = ANALYSIS_COMPONENTS,
             if all(values[0, k] > 0.0 for values, *_ in lines):
                 ax.set_yscale("log")  # the free-inertial bar is often orders of magnitude taller
                 ax.set_ylim(bottom=0.2 * min(float(values[0, k]) for values, *_ in lines) * scale)
-                ax.tick_params(which="minor", labelsize=6)
         else:
             for j, (a, b) in enumerate(outages):
                 ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0, label="outage" if j == 0 else None)
@@ -832,7 +831,7 @@ def plot_aided(statistics: Any, components: Sequence[str] = ANALYSIS_COMPONENTS,
             caption += f" (filter {own_end:.3g})"
         ax.set_title(caption, fontsize=9)
         ax.set_ylabel(f"1-sigma {name}, {unit}", fontsize=8)
-        ax.tick_params(labelsize=7)
+        ax.tick_params(which="both", labelsize=7)  # a log axis over less than a decade labels its minor ticks
         ax.grid(True, which="both" if t.size > 1 else "major", axis="both" if t.size > 1 else "y", alpha=0.3)
         if i == 0:
             ax.legend(fontsize=6.5, loc="best")
