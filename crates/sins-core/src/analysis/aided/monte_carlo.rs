@@ -64,14 +64,18 @@ fn stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::from_seed(state)
 }
 
-/// The whitening `W` (rank x modelled states) of the filter's covariance over its states: `|W e|^2`
-/// is `e^T P_f^+ e`.
+/// The whitening `W` (rank x the filter's states) of the filter's covariance: `|W e|^2` is
+/// `e^T P_f^+ e`. The states' units differ by many orders (m^2 beside (rad/s)^2), so the rank is
+/// taken on the correlation matrix `D^-1/2 P_f D^-1/2` (a state of zero variance is left out).
 fn whitening(p_f: &DMatrix<f64>) -> DMatrix<f64> {
     let m = p_f.nrows();
-    let eigen = p_f.clone().symmetric_eigen();
-    let largest = eigen.eigenvalues.amax();
-    let kept: Vec<usize> = (0..m).filter(|&k| eigen.eigenvalues[k] > 1e-12 * largest && largest > 0.0).collect();
-    DMatrix::from_fn(kept.len(), m, |r, c| eigen.eigenvectors[(c, kept[r])] / eigen.eigenvalues[kept[r]].sqrt())
+    let scale: Vec<f64> = (0..m).map(|i| if p_f[(i, i)] > 0.0 { 1.0 / p_f[(i, i)].sqrt() } else { 0.0 }).collect();
+    let correlation = DMatrix::from_fn(m, m, |i, j| p_f[(i, j)] * scale[i] * scale[j]);
+    let eigen = correlation.symmetric_eigen();
+    let kept: Vec<usize> = (0..m).filter(|&k| eigen.eigenvalues[k] > 1e-12 * m as f64).collect();
+    DMatrix::from_fn(kept.len(), m, |r, c| {
+        eigen.eigenvectors[(c, kept[r])] * scale[c] / eigen.eigenvalues[kept[r]].sqrt()
+    })
 }
 
 /// The Monte Carlo of `runs` samples with `seed`, the gains of `covariance` (kept with its
