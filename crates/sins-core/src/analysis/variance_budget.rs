@@ -112,11 +112,7 @@ impl VarianceBudget {
         }
         debug_assert_eq!(variance.len(), ARTICLE_PARAMETERS + NOISE_SOURCES);
         let t_s = sensitivity.t_s[row];
-        let gravity = &problem.gravity;
-        let centre = (gravity.mu_m3_s2 > 0.0).then_some(gravity.earth_center_m);
-        let position = [sensitivity.nominal[row].r_m];
-        let mut warnings = parameter_warnings(uncertainty);
-        warnings.extend(spread_warnings(&[t_s], &[total.map(f64::sqrt)], centre.map(|c| (&position[..], c))));
+        let warnings = budget_warnings(problem, uncertainty, &sensitivity, row, &total);
         Ok(Self { sources, variance, total, t_s, earth, warnings })
     }
 
@@ -160,11 +156,27 @@ impl VarianceBudget {
         }
         let (total, earth_total) = component(&truth);
         let earth = earth_total.map(|total| EarthVarianceBudget { variance: earth_variance, total });
-        let gravity = &problem.gravity;
-        let centre = (gravity.mu_m3_s2 > 0.0).then_some(gravity.earth_center_m);
-        let position = [sensitivity.nominal[row].r_m];
-        let mut warnings = parameter_warnings(uncertainty);
-        warnings.extend(spread_warnings(&[t_s], &[total.map(f64::sqrt)], centre.map(|c| (&position[..], c))));
+        let warnings = budget_warnings(problem, uncertainty, sensitivity, row, &total);
         Ok(Self { sources, variance, total, t_s, earth, warnings })
     }
+}
+
+/// Where the budget's total spread at `row` passes the linear model's validity.
+fn budget_warnings(
+    problem: &crate::run::Problem,
+    uncertainty: &crate::analysis::Uncertainty,
+    sensitivity: &Sensitivity,
+    row: usize,
+    total: &Components,
+) -> Vec<String> {
+    let gravity = &problem.gravity;
+    let centre = (gravity.mu_m3_s2 > 0.0).then_some(gravity.earth_center_m);
+    let position = [sensitivity.nominal[row].r_m];
+    let mut warnings = parameter_warnings(uncertainty);
+    warnings.extend(spread_warnings(
+        &[sensitivity.t_s[row]],
+        &[total.map(f64::sqrt)],
+        centre.map(|c| (&position[..], c)),
+    ));
+    warnings
 }

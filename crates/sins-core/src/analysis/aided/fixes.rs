@@ -33,6 +33,7 @@ pub(crate) struct FixPoint<'a> {
 
 /// One fix's `H` (rows x states), its axes `M` (columns: the directions of the sigma's rows) and
 /// sigmas, so that `R = M diag(sigma^2) M^T`.
+#[derive(Debug, Clone)]
 pub(crate) struct Measurement {
     pub h: DMatrix<f64>,
     pub axes: DMatrix<f64>,

@@ -197,8 +197,9 @@ impl<'a> Setup<'a> {
             earth_center_m: &center,
         };
         let truth = measurement(aiding, &aiding.lever_arm_m, &point, disc.d);
+        // The filter's own H differs only where it ignores the lever arm.
         let filter = if self.aided.filter.model_lever_arm {
-            measurement(aiding, &aiding.lever_arm_m, &point, disc.d)
+            truth.clone()
         } else {
             measurement(aiding, &Vector3::zeros(), &point, disc.d)
         };

@@ -210,9 +210,16 @@ fn unit(
     let mut next_gain = 0;
     let white_axes: Vec<usize> = (0..6).filter(|&a| setup.white_psd[a] > 0.0).collect();
     let bias_states: Vec<usize> = layout.biases.iter().map(|b| b.state).collect();
+    let (mut white_scale, mut scale_h_s) = (vec![0.0; white_axes.len()], f64::NAN);
     // One step: the draws, the propagation, the fixes that end it, the evaluation at an output.
     let mut step = |v: &StepView<'_>, output: bool, grid_step: usize| {
-        let white_scale: Vec<f64> = white_axes.iter().map(|&a| (setup.white_psd[a] / v.h_s).sqrt()).collect();
+        // The white draws' scale, sqrt(PSD / h): recomputed only when the step's length changes.
+        if v.h_s != scale_h_s {
+            scale_h_s = v.h_s;
+            for (s, &a) in white_scale.iter_mut().zip(&white_axes) {
+                *s = (setup.white_psd[a] / v.h_s).sqrt();
+            }
+        }
         // The draws, sample by sample (each from its own stream), into column-major buffers.
         let columns = rngs.iter_mut().zip(w6.as_mut_slice().chunks_exact_mut(6));
         let bias_columns = xi0
